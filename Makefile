@@ -1,0 +1,24 @@
+# `make tour` runs the main job, `make test` the test suite; both create .venv on first use.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: tour test bench clean
+
+$(BIN)/activate: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(BIN)/activate
+
+tour: $(BIN)/activate
+	$(BIN)/beaver-cas tour
+
+test: $(BIN)/activate
+	$(BIN)/python -m pytest
+
+bench: $(BIN)/activate
+	$(BIN)/python bench/bench_model.py
+
+clean:
+	rm -rf $(VENV) build src/*.egg-info .pytest_cache

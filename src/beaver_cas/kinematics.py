@@ -1,0 +1,94 @@
+"""Kinematics: Euler angles, navigation over a flat non-rotating Earth, body velocities, flight path."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import casadi as ca
+
+from ._types import Scalar
+
+
+class EulerRates(NamedTuple):
+    """Euler angle rates [rad/s] (Z-Y-X order)."""
+
+    psi_dot: Scalar
+    theta_dot: Scalar
+    phi_dot: Scalar
+
+
+class GroundVelocity(NamedTuple):
+    """Velocity over the ground: north [m/s], east [m/s] and rate of climb [m/s]."""
+
+    xe_dot: Scalar
+    ye_dot: Scalar
+    H_dot: Scalar
+
+
+class BodyVelocity(NamedTuple):
+    """Velocity components along the body axes [m/s]."""
+
+    u: Scalar
+    v: Scalar
+    w: Scalar
+
+
+def euler_rates(p: Scalar, q: Scalar, r: Scalar, theta: Scalar, phi: Scalar) -> EulerRates:
+    """ψ̇, θ̇, φ̇ from the body rates ``p, q, r`` [rad/s] and ``theta, phi`` [rad]."""
+    psi_dot = (q * ca.sin(phi) + r * ca.cos(phi)) / ca.cos(theta)
+    theta_dot = q * ca.cos(phi) - r * ca.sin(phi)
+    phi_dot = p + psi_dot * ca.sin(theta)
+    return EulerRates(psi_dot, theta_dot, phi_dot)
+
+
+def body_velocity(V: Scalar, alpha: Scalar, beta: Scalar) -> BodyVelocity:
+    """Air-relative velocity along the body axes for airspeed ``V`` [m/s], ``alpha, beta`` [rad]."""
+    return BodyVelocity(V * ca.cos(alpha) * ca.cos(beta), V * ca.sin(beta), V * ca.sin(alpha) * ca.cos(beta))
+
+
+def body_acceleration(
+    V: Scalar, alpha: Scalar, beta: Scalar, V_dot: Scalar, alpha_dot: Scalar, beta_dot: Scalar
+) -> BodyVelocity:
+    """Time derivative [m/s²] of `body_velocity`, from V̇ [m/s²], α̇ and β̇ [rad/s]."""
+    ca_, sa, cb, sb = ca.cos(alpha), ca.sin(alpha), ca.cos(beta), ca.sin(beta)
+    return BodyVelocity(
+        V_dot * ca_ * cb - V * (alpha_dot * sa * cb + beta_dot * ca_ * sb),
+        V_dot * sb + V * beta_dot * cb,
+        V_dot * sa * cb + V * (alpha_dot * ca_ * cb - beta_dot * sa * sb),
+    )
+
+
+def ground_velocity(body: BodyVelocity, psi: Scalar, theta: Scalar, phi: Scalar) -> GroundVelocity:
+    """Rotate a body-axis velocity [m/s] into north, east and up (FDC block xyHdot)."""
+    u, v, w = body
+    t1 = u * ca.cos(theta) + (v * ca.sin(phi) + w * ca.cos(phi)) * ca.sin(theta)
+    t2 = v * ca.cos(phi) - w * ca.sin(phi)
+    return GroundVelocity(
+        t1 * ca.cos(psi) - t2 * ca.sin(psi),
+        t1 * ca.sin(psi) + t2 * ca.cos(psi),
+        u * ca.sin(theta) - (v * ca.sin(phi) + w * ca.cos(phi)) * ca.cos(theta),
+    )
+
+
+def flight_path(velocity: GroundVelocity) -> tuple[Scalar, Scalar]:
+    """Exact flight-path angle and track [rad] of a velocity (decision D15).
+
+    Returns (γ, χ) with γ = atan2(Ḣ, √(ẋ_e² + ẏ_e²)) and χ = atan2(ẏ_e, ẋ_e) (0 = north,
+    positive towards east).  For the ground velocity this is the ground-referenced flight path.
+    """
+    xd, yd, hd = velocity
+    return ca.atan2(hd, ca.sqrt(xd**2 + yd**2)), ca.atan2(yd, xd)
+
+
+def wind_axis_bank(alpha: Scalar, beta: Scalar, theta: Scalar, phi: Scalar) -> Scalar:
+    """Bank angle μ [rad] of the air-relative velocity (wind) axes, exact.
+
+    The wind axes follow from the body axes by −α about y and then β about z; μ is their roll
+    angle in Z-Y-X order.  FDC's output Φ = φ·cos(θ − α₀) approximates it.
+    """
+    sa, ca_, sb, cb = ca.sin(alpha), ca.cos(alpha), ca.sin(beta), ca.cos(beta)
+    st, ct, sp, cp = ca.sin(theta), ca.cos(theta), ca.sin(phi), ca.cos(phi)
+    # Down component of the wind axes' y and z unit vectors (third column of C_wn, rows 2 and 3).
+    y_down = -ca_ * sb * (-st) + cb * (sp * ct) - sa * sb * (cp * ct)
+    z_down = -sa * (-st) + ca_ * (cp * ct)
+    return ca.atan2(y_down, z_down)
