@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .aircraft import Aircraft
+from .errors import BeaverError
 from .model import BeaverModel
 from .variables import SignalInfo
 
@@ -73,7 +74,17 @@ def _data_tables(ac: Aircraft) -> list[Table]:
     return [general, coeffs]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """Command group that reports beaver_cas errors as one clean line instead of a traceback."""
+
+    def invoke(self, ctx: click.Context) -> object:
+        try:
+            return super().invoke(ctx)
+        except BeaverError as exc:
+            raise click.ClickException(f"{type(exc).__name__}: {exc}") from exc
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="beaver_cas")
 def main() -> None:
     """beaver_cas: the DHC-2 Beaver model, trim, linearisation and simulation on one CasADi graph."""

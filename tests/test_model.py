@@ -1,0 +1,257 @@
+"""The assembled model against FDC 1.3.3's stored numbers and against physics."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import beaver_cas as bc
+from conftest import REFERENCE, stored_point
+
+STORED_TRIMS = sorted(REFERENCE["tri"])
+
+
+def fdc_one_sided(fun, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """Simulink linmod's forward differences, step 1e-5 (1 + 1e-3 |z_i|) (trim-and-linearisation §4)."""
+    y0 = np.asarray(fun(x, u)).ravel()
+
+    def jac(z: np.ndarray, call) -> np.ndarray:  # type: ignore[no-untyped-def]
+        cols = []
+        for i in range(z.size):
+            h = 1e-5 * (1.0 + 1e-3 * abs(z[i]))
+            zp = z.copy()
+            zp[i] += h
+            cols.append((np.asarray(call(zp)).ravel() - y0) / h)
+        return np.array(cols).T
+
+    return jac(x, lambda z: fun(z, u)), jac(u, lambda z: fun(x, z))
+
+
+def central(fun, x: np.ndarray, u: np.ndarray, h: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    def jac(z: np.ndarray, call) -> np.ndarray:  # type: ignore[no-untyped-def]
+        cols = []
+        for i in range(z.size):
+            step = h * max(1.0, abs(z[i]))
+            zp, zm = z.copy(), z.copy()
+            zp[i] += step
+            zm[i] -= step
+            cols.append((np.asarray(call(zp)).ravel() - np.asarray(call(zm)).ravel()) / (2 * step))
+        return np.array(cols).T
+
+    return jac(x, lambda z: fun(z, u)), jac(u, lambda z: fun(x, z))
+
+
+@pytest.mark.parametrize("name", STORED_TRIMS)
+def test_state_derivative_matches_fdc_at_every_stored_point(model: bc.BeaverModel, name: str) -> None:
+    x, u = stored_point(REFERENCE["tri"][name])
+    xdot = np.asarray(model.f(x, u)).ravel()
+    np.testing.assert_allclose(xdot, REFERENCE["tri"][name]["xdot0"], rtol=0, atol=1e-12)
+
+
+def test_fdc_finite_differences_reproduce_stored_A_and_B(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    lin = REFERENCE["lin"]["cr4520.lin"]
+    A, B = fdc_one_sided(model.f, *lin_point)
+    np.testing.assert_allclose(A, lin["Aac"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(B, lin["Bac"], rtol=0, atol=1e-9)
+
+
+def test_fdc_finite_differences_reproduce_stored_output_rows(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    # Cac/Dac rows 13–16 are Hdot, pb/2V, qc/V, rb/2V.
+    lin = REFERENCE["lin"]["cr4520.lin"]
+    idx = [model.output_names.index(n) for n in ("Hdot", "pb2V", "qcV", "rb2V")]
+    C, D = fdc_one_sided(lambda x, u: np.asarray(model.outputs(x, u)).ravel()[idx], *lin_point)
+    np.testing.assert_allclose(C, np.array(lin["Cac"])[12:], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(D, np.array(lin["Dac"])[12:], rtol=0, atol=1e-9)
+
+
+def test_exact_jacobian_agrees_with_central_differences(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = ca.SX.sym("x", 12), ca.SX.sym("u", 12)
+    xdot = model.f(x, u)
+    jac = ca.Function("jac_f", [x, u], [ca.jacobian(xdot, x), ca.jacobian(xdot, u)])
+    for point in (lin_point, stored_point(REFERENCE["tri"]["cr35100.tri"])):
+        A, B = (np.asarray(m) for m in jac(*point))
+        Ac, Bc = central(model.f, *point)
+        np.testing.assert_allclose(A, Ac, rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(B, Bc, rtol=1e-6, atol=1e-7)
+
+
+def test_exact_jacobian_removes_fdc_artefacts(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    # The stored A(q_dot, p) = Q_pp δ = −1.698e-7 is a finite-difference artefact; exactly 0 at p = r = 0.
+    x = ca.SX.sym("x", 12)
+    A = np.asarray(ca.Function("A", [x], [ca.jacobian(model.f(x, lin_point[1]), x)])(lin_point[0]))
+    assert REFERENCE["lin"]["cr4520.lin"]["Aac"][4][3] == pytest.approx(-1.698e-7, rel=1e-3)
+    assert A[4, 3] == 0.0
+    assert A[9, 1] == pytest.approx(0.0, abs=1e-12)  # xe_dot / alpha, FDC: −2.25e-4
+
+
+def test_names_units_and_required_outputs(model: bc.BeaverModel) -> None:
+    assert model.state_names == ("V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "xe", "ye", "H")
+    assert model.input_names == ("de", "da", "dr", "df", "n", "pz", "uw", "vw", "ww", "uw_dot", "vw_dot", "ww_dot")
+    required = "rho ps T mu g a Mach qdyn qc Ve Vc Tt Re Rc P_kW dpt Hdot".split()
+    assert set(required) <= set(model.output_names)
+    assert len(set(model.output_names)) == len(model.output_names) == model.outputs.size1_out(0)
+    for info in (*model.states, *model.inputs, *model.output_signals):
+        assert info.unit and info.description
+    assert model.signal("P_kW").unit == "kW" and model.signal("pz").unit == '"Hg'
+    with pytest.raises(ValueError, match="unknown signal 'bogus'"):
+        model.signal("bogus")
+    assert (model.f.name(), model.f.n_in(), model.f.size1_out(0)) == ("f", 2, 12)
+
+
+def test_outputs_cover_fdc_out_columns(model: bc.BeaverModel) -> None:
+    # model.md §2.12: every FDC Out column beyond x and xdot has a named counterpart.
+    fdc = ("u v w u_dot v_dot w_dot pb2V qcV rb2V gamma fpa chi Phi dpt P_kW Ax Ay Az axk ayk azk "
+           "CX_a CY_a CZ_a Cl_a Cm_a Cn_a CX_p CY_p CZ_p Cl_p Cm_p Cn_p X_a Y_a Z_a L_a M_a N_a "
+           "X_p Y_p Z_p L_p M_p N_p X_gr Y_gr Z_gr X_w Y_w Z_w rho ps T mu g a Mach qdyn qc Ve Vc Tt Re Rc")  # fmt: skip
+    assert len(fdc.split()) == 89 - 24
+    assert set(fdc.split()) <= set(model.output_names)
+
+
+def test_evaluate_single_and_batch(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    one = model.evaluate(x, u)
+    assert set(one) == {"xdot", *model.output_names}
+    assert isinstance(one["rho"], float) and one["xdot"].shape == (12,)
+    xs = np.vstack([x, x + np.r_[1.0, np.zeros(11)]])
+    many = model.evaluate(xs, u)
+    assert many["xdot"].shape == (2, 12) and many["qdyn"].shape == (2,)
+    assert many["qdyn"][0] == one["qdyn"] and many["qdyn"][1] > one["qdyn"]
+    assert one["Hdot"] == one["xdot"][11]
+
+
+def test_outputs_at_a_level_trim_obey_physics(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    y = model.evaluate(x, u)
+    theta = x[7]
+    # Steady level flight: aerodynamic + engine forces carry the weight (FDC trim residual ~3e-6 rad/s
+    # in α̇, i.e. V α̇ / g0 ≈ 1.4e-5 g).
+    assert y["nz"] == pytest.approx(y["g"] / 9.80665 * math.cos(theta), abs=3e-5)
+    assert y["nx"] == pytest.approx(y["g"] / 9.80665 * math.sin(theta), abs=3e-5)
+    assert y["gamma"] == pytest.approx(0.0, abs=1e-6) and y["gamma_air"] == pytest.approx(0.0, abs=1e-6)
+    # Wings level with θ = α (γ = 0) and ψ = 0: the track is exactly the sideslip angle.
+    assert x[7] == x[1] and y["chi"] == pytest.approx(x[2], abs=1e-15)
+    assert y["Phi"] == pytest.approx(0.0, abs=1e-15)
+    assert y["Vg"] == pytest.approx(45.0, abs=1e-12)
+    assert y["u"] ** 2 + y["v"] ** 2 + y["w"] ** 2 == pytest.approx(45.0**2)
+    assert y["qdyn"] == pytest.approx(0.5 * y["rho"] * 45.0**2)
+    assert y["X_gr"] == pytest.approx(-2288.231 * y["g"] * math.sin(theta))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    V=st.floats(36.0, 54.0), alpha=st.floats(-0.1, 0.3), beta=st.floats(-0.2, 0.2), psi=st.floats(-3.0, 3.0),
+    theta=st.floats(-0.5, 0.5), phi=st.floats(-1.0, 1.0), wind=st.tuples(*[st.floats(-10.0, 10.0)] * 3),
+)  # fmt: skip
+def test_flight_path_outputs(model: bc.BeaverModel, V, alpha, beta, psi, theta, phi, wind) -> None:  # type: ignore[no-untyped-def]
+    x = np.array([V, alpha, beta, 0.0, 0.0, 0.0, psi, theta, phi, 0.0, 0.0, 1000.0])
+    u = np.r_[0.0, 0.0, 0.0, 0.0, 1800.0, 20.0, wind, 0.0, 0.0, 0.0]
+    y = model.evaluate(x, u)
+    xe_d, ye_d, h_d = y["xdot"][9:]
+    assert math.tan(y["chi"]) * xe_d == pytest.approx(ye_d, abs=1e-9)
+    assert y["Vg"] * math.sin(y["gamma"]) == pytest.approx(h_d, abs=1e-9)
+    still = model.evaluate(x, np.r_[u[:6], np.zeros(6)])
+    assert still["gamma"] == pytest.approx(still["gamma_air"], abs=1e-12)
+    assert V * math.sin(still["gamma_air"]) == pytest.approx(still["Hdot"], abs=1e-9)
+    assert y["gamma_air"] == still["gamma_air"]
+
+
+def test_fdc_accelerations_and_wind_force(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    x = x.copy()
+    x[3:6] = [0.05, 0.02, -0.03]
+    u = u.copy()
+    u[6:] = [3.0, -2.0, 1.0, 0.5, 0.2, -0.1]
+    y = model.evaluate(x, u)
+    m = 2288.231
+    omega, vw = x[3:6], u[6:9]
+    expected_w = -m * (u[9:] + np.cross(omega, vw))
+    assert (y["X_w"], y["Y_w"], y["Z_w"]) == pytest.approx(tuple(expected_w))
+    Fx = y["X_a"] + y["X_p"] + y["X_gr"] + y["X_w"]
+    assert y["axk"] == pytest.approx(Fx / (m * 9.80665))
+    assert y["Ax"] == pytest.approx((Fx - y["X_gr"]) / (m * 9.80665))
+    assert y["nx"] == pytest.approx((y["X_a"] + y["X_p"]) / (m * 9.80665))
+
+
+@pytest.mark.parametrize(
+    ("index", "value", "signal"),
+    [(0, 0.0, "V"), (0, -3.0, "V"), (7, math.pi / 2, "theta"), (7, -1.7, "theta"), (2, 1.6, "beta"),
+     (11, -1.0, "H"), (11, 11000.5, "H"), (4, math.nan, "q"), (9, math.inf, "xe")],
+)  # fmt: skip
+def test_bad_states_raise_naming_the_signal(model: bc.BeaverModel, lin_point, index: int, value: float, signal: str) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    x = x.copy()
+    x[index] = value
+    with pytest.raises(bc.ModelInputError, match=rf"^{signal} = ") as info:
+        model.evaluate(x, u)
+    assert info.value.signal == signal and isinstance(info.value, ValueError)
+
+
+def test_bad_inputs_and_shapes_are_refused(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    bad = u.copy()
+    bad[5] = math.nan
+    with pytest.raises(bc.ModelInputError, match="^pz = nan"):
+        model.evaluate(x, bad)
+    with pytest.raises(ValueError, match=r"x must have shape \(12,\)"):
+        model.evaluate(x[:11], u)
+
+
+def test_speed_outside_validity_range_warns(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    for V in (30.0, 60.0):
+        with pytest.warns(bc.ValidityWarning, match="35.0-55.0 m/s"):
+            model.evaluate(np.r_[V, x[1:]], u)
+
+
+def test_xfix_presets_follow_fdc() -> None:
+    np.testing.assert_array_equal(bc.xfix_vector("symmetric"), [1, 1, 0, 0, 1, 0, 0, 1, 0, 1, 0, 1])
+    np.testing.assert_array_equal(bc.xfix_vector("asymmetric"), [0, 0, 1, 1, 0, 1, 1, 0, 1, 0, 1, 0])
+    np.testing.assert_array_equal(bc.xfix_vector("V"), [0] + [1] * 11)
+    np.testing.assert_array_equal(bc.xfix_vector(["H", "psi"]), [1] * 6 + [0] + [1] * 4 + [0])
+    np.testing.assert_array_equal(bc.xfix_vector(None), np.ones(12))
+    with pytest.raises(ValueError, match="unknown name 'Vee'"):
+        bc.xfix_vector(["Vee"])
+    with pytest.raises(ValueError, match="12 values of 0"):
+        bc.xfix_vector(np.full(12, 0.5))
+
+
+def test_state_fixing_multiplies_xdot_and_feeds_the_outputs(model: bc.BeaverModel) -> None:
+    x, u = stored_point(REFERENCE["tri"]["cr35100.tri"])
+    free = model.evaluate(x, u)
+    held = model.evaluate(x, u, xfix="V")
+    np.testing.assert_array_equal(held["xdot"], free["xdot"] * bc.xfix_vector("V"))
+    alpha, beta = x[1], x[2]
+    # u_dot etc. use the corrected xdot: with V̇ forced to 0 only the angle rates remain.
+    ad, bd = free["xdot"][1], free["xdot"][2]
+    assert held["u_dot"] == pytest.approx(-35.0 * (ad * math.sin(alpha) * math.cos(beta) + bd * math.cos(alpha) * math.sin(beta)))
+    assert held["rho"] == free["rho"]
+
+
+def test_heavier_aircraft_changes_xdot_as_physics_says(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    x = x.copy()
+    x[8] = 0.2  # some bank, so that every gravity component is non-zero
+    base = bc.Aircraft.beaver()
+    heavy = bc.BeaverModel(dataclasses.replace(base, m=1.5 * base.m))
+    xd_light, xd_heavy = (np.asarray(mdl.f(x, u)).ravel() for mdl in (model, heavy))
+    V, alpha, beta, theta, phi = x[0], x[1], x[2], x[7], x[8]
+    g = model.evaluate(x, u)["g"]
+    # Gravity's share of V̇ does not depend on mass; the rest of V̇ scales with 1/m.
+    gravity_V = g * (-math.sin(theta) * math.cos(alpha) * math.cos(beta) + math.cos(theta) * math.sin(phi) * math.sin(beta)
+                     + math.cos(theta) * math.cos(phi) * math.sin(alpha) * math.cos(beta))  # fmt: skip
+    assert (xd_heavy[0] - gravity_V) * 1.5 == pytest.approx(xd_light[0] - gravity_V, rel=1e-12)
+    np.testing.assert_allclose(xd_heavy[3:], xd_light[3:], rtol=1e-14)  # rotations and kinematics unchanged
+    gravity_alpha = g * (math.sin(theta) * math.sin(alpha) + math.cos(theta) * math.cos(phi) * math.cos(alpha)) / (
+        V * math.cos(beta)
+    )
+    assert (xd_heavy[1] - gravity_alpha) * 1.5 == pytest.approx(xd_light[1] - gravity_alpha, rel=1e-12)
+    assert xd_heavy[1] > xd_light[1]  # less lift per unit mass: the aircraft sinks and α grows
+    stiff = bc.BeaverModel(dataclasses.replace(base, Ix=2 * base.Ix, Iy=2 * base.Iy, Iz=2 * base.Iz, Jxz=2 * base.Jxz))
+    x[3:6] = 0.0
+    np.testing.assert_allclose(np.asarray(stiff.f(x, u)).ravel()[3:6], xd_light[3:6] / 2, rtol=1e-12)
