@@ -1,8 +1,10 @@
 """beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
 
 from .aircraft import Aircraft, Limits
-from .errors import AircraftDataError, BeaverError, ModelInputError, ValidityWarning
+from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
+from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, TrimFileError, ValidityWarning
 from .model import OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, xfix_vector
+from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
 from .variables import INPUTS, STATES, SignalInfo
 
 __version__ = "0.1.0"
@@ -16,10 +18,23 @@ __all__ = [
     "AircraftDataError",
     "BeaverError",
     "BeaverModel",
+    "Condition",
     "Limits",
     "ModelInputError",
+    "PullUp",
     "SignalInfo",
+    "SteadyRoll",
+    "SteadySideslip",
+    "SteadyTurn",
+    "TrimError",
+    "TrimFileError",
+    "TrimPoint",
     "ValidityWarning",
+    "WingsLevel",
+    "best_climb",
     "default_model",
+    "min_power_speed",
+    "trim",
+    "trim_sweep",
     "xfix_vector",
 ]

@@ -12,18 +12,17 @@ from rich.console import Console
 from rich.table import Table
 
 from .aircraft import Aircraft
+from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import BeaverError
 from .model import BeaverModel
+from .trim import TrimPoint, trim
 from .variables import SignalInfo
 
-TOUR_POINT = {
-    "x": [45.0, 0.1260276588804993, -0.013705601170722184, 0.0, 0.0, 0.0, 0.0, 0.1260276588804993,
-          0.0, 0.0, 0.0, 609.6],
-    "u": [-0.028995590989088917, 0.009286358589673308, -0.044154413973689466, 0.0, 1800.0,
-          22.65749135954998, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-}  # fmt: skip
-"""The tour's flight condition: FDC's stored trim of cr4520.lin (45 m/s, 609.6 m = 2000 ft,
-wings level, γ = 0, flaps up, 1800 RPM), as published with FDC 1.3."""
+TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
+"""The tour's flight condition: FDC's cruise case cr4520 (45 m/s, 2000 ft, wings level, γ = 0,
+flaps up, 1800 RPM)."""
+_ANGLES = {"alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df", "gamma", "chi", "Phi", "gamma_air"}
+_RATES = {"p", "q", "r"}
 
 _aircraft_option = click.option(
     "--aircraft",
@@ -45,7 +44,7 @@ def _signal_table(title: str, infos: tuple[SignalInfo, ...], values: np.ndarray 
     for i, info in enumerate(infos):
         row = [info.name, info.unit, info.description]
         if values is not None:
-            row.append(f"{values[i]:.6g}")
+            row.append(f"{values[i] + 0.0:.6g}")
         table.add_row(*row)
     return table
 
@@ -113,19 +112,109 @@ def model(aircraft_path: Path | None, as_json: bool) -> None:
     console.print(_signal_table("Outputs y", m.output_signals))
 
 
+def _print_trim(console: Console, point: TrimPoint, model: BeaverModel) -> None:
+    """The trimmed state and inputs, angles in degrees."""
+    console.print(f"Trim: {point.condition}")
+    table = Table()
+    for col in ("name", "value", "unit"):
+        table.add_column(col, justify="right" if col == "value" else "left", no_wrap=True)
+    gamma = float(model.outputs(point.x, point.u)[model.output_names.index("gamma")])
+    for name, value in [*point.values().items(), ("gamma", gamma)]:
+        unit = model.signal(name).unit
+        if name in _ANGLES:
+            value, unit = math.degrees(value), "deg"
+        elif name in _RATES:
+            value, unit = math.degrees(value), "deg/s"
+        table.add_row(name, f"{value + 0.0:.8g}", unit)
+    console.print(table)
+    console.print(f"max |xdot_1..6| = {point.residual:.1e}, {point.iterations} IPOPT iterations, "
+                  f"{point.solve_time * 1e3:.2f} ms, {point.status}")  # fmt: skip
+    if point.active_bounds:
+        console.print(f"on bounds: {', '.join(point.active_bounds)}")
+
+
+def _trim_options(func):  # type: ignore[no-untyped-def]
+    """The options that define a flight condition to trim (degrees where the name says so)."""
+    options = [
+        click.option("--V", "V", type=float, default=45.0, show_default=True, help="True airspeed [m/s]."),
+        click.option("--H", "H", type=float, default=0.0, show_default=True, help="Altitude [m]."),
+        click.option("--gamma-deg", type=float, default=None, help="Flight-path angle [deg]; p_z is solved for. "
+                     "Default: 0 unless --pz is given."),
+        click.option("--pz", type=float, default=None, help='Manifold pressure ["Hg]; gamma is solved for.'),
+        click.option("--turn-rate-deg", type=float, default=None, help="Steady turn at this yaw rate [deg/s]."),
+        click.option("--radius", type=float, default=None, help="Steady turn of this radius [m] (+ right)."),
+        click.option("--phi-deg", type=float, default=None, help="Uncoordinated turn at this roll angle [deg]."),
+        click.option("--pull-up-rate-deg", type=float, default=None, help="Pull-up at this pitch rate [deg/s]."),
+        click.option("--roll-rate-deg", type=float, default=None, help="Steady roll at this rate [deg/s]."),
+        click.option("--roll-axis", type=click.Choice(["stability", "body"]), default="stability", show_default=True),
+        click.option("--sideslip-deg", type=float, default=None, help="Steady straight sideslip [deg]."),
+        click.option("--flaps-deg", type=float, default=0.0, show_default=True, help="Flap deflection [deg]."),
+        click.option("--n", "n", type=float, default=1800.0, show_default=True, help="Engine speed [RPM]."),
+        click.option("--psi-deg", type=float, default=0.0, show_default=True, help="Heading [deg]."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def condition_from_options(
+    V: float, H: float, gamma_deg: float | None, pz: float | None, turn_rate_deg: float | None,
+    radius: float | None, phi_deg: float | None, pull_up_rate_deg: float | None, roll_rate_deg: float | None,
+    roll_axis: str, sideslip_deg: float | None, flaps_deg: float, n: float, psi_deg: float,
+) -> Condition:  # fmt: skip
+    """Build the flight condition that the command-line options describe."""
+    rad = math.radians
+    common: dict = {"V": V, "H": H, "gamma": None if gamma_deg is None else rad(gamma_deg), "pz": pz,
+                    "df": rad(flaps_deg), "n": n, "psi": rad(psi_deg)}  # fmt: skip
+    chosen = [name for name, v in (("--turn-rate-deg/--radius", turn_rate_deg if radius is None else radius),
+                                   ("--pull-up-rate-deg", pull_up_rate_deg), ("--roll-rate-deg", roll_rate_deg),
+                                   ("--sideslip-deg", sideslip_deg)) if v is not None]  # fmt: skip
+    if len(chosen) > 1:
+        raise click.UsageError(f"choose one kind of flight condition, not {' and '.join(chosen)}")
+    if phi_deg is not None and turn_rate_deg is None and radius is None:
+        raise click.UsageError("--phi-deg is for an uncoordinated turn: give --turn-rate-deg or --radius too")
+    if turn_rate_deg is not None or radius is not None:
+        return SteadyTurn(turn_rate=None if turn_rate_deg is None else rad(turn_rate_deg), radius=radius,
+                          coordinated=phi_deg is None, phi=None if phi_deg is None else rad(phi_deg), **common)  # fmt: skip
+    if pull_up_rate_deg is not None:
+        return PullUp(pitch_rate=rad(pull_up_rate_deg), **common)
+    if roll_rate_deg is not None:
+        return SteadyRoll(roll_rate=rad(roll_rate_deg), axis=roll_axis, **common)  # type: ignore[arg-type]
+    if sideslip_deg is not None:
+        return SteadySideslip(beta=rad(sideslip_deg), **common)
+    return WingsLevel(**common)
+
+
+@main.command(name="trim")
+@_trim_options
+@_aircraft_option
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Write the trim as JSON.")
+def trim_command(aircraft_path: Path | None, out: Path | None, **options: object) -> None:
+    """Trim a flight condition (IPOPT on the exact model graph) and print the result."""
+    m = _model(aircraft_path)
+    try:
+        condition = condition_from_options(**options)  # type: ignore[arg-type]
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    point = trim(condition, m)
+    _print_trim(Console(), point, m)
+    if out is not None:
+        point.save(out)
+        click.echo(f"wrote {out}")
+
+
 @main.command()
 @_aircraft_option
 def tour(aircraft_path: Path | None) -> None:
-    """The main job: the model's data and signals, evaluated at FDC's cruise trim (45 m/s, 2000 ft)."""
+    """The main job: the model's data and signals, trimmed and evaluated at FDC's cruise (45 m/s, 2000 ft)."""
     m = _model(aircraft_path)
     console = Console()
     for table in _data_tables(m.aircraft):
         console.print(table)
-    x, u = np.array(TOUR_POINT["x"]), np.array(TOUR_POINT["u"])
-    result = m.evaluate(x, u)
-    console.print(_signal_table("State at FDC's cruise trim cr4520 (45 m/s, 609.6 m)", m.states, x))
-    console.print(_signal_table("Inputs", m.inputs, u))
-    xdot_info = tuple(SignalInfo(f"{s.name}_dot", f"{s.unit}/s", f"rate of {s.description}") for s in m.states)
-    console.print(_signal_table("State derivative xdot (FDC's trim is converged to ~1e-6)", xdot_info, result["xdot"]))
+    console.print(_signal_table("States x", m.states))
+    console.print(_signal_table("Inputs u", m.inputs))
+    point = trim(TOUR_CONDITION, m)
+    _print_trim(console, point, m)
+    result = m.evaluate(point.x, point.u)
     y = np.array([result[name] for name in m.output_names])
-    console.print(_signal_table("Outputs", m.output_signals, y))
+    console.print(_signal_table("Outputs at the trim (SI units, radians)", m.output_signals, y))

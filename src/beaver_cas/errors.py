@@ -34,3 +34,32 @@ class ModelInputError(BeaverError, ValueError):
 
 class ValidityWarning(UserWarning):
     """The model is evaluated outside the range its data are valid for (35–55 m/s TAS)."""
+
+
+class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API promises
+    """A flight condition could not be trimmed.
+
+    Attributes
+    ----------
+    condition : object
+        The flight condition that was asked for.
+    status : str
+        IPOPT's return status.
+    residuals : dict[str, float]
+        Remaining ẋ of each trim equation, by state name (SI units per second).
+    active_bounds : tuple[str, ...]
+        The bounds the solver ended on, e.g. ``'pz <= 36'``.
+    """
+
+    def __init__(self, condition: object, status: str, residuals: dict[str, float], active_bounds: tuple[str, ...]) -> None:
+        self.condition = condition
+        self.status = status
+        self.residuals = residuals
+        self.active_bounds = active_bounds
+        res = ", ".join(f"{k}_dot={v:.3g}" for k, v in residuals.items())
+        bounds = ", ".join(active_bounds) if active_bounds else "none"
+        super().__init__(f"cannot trim {condition}: IPOPT status {status}; residuals {res}; active bounds: {bounds}")
+
+
+class TrimFileError(BeaverError, ValueError):
+    """A saved trim file is missing, corrupted, of another schema or of another aircraft."""

@@ -1,0 +1,284 @@
+"""Trim: every condition kind to 1e-10, kinematics, FDC's stored trim, failures, files, sweeps."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import beaver_cas as bc
+from beaver_cas.cli import main
+from conftest import REFERENCE
+
+DEG = math.pi / 180.0
+CONDITIONS = [
+    bc.WingsLevel(45.0, 609.6),
+    bc.WingsLevel(40.0, 2000.0, gamma=3 * DEG),
+    bc.WingsLevel(50.0, 500.0, pz=18.0, df=10 * DEG, n=2000.0),
+    bc.SteadyTurn(45.0, 1828.8, turn_rate=3 * DEG),
+    bc.SteadyTurn(45.0, 1828.8, turn_rate=-6 * DEG, gamma=-2 * DEG),
+    bc.SteadyTurn(45.0, 1000.0, radius=800.0, pz=24.0),
+    bc.SteadyTurn(45.0, 1000.0, turn_rate=4 * DEG, coordinated=False, phi=10 * DEG),
+    bc.PullUp(45.0, 1000.0, pitch_rate=3 * DEG),
+    bc.PullUp(45.0, 1000.0, pitch_rate=2 * DEG, gamma=2 * DEG),
+    bc.SteadyRoll(45.0, 1000.0, roll_rate=10 * DEG),
+    bc.SteadyRoll(45.0, 1000.0, roll_rate=-10 * DEG, axis="body", pz=22.0),
+    bc.SteadySideslip(45.0, 300.0, beta=5 * DEG, gamma=-3 * DEG),
+]
+
+
+@pytest.fixture(scope="module", params=CONDITIONS, ids=lambda c: str(c))
+def trimmed(request: pytest.FixtureRequest) -> bc.TrimPoint:
+    return bc.trim(request.param)
+
+
+def test_residual_of_every_kind(trimmed: bc.TrimPoint, model: bc.BeaverModel) -> None:
+    xdot = np.asarray(model.f(trimmed.x, trimmed.u)).ravel()
+    assert np.max(np.abs(xdot[:6])) <= 1e-10
+    assert trimmed.residual <= 1e-10 and trimmed.status == "Solve_Succeeded"
+    np.testing.assert_array_equal(trimmed.xdot, xdot)
+    assert np.all(trimmed.u[6:] == 0.0) and trimmed.x[9] == trimmed.x[10] == 0.0
+
+
+def test_requested_quantities_hold_at_the_trim(trimmed: bc.TrimPoint, model: bc.BeaverModel) -> None:
+    c = trimmed.condition
+    x, u = trimmed.x, trimmed.u
+    y = model.evaluate(x, u)
+    psi_dot, theta_dot, phi_dot = y["xdot"][6:9]
+    V, alpha = x[0], x[1]
+    assert x[0] == c.V and x[11] == c.H and x[6] == c.psi and u[3] == c.df and u[4] == c.n
+    if c.pz is not None:
+        assert u[5] == c.pz
+    else:
+        assert y["gamma"] == pytest.approx(c.gamma or 0.0, abs=1e-12)
+    # Still air: Ḣ = V sin γ, and the exact ground γ equals the air-relative one.
+    assert y["Hdot"] == pytest.approx(V * math.sin(y["gamma"]), abs=1e-10)
+    assert y["gamma"] == pytest.approx(y["gamma_air"], abs=1e-12)
+    if isinstance(c, bc.SteadyTurn):
+        rate = c.turn_rate if c.turn_rate is not None else V * math.cos(y["gamma"]) / c.radius
+        assert psi_dot == pytest.approx(rate, abs=1e-12) and theta_dot == pytest.approx(0.0, abs=1e-12)
+        assert phi_dot == pytest.approx(0.0, abs=1e-12)
+        if c.coordinated:
+            assert y["ny"] == pytest.approx(0.0, abs=1e-10)  # no lateral load factor
+        else:
+            assert x[8] == c.phi
+    elif isinstance(c, bc.PullUp):
+        assert theta_dot == pytest.approx(c.pitch_rate, abs=1e-12)
+        assert psi_dot == pytest.approx(0.0, abs=1e-12) and x[8] == 0.0
+    elif isinstance(c, bc.SteadyRoll):
+        p, r = x[3], x[5]
+        if c.axis == "body":
+            assert phi_dot == pytest.approx(c.roll_rate, abs=1e-12) and psi_dot == pytest.approx(0.0, abs=1e-12)
+        else:  # the rate about the stability x axis
+            assert p * math.cos(alpha) + r * math.sin(alpha) == pytest.approx(c.roll_rate, abs=1e-12)
+            assert -p * math.sin(alpha) + r * math.cos(alpha) == pytest.approx(0.0, abs=1e-12)
+    else:
+        assert (psi_dot, theta_dot, phi_dot) == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+        assert np.all(x[3:6] == 0.0)
+        if isinstance(c, bc.SteadySideslip):
+            assert x[2] == c.beta
+        else:
+            assert x[8] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_reproduces_fdc_cr4520_operating_point() -> None:
+    lin = REFERENCE["lin"]["cr4520.lin"]
+    point = bc.trim(bc.WingsLevel(45.0, 609.6, gamma=0.0, n=1800.0))
+    # FDC's trim left |xdot| ~ 1e-6; the exact one differs from it by a few 1e-6 rad.
+    np.testing.assert_allclose(point.x[:9], lin["xinco"][:9], atol=1e-5)
+    np.testing.assert_allclose(point.u[:4], lin["uaero0"], atol=1e-5)
+    assert point.u[5] == pytest.approx(lin["uprop0"][1], abs=2e-4)
+
+
+def test_radius_and_rate_give_the_same_turn() -> None:
+    by_rate = bc.trim(bc.SteadyTurn(45.0, 1000.0, turn_rate=4 * DEG, gamma=2 * DEG))
+    radius = 45.0 * math.cos(2 * DEG) / (4 * DEG)
+    by_radius = bc.trim(bc.SteadyTurn(45.0, 1000.0, radius=radius, gamma=2 * DEG))
+    np.testing.assert_allclose(by_radius.x, by_rate.x, atol=1e-11)
+    np.testing.assert_allclose(by_radius.u, by_rate.u, atol=1e-9)
+
+
+def test_coordinated_turn_balances_centripetal_and_lateral_gravity() -> None:
+    # No side force: the body-y centripetal acceleration (ω × V)_y equals g cosθ sinφ, i.e.
+    # sin φ = G cos β (cos α cos φ + sin α tan θ) with G = ψ̇ V / g.
+    point = bc.trim(bc.SteadyTurn(45.0, 1000.0, turn_rate=5 * DEG, gamma=3 * DEG))
+    g = bc.default_model().evaluate(point.x, point.u)["g"]
+    _, alpha, beta, *_ = point.x
+    theta, phi = point.x[7], point.x[8]
+    G = 5 * DEG * 45.0 / g
+    rhs = G * math.cos(beta) * (math.cos(alpha) * math.cos(phi) + math.sin(alpha) * math.tan(theta))
+    assert math.sin(phi) == pytest.approx(rhs, abs=1e-12)
+    assert math.tan(phi) == pytest.approx(G, rel=0.03)  # the textbook tan φ = V ψ̇ / g, roughly
+
+
+@pytest.mark.parametrize(
+    ("condition", "active"),
+    [
+        (bc.WingsLevel(35.0, 1000.0, gamma=20 * DEG), "pz <= 36"),
+        (bc.SteadyTurn(45.0, 1000.0, turn_rate=60 * DEG), None),
+        (bc.SteadyRoll(45.0, 1000.0, roll_rate=100 * DEG), "da >= -30 deg"),
+    ],
+)
+def test_infeasible_requests_raise_trim_error(condition: bc.Condition, active: str | None) -> None:
+    with pytest.raises(bc.TrimError) as info:
+        bc.trim(condition)
+    err = info.value
+    assert err.condition is condition and err.status != "Solve_Succeeded"
+    assert set(err.residuals) == {"V", "alpha", "beta", "p", "q", "r"}
+    assert max(abs(v) for v in err.residuals.values()) > 1e-10
+    if active:
+        assert active in err.active_bounds and active in str(err)
+
+
+def test_settings_outside_the_aircraft_limits_are_refused() -> None:
+    with pytest.raises(ValueError, match=r"WingsLevel\.df = 0\.87.* outside the aircraft's limits \[0, 0\.69"):
+        bc.trim(bc.WingsLevel(45.0, 1000.0, df=50 * DEG))
+    with pytest.raises(ValueError, match=r"WingsLevel\.n = 2500\.0 is outside .* \[1500, 2300\] RPM"):
+        bc.trim(bc.WingsLevel(45.0, 1000.0, n=2500.0))
+    with pytest.raises(ValueError, match=r'pz = 40\.0 is outside .* \[10, 36\] "Hg'):
+        bc.trim(bc.WingsLevel(45.0, 1000.0, pz=40.0))
+    with pytest.raises(TypeError, match="not a flight condition"):
+        bc.trim((45.0, 1000.0))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: bc.WingsLevel(45.0, 1000.0, gamma=0.0, pz=20.0), "not both"),
+        (lambda: bc.WingsLevel(0.0, 1000.0), r"WingsLevel\.V = 0\.0 is outside the valid range \(0, inf\) m/s"),
+        (lambda: bc.WingsLevel(45.0, 12000.0), r"WingsLevel\.H = 12000\.0 is outside the valid range \[0, 11000\] m"),
+        (lambda: bc.WingsLevel(45.0, math.nan), r"WingsLevel\.H = nan must be a finite number"),
+        (lambda: bc.WingsLevel(45.0, 1000.0, gamma=2.0), r"gamma = 2\.0 is outside"),
+        (lambda: bc.SteadyTurn(45.0, 1000.0), "give turn_rate or radius, exactly one"),
+        (lambda: bc.SteadyTurn(45.0, 1000.0, turn_rate=0.1, radius=500.0), "exactly one"),
+        (lambda: bc.SteadyTurn(45.0, 1000.0, radius=0.0), r"radius = 0\.0 is invalid"),
+        (lambda: bc.SteadyTurn(45.0, 1000.0, turn_rate=0.1, phi=0.2), "only for coordinated=False"),
+        (lambda: bc.SteadyTurn(45.0, 1000.0, turn_rate=0.1, coordinated=False), "phi is required"),
+        (lambda: bc.SteadyRoll(45.0, 1000.0, roll_rate=0.1, axis="wind"), "axis = 'wind'"),  # type: ignore[arg-type]
+        (lambda: bc.SteadySideslip(45.0, 1000.0, beta=2.0), r"beta = 2\.0 is outside"),
+        (lambda: bc.PullUp(45.0, 1000.0, pitch_rate="fast"), r"pitch_rate = 'fast' must be a finite number"),  # type: ignore[arg-type]
+    ],
+)
+def test_invalid_conditions_raise_at_construction(make, message: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_leaving_the_validity_range_warns() -> None:
+    with pytest.warns(bc.ValidityWarning, match="outside the model's validity range"):
+        point = bc.trim(bc.WingsLevel(33.0, 1000.0))
+    assert point.residual <= 1e-10
+
+
+def test_save_load_roundtrip_is_exact(tmp_path: Path) -> None:
+    point = bc.trim(bc.SteadyTurn(45.0, 1828.8, radius=-700.0, pz=23.0))
+    path = tmp_path / "turn.json"
+    point.save(path)
+    back = bc.TrimPoint.load(path)
+    assert back.condition == point.condition
+    for name in ("x", "u", "xdot"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(point, name))
+    assert (back.residual, back.iterations, back.status) == (point.residual, point.iterations, point.status)
+    assert not list(tmp_path.glob(".turn.json.*"))  # no temporary file left behind
+
+
+def _corrupt(path: Path, edit) -> None:  # type: ignore[no-untyped-def]
+    data = json.loads(path.read_text())
+    edit(data)
+    path.write_text(json.dumps(data))
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d["x"].__setitem__(1, 0.2), "checksum mismatch"),
+        (lambda d: d.__setitem__("schema_version", 99), "schema_version 99"),
+        (lambda d: d.__setitem__("schema", "other"), "not a beaver_cas.trim file"),
+        (lambda d: d.pop("sha256"), "checksum mismatch"),
+    ],
+)
+def test_corrupted_files_are_refused(tmp_path: Path, edit, message: str) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "t.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(path)
+    _corrupt(path, edit)
+    with pytest.raises(bc.TrimFileError, match=message):
+        bc.TrimPoint.load(path)
+
+
+def test_truncated_file_and_other_aircraft_are_refused(tmp_path: Path) -> None:
+    import dataclasses
+
+    path = tmp_path / "t.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(path)
+    heavy = bc.BeaverModel(dataclasses.replace(bc.Aircraft.beaver(), m=2500.0))
+    with pytest.raises(bc.TrimFileError, match="trimmed for aircraft data"):
+        bc.TrimPoint.load(path, model=heavy)
+    path.write_text(path.read_text()[:100])
+    with pytest.raises(bc.TrimFileError, match="cannot read a trim file"):
+        bc.TrimPoint.load(path)
+    with pytest.raises(bc.TrimFileError, match="cannot read"):
+        bc.TrimPoint.load(tmp_path / "missing.json")
+
+
+def test_sweep_marks_failures_and_continues() -> None:
+    conditions = [bc.WingsLevel(V, 1000.0, gamma=g * DEG) for V in (40.0, 45.0, 50.0) for g in (-3.0, 0.0, 3.0)]
+    conditions.insert(4, bc.WingsLevel(35.0, 1000.0, gamma=25 * DEG))
+    table = bc.trim_sweep(conditions, progress=False)
+    assert len(table) == 10 and table["success"].sum() == 9
+    failed = table.loc[~table["success"]].iloc[0]
+    assert "pz <= 36" in failed["message"] and math.isnan(failed["alpha"])
+    ok = table[table["success"]]
+    assert (ok["residual"] <= 1e-10).all()
+    np.testing.assert_allclose(ok["gamma"], [c.gamma for c in ok["condition"]], atol=1e-12)
+    single = bc.trim(conditions[5])
+    assert table.loc[5, "alpha"] == pytest.approx(single.x[1], abs=1e-12)
+
+
+def test_min_power_speed_is_a_minimum() -> None:
+    model = bc.default_model()
+    with pytest.warns(bc.ValidityWarning):  # the Beaver's optimum lies just below 35 m/s
+        best = bc.min_power_speed(1000.0, V_range=(25.0, 55.0))
+        V = best.x[0]
+        around = [bc.trim(bc.WingsLevel(v, 1000.0)) for v in (V - 1.0, V + 1.0)]
+        p_best = model.evaluate(best.x, best.u)["P_kW"]
+        assert all(model.evaluate(p.x, p.u)["P_kW"] > p_best for p in around)
+    assert best.active_bounds == () and 25.0 < V < 35.0
+    edge = bc.min_power_speed(1000.0)  # inside the validity range the optimum is at its lower edge
+    assert edge.active_bounds == ("V >= 35",) and edge.x[0] == pytest.approx(35.0)
+
+
+@pytest.mark.parametrize(("objective", "output"), [("rate", "Hdot"), ("angle", "gamma")])
+def test_best_climb_is_a_maximum(objective: str, output: str) -> None:
+    model = bc.default_model()
+    best = bc.best_climb(1500.0, pz=26.0, n=2000.0, objective=objective, V_range=(35.0, 55.0))  # type: ignore[arg-type]
+    V = best.x[0]
+    assert best.u[5] == 26.0
+    value = model.evaluate(best.x, best.u)[output]
+    for v in (V - 0.5, V + 0.5):
+        if 35.0 <= v <= 55.0:
+            p = bc.trim(bc.WingsLevel(v, 1500.0, pz=26.0, n=2000.0))
+            assert model.evaluate(p.x, p.u)[output] < value + 1e-12
+    with pytest.raises(ValueError, match="V_range"):
+        bc.best_climb(1500.0, pz=26.0, V_range=(50.0, 40.0))
+
+
+def test_cli_trim_writes_a_loadable_file(tmp_path: Path) -> None:
+    out = tmp_path / "trim.json"
+    result = CliRunner().invoke(main, ["trim", "--V", "45", "--H", "1828.8", "--turn-rate-deg", "3", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "alpha" in result.output and "deg" in result.output
+    point = bc.TrimPoint.load(out)
+    assert point.condition == bc.SteadyTurn(45.0, 1828.8, turn_rate=3 * DEG)
+
+
+def test_cli_trim_errors_are_clear() -> None:
+    both = CliRunner().invoke(main, ["trim", "--gamma-deg", "1", "--pz", "20"])
+    assert both.exit_code == 2 and "not both" in both.output
+    two_kinds = CliRunner().invoke(main, ["trim", "--turn-rate-deg", "3", "--roll-rate-deg", "5"])
+    assert two_kinds.exit_code == 2 and "choose one kind" in two_kinds.output
+    infeasible = CliRunner().invoke(main, ["trim", "--V", "35", "--gamma-deg", "20"])
+    assert infeasible.exit_code == 1 and "TrimError" in infeasible.output
