@@ -27,7 +27,7 @@ def test_model_tables_and_tour() -> None:
     assert result.exit_code == 0 and "P_kW" in result.output and "Cmq" in result.output
     tour = CliRunner().invoke(main, ["tour"])
     assert tour.exit_code == 0, tour.output
-    assert "State derivative" in tour.output and "qdyn" in tour.output
+    assert "Trim: WingsLevel(V=45, H=609.6" in tour.output and "qdyn" in tour.output
 
 
 def test_bad_aircraft_file_is_a_clear_cli_error(tmp_path) -> None:  # type: ignore[no-untyped-def]
