@@ -3,13 +3,24 @@
 from .aircraft import Aircraft, Limits
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, TrimFileError, ValidityWarning
+from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
 from .model import OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, xfix_vector
+from .modes import Mode, Modes, modes
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
 from .variables import INPUTS, STATES, SignalInfo
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "FDC_OUTPUTS",
+    "SUBSYSTEMS",
+    "Mode",
+    "Modes",
+    "jacobians",
+    "linearize",
+    "load_linear",
+    "modes",
+    "save_linear",
     "INPUTS",
     "OUTPUTS",
     "STATES",

@@ -15,6 +15,9 @@ from .aircraft import Aircraft
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import BeaverError
 from .model import BeaverModel
+from .linearize import linearize as linearize_model
+from .linearize import save_linear
+from .modes import modes
 from .trim import TrimPoint, trim
 from .variables import SignalInfo
 
@@ -203,6 +206,65 @@ def trim_command(aircraft_path: Path | None, out: Path | None, **options: object
         click.echo(f"wrote {out}")
 
 
+def _names(text: str | None) -> list[str] | str | None:
+    if text is None:
+        return None
+    parts = [t.strip() for t in text.split(",") if t.strip()]
+    return parts[0] if len(parts) == 1 and parts[0] in ("fdc", *_SUBSYSTEM_NAMES) else parts
+
+
+_SUBSYSTEM_NAMES = ("symmetric", "symmetric+H", "asymmetric", "asymmetric+psi")
+
+
+@main.command(name="linearize")
+@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="Operating point: a trim file from `beaver-cas trim --out`. Otherwise the trim options below "
+                   "define a condition that is trimmed first.")
+@click.option("--states", default=None, help="Comma-separated states, or symmetric, symmetric+H, asymmetric, "
+              "asymmetric+psi. Default: all 12.")
+@click.option("--inputs", default=None, help="Comma-separated inputs. Default: all (or the subsystem's).")
+@click.option("--outputs", default=None, help="Comma-separated outputs (states or model outputs), or fdc.")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Save the model (.npz).")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Save a pole plot (PNG).")
+@_trim_options
+@_aircraft_option
+def linearize_command(
+    aircraft_path: Path | None, trim_file: Path | None, states: str | None, inputs: str | None,
+    outputs: str | None, out: Path | None, plot: Path | None, **options: object,
+) -> None:  # fmt: skip
+    """Linearise at a trim (exact Jacobians) and print the sizes and the modes."""
+    m = _model(aircraft_path)
+    console = Console()
+    if trim_file is not None:
+        point = TrimPoint.load(trim_file, m)
+    else:
+        try:
+            condition = condition_from_options(**options)  # type: ignore[arg-type]
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from exc
+        point = trim(condition, m)
+    try:
+        sys = linearize_model(point, _names(states), _names(inputs), _names(outputs), model=m)  # type: ignore[arg-type]
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    console.print(f"Operating point: {point.condition}")
+    console.print(f"A {sys.A.shape}, B {sys.B.shape}, C {sys.C.shape}, D {sys.D.shape}")
+    console.print(f"states:  {', '.join(sys.state_labels)}")
+    console.print(f"inputs:  {', '.join(sys.input_labels)}")
+    console.print(f"outputs: {', '.join(sys.output_labels)}")
+    found = modes(sys)
+    console.print(str(found), soft_wrap=True, markup=False, highlight=False)
+    if out is not None:
+        save_linear(sys, out, point)
+        console.print(f"wrote {out}")
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        found.plot().figure.savefig(plot, dpi=120)
+        console.print(f"wrote {plot}")
+
+
 @main.command()
 @_aircraft_option
 def tour(aircraft_path: Path | None) -> None:
@@ -218,3 +280,5 @@ def tour(aircraft_path: Path | None) -> None:
     result = m.evaluate(point.x, point.u)
     y = np.array([result[name] for name in m.output_names])
     console.print(_signal_table("Outputs at the trim (SI units, radians)", m.output_signals, y))
+    console.print("Modes of the exact linear model (all 12 states):")
+    console.print(str(modes(linearize_model(point, model=m))), soft_wrap=True, markup=False, highlight=False)

@@ -1,0 +1,199 @@
+"""Exact linearisation (FDC's ACLIN) into named python-control state-space models.
+
+A, B, C and D are CasADi's exact Jacobians of the model graph (`BeaverModel.f_fixed` and
+`BeaverModel.outputs_fixed`), built once per model and evaluated in one call; there is no
+finite-difference step and none of its artefacts. Any model output can be an output of the
+linear model, and a subset of the states is the truncation FDC uses (the neglected states are
+held at their operating values; it is not a residualisation).
+"""
+
+from __future__ import annotations
+
+import json
+import weakref
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import control
+import numpy as np
+
+from ._fastcall import FastFunction
+from .model import BeaverModel, _name_list, default_model, xfix_vector
+from .trim import TrimPoint
+
+SUBSYSTEMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "symmetric": (("V", "alpha", "q", "theta"), ("de", "df", "n", "pz")),
+    "symmetric+H": (("V", "alpha", "q", "theta", "H"), ("de", "df", "n", "pz")),
+    "asymmetric": (("beta", "p", "r", "phi"), ("da", "dr")),
+    "asymmetric+psi": (("beta", "p", "r", "phi", "psi"), ("da", "dr")),
+}
+"""Named subsystems: their states and their default inputs (FDC / thesis decoupling)."""
+
+FDC_OUTPUTS: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "xe", "ye", "H",
+                                "Hdot", "pb2V", "qcV", "rb2V")  # fmt: skip
+"""FDC's 16 outports: the states, Ḣ, pb/2V, qc̄/V and rb/2V (``outputs='fdc'``)."""
+
+
+class _Jacobians:
+    """Exact Jacobian Functions of one model, built once."""
+
+    def __init__(self, model: BeaverModel) -> None:
+        x, u, xfix = ca.SX.sym("x", 12), ca.SX.sym("u", 12), ca.SX.sym("xfix", 12)
+        xdot = model.f_fixed(x, u, xfix)
+        y = model.outputs_fixed(x, u, xfix)
+        self.all = ca.Function(
+            "linearization",
+            [x, u, xfix],
+            [ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(y, x), ca.jacobian(y, u)],
+            ["x", "u", "xfix"],
+            ["A", "B", "C", "D"],
+        )
+        self.AB = ca.Function("jac_f", [x, u, xfix], [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
+                              ["x", "u", "xfix"], ["A", "B"])  # fmt: skip
+        self.AB_fast = FastFunction(self.AB)
+
+
+_CACHE: weakref.WeakKeyDictionary[BeaverModel, _Jacobians] = weakref.WeakKeyDictionary()
+
+
+def _jacobians(model: BeaverModel) -> _Jacobians:
+    if model not in _CACHE:
+        _CACHE[model] = _Jacobians(model)
+    return _CACHE[model]
+
+
+def _operating_point(point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(point, TrimPoint):
+        x, u = point.x, point.u
+    else:
+        try:
+            x, u = point
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"point must be a TrimPoint or an (x, u) pair, got {type(point).__name__}") from exc
+    xs, us = model.check(x, u)
+    if xs.shape[0] != 1 or us.shape[0] != 1:
+        raise ValueError("point must be one operating point: x and u of shape (12,)")
+    return xs[0], us[0]
+
+
+def jacobians(
+    point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel | None = None, xfix: Any = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Full exact A (12×12) and B (12×12) at an operating point, as numpy arrays.
+
+    The fast path for loops (≈30 µs): no `control.StateSpace` is built. Not thread-safe.
+    """
+    model = model or default_model()
+    x, u = _operating_point(point, model)
+    A, B = _jacobians(model).AB_fast(x, u, xfix_vector(xfix))
+    return A, B
+
+
+def _resolve(states: Any, inputs: Any, outputs: Any, model: BeaverModel) -> tuple[list[str], list[str], list[str]]:
+    if isinstance(states, str) and states in SUBSYSTEMS:
+        state_list, default_inputs = (list(v) for v in SUBSYSTEMS[states])
+    else:
+        state_list = list(model.state_names) if states is None else _name_list(states, model.state_names, "states")
+        default_inputs = list(model.input_names)
+    input_list = default_inputs if inputs is None else _name_list(inputs, model.input_names, "inputs")
+    if outputs is None:
+        output_list = list(state_list)
+    elif isinstance(outputs, str) and outputs == "fdc":
+        output_list = list(FDC_OUTPUTS)
+    else:
+        output_list = _name_list(outputs, model.state_names + model.output_names, "outputs")
+    for kind, names in (("states", state_list), ("inputs", input_list), ("outputs", output_list)):
+        if len(set(names)) != len(names) or not names:
+            raise ValueError(f"{kind} = {names!r} must be non-empty and without repeats")
+    return state_list, input_list, output_list
+
+
+def linearize(
+    point: TrimPoint | tuple[np.ndarray, np.ndarray],
+    states: str | Sequence[str] | None = None,
+    inputs: Sequence[str] | None = None,
+    outputs: str | Sequence[str] | None = None,
+    model: BeaverModel | None = None,
+    xfix: str | Iterable[str] | np.ndarray | None = None,
+) -> control.StateSpace:
+    """Linearise the model at an operating point into a named `control.StateSpace`.
+
+    Parameters
+    ----------
+    point : TrimPoint or (x, u)
+        Operating point (x, u of shape (12,); SI units, radians, n [RPM], p_z ["Hg]).
+    states : subsystem name or state names, optional
+        All 12 states by default. A name of `SUBSYSTEMS` (``'symmetric'`` = [V α q θ],
+        ``'symmetric+H'``, ``'asymmetric'`` = [β p r φ], ``'asymmetric+psi'``) also picks that
+        subsystem's inputs. A subset is FDC's truncation: the other states are held at their
+        operating values, their coupling is dropped; the more states neglected, the larger the
+        error.
+    inputs : input names, optional
+        All 12 inputs by default (or the subsystem's).
+    outputs : ``'fdc'`` or names, optional
+        Any state or model output (e.g. ``'Hdot'``, ``'qdyn'``, ``'nz'``); the states by default;
+        ``'fdc'`` gives FDC's 16 outports (`FDC_OUTPUTS`).
+    model : BeaverModel, optional
+        The bundled Beaver by default.
+    xfix : FIXSTATE spec, optional
+        States to hold (rows of A and B become zero), as in `xfix_vector`.
+
+    Returns
+    -------
+    control.StateSpace
+        With ``state_labels``, ``input_labels`` and ``output_labels`` set to the names; units
+        as in `BeaverModel.signal`.
+    """
+    model = model or default_model()
+    x, u = _operating_point(point, model)
+    state_list, input_list, output_list = _resolve(states, inputs, outputs, model)
+    A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))
+    si = [model.state_names.index(n) for n in state_list]
+    ii = [model.input_names.index(n) for n in input_list]
+    eye = np.eye(12)
+    C_rows, D_rows = [], []
+    for name in output_list:
+        if name in model.state_names:
+            C_rows.append(eye[model.state_names.index(name)])
+            D_rows.append(np.zeros(12))
+        else:
+            k = model.output_names.index(name)
+            C_rows.append(C_out[k])
+            D_rows.append(D_out[k])
+    C, D = np.array(C_rows), np.array(D_rows)
+    return control.ss(
+        A[np.ix_(si, si)], B[np.ix_(si, ii)], C[:, si], D[:, ii],
+        states=state_list, inputs=input_list, outputs=output_list, name="beaver",
+    )  # fmt: skip
+
+
+def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | None = None) -> None:
+    """Save a linear model (and optionally its operating point) to ``.npz``, like FDC's ``.lin``."""
+    meta: dict[str, Any] = {
+        "schema": "beaver_cas.linear", "schema_version": 1,
+        "states": list(sys.state_labels), "inputs": list(sys.input_labels), "outputs": list(sys.output_labels),
+    }  # fmt: skip
+    arrays: dict[str, np.ndarray] = {}
+    if point is not None:
+        meta["trim"] = point.to_dict()
+        arrays.update(x=point.x, u=point.u)
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.npz")
+    np.savez(tmp, A=sys.A, B=sys.B, C=sys.C, D=sys.D, meta=np.array(json.dumps(meta)), **arrays)
+    tmp.replace(path)
+
+
+def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
+    """Load a model saved by `save_linear`: the system and its metadata (``meta['trim']``, if saved)."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            A, B, C, D = (np.array(data[k]) for k in "ABCD")
+    except (OSError, KeyError, ValueError) as exc:
+        raise ValueError(f"{path}: not a beaver_cas linear model: {exc}") from exc
+    if meta.get("schema") != "beaver_cas.linear" or meta.get("schema_version") != 1:
+        raise ValueError(f"{path}: not a beaver_cas linear model (schema {meta.get('schema')!r})")
+    sys = control.ss(A, B, C, D, states=meta["states"], inputs=meta["inputs"], outputs=meta["outputs"], name="beaver")
+    return sys, meta

@@ -1,0 +1,184 @@
+"""Modal analysis of a linear model: eigenvalues, named modes, table and pole plot.
+
+Modes are named from their eigenvectors, not from the size of the eigenvalues, so the names
+stay right when the flight condition changes. The classification uses modal participation
+factors |lᵢ rᵢ| (left times right eigenvector components), which do not depend on the units of
+the states: a mode is symmetric or asymmetric by where its participation lies; a symmetric mode
+is the short period when α and q participate more than V and θ, else the phugoid; an
+asymmetric oscillation is the Dutch roll; an asymmetric real mode is the roll subsidence when p
+participates more than φ, else the spiral. The mode that lives in H is the altitude (density)
+mode, and zero eigenvalues living in ψ, x_e or y_e are the heading and position integrators.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import control
+import numpy as np
+import pandas as pd
+
+SYMMETRIC = frozenset({"V", "alpha", "q", "theta", "xe", "H"})
+ASYMMETRIC = frozenset({"beta", "p", "r", "phi", "psi", "ye"})
+_ZERO_TOL = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class Mode:
+    """One mode of a linear model (a real eigenvalue or a complex pair, listed once).
+
+    Attributes
+    ----------
+    name : str
+        ``'short period'``, ``'phugoid'``, ``'Dutch roll'``, ``'roll subsidence'``, ``'spiral'``,
+        ``'altitude'``, ``'heading'``, ``'position'`` (or ``'unknown'``).
+    eigenvalue : complex
+        λ [1/s]; for a pair, the one with Im λ > 0.
+    natural_frequency : float
+        |λ| [rad/s].
+    damping : float
+        −Re λ / |λ| [-] (1 for a stable real mode, −1 for an unstable one; NaN at λ = 0).
+    period : float
+        2π / |Im λ| [s]; inf for a real mode.
+    time_to_half : float
+        ln 2 / (−Re λ) [s] for a decaying mode, NaN otherwise.
+    time_to_double : float
+        ln 2 / Re λ [s] for a growing mode, NaN otherwise.
+    dominant : tuple of (str, float)
+        The states with the largest participation factors, largest first (fractions of 1).
+    eigenvector : numpy.ndarray
+        Right eigenvector, in the system's state order.
+    """
+
+    name: str
+    eigenvalue: complex
+    natural_frequency: float
+    damping: float
+    period: float
+    time_to_half: float
+    time_to_double: float
+    dominant: tuple[tuple[str, float], ...]
+    eigenvector: np.ndarray = dataclasses.field(repr=False)
+
+    @property
+    def oscillatory(self) -> bool:
+        """True for a complex pair."""
+        return self.eigenvalue.imag != 0.0
+
+
+class Modes(list[Mode]):
+    """The modes of a system, with a printable table (`to_frame`, ``str``) and `plot`."""
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per mode: name, eigenvalue, ωn [rad/s], ζ, period [s], t½ / t2 [s], dominant states."""
+        return pd.DataFrame(
+            {
+                "mode": m.name,
+                "eigenvalue": m.eigenvalue,
+                "omega_n [rad/s]": m.natural_frequency,
+                "zeta": m.damping,
+                "period [s]": m.period,
+                "t_half [s]": m.time_to_half,
+                "t_double [s]": m.time_to_double,
+                "dominant": ", ".join(f"{s} {p:.2f}" for s, p in m.dominant),
+            }
+            for m in self
+        )
+
+    def __str__(self) -> str:
+        with pd.option_context("display.width", 160, "display.max_columns", 20, "display.precision", 4):
+            return self.to_frame().to_string(index=False)
+
+    def plot(self, ax=None):  # type: ignore[no-untyped-def]
+        """Plot the poles in the complex plane, labelled by mode; returns the matplotlib Axes."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7, 5))
+        for name in dict.fromkeys(m.name for m in self):
+            lam = np.array([m.eigenvalue for m in self if m.name == name])
+            lam = np.concatenate([lam, np.conj(lam[lam.imag != 0])])
+            ax.plot(lam.real, lam.imag, "x", markersize=9, mew=2, label=name)
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.axvline(0.0, color="0.6", lw=0.8)
+        ax.set_xlabel("Re λ [1/s]")
+        ax.set_ylabel("Im λ [rad/s]")
+        ax.set_title("Poles")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        return ax
+
+
+_INTEGRATORS = {"psi": "heading", "xe": "position", "ye": "position", "H": "altitude"}
+
+
+def _name(lam: complex, part: dict[str, float]) -> str:
+    top = max(part, key=part.__getitem__) if part else None
+    if abs(lam) < _ZERO_TOL:
+        return _INTEGRATORS.get(top, "unknown")  # type: ignore[arg-type]
+    if top == "H":
+        return "altitude"
+    g = part.get
+    sym = sum(v for k, v in part.items() if k in SYMMETRIC)
+    asym = sum(v for k, v in part.items() if k in ASYMMETRIC)
+    if sym >= asym:
+        if g("alpha", 0.0) + g("q", 0.0) == 0.0 and g("V", 0.0) + g("theta", 0.0) == 0.0:
+            return "unknown"
+        return "short period" if g("alpha", 0.0) + g("q", 0.0) > g("V", 0.0) + g("theta", 0.0) else "phugoid"
+    if lam.imag != 0.0:
+        return "Dutch roll"
+    return "roll subsidence" if g("p", 0.0) > g("phi", 0.0) else "spiral"
+
+
+def modes(sys: control.StateSpace, states: Sequence[str] | None = None, n_dominant: int = 3) -> Modes:
+    """Modes of a linear model, named from their eigenvectors.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        A model from `linearize` (its ``state_labels`` name the states); or any A matrix with
+        ``states`` given.
+    states : state names, optional
+        Overrides ``sys.state_labels``.
+    n_dominant : int
+        How many dominant states to report per mode.
+    """
+    A = np.asarray(sys.A, dtype=float)
+    names = list(states if states is not None else sys.state_labels)
+    if len(names) != A.shape[0]:
+        raise ValueError(f"states has {len(names)} names for a {A.shape[0]}-state system")
+    lam, R = np.linalg.eig(A)
+    try:
+        L = np.linalg.inv(R)
+    except np.linalg.LinAlgError:
+        L = np.linalg.pinv(R)
+    order = sorted(range(len(lam)), key=lambda i: (abs(lam[i]) >= _ZERO_TOL, -abs(lam[i])))
+    out = Modes()
+    for i in order:
+        value = complex(lam[i])
+        if value.imag < 0.0:
+            continue
+        if abs(value.imag) < 1e-12 * max(1.0, abs(value)):
+            value = complex(value.real, 0.0)
+        participation = np.abs(L[i, :] * R[:, i])
+        total = participation.sum()
+        part = dict(zip(names, participation / total)) if total > 0 and np.isfinite(total) else {}
+        dominant = tuple(sorted(part.items(), key=lambda kv: -kv[1])[:n_dominant])
+        wn = abs(value)
+        re = value.real
+        out.append(
+            Mode(
+                name=_name(value, part),
+                eigenvalue=value,
+                natural_frequency=wn,
+                damping=-re / wn if wn > 0 else math.nan,
+                period=2 * math.pi / value.imag if value.imag > 0 else math.inf,
+                time_to_half=math.log(2) / -re if re < 0 else math.nan,
+                time_to_double=math.log(2) / re if re > 0 else math.nan,
+                dominant=tuple((k, float(v)) for k, v in dominant),
+                eigenvector=R[:, i],
+            )
+        )
+    return out
