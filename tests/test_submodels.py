@@ -193,3 +193,10 @@ def test_wind_axis_bank_equals_roll_angle_without_incidence(theta: float, phi: f
 
 def test_wind_axis_bank_is_zero_wings_level() -> None:
     assert float(kinematics.wind_axis_bank(0.12, 0.0, 0.05, 0.0)) == 0.0
+
+
+@given(ned=st.tuples(speed, speed, speed), psi=st.floats(-3.1, 3.1), theta=angle, phi=st.floats(-3.1, 3.1))
+def test_earth_to_body_is_the_transpose_rotation(ned, psi: float, theta: float, phi: float) -> None:  # type: ignore[no-untyped-def]
+    got = kinematics.earth_to_body(*ned, psi, theta, phi)
+    expected = rotation_body_to_earth(psi, theta, phi).T @ np.array(ned)
+    assert tuple(got) == pytest.approx(tuple(expected), abs=1e-9)

@@ -6,12 +6,25 @@ from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, 
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
 from .model import OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, xfix_vector
 from .modes import Mode, Modes, modes
+from . import signals
+from .signals import Signal
+from .simulate import SimResult, simulate, simulate_batch
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
 from .variables import INPUTS, STATES, SignalInfo
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "BoundaryLayerWind",
+    "ConstantWind",
+    "Dryden",
+    "Signal",
+    "SimResult",
+    "Wind",
+    "signals",
+    "simulate",
+    "simulate_batch",
     "FDC_OUTPUTS",
     "SUBSYSTEMS",
     "Mode",

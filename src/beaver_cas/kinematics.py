@@ -70,6 +70,18 @@ def ground_velocity(body: BodyVelocity, psi: Scalar, theta: Scalar, phi: Scalar)
     )
 
 
+def earth_to_body(north: Scalar, east: Scalar, down: Scalar, psi: Scalar, theta: Scalar, phi: Scalar) -> BodyVelocity:
+    """Components along the body axes of a vector given north, east, down (Z-Y-X Euler angles)."""
+    sps, cps, st, ct, sp, cp = ca.sin(psi), ca.cos(psi), ca.sin(theta), ca.cos(theta), ca.sin(phi), ca.cos(phi)
+    level_x = cps * north + sps * east
+    level_y = -sps * north + cps * east
+    return BodyVelocity(
+        ct * level_x - st * down,
+        sp * st * level_x + cp * level_y + sp * ct * down,
+        cp * st * level_x - sp * level_y + cp * ct * down,
+    )
+
+
 def flight_path(velocity: GroundVelocity) -> tuple[Scalar, Scalar]:
     """Exact flight-path angle and track [rad] of a velocity (decision D15).
 

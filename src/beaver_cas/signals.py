@@ -1,0 +1,238 @@
+"""Input signals for simulation: steps, pulses, doublets, 3-2-1-1s, ramps, sines, sampled data.
+
+Every signal is a function of time t [s] that knows its breakpoints (where it or its slope
+jumps). Between two breakpoints it is exactly c0 + c1·t + Σ aⱼ sin(ωⱼ t + φⱼ); the simulator
+restarts the integrator at every breakpoint and feeds it these coefficients, so a pulse is
+integrated as accurately as a smooth input. Signals add with ``+``; amplitudes are in the unit
+of the input they drive (rad, RPM, "Hg, m/s).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Sequence
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class Piece:
+    """A signal between two breakpoints: c0 + c1·t + Σ a sin(ω t + φ) over ``sines`` (a, ω, φ)."""
+
+    c0: float = 0.0
+    c1: float = 0.0
+    sines: tuple[tuple[float, float, float], ...] = ()
+
+    def __add__(self, other: Piece) -> Piece:
+        return Piece(self.c0 + other.c0, self.c1 + other.c1, self.sines + other.sines)
+
+
+class Signal:
+    """Base class: a function of time with breakpoints; signals add with ``+``."""
+
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times [s] where the signal or its slope jumps, increasing."""
+        raise NotImplementedError
+
+    def piece(self, t: float) -> Piece:
+        """The exact local form on the interval that starts at ``t`` (right-continuous)."""
+        raise NotImplementedError
+
+    def value(self, t: float | np.ndarray) -> np.ndarray:
+        """The signal at time(s) ``t`` [s] (right-continuous at breakpoints)."""
+        ts = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty_like(ts)
+        for i, ti in enumerate(ts):
+            p = self.piece(float(ti))
+            out[i] = p.c0 + p.c1 * ti + sum(a * math.sin(w * ti + ph) for a, w, ph in p.sines)
+        return out
+
+    def __add__(self, other: Signal) -> Signal:
+        if not isinstance(other, Signal):
+            return NotImplemented
+        return Sum((self, other))
+
+    def __radd__(self, other: object) -> Signal:
+        if other == 0:  # support sum([...])
+            return self
+        return NotImplemented  # type: ignore[return-value]
+
+
+@dataclasses.dataclass(frozen=True)
+class Sum(Signal):
+    """The sum of signals."""
+
+    terms: tuple[Signal, ...]
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return tuple(sorted({b for s in self.terms for b in s.breakpoints()}))
+
+    def piece(self, t: float) -> Piece:
+        total = Piece()
+        for s in self.terms:
+            total = total + s.piece(t)
+        return total
+
+
+@dataclasses.dataclass(frozen=True)
+class Piecewise(Signal):
+    """Piecewise-linear signal: from ``starts[k]`` on, value = c0[k] + c1[k]·t; 0 before ``starts[0]``."""
+
+    starts: tuple[float, ...]
+    c0: tuple[float, ...]
+    c1: tuple[float, ...]
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return tuple(t for t in self.starts if math.isfinite(t))
+
+    def piece(self, t: float) -> Piece:
+        k = int(np.searchsorted(self.starts, t, side="right")) - 1
+        return Piece() if k < 0 else Piece(self.c0[k], self.c1[k])
+
+
+@dataclasses.dataclass(frozen=True)
+class Sine(Signal):
+    """``amplitude`` · sin(2π ``frequency_hz`` (t − ``start``)) for t ≥ start, 0 before."""
+
+    amplitude: float
+    frequency_hz: float
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check(amplitude=self.amplitude, start=self.start)
+        _check_positive(frequency_hz=self.frequency_hz)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.start,)
+
+    def piece(self, t: float) -> Piece:
+        if t < self.start:
+            return Piece()
+        w = 2.0 * math.pi * self.frequency_hz
+        return Piece(sines=((self.amplitude, w, -w * self.start),))
+
+
+def _check(**values: float) -> None:
+    for name, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{name} = {v!r} must be a finite number")
+
+
+def _check_positive(**values: float) -> None:
+    _check(**values)
+    for name, v in values.items():
+        if v <= 0.0:
+            raise ValueError(f"{name} = {v!r} must be > 0")
+
+
+def _levels(times: Sequence[float], levels: Sequence[float]) -> Piecewise:
+    """Piecewise-constant signal taking levels[k] from times[k] on."""
+    return Piecewise(tuple(float(t) for t in times), tuple(float(v) for v in levels), (0.0,) * len(levels))
+
+
+def step(amplitude: float, start: float = 0.0) -> Signal:
+    """``amplitude`` from ``start`` [s] on."""
+    _check(amplitude=amplitude, start=start)
+    return _levels([start], [amplitude])
+
+
+def pulse(amplitude: float, start: float, duration: float) -> Signal:
+    """``amplitude`` on [start, start + duration) [s], 0 elsewhere."""
+    _check(amplitude=amplitude, start=start)
+    _check_positive(duration=duration)
+    return _levels([start, start + duration], [amplitude, 0.0])
+
+
+def doublet(amplitude: float, start: float, duration: float) -> Signal:
+    """+amplitude for the first half of [start, start + duration), −amplitude for the second."""
+    _check(amplitude=amplitude, start=start)
+    _check_positive(duration=duration)
+    return _levels([start, start + duration / 2, start + duration], [amplitude, -amplitude, 0.0])
+
+
+def multistep(amplitudes: Sequence[float], start: float, step_duration: float) -> Signal:
+    """Consecutive steps of ``step_duration`` [s] with the given levels, then 0.
+
+    The 3-2-1-1 input is ``multistep([a, a, a, -a, -a, a, -a], start, dt)``.
+    """
+    levels = [float(a) for a in amplitudes]
+    if not levels:
+        raise ValueError("amplitudes = [] must hold at least one level")
+    _check(start=start, **{f"amplitudes[{i}]": a for i, a in enumerate(levels)})
+    _check_positive(step_duration=step_duration)
+    times = [start + i * step_duration for i in range(len(levels) + 1)]
+    return _levels(times, [*levels, 0.0])
+
+
+def ramp(amplitude: float, start: float, duration: float) -> Signal:
+    """0 until ``start``, rising linearly to ``amplitude`` over ``duration`` [s], then held."""
+    _check(amplitude=amplitude, start=start)
+    _check_positive(duration=duration)
+    slope = amplitude / duration
+    return Piecewise((start, start + duration), (-slope * start, amplitude), (slope, 0.0))
+
+
+def sine(amplitude: float, frequency_hz: float, start: float = 0.0) -> Signal:
+    """``amplitude`` · sin(2π f (t − start)) from ``start`` [s] on."""
+    return Sine(amplitude, frequency_hz, start)
+
+
+def sampled(times: Sequence[float], values: Sequence[float]) -> Signal:
+    """Piecewise-linear interpolation of samples; the first and last values are held outside.
+
+    Parameters
+    ----------
+    times : increasing sample times [s] (at least two).
+    values : the signal at those times.
+    """
+    t = np.asarray(times, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.ndim != 1 or t.size < 2 or v.shape != t.shape:
+        raise ValueError(f"times and values must be 1-D of equal length >= 2, got {t.shape} and {v.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+        raise ValueError("times and values must be finite")
+    if np.any(np.diff(t) <= 0.0):
+        raise ValueError(f"times = {t.tolist()} must be strictly increasing")
+    slopes = np.diff(v) / np.diff(t)
+    c0 = np.r_[v[0], v[:-1] - slopes * t[:-1], v[-1]]
+    c1 = np.r_[0.0, slopes, 0.0]
+    return Piecewise((-math.inf, *map(float, t)), tuple(map(float, c0)), tuple(map(float, c1)))
+
+
+_UNITS = {"": 1.0, "rad": 1.0, "deg": math.pi / 180.0}
+_KINDS = {"step": (step, 2), "pulse": (pulse, 3), "doublet": (doublet, 3), "ramp": (ramp, 3), "sine": (sine, 3)}
+
+
+def parse(text: str) -> tuple[str, Signal]:
+    """Parse a command-line signal ``name=kind:amplitude[deg]:start[:duration]``.
+
+    Kinds: ``step:A:start``, ``pulse:A:start:duration``, ``doublet:A:start:duration``,
+    ``ramp:A:start:duration``, ``sine:A:frequency_hz:start``, ``3211:A:start:step_duration``.
+    A ``deg`` suffix on the amplitude converts degrees to radians.
+    """
+    match = re.fullmatch(r"\s*(\w+)\s*=\s*(\w+)\s*:(.*)", text)
+    if not match:
+        raise ValueError(f"signal {text!r}: expected name=kind:amplitude:start[:duration]")
+    name, kind, rest = match.groups()
+    parts = [p.strip() for p in rest.split(":")]
+    amp = re.fullmatch(r"([-+0-9.eE]+)\s*(deg|rad)?", parts[0])
+    if not amp:
+        raise ValueError(f"signal {text!r}: amplitude {parts[0]!r} is not a number (optionally with deg)")
+    try:
+        amplitude = float(amp.group(1)) * _UNITS[amp.group(2) or ""]
+        numbers = [float(p) for p in parts[1:]]
+    except ValueError as exc:
+        raise ValueError(f"signal {text!r}: {exc}") from exc
+    if kind == "3211":
+        if len(numbers) != 2:
+            raise ValueError(f"signal {text!r}: 3211 takes amplitude:start:step_duration")
+        a = amplitude
+        return name, multistep([a, a, a, -a, -a, a, -a], numbers[0], numbers[1])
+    if kind not in _KINDS:
+        raise ValueError(f"signal {text!r}: unknown kind {kind!r}; valid: {', '.join([*_KINDS, '3211'])}")
+    make, n_args = _KINDS[kind]
+    if len(numbers) != n_args - 1:
+        raise ValueError(f"signal {text!r}: {kind} takes {n_args} numbers separated by ':'")
+    return name, make(amplitude, *numbers)  # type: ignore[operator]

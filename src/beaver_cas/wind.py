@@ -1,0 +1,206 @@
+"""Wind and turbulence (FDC's WINDLIB, with decisions D8–D10).
+
+Wind is the velocity of the air mass over the ground in the Earth frame: north, east, down
+components [m/s]. The simulator rotates it into the body axes with ψ, θ, φ and feeds the
+wind-force term −m·C_bn·dV_w/dt exactly, differentiating the wind field inside the graph
+(for a shear, dV_w/dH · Ḣ). Dryden turbulence is defined along the body axes, as in FDC and
+MIL-F-8785C, and driven by band-limited white noise of unit two-sided power spectral density,
+held over ``sample_time`` with variance 1/Ts from a seeded numpy Generator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import casadi as ca
+import control
+import numpy as np
+
+from ._types import Scalar
+
+
+def _finite(owner: str, **values: float) -> None:
+    for name, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{owner}.{name} = {v!r} must be a finite number")
+
+
+class Wind:
+    """Base class of deterministic wind fields."""
+
+    def velocity_ned(self, t: Scalar, H: Scalar) -> tuple[Scalar, Scalar, Scalar]:
+        """Air-mass velocity (north, east, down) [m/s] at time ``t`` [s] and altitude ``H`` [m]."""
+        raise NotImplementedError
+
+
+def _from_direction(speed: Scalar, from_deg: float) -> tuple[Scalar, Scalar]:
+    """North and east components of a wind of ``speed`` blowing *from* ``from_deg`` (meteorological)."""
+    d = math.radians(from_deg)
+    return -speed * math.cos(d), -speed * math.sin(d)
+
+
+@dataclasses.dataclass(frozen=True)
+class ConstantWind(Wind):
+    """Uniform steady wind of ``speed`` [m/s] from ``from_deg`` [deg, 0 = north, 90 = east].
+
+    Wind from 270° blows towards the east. `from_components` takes north/east/down instead.
+    """
+
+    speed: float = 0.0
+    from_deg: float = 0.0
+    down: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("ConstantWind", speed=self.speed, from_deg=self.from_deg, down=self.down)
+        if self.speed < 0.0:
+            raise ValueError(f"ConstantWind.speed = {self.speed!r} must be >= 0 m/s")
+
+    @classmethod
+    def from_components(cls, north: float, east: float, down: float = 0.0) -> ConstantWind:
+        """Wind whose air mass moves with velocity (north, east, down) [m/s]."""
+        _finite("ConstantWind", north=north, east=east, down=down)
+        speed = math.hypot(north, east)
+        from_deg = math.degrees(math.atan2(-east, -north)) % 360.0 if speed > 0 else 0.0
+        return cls(speed, from_deg, down)
+
+    def velocity_ned(self, t: Scalar, H: Scalar) -> tuple[Scalar, Scalar, Scalar]:
+        north, east = _from_direction(self.speed, self.from_deg)
+        return north, east, self.down
+
+
+@dataclasses.dataclass(frozen=True)
+class BoundaryLayerWind(Wind):
+    """Boundary-layer wind shear (AGARD R-632, FDC's BLwind), clipped at zero (decision D9).
+
+    V_w(h) = speed_ref · (h^0.2545 − 0.4097)/1.3470 with h the height above ``ground`` [m]
+    held within [0, 300] m: 1.0 × speed_ref at 9.14 m (30 ft), 2.866 × at 300 m and above,
+    0 near the ground (FDC's profile turns negative below 0.03 m).
+
+    Parameters
+    ----------
+    speed_ref : wind speed at 9.14 m (30 ft) [m/s].
+    from_deg : direction the wind blows from [deg].
+    ground : ground elevation above sea level [m].
+    """
+
+    speed_ref: float
+    from_deg: float = 0.0
+    ground: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("BoundaryLayerWind", speed_ref=self.speed_ref, from_deg=self.from_deg, ground=self.ground)
+        if self.speed_ref < 0.0:
+            raise ValueError(f"BoundaryLayerWind.speed_ref = {self.speed_ref!r} must be >= 0 m/s")
+
+    def profile(self, h: Scalar) -> Scalar:
+        """Speed ratio V_w(h)/speed_ref at height ``h`` [m] above the ground."""
+        h = ca.fmin(ca.fmax(h, 0.0), 300.0)
+        return ca.fmax((h**0.2545 - 0.4097) / 1.3470, 0.0)
+
+    def velocity_ned(self, t: Scalar, H: Scalar) -> tuple[Scalar, Scalar, Scalar]:
+        north, east = _from_direction(self.speed_ref * self.profile(H - self.ground), self.from_deg)
+        return north, east, 0.0
+
+
+def _triple(owner: str, name: str, value: float | Sequence[float]) -> tuple[float, float, float]:
+    values = (value,) * 3 if isinstance(value, (int, float)) else tuple(value)
+    if len(values) != 3:
+        raise ValueError(f"{owner}.{name} = {value!r} must be one number or three (u, v, w)")
+    _finite(owner, **{f"{name}[{i}]": v for i, v in enumerate(values)})
+    return tuple(float(v) for v in values)  # type: ignore[return-value]
+
+
+@dataclasses.dataclass(frozen=True)
+class Dryden:
+    """Dryden turbulence along the body axes, output standard deviation ``sigma`` (decision D10).
+
+    Filters (unit two-sided white noise in): H_u = σ_u √(2L_u/V)/(1 + (L_u/V)s),
+    H_v = σ_v √(L_v/V)(1 + √3 (L_v/V)s)/(1 + (L_v/V)s)², H_w like H_v. Their coefficients follow
+    the live airspeed V (FDC's TURB2).
+
+    Parameters
+    ----------
+    sigma : standard deviation [m/s], one value or (σ_u, σ_v, σ_w); FDC's default 1 m/s.
+    L : scale length [m], one value or (L_u, L_v, L_w); FDC's default 150 m.
+    sample_time : hold time Ts of the white noise [s]; noise samples have variance 1/Ts. The
+        default 0.1 s resolves the turbulence well beyond the Beaver's fastest mode (6 rad/s,
+        where the hold attenuates the spectrum by 1.5 %); keep Ts well below L/V.
+    """
+
+    sigma: float | tuple[float, float, float] = 1.0
+    L: float | tuple[float, float, float] = 150.0
+    sample_time: float = 0.1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sigma", _triple("Dryden", "sigma", self.sigma))
+        object.__setattr__(self, "L", _triple("Dryden", "L", self.L))
+        if min(self.sigma) < 0.0:  # type: ignore[arg-type]
+            raise ValueError(f"Dryden.sigma = {self.sigma!r} must be >= 0 m/s")
+        if min(self.L) <= 0.0:  # type: ignore[arg-type]
+            raise ValueError(f"Dryden.L = {self.L!r} must be > 0 m")
+        _finite("Dryden", sample_time=self.sample_time)
+        if self.sample_time <= 0.0:
+            raise ValueError(f"Dryden.sample_time = {self.sample_time!r} must be > 0 s")
+
+    @classmethod
+    def mil_low_altitude(cls, h: float, W20: float, sample_time: float = 0.1) -> Dryden:
+        """MIL-F-8785C low-altitude model at height ``h`` [m] (10 to 300 m) for wind ``W20`` [m/s] at 20 ft.
+
+        L_w = h, L_u = L_v = h/(0.177 + 0.000823 h)^1.2 (h in ft), σ_w = 0.1 W20,
+        σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4.
+        """
+        _finite("Dryden", h=h, W20=W20)
+        if not 10.0 <= h <= 300.0:
+            raise ValueError(f"h = {h!r} is outside the low-altitude model's range [10, 300] m")
+        if W20 < 0.0:
+            raise ValueError(f"W20 = {W20!r} must be >= 0 m/s")
+        h_ft = h / 0.3048
+        k = 0.177 + 0.000823 * h_ft
+        L_uv = h_ft / k**1.2 * 0.3048
+        sigma_w = 0.1 * W20
+        sigma_uv = sigma_w / k**0.4
+        return cls((sigma_uv, sigma_uv, sigma_w), (L_uv, L_uv, h), sample_time)
+
+    n_states = 5
+    """Filter states: one for u, two each for v and w."""
+
+    def dynamics(self, xt: ca.SX, noise: ca.SX, V: Scalar) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """Filter state derivative, velocities (u_g, v_g, w_g) [m/s] and their rates [m/s²].
+
+        ``xt`` holds the 5 filter states, ``noise`` the 3 white-noise inputs, ``V`` the airspeed.
+        """
+        su, sv, sw = self.sigma  # type: ignore[misc]
+        Lu, Lv, Lw = self.L  # type: ignore[misc]
+        xu_dot = noise[0] - V / Lu * xt[0]
+        velocity = [su * ca.sqrt(2 * V / Lu) * xt[0]]
+        rate = [su * ca.sqrt(2 * V / Lu) * xu_dot]
+        derivs = [xu_dot]
+        for k, (s, L) in enumerate(((sv, Lv), (sw, Lw))):
+            x1, x2 = xt[1 + 2 * k], xt[2 + 2 * k]
+            a0, a1 = (V / L) ** 2, 2 * V / L
+            b0, b1 = s * ca.sqrt(L / V) * (V / L) ** 2, s * ca.sqrt(3 * L / V) * (V / L)
+            x1_dot = noise[1 + k] - a1 * x1 - a0 * x2
+            derivs += [x1_dot, x1]
+            velocity.append(b1 * x1 + b0 * x2)
+            rate.append(b1 * x1_dot + b0 * x1)
+        return ca.vertcat(*derivs), ca.vertcat(*velocity), ca.vertcat(*rate)
+
+    def noise(self, n: int, seed: int | np.random.Generator | None) -> np.ndarray:
+        """``n`` held white-noise samples (n, 3) of variance 1/Ts (unit two-sided PSD)."""
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        return rng.standard_normal((n, 3)) / math.sqrt(self.sample_time)
+
+    def filter_system(self, V: float) -> control.StateSpace:
+        """The turbulence filters at airspeed ``V`` [m/s] as a python-control system.
+
+        Inputs: the three noises; outputs: u_g, v_g, w_g [m/s]. Built from the same expressions
+        the simulator integrates, by CasADi's exact Jacobians.
+        """
+        xt, w = ca.SX.sym("xt", self.n_states), ca.SX.sym("w", 3)
+        xdot, vel, _ = self.dynamics(xt, w, V)
+        jac = ca.Function("turbulence_jacobians", [xt, w], [ca.jacobian(xdot, xt), ca.jacobian(xdot, w),
+                                                           ca.jacobian(vel, xt), ca.jacobian(vel, w)])  # fmt: skip
+        A, B, C, D = (np.asarray(m) for m in jac(np.zeros(self.n_states), np.zeros(3)))
+        return control.ss(A, B, C, D, inputs=["w_u", "w_v", "w_w"], outputs=["u_g", "v_g", "w_g"], name="dryden")
