@@ -18,12 +18,17 @@ from .model import BeaverModel
 from .linearize import linearize as linearize_model
 from .linearize import save_linear
 from .modes import modes
+from .signals import Signal, doublet, parse
+from .simulate import SimResult, simulate
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
 from .trim import TrimPoint, trim
 from .variables import SignalInfo
 
 TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
 """The tour's flight condition: FDC's cruise case cr4520 (45 m/s, 2000 ft, wings level, γ = 0,
 flaps up, 1800 RPM)."""
+TOUR_DOUBLET = doublet(math.radians(2.0), 1.0, 2.0)
+"""The tour's input: an elevator doublet of ±2° over 2 s starting at t = 1 s."""
 _ANGLES = {"alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df", "gamma", "chi", "Phi", "gamma_air"}
 _RATES = {"p", "q", "r"}
 
@@ -235,14 +240,7 @@ def linearize_command(
     """Linearise at a trim (exact Jacobians) and print the sizes and the modes."""
     m = _model(aircraft_path)
     console = Console()
-    if trim_file is not None:
-        point = TrimPoint.load(trim_file, m)
-    else:
-        try:
-            condition = condition_from_options(**options)  # type: ignore[arg-type]
-        except ValueError as exc:
-            raise click.UsageError(str(exc)) from exc
-        point = trim(condition, m)
+    point = _point(m, trim_file, options)
     try:
         sys = linearize_model(point, _names(states), _names(inputs), _names(outputs), model=m)  # type: ignore[arg-type]
     except ValueError as exc:
@@ -265,10 +263,101 @@ def linearize_command(
         console.print(f"wrote {plot}")
 
 
+def _wind(text: str, kind: type[Wind]) -> Wind:
+    try:
+        speed, direction = (float(v) for v in text.split("@"))
+    except ValueError as exc:
+        raise click.UsageError(f"wind {text!r}: expected SPEED@FROM_DEG, e.g. 10@270") from exc
+    return kind(speed, direction)  # type: ignore[call-arg]
+
+
+def _print_run(console: Console, result: SimResult) -> None:
+    table = Table(title=f"t = {result.t[0]:g} .. {result.t[-1]:g} s, {result.t.size} points", title_justify="left")
+    for col in ("state", "initial", "final", "min", "max", "unit"):
+        table.add_column(col, justify="left" if col in ("state", "unit") else "right", no_wrap=True)
+    for i, name in enumerate(BeaverModel.state_names):
+        values, unit = result.x[:, i], _STATE_UNITS[name]
+        scale = math.degrees(1.0) if unit.startswith("deg") else 1.0
+        table.add_row(name, *(f"{v * scale + 0.0:.6g}" for v in (values[0], values[-1], values.min(), values.max())), unit)
+    console.print(table)
+    if result.stopped:
+        console.print(f"[red]stopped early:[/red] {result.stopped}")
+
+
+_STATE_UNITS = {"V": "m/s", "alpha": "deg", "beta": "deg", "p": "deg/s", "q": "deg/s", "r": "deg/s", "psi": "deg",
+                "theta": "deg", "phi": "deg", "xe": "m", "ye": "m", "H": "m"}  # fmt: skip
+
+
+@main.command(name="simulate")
+@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="Initial trim (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
+@click.option("--t-final", type=float, default=60.0, show_default=True, help="End time [s].")
+@click.option("--dt", type=float, default=0.01, show_default=True, help="Output spacing [s].")
+@click.option("--input", "input_specs", multiple=True, metavar="NAME=KIND:AMP[deg]:START[:DURATION]",
+              help="Input deviation, e.g. de=doublet:2deg:1:2 (kinds: step, pulse, doublet, ramp, sine, 3211). Repeatable.")
+@click.option("--wind", "wind_spec", default=None, metavar="SPEED@FROM_DEG", help="Constant wind, e.g. 10@270.")
+@click.option("--shear", "shear_spec", default=None, metavar="SPEED@FROM_DEG",
+              help="Boundary-layer wind with this speed at 9.14 m (30 ft).")
+@click.option("--turbulence", type=float, default=None, help="Dryden turbulence with this sigma [m/s] (L = 150 m).")
+@click.option("--seed", type=int, default=None, help="Seed of the turbulence noise.")
+@click.option("--xfix", default=None, help="States to hold: symmetric, asymmetric, V or comma-separated names.")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Save the plot (PNG).")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Save the time histories (CSV, columns with units).")
+@_trim_options
+@_aircraft_option
+def simulate_command(
+    aircraft_path: Path | None, trim_file: Path | None, t_final: float, dt: float, input_specs: tuple[str, ...],
+    wind_spec: str | None, shear_spec: str | None, turbulence: float | None, seed: int | None, xfix: str | None,
+    plot: Path | None, csv_path: Path | None, **options: object,
+) -> None:  # fmt: skip
+    """Simulate the nonlinear model from a trim (CVODES) and summarise the run."""
+    m = _model(aircraft_path)
+    console = Console()
+    point = _point(m, trim_file, options)
+    signals: dict[str, Signal] = {}
+    winds: list[Wind] = []
+    try:
+        for spec in input_specs:
+            name, sig = parse(spec)
+            signals[name] = signals[name] + sig if name in signals else sig
+        if wind_spec:
+            winds.append(_wind(wind_spec, ConstantWind))
+        if shear_spec:
+            winds.append(_wind(shear_spec, BoundaryLayerWind))
+        turb = Dryden(sigma=turbulence) if turbulence is not None else None
+        held = _names(xfix) if xfix not in ("symmetric", "asymmetric", "V") else xfix
+        result = simulate(point, t_final, signals, dt=dt, wind=winds or None, turbulence=turb, xfix=held,
+                          seed=seed, model=m)  # fmt: skip
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    console.print(f"Initial trim: {point.condition}")
+    _print_run(console, result)
+    if plot is not None:
+        result.plot(str(plot))
+        console.print(f"wrote {plot}")
+    if csv_path is not None:
+        result.to_frame().to_csv(csv_path)
+        console.print(f"wrote {csv_path}")
+
+
+def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:
+    """The operating point: a trim file, or the trim of the condition the options describe."""
+    if trim_file is not None:
+        return TrimPoint.load(trim_file, m)
+    try:
+        condition = condition_from_options(**options)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    return trim(condition, m)
+
+
 @main.command()
 @_aircraft_option
-def tour(aircraft_path: Path | None) -> None:
-    """The main job: the model's data and signals, trimmed and evaluated at FDC's cruise (45 m/s, 2000 ft)."""
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=Path("beaver_tour.png"),
+              show_default=True, help="Where to save the plot of the doublet response.")
+def tour(aircraft_path: Path | None, plot: Path) -> None:
+    """The main job, FDC's tour: data, trim at 45 m/s / 2000 ft, modes, an elevator doublet, its plot."""
     m = _model(aircraft_path)
     console = Console()
     for table in _data_tables(m.aircraft):
@@ -282,3 +371,8 @@ def tour(aircraft_path: Path | None) -> None:
     console.print(_signal_table("Outputs at the trim (SI units, radians)", m.output_signals, y))
     console.print("Modes of the exact linear model (all 12 states):")
     console.print(str(modes(linearize_model(point, model=m))), soft_wrap=True, markup=False, highlight=False)
+    console.print("Elevator doublet, 2 deg for 1 s each way from t = 1 s, 60 s (CVODES):")
+    result = simulate(point, 60.0, {"de": TOUR_DOUBLET}, model=m)
+    _print_run(console, result)
+    result.plot(str(plot))
+    console.print(f"wrote {plot}")

@@ -1,0 +1,275 @@
+"""Simulation: trimmed flight stays put, CVODES against RK4 and the linear model, wind physics,
+turbulence statistics, reproducibility, state fixing, batches, bad input and the CLI."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy.signal import cont2discrete, welch
+
+import beaver_cas as bc
+from beaver_cas import signals as sig
+from beaver_cas.cli import main
+
+DEG = math.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def cruise() -> bc.TrimPoint:
+    return bc.trim(bc.WingsLevel(45.0, 1828.8))
+
+
+@pytest.mark.parametrize(
+    "condition",
+    [bc.WingsLevel(45.0, 1828.8), bc.SteadyTurn(45.0, 1000.0, turn_rate=3 * DEG), bc.WingsLevel(40.0, 500.0, gamma=3 * DEG)],
+    ids=str,
+)
+def test_trimmed_flight_stays_trimmed_for_60_s(condition: bc.Condition) -> None:
+    point = bc.trim(condition)
+    # A climb is steady only at constant air density: hold H (FIXSTATE), as FDC would.
+    climbing = bool(condition.gamma)
+    run = bc.simulate(point, 60.0, dt=0.1, xfix=["H"] if climbing else None)
+    assert run.stopped is None and run.t[-1] == 60.0
+    np.testing.assert_allclose(run.x[:, :6], np.tile(point.x[:6], (run.t.size, 1)), atol=1e-6)
+    np.testing.assert_allclose(run.x[:, 7:9], np.tile(point.x[7:9], (run.t.size, 1)), atol=1e-6)
+    psi_dot, _, _, xe_dot, ye_dot, h_dot = point.xdot[6:]
+    np.testing.assert_allclose(run.x[:, 6], point.x[6] + psi_dot * run.t, atol=1e-5)
+    np.testing.assert_allclose(run.y["gamma"], condition.gamma or 0.0, atol=1e-7)
+    expected_H = point.x[11] + (0.0 if climbing else h_dot * run.t)
+    np.testing.assert_allclose(run.x[:, 11], expected_H, atol=1e-4)
+
+
+def rk4(model: bc.BeaverModel, x0: np.ndarray, u0: np.ndarray, signal: sig.Signal, channel: int,
+        t_final: float, h: float) -> np.ndarray:  # fmt: skip
+    """Classic fixed-step RK4 of model.f, the input signal sampled at the stages."""
+    def f(t: float, x: np.ndarray) -> np.ndarray:
+        u = u0.copy()
+        u[channel] += signal.value(t)[0]
+        return np.asarray(model.f(x, u)).ravel()
+
+    x, out = x0.copy(), [x0.copy()]
+    for k in range(int(round(t_final / h))):
+        t = k * h
+        k1 = f(t, x)
+        k2 = f(t + h / 2, x + h / 2 * k1)
+        k3 = f(t + h / 2, x + h / 2 * k2)
+        k4 = f(t + h * (1 - 1e-12), x + h * k3)  # the left limit at a breakpoint ending the step
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out.append(x.copy())
+    return np.array(out)
+
+
+def test_cvodes_agrees_with_rk4_through_a_doublet(model: bc.BeaverModel, cruise: bc.TrimPoint) -> None:
+    doublet = sig.doublet(3 * DEG, 0.5, 1.0)
+    run = bc.simulate(cruise, 5.0, {"de": doublet}, dt=0.01, rtol=1e-10, atol=1e-10)
+    reference = rk4(model, cruise.x, cruise.u, doublet, 0, 5.0, 0.01)
+    np.testing.assert_allclose(run.x, reference, rtol=0, atol=2e-7)
+    assert np.abs(run.x[:, 4]).max() > 0.05  # the doublet moved the aircraft
+
+
+def test_small_responses_agree_with_the_linear_model(cruise: bc.TrimPoint) -> None:
+    amplitude = 0.05 * DEG
+    run = bc.simulate(cruise, 20.0, {"de": sig.doublet(amplitude, 1.0, 2.0)}, dt=0.002)
+    lin = bc.linearize(cruise, inputs=["de"])
+    # forced_response interpolates the input linearly between samples: a fine grid keeps that small
+    de = sig.doublet(amplitude, 1.0, 2.0).value(run.t)
+    resp = control.forced_response(lin, T=run.t, U=de)
+    idx = [0, 1, 4, 7, 11]
+    deviation = run.x[:, idx] - cruise.x[idx]
+    scale = np.abs(deviation).max(axis=0)
+    err = np.abs(resp.states[idx].T - deviation).max(axis=0)
+    assert np.all(err <= 0.01 * scale), err / scale
+
+
+def test_steady_wind_leaves_the_air_relative_motion_and_drifts_the_track(cruise: bc.TrimPoint) -> None:
+    doublet = {"de": sig.doublet(1 * DEG, 1.0, 2.0), "da": sig.pulse(2 * DEG, 3.0, 1.0)}
+    calm = bc.simulate(cruise, 30.0, doublet, dt=0.05)
+    windy = bc.simulate(cruise, 30.0, doublet, dt=0.05, wind=bc.ConstantWind(12.0, 270.0))
+    np.testing.assert_allclose(windy.x[:, :9], calm.x[:, :9], atol=1e-7)
+    np.testing.assert_allclose(windy.x[:, 11], calm.x[:, 11], atol=1e-6)
+    # wind from the west blows east at 12 m/s: the track drifts 12 t to the east, none north
+    np.testing.assert_allclose(windy.x[:, 10] - calm.x[:, 10], 12.0 * windy.t, atol=1e-6)
+    np.testing.assert_allclose(windy.x[:, 9], calm.x[:, 9], atol=1e-6)
+    np.testing.assert_allclose(windy.y["X_w"], 0.0, atol=1e-9)  # a uniform steady wind exerts no force
+    assert windy.y["Vg"][0] == pytest.approx(math.hypot(45 * math.cos(cruise.x[2]), 12 + 45 * math.sin(cruise.x[2])), rel=1e-3)
+
+
+def test_wind_components_and_directions() -> None:
+    east = bc.ConstantWind(10.0, 270.0)
+    assert east.velocity_ned(0.0, 0.0) == pytest.approx((0.0, 10.0, 0.0))
+    assert bc.ConstantWind(10.0, 0.0).velocity_ned(0.0, 0.0) == pytest.approx((-10.0, 0.0, 0.0))
+    back = bc.ConstantWind.from_components(3.0, -4.0)
+    assert back.speed == pytest.approx(5.0) and back.velocity_ned(0.0, 0.0) == pytest.approx((3.0, -4.0, 0.0))
+    shear = bc.BoundaryLayerWind(5.0, 270.0)
+    assert float(shear.profile(9.14)) == pytest.approx(1.0, abs=2e-3)
+    assert float(shear.profile(300.0)) == pytest.approx(2.8658, abs=1e-4) == float(shear.profile(1000.0))
+    assert float(shear.profile(0.0)) == 0.0 and float(shear.profile(0.01)) == 0.0  # clipped (D9)
+
+
+def test_shear_wind_force_is_minus_m_C_bn_dVw_dt() -> None:
+    point = bc.trim(bc.WingsLevel(40.0, 100.0, gamma=4 * DEG))
+    shear = bc.BoundaryLayerWind(6.0, 300.0)
+    run = bc.simulate(point, 10.0, wind=shear, dt=0.5)
+    m = 2288.231
+    for k in (4, 12, 20):
+        V, a, b, p, q, r, psi, theta, phi, _, _, H = run.x[k]
+        h_dot = run.y["Hdot"][k]
+        dV_dh = 6.0 * 0.2545 * H ** (0.2545 - 1) / 1.3470  # hand derivative of the profile
+        d = math.radians(300.0)
+        dvn = np.array([-math.cos(d), -math.sin(d), 0.0]) * dV_dh * h_dot
+        cps, sps, ct, st, cp, sp = math.cos(psi), math.sin(psi), math.cos(theta), math.sin(theta), math.cos(phi), math.sin(phi)
+        C_nb = np.array([[ct * cps, sp * st * cps - cp * sps, cp * st * cps + sp * sps],
+                         [ct * sps, sp * st * sps + cp * cps, cp * st * sps - sp * cps],
+                         [-st, sp * ct, cp * ct]])  # fmt: skip
+        expected = -m * C_nb.T @ dvn
+        got = np.array([run.y["X_w"][k], run.y["Y_w"][k], run.y["Z_w"][k]])
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+        assert abs(h_dot) > 1.0
+
+
+def test_dryden_filters_give_sigma_and_the_dryden_spectrum() -> None:
+    turb = bc.Dryden(sigma=(1.5, 1.0, 0.7), L=(200.0, 150.0, 50.0), sample_time=0.1)
+    V = 45.0
+    sys = turb.filter_system(V)
+    Ad, Bd, Cd, _, _ = cont2discrete((sys.A, sys.B, sys.C, sys.D), turb.sample_time, method="zoh")
+    n = 400_000
+    w = turb.noise(n, 7)
+    x = np.zeros(5)
+    ys = np.empty((n, 3))
+    for k in range(n):  # exact discretisation of the same filters, same held noise
+        ys[k] = Cd @ x
+        x = Ad @ x + Bd @ w[k]
+    ys = ys[1000:]
+    np.testing.assert_allclose(ys.std(axis=0), turb.sigma, rtol=0.04)
+    f, psd = welch(ys[:, 0], fs=1 / turb.sample_time, nperseg=4096)
+    tau = 200.0 / V
+    theory = 2 * 1.5**2 * (2 * tau) / (1 + (2 * math.pi * f * tau) ** 2)  # one-sided Φ_u
+    band = (f > 0.005) & (f < 0.5)
+    ratio = psd[band] / theory[band]
+    assert np.median(ratio) == pytest.approx(1.0, abs=0.1)
+
+
+def test_turbulence_in_a_run_has_the_right_sigma_and_is_reproducible(cruise: bc.TrimPoint) -> None:
+    turb = bc.Dryden(sigma=1.0, L=30.0, sample_time=0.05)  # short L: many correlation times in 600 s
+    frozen = list(bc.BeaverModel.state_names)
+    run = bc.simulate(cruise, 600.0, dt=0.05, turbulence=turb, xfix=frozen, seed=3)
+    np.testing.assert_array_equal(run.x, np.tile(cruise.x, (run.t.size, 1)))  # every state held exactly
+    std = run.u[:, 6:9].std(axis=0)
+    np.testing.assert_allclose(std, 1.0, rtol=0.15)
+    again = bc.simulate(cruise, 20.0, dt=0.05, turbulence=turb, seed=11)
+    same = bc.simulate(cruise, 20.0, dt=0.05, turbulence=turb, seed=11)
+    other = bc.simulate(cruise, 20.0, dt=0.05, turbulence=turb, seed=12)
+    np.testing.assert_array_equal(again.x, same.x)
+    assert np.abs(again.x - other.x).max() > 1e-3
+
+
+def test_xfix_holds_states_exactly(cruise: bc.TrimPoint) -> None:
+    run = bc.simulate(cruise, 20.0, {"de": sig.step(-2 * DEG, 1.0)}, xfix="V", dt=0.1)
+    assert np.all(run.x[:, 0] == cruise.x[0])
+    assert np.abs(run.x[:, 7] - cruise.x[7]).max() > 0.01
+    sym = bc.simulate(cruise, 20.0, {"da": sig.pulse(5 * DEG, 1.0, 1.0)}, xfix="symmetric", dt=0.1)
+    for i in (2, 3, 5, 6, 8, 10):
+        assert np.all(sym.x[:, i] == cruise.x[i])
+
+
+def test_leaving_the_domain_stops_the_run_early() -> None:
+    point = bc.trim(bc.WingsLevel(45.0, 30.0, gamma=-3 * DEG))
+    run = bc.simulate(point, 60.0, dt=0.1)
+    assert run.stopped is not None and run.stopped.startswith("H < 0")
+    assert run.t[-1] < 60.0 and np.all(run.x[:, 11] >= 0.0)
+    assert run.t[-1] == pytest.approx(30.0 / (45.0 * math.sin(3 * DEG)), abs=0.2)
+
+
+def test_signals_values_and_breakpoints() -> None:
+    assert sig.step(2.0, 1.0).value([0.5, 1.0, 3.0]).tolist() == [0.0, 2.0, 2.0]
+    assert sig.pulse(1.0, 1.0, 0.5).value([0.99, 1.0, 1.49, 1.5]).tolist() == [0.0, 1.0, 1.0, 0.0]
+    d = sig.doublet(1.0, 1.0, 2.0)
+    assert d.value([0.5, 1.5, 2.5, 3.5]).tolist() == [0.0, 1.0, -1.0, 0.0] and d.breakpoints() == (1.0, 2.0, 3.0)
+    m = sig.multistep([3, 3, 3, -3, -3, 3, -3], 0.0, 1.0)
+    assert m.value(np.arange(8) + 0.5).tolist() == [3, 3, 3, -3, -3, 3, -3, 0]
+    r = sig.ramp(2.0, 1.0, 4.0)
+    assert r.value([0.0, 1.0, 3.0, 5.0, 9.0]).tolist() == [0.0, 0.0, 1.0, 2.0, 2.0]
+    s = sig.sine(2.0, 0.25, 1.0)
+    assert s.value([0.5, 1.0, 2.0]) == pytest.approx([0.0, 0.0, 2.0])
+    smp = sig.sampled([0.0, 1.0, 3.0], [0.0, 2.0, -2.0])
+    assert smp.value([-1.0, 0.5, 2.0, 4.0]).tolist() == [0.0, 1.0, 0.0, -2.0]
+    total = sig.step(1.0, 0.0) + sig.sine(1.0, 1.0, 2.0) + sig.pulse(1.0, 1.0, 1.0)
+    assert total.breakpoints() == (0.0, 1.0, 2.0) and total.value([1.5])[0] == 2.0
+    assert sum([sig.step(1.0), sig.step(2.0)]).value([1.0])[0] == 3.0
+    assert sig.parse("de=doublet:2deg:1:2") == ("de", sig.doublet(2 * DEG, 1.0, 2.0))
+    assert sig.parse("pz=step:1.5:3")[1].value([4.0])[0] == 1.5
+
+
+def test_sine_and_ramp_inputs_are_integrated_exactly(model: bc.BeaverModel, cruise: bc.TrimPoint) -> None:
+    wave = sig.sine(1 * DEG, 0.5, 0.3) + sig.ramp(-1 * DEG, 1.0, 2.0)
+    run = bc.simulate(cruise, 4.0, {"dr": wave}, dt=0.01, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(run.u[:, 2] - cruise.u[2], wave.value(run.t), atol=1e-15)
+    reference = rk4(model, cruise.x, cruise.u, wave, 2, 4.0, 0.01)
+    np.testing.assert_allclose(run.x, reference, atol=2e-7)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda p: bc.simulate(p, 0.0), r"t_final = 0\.0 must be a finite number > 0"),
+        (lambda p: bc.simulate(p, -5.0), r"t_final = -5\.0"),
+        (lambda p: bc.simulate(p, 10.0, dt=0.0), r"dt = 0\.0"),
+        (lambda p: bc.simulate(p, 10.0, {"elevator": sig.step(0.1)}), "unknown input 'elevator'"),
+        (lambda p: bc.simulate(p, 10.0, {"de": 0.1}), "is not a signal"),
+        (lambda p: bc.simulate(p, 10.0, wind="strong"), "not a wind model"),
+        (lambda p: bc.simulate(p, 10.0, xfix=["Vee"]), "unknown name 'Vee'"),
+        (lambda p: sig.pulse(1.0, 0.0, -1.0), r"duration = -1\.0 must be > 0"),
+        (lambda p: sig.step(math.nan), r"amplitude = nan must be a finite number"),
+        (lambda p: sig.sampled([0.0, 0.0], [1.0, 2.0]), "strictly increasing"),
+        (lambda p: sig.multistep([], 0.0, 1.0), "at least one level"),
+        (lambda p: sig.parse("de=wobble:1:2"), "unknown kind 'wobble'"),
+        (lambda p: bc.Dryden(sigma=-1.0), r"Dryden\.sigma"),
+        (lambda p: bc.Dryden(L=(1.0, 2.0)), "one number or three"),
+        (lambda p: bc.ConstantWind(-3.0, 0.0), r"ConstantWind\.speed = -3\.0"),
+    ],
+)
+def test_bad_arguments_raise_clear_errors(cruise: bc.TrimPoint, call, message: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises((ValueError, TypeError), match=message):
+        call(cruise)
+
+
+def test_batch_matches_single_runs(cruise: bc.TrimPoint) -> None:
+    turb = bc.Dryden(sigma=1.0)
+    runs = bc.simulate_batch(cruise, 10.0, seeds=[1, 2, 3], dt=0.05, turbulence=turb, chunk=2, progress=False)
+    for seed, run in zip([1, 2, 3], runs):
+        single = bc.simulate(cruise, 10.0, dt=0.05, turbulence=turb, seed=seed)
+        np.testing.assert_allclose(run.x, single.x, rtol=0, atol=1e-12)
+    inputs = [{"de": sig.pulse(a * DEG, 1.0, 0.5)} for a in (1.0, -1.0)]
+    pair = bc.simulate_batch(cruise, 5.0, inputs=inputs, dt=0.05)
+    assert pair[0].x[-1, 4] == pytest.approx(-(pair[1].x[-1, 4]), rel=0.05)
+    with pytest.raises(ValueError, match="equal lengths"):
+        bc.simulate_batch(cruise, 5.0, inputs=inputs, seeds=[1, 2, 3])
+
+
+def test_result_frame_and_plot(tmp_path: Path, cruise: bc.TrimPoint) -> None:
+    run = bc.simulate(cruise, 5.0, {"de": sig.doublet(1 * DEG, 1.0, 2.0)}, dt=0.1)
+    frame = run.to_frame()
+    assert frame.index.name == "t [s]" and "alpha [rad]" in frame and "P_kW [kW]" in frame
+    assert frame.shape == (51, 12 + 12 + len(bc.OUTPUTS))
+    assert run.to_frame(units=False)["V"].iloc[0] == 45.0 and run["qdyn"].shape == (51,)
+    png = tmp_path / "run.png"
+    run.plot(str(png))
+    assert png.stat().st_size > 10_000
+
+
+def test_cli_simulate(tmp_path: Path) -> None:
+    csv, png = tmp_path / "r.csv", tmp_path / "r.png"
+    result = CliRunner().invoke(main, ["simulate", "--V", "45", "--H", "1828.8", "--t-final", "10",
+                                       "--input", "de=doublet:2deg:1:2", "--wind", "10@270", "--turbulence", "1.0",
+                                       "--seed", "1", "--csv", str(csv), "--plot", str(png)])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert "1001 points" in result.output and csv.exists() and png.exists()
+    bad = CliRunner().invoke(main, ["simulate", "--t-final", "-1"])
+    assert bad.exit_code == 2 and "t_final" in bad.output
+    bad_wind = CliRunner().invoke(main, ["simulate", "--wind", "ten"])
+    assert bad_wind.exit_code == 2 and "SPEED@FROM_DEG" in bad_wind.output
