@@ -22,11 +22,13 @@ def test_model_json_lists_data_and_signals() -> None:
     assert data["aircraft"]["fingerprint"] == bc.Aircraft.beaver().fingerprint
 
 
-def test_model_tables_and_tour() -> None:
+def test_model_tables_and_tour(tmp_path) -> None:  # type: ignore[no-untyped-def]
     result = CliRunner().invoke(main, ["model"])
     assert result.exit_code == 0 and "P_kW" in result.output and "Cmq" in result.output
-    tour = CliRunner().invoke(main, ["tour"])
+    png = tmp_path / "tour.png"
+    tour = CliRunner().invoke(main, ["tour", "--plot", str(png)])
     assert tour.exit_code == 0, tour.output
+    assert "short period" in tour.output and "Elevator doublet" in tour.output and png.stat().st_size > 10_000
     assert "Trim: WingsLevel(V=45, H=609.6" in tour.output and "qdyn" in tour.output
 
 

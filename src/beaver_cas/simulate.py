@@ -15,6 +15,7 @@ constant over uniformly spaced stretches of the grid so that they do not force r
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import weakref
 from collections.abc import Mapping, Sequence
@@ -160,9 +161,9 @@ class SimResult:
     x : numpy.ndarray
         States (N, 12), SI units and radians.
     u : numpy.ndarray
-        Inputs the model saw (N, 12), wind and turbulence included.
+        Inputs the model saw (N, 12), wind and turbulence included (evaluated on first use).
     y : dict[str, numpy.ndarray]
-        Every model output by name, (N,) each.
+        Every model output by name, (N,) each (evaluated on first use, in one mapped call).
     stopped : str or None
         Why the run ended before ``t_final`` (H < 0, leaving the model's range, integrator
         failure); None for a complete run.
@@ -170,9 +171,16 @@ class SimResult:
 
     t: np.ndarray
     x: np.ndarray
-    u: np.ndarray
-    y: dict[str, np.ndarray]
-    stopped: str | None = None
+    stopped: str | None
+    _derived: _Derived = dataclasses.field(repr=False)
+
+    @property
+    def u(self) -> np.ndarray:
+        return self._derived.u
+
+    @property
+    def y(self) -> dict[str, np.ndarray]:
+        return self._derived.y
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A state, input or output time history by name."""
@@ -463,31 +471,25 @@ def _result(plan: _Plan, run: int, z: np.ndarray, stopped: str | None, model: Be
     a, h = par[0], par[1]
     tau = (T - a) / h
     args = (z.T, tau[None, :], par[: plan.sim.nc], par[plan.sim.nc :])
-    (u,) = plan.sim.evaluator("u", n)(*args)
-    return SimResult(T, z[:, :12], u.T, _LazyOutputs(plan.sim.evaluator("y", n), args, model.output_names), stopped)
+    return SimResult(T, z[:, :12], stopped, _Derived(plan.sim, args, model.output_names))
 
 
-class _LazyOutputs(Mapping[str, np.ndarray]):
-    """The model outputs of a run, evaluated (in one mapped call) when first asked for."""
+class _Derived:
+    """Inputs and outputs of a run at its grid points, each evaluated in one mapped call on first use."""
 
-    def __init__(self, fn: FastFunction, args: tuple[np.ndarray, ...], names: tuple[str, ...]) -> None:
-        self._fn, self._args, self._names = fn, args, names
-        self._values: dict[str, np.ndarray] | None = None
+    def __init__(self, sim: _Simulator, args: tuple[np.ndarray, ...], names: tuple[str, ...]) -> None:
+        self._sim, self._args, self._names = sim, args, names
+        self._n = args[0].shape[1]
 
-    def _load(self) -> dict[str, np.ndarray]:
-        if self._values is None:
-            (y,) = self._fn(*self._args)
-            self._values = {name: y[i] for i, name in enumerate(self._names)}
-        return self._values
+    @functools.cached_property
+    def u(self) -> np.ndarray:
+        (u,) = self._sim.evaluator("u", self._n)(*self._args)
+        return u.T
 
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self._load()[name]
-
-    def __iter__(self):  # type: ignore[no-untyped-def]
-        return iter(self._names)
-
-    def __len__(self) -> int:
-        return len(self._names)
+    @functools.cached_property
+    def y(self) -> dict[str, np.ndarray]:
+        (y,) = self._sim.evaluator("y", self._n)(*self._args)
+        return {name: y[i] for i, name in enumerate(self._names)}
 
 
 def simulate(
