@@ -4,6 +4,7 @@ from .aircraft import Aircraft, Limits
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, TrimFileError, ValidityWarning
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
+from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
 from .model import OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, xfix_vector
 from .modes import Mode, Modes, modes
 from . import signals
@@ -16,6 +17,11 @@ from .variables import INPUTS, STATES, SignalInfo
 __version__ = "0.1.0"
 
 __all__ = [
+    "ILS",
+    "ILSErrors",
+    "VOR",
+    "ils_noise",
+    "ils_noise_filters",
     "BoundaryLayerWind",
     "ConstantWind",
     "Dryden",

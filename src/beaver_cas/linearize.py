@@ -21,6 +21,7 @@ import numpy as np
 
 from ._fastcall import FastFunction
 from .model import BeaverModel, _name_list, default_model, xfix_vector
+from .nav import Navaid, nav_function, navaids
 from .trim import TrimPoint
 
 SUBSYSTEMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -91,7 +92,9 @@ def jacobians(
     return A, B
 
 
-def _resolve(states: Any, inputs: Any, outputs: Any, model: BeaverModel) -> tuple[list[str], list[str], list[str]]:
+def _resolve(
+    states: Any, inputs: Any, outputs: Any, model: BeaverModel, nav_names: tuple[str, ...] = ()
+) -> tuple[list[str], list[str], list[str]]:
     if isinstance(states, str) and states in SUBSYSTEMS:
         state_list, default_inputs = (list(v) for v in SUBSYSTEMS[states])
     else:
@@ -103,7 +106,7 @@ def _resolve(states: Any, inputs: Any, outputs: Any, model: BeaverModel) -> tupl
     elif isinstance(outputs, str) and outputs == "fdc":
         output_list = list(FDC_OUTPUTS)
     else:
-        output_list = _name_list(outputs, model.state_names + model.output_names, "outputs")
+        output_list = _name_list(outputs, model.state_names + model.output_names + nav_names, "outputs")
     for kind, names in (("states", state_list), ("inputs", input_list), ("outputs", output_list)):
         if len(set(names)) != len(names) or not names:
             raise ValueError(f"{kind} = {names!r} must be non-empty and without repeats")
@@ -117,6 +120,7 @@ def linearize(
     outputs: str | Sequence[str] | None = None,
     model: BeaverModel | None = None,
     xfix: str | Iterable[str] | np.ndarray | None = None,
+    nav: Navaid | Sequence[Navaid] | None = None,
 ) -> control.StateSpace:
     """Linearise the model at an operating point into a named `control.StateSpace`.
 
@@ -139,6 +143,9 @@ def linearize(
         The bundled Beaver by default.
     xfix : FIXSTATE spec, optional
         States to hold (rows of A and B become zero), as in `xfix_vector`.
+    nav : ILS, VOR or a sequence of them, optional
+        Navaids whose signals (e.g. ``'eps_gs'``, ``'Gamma_loc'``, ``'Gamma_vor'``) may then be
+        outputs.
 
     Returns
     -------
@@ -148,8 +155,10 @@ def linearize(
     """
     model = model or default_model()
     x, u = _operating_point(point, model)
-    state_list, input_list, output_list = _resolve(states, inputs, outputs, model)
+    nav_fn, nav_names = nav_function(navaids(nav))
+    state_list, input_list, output_list = _resolve(states, inputs, outputs, model, nav_names)
     A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))
+    C_nav = np.asarray(nav_fn(x)[1]).reshape(len(nav_names), 12)
     si = [model.state_names.index(n) for n in state_list]
     ii = [model.input_names.index(n) for n in input_list]
     eye = np.eye(12)
@@ -157,6 +166,9 @@ def linearize(
     for name in output_list:
         if name in model.state_names:
             C_rows.append(eye[model.state_names.index(name)])
+            D_rows.append(np.zeros(12))
+        elif name in nav_names:
+            C_rows.append(C_nav[nav_names.index(name)])
             D_rows.append(np.zeros(12))
         else:
             k = model.output_names.index(name)

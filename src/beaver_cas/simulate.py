@@ -30,6 +30,7 @@ from scipy.linalg import cholesky, solve_continuous_lyapunov
 from . import kinematics
 from ._fastcall import FastFunction
 from .model import BeaverModel, default_model, xfix_vector
+from .nav import Navaid, nav_function, navaids
 from .signals import Piece, Signal
 from .trim import TrimPoint
 from .wind import Dryden, Wind
@@ -173,6 +174,10 @@ class SimResult:
     x: np.ndarray
     stopped: str | None
     _derived: _Derived = dataclasses.field(repr=False)
+    nav: dict[str, np.ndarray] = dataclasses.field(default_factory=dict, repr=False)
+    """Signals of the navaids given to `simulate` (e.g. ``'eps_gs'``), (N,) each."""
+
+    _nav_units: dict[str, str] = dataclasses.field(default_factory=dict, repr=False)
 
     @property
     def u(self) -> np.ndarray:
@@ -188,6 +193,8 @@ class SimResult:
             return self.x[:, BeaverModel.state_names.index(name)]
         if name in BeaverModel.input_names:
             return self.u[:, BeaverModel.input_names.index(name)]
+        if name in self.nav:
+            return self.nav[name]
         if name in self.y:
             return self.y[name]
         raise KeyError(f"{name!r} is not a state, input or output")
@@ -195,10 +202,11 @@ class SimResult:
     def to_frame(self, units: bool = True) -> pd.DataFrame:
         """Time histories as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``)."""
         model = default_model()
-        names = (*model.state_names, *model.input_names, *self.y)
-        data = {(f"{n} [{model.signal(n).unit}]" if units else n): self[n] for n in names}
+        unit = {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *self.y)}
+        unit.update(self._nav_units)
+        data = {(f"{n} [{unit[n]}]" if units else n): self[n] for n in unit}
         frame = pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
-        frame.attrs["units"] = {n: model.signal(n).unit for n in names}
+        frame.attrs["units"] = unit
         return frame
 
     def plot(self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz")):  # type: ignore[no-untyped-def]
@@ -456,7 +464,8 @@ def _plan(
     return _Plan(sim, T, _segments(T, ctrl), np.array(z0s), ctrl, u0, rtol, atol)
 
 
-def _result(plan: _Plan, run: int, z: np.ndarray, stopped: str | None, model: BeaverModel) -> SimResult:
+def _result(plan: _Plan, run: int, z: np.ndarray, stopped: str | None, model: BeaverModel,
+            navs: tuple[Navaid, ...] = ()) -> SimResult:  # fmt: skip
     """The run's result at its grid points, truncated where it left the model's domain."""
     T = plan.T[: len(z)]
     cut = _out_of_range(z[:, :12])
@@ -471,7 +480,13 @@ def _result(plan: _Plan, run: int, z: np.ndarray, stopped: str | None, model: Be
     a, h = par[0], par[1]
     tau = (T - a) / h
     args = (z.T, tau[None, :], par[: plan.sim.nc], par[plan.sim.nc :])
-    return SimResult(T, z[:, :12], stopped, _Derived(plan.sim, args, model.output_names))
+    nav_signals, nav_units = {}, {}
+    if navs and n:
+        fn, names = nav_function(navs)
+        values = np.asarray(fn(z[:, :12].T)[0]).reshape(len(names), n)
+        nav_signals = dict(zip(names, values))
+        nav_units = {k: unit for item in navs for k, unit in item.units.items()}
+    return SimResult(T, z[:, :12], stopped, _Derived(plan.sim, args, model.output_names), nav_signals, nav_units)
 
 
 class _Derived:
@@ -504,6 +519,7 @@ def simulate(
     rtol: float = 1e-8,
     atol: float = 1e-8,
     model: BeaverModel | None = None,
+    nav: Navaid | Sequence[Navaid] | None = None,
 ) -> SimResult:
     """Simulate the nonlinear model from an operating point with CVODES.
 
@@ -530,6 +546,8 @@ def simulate(
         CVODES tolerances.
     model : BeaverModel, optional
         The bundled Beaver by default.
+    nav : ILS, VOR or a sequence of them, optional
+        Navaids whose signals become columns of the result (``result.nav``, ``result['eps_gs']``).
 
     Returns
     -------
@@ -538,9 +556,10 @@ def simulate(
         |θ| or |β| ≥ 90°, H > 11 000 m) or the integrator failed.
     """
     model = model or default_model()
+    navs = navaids(nav)
     plan = _plan(model, point, t_final, [inputs], [seed], dt, wind, turbulence, xfix, rtol, atol)
     ((z, stopped),) = plan.integrate([0])
-    return _result(plan, 0, z, stopped, model)
+    return _result(plan, 0, z, stopped, model, navs)
 
 
 def simulate_batch(
@@ -557,6 +576,7 @@ def simulate_batch(
     model: BeaverModel | None = None,
     progress: bool | None = None,
     chunk: int = 16,
+    nav: Navaid | Sequence[Navaid] | None = None,
 ) -> list[SimResult]:
     """Many runs (Monte Carlo over seeds and/or input sets) through mapped integrators.
 
@@ -566,6 +586,7 @@ def simulate_batch(
     Other parameters as for `simulate`.
     """
     model = model or default_model()
+    navs = navaids(nav)
     lengths = {len(v) for v in (inputs, seeds) if v is not None}
     if not lengths:
         raise ValueError("simulate_batch needs seeds or inputs (one run per element)")
@@ -585,6 +606,6 @@ def simulate_batch(
         for start in range(0, n_runs, chunk):
             runs = list(range(start, min(start + chunk, n_runs)))
             for run, (z, stopped) in zip(runs, plan.integrate(runs)):
-                results.append(_result(plan, run, z, stopped, model))
+                results.append(_result(plan, run, z, stopped, model, navs))
             bar.advance(task, len(runs))
     return results

@@ -1,0 +1,332 @@
+"""Radio navigation: ILS (localiser, glideslope, ICAO steady errors, noise) and VOR (FDC's NAVLIB).
+
+The signals are CasADi expressions of the aircraft's position (and heading), so they can be
+outputs of `linearize` and columns of a simulation, and they accept floats as well. Every angle
+is in radians (decision D14): the glideslope sensitivity S_gs = 625/|γ_gs| is per radian.
+
+Departures from FDC: the VOR bearing uses atan2 (D11); the ILS coverage flags convert metres to
+nautical miles with 1/1852 and compare absolute angles (D12); the ILS rate signals use the
+filtered derivative s/(s + 1) (D13); the steady errors and VOR error scale the deviation before
+the ±150 µA / ±10° saturation, as a receiver would.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from typing import Literal
+
+import casadi as ca
+import control
+import numpy as np
+from scipy.signal import cont2discrete, lfilter
+
+from ._types import Scalar
+
+M_PER_NM = 1852.0
+"""Metres per nautical mile."""
+I_MAX = 150.0
+"""Full-scale deviation current [µA]."""
+
+
+def _flag(condition: Scalar) -> Scalar:
+    """1.0 where a CasADi/boolean condition holds, else 0.0."""
+    return ca.if_else(condition, 1.0, 0.0)
+
+
+def _sat(value: Scalar, limit: float) -> Scalar:
+    return ca.fmin(ca.fmax(value, -limit), limit)
+
+
+def _wrap(angle: Scalar) -> Scalar:
+    """Angle wrapped to (−π, π]."""
+    return ca.atan2(ca.sin(angle), ca.cos(angle))
+
+
+@dataclasses.dataclass(frozen=True)
+class ILSErrors:
+    """ICAO steady ILS errors (FDC's LOCERR/GSERR): i_actual = K_S (i_nominal + Δi).
+
+    Parameters
+    ----------
+    category : 1, 2 or 3
+        ICAO performance category (FDC's default 2).
+    sensitivity_percent : float
+        Percentage of the maximum allowable sensitivity error applied [%].
+    misalignment_percent : float
+        Percentage of the maximum allowable misalignment applied [%].
+    """
+
+    category: Literal[1, 2, 3] = 2
+    sensitivity_percent: float = 100.0
+    misalignment_percent: float = 100.0
+
+    _TABLE = {1: (10.5, 0.17, 0.075, 0.25), 2: (7.5, 0.17, 0.075, 0.20), 3: (3.0, 0.10, 0.04, 0.15)}
+
+    def __post_init__(self) -> None:
+        if self.category not in self._TABLE:
+            raise ValueError(f"ILSErrors.category = {self.category!r} must be 1, 2 or 3")
+        for name in ("sensitivity_percent", "misalignment_percent"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"ILSErrors.{name} = {v!r} must be a finite number")
+
+    def localiser(self, ils: ILS) -> tuple[float, float]:
+        """(Δi_loc [µA], K_S,loc [-]): offset of the threshold displacement, sensitivity factor."""
+        offset_m, k_loc, _, _ = self._TABLE[self.category]
+        delta = ils.S_loc * math.atan(offset_m / abs(ils.loc_distance)) * self.misalignment_percent / 100.0
+        return delta, 1.0 + k_loc * self.sensitivity_percent / 100.0
+
+    def glideslope(self, ils: ILS) -> tuple[float, float]:
+        """(Δi_gs [µA], K_S,gs [-]): offset from a misaligned glide-path angle, sensitivity factor."""
+        _, _, frac, k_gs = self._TABLE[self.category]
+        delta = ils.S_gs * frac * ils.gamma_gs * self.misalignment_percent / 100.0
+        return delta, 1.0 + k_gs * self.sensitivity_percent / 100.0
+
+
+@dataclasses.dataclass(frozen=True)
+class ILS:
+    """An ILS: localiser and glideslope transmitters of one runway (FDC's block ILS).
+
+    Parameters
+    ----------
+    runway_heading : runway direction ψ_RW [rad] (0 = north).
+    threshold : runway threshold (x_e north, y_e east, H) [m]; the runway frame's origin.
+    loc_distance : threshold to localiser antenna, along the runway [m].
+    gs_distance : threshold to glideslope antenna, along the runway [m].
+    gs_offset : centreline to glideslope antenna [m] (the antenna is on the left side).
+    glideslope : nominal glide-path angle [rad] (its magnitude is used).
+    errors : optional ICAO steady errors applied to the currents.
+    """
+
+    runway_heading: float = 0.0
+    threshold: tuple[float, float, float] = (20000.0, -100.0, 0.0)
+    loc_distance: float = 2200.0
+    gs_distance: float = 300.0
+    gs_offset: float = 100.0
+    glideslope: float = math.radians(3.0)
+    errors: ILSErrors | None = None
+
+    output_names = ("i_gs", "i_loc", "eps_gs", "Gamma_loc", "Gamma_gs", "xf", "yf", "hf", "d_gs", "R_gs", "R_loc",
+                    "loc_flag", "gs_flag")  # fmt: skip
+    units = {"i_gs": "uA", "i_loc": "uA", "eps_gs": "rad", "Gamma_loc": "rad", "Gamma_gs": "rad", "xf": "m",
+             "yf": "m", "hf": "m", "d_gs": "m", "R_gs": "m", "R_loc": "m", "loc_flag": "-", "gs_flag": "-"}  # fmt: skip
+
+    def __post_init__(self) -> None:
+        thr = tuple(float(v) for v in self.threshold)
+        object.__setattr__(self, "threshold", thr)
+        values = {"runway_heading": self.runway_heading, "loc_distance": self.loc_distance,
+                  "gs_distance": self.gs_distance, "gs_offset": self.gs_offset, "glideslope": self.glideslope,
+                  **{f"threshold[{i}]": v for i, v in enumerate(thr)}}  # fmt: skip
+        for name, v in values.items():
+            if not math.isfinite(v):
+                raise ValueError(f"ILS.{name} = {v!r} must be finite")
+        if len(thr) != 3:
+            raise ValueError(f"ILS.threshold = {self.threshold!r} must be (x_e, y_e, H)")
+        if not 0.0 < abs(self.glideslope) < math.radians(20.0):
+            raise ValueError(f"ILS.glideslope = {self.glideslope!r} rad must be within (0, 20 deg) in magnitude")
+
+    @property
+    def gamma_gs(self) -> float:
+        """Glide-path angle as FDC uses it, −|glideslope| [rad]."""
+        return -abs(self.glideslope)
+
+    @property
+    def S_gs(self) -> float:
+        """Glideslope sensitivity 625/|γ_gs| [µA/rad]."""
+        return 625.0 / abs(self.gamma_gs)
+
+    @property
+    def S_loc(self) -> float:
+        """Localiser sensitivity 1.4 x_loc [µA/rad] (1 if x_loc = 0)."""
+        return 1.4 * abs(self.loc_distance) if self.loc_distance != 0.0 else 1.0
+
+    def signals(self, xe: Scalar, ye: Scalar, H: Scalar) -> dict[str, Scalar]:
+        """ILS signals at position (x_e, y_e, H) [m]; floats or CasADi expressions.
+
+        Returns i_gs, i_loc [µA, ±150], eps_gs (positive above the glide path), Gamma_loc
+        (positive right of the centreline), Gamma_gs [rad], xf, yf, hf, d_gs, R_gs, R_loc [m],
+        loc_flag and gs_flag (1 = outside coverage).
+        """
+        x0, y0, h0 = self.threshold
+        dx, dy = xe - x0, ye - y0
+        c, s = math.cos(self.runway_heading), math.sin(self.runway_heading)
+        xf = dx * c + dy * s
+        yf = -dx * s + dy * c
+        hf = H - h0
+        x_loc, y_gs = abs(self.loc_distance), -abs(self.gs_offset)
+        R_loc = ca.sqrt(yf**2 + (x_loc - xf) ** 2)
+        R_gs = ca.sqrt((self.gs_distance - xf) ** 2 + (yf - y_gs) ** 2)
+        gamma_loc = ca.asin(yf / R_loc)
+        gamma_gs_lat = ca.asin((yf - y_gs) / R_gs)
+        eps = self.gamma_gs + ca.atan(hf / R_gs)
+        d_gs = (R_gs * math.tan(self.gamma_gs) + hf) * math.cos(self.gamma_gs)
+        i_gs, i_loc = self.S_gs * eps, self.S_loc * gamma_loc
+        if self.errors is not None:
+            d_loc, k_loc = self.errors.localiser(self)
+            d_g, k_g = self.errors.glideslope(self)
+            i_loc, i_gs = k_loc * (i_loc + d_loc), k_g * (i_gs + d_g)
+        deg, nm_loc, nm_gs = math.pi / 180.0, R_loc / M_PER_NM, R_gs / M_PER_NM
+        loc_flag = _flag(ca.logic_or(ca.logic_or(ca.logic_and(ca.fabs(gamma_loc) > 35 * deg, nm_loc > 10),
+                                                 ca.logic_and(ca.fabs(gamma_loc) > 10 * deg, nm_loc > 17)),
+                                     nm_loc > 25))  # fmt: skip
+        gs_flag = _flag(ca.logic_or(ca.fabs(gamma_gs_lat) > 8 * deg, nm_gs > 10))
+        return {
+            "i_gs": _sat(i_gs, I_MAX), "i_loc": _sat(i_loc, I_MAX), "eps_gs": eps, "Gamma_loc": gamma_loc,
+            "Gamma_gs": gamma_gs_lat, "xf": xf, "yf": yf, "hf": hf, "d_gs": d_gs, "R_gs": R_gs, "R_loc": R_loc,
+            "loc_flag": loc_flag, "gs_flag": gs_flag,
+        }  # fmt: skip
+
+    def expressions(self, x: ca.SX) -> dict[str, ca.SX]:
+        """The signals as expressions of the aircraft state x (12)."""
+        return self.signals(x[9], x[10], x[11])
+
+    @staticmethod
+    def rate_filter() -> control.TransferFunction:
+        """Filtered derivative s/(s + 1) of the ILS angle signals (decision D13)."""
+        return control.tf([1.0, 0.0], [1.0, 1.0])
+
+
+@dataclasses.dataclass(frozen=True)
+class VOR:
+    """A VOR station (FDC's block VOR and VORERR).
+
+    Parameters
+    ----------
+    x, y, H : station position north, east and elevation [m].
+    course : selected course (course datum) [rad], 0 = north.
+    error_percent : VORERR, the course deviation is scaled by 1 + error_percent/100.
+    """
+
+    x: float
+    y: float
+    H: float
+    course: float
+    error_percent: float = 0.0
+
+    output_names = ("qdr", "Gamma_vor", "R_vor", "to_from", "cone_flag", "range_flag")
+    units = {"qdr": "rad", "Gamma_vor": "rad", "R_vor": "m", "to_from": "-", "cone_flag": "-", "range_flag": "-"}
+    GAMMA_MAX = math.radians(10.0)
+    """Saturation of the course deviation [rad]."""
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "H", "course", "error_percent"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"VOR.{name} = {v!r} must be a finite number")
+
+    def range_limit(self, h: Scalar) -> Scalar:
+        """Reception range [m] at height ``h`` [m] above the station (FDC's quadratic fit)."""
+        return 1000.0 * (-2.3570e-6 * h**2 + 5.7087e-2 * h + 80.8612)
+
+    def signals(self, xe: Scalar, ye: Scalar, H: Scalar, psi: Scalar) -> dict[str, Scalar]:
+        """VOR signals at position (x_e, y_e, H) [m] with heading ψ [rad].
+
+        Returns qdr (bearing from the station, [0, 2π)), Gamma_vor (course − QDR wrapped, scaled by
+        the error, saturated ±10°), R_vor [m], to_from (1 = to), cone_flag (above 40° elevation),
+        range_flag (beyond the reception range).
+        """
+        dx, dy = xe - self.x, ye - self.y
+        qdr = ca.fmod(ca.atan2(dy, dx) + 2 * math.pi, 2 * math.pi)
+        deviation = (1.0 + self.error_percent / 100.0) * _wrap(self.course - qdr)
+        R = ca.sqrt(dx**2 + dy**2)
+        h = H - self.H
+        return {
+            "qdr": qdr,
+            "Gamma_vor": _sat(deviation, self.GAMMA_MAX),
+            "R_vor": R,
+            "to_from": _flag(ca.fabs(_wrap(psi - qdr)) > 0.5 * math.pi),
+            "cone_flag": _flag(ca.atan2(h, R) > math.radians(40.0)),
+            "range_flag": _flag(R > self.range_limit(h)),
+        }
+
+    def expressions(self, x: ca.SX) -> dict[str, ca.SX]:
+        """The signals as expressions of the aircraft state x (12)."""
+        return self.signals(x[9], x[10], x[11], x[6])
+
+
+def ils_noise_filters(
+    kind: Literal["agard", "nasa"] = "agard",
+    V: float = 40.0,
+    loc_sigma: float = 15.0,
+    loc_L: float = 130.0,
+    gs_sigma: float = 15.0,
+    gs_L: float = 85.0,
+) -> dict[str, control.TransferFunction]:
+    """ILS noise filters, driven by white noise of unit two-sided PSD; outputs in µA.
+
+    ``'agard'`` (AGARD R-632, FDC's LOCNOISE1/GSNOISE1): K/(τs + 1), K = σ√(2L/V), τ = L/V, so
+    the output standard deviation is σ [µA] at approach speed ``V`` [m/s], scale length L [m].
+    ``'nasa'`` (NASA CR-2022, LOCNOISE2/GSNOISE2): 5(s + 1.5)/((s + 0.35)(s + 10)) and
+    3.9875/(s + 0.25), without parameters.
+    """
+    if kind == "nasa":
+        return {"loc": control.tf([5.0, 7.5], np.polymul([1.0, 0.35], [1.0, 10.0])), "gs": control.tf([3.9875], [1.0, 0.25])}
+    if kind != "agard":
+        raise ValueError(f"kind = {kind!r} must be 'agard' or 'nasa'")
+    for name, v in (("V", V), ("loc_sigma", loc_sigma), ("loc_L", loc_L), ("gs_sigma", gs_sigma), ("gs_L", gs_L)):
+        if not math.isfinite(v) or v <= 0.0:
+            raise ValueError(f"{name} = {v!r} must be > 0")
+
+    def first_order(sigma: float, L: float) -> control.TransferFunction:
+        return control.tf([sigma * math.sqrt(2 * L / V)], [L / V, 1.0])
+
+    return {"loc": first_order(loc_sigma, loc_L), "gs": first_order(gs_sigma, gs_L)}
+
+
+def ils_noise(
+    t_final: float,
+    sample_time: float = 0.1,
+    seed: int | None = None,
+    filters: dict[str, control.TransferFunction] | None = None,
+) -> dict[str, np.ndarray]:
+    """Seeded band-limited ILS noise sequences [µA] (decision D10).
+
+    White noise of unit two-sided PSD is held over ``sample_time`` (variance 1/Ts) and passed
+    through the filters (`ils_noise_filters`, AGARD by default) by their exact zero-order-hold
+    discretisation; a run-in of 20 time constants is discarded, so the sequence is stationary
+    from t = 0. Returns ``t`` [s] and the ``loc`` and ``gs`` noise at the sample times.
+    """
+    if not (math.isfinite(t_final) and t_final > 0 and math.isfinite(sample_time) and sample_time > 0):
+        raise ValueError(f"t_final = {t_final!r} and sample_time = {sample_time!r} must be > 0")
+    filters = filters or ils_noise_filters()
+    rng = np.random.default_rng(seed)
+    n = int(math.floor(t_final / sample_time)) + 1
+    out: dict[str, np.ndarray] = {"t": np.arange(n) * sample_time}
+    for name in ("loc", "gs"):
+        tf = filters[name]
+        slowest = min(abs(np.real(p)) for p in tf.poles())
+        run_in = int(math.ceil(20.0 / slowest / sample_time))
+        b, a, _ = cont2discrete((tf.num[0][0], tf.den[0][0]), sample_time, method="zoh")
+        w = rng.standard_normal(n + run_in) / math.sqrt(sample_time)
+        out[name] = lfilter(np.ravel(b), a, w)[run_in:]
+    return out
+
+
+Navaid = ILS | VOR
+
+
+def navaids(nav: Navaid | tuple[Navaid, ...] | list[Navaid] | None) -> tuple[Navaid, ...]:
+    """Normalise a nav argument to a tuple, refusing non-navaids and repeated signal names."""
+    items = () if nav is None else ((nav,) if isinstance(nav, (ILS, VOR)) else tuple(nav))
+    names: list[str] = []
+    for item in items:
+        if not isinstance(item, (ILS, VOR)):
+            raise TypeError(f"nav = {item!r} is not an ILS or VOR")
+        names += item.output_names
+    if len(set(names)) != len(names):
+        raise ValueError("nav: two navaids of the same kind would give the same signal names; use one of each")
+    return items
+
+
+@functools.lru_cache(maxsize=32)
+def nav_function(items: tuple[Navaid, ...]) -> tuple[ca.Function, tuple[str, ...]]:
+    """Function x (12) → (signals, their exact Jacobian), and the names; built once per set of navaids."""
+    x = ca.SX.sym("x", 12)
+    exprs: dict[str, ca.SX] = {}
+    for item in items:
+        exprs.update(item.expressions(x))
+    names = tuple(exprs)
+    y = ca.vertcat(*exprs.values()) if exprs else ca.SX(0, 1)
+    return ca.Function("nav", [x], [y, ca.jacobian(y, x)], ["x"], ["y", "C"]), names

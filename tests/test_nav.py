@@ -1,0 +1,218 @@
+"""ILS and VOR against hand-computed geometry, the ICAO table, noise theory, and the graph."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.linalg import solve_continuous_lyapunov
+
+import beaver_cas as bc
+
+DEG = math.pi / 180.0
+ILS = bc.ILS()  # threshold (20000, -100, 0), runway heading north, LOC 2200 m, GS 300 m / 100 m left, 3 deg
+TAN3 = math.tan(3 * DEG)
+
+
+def sig(ils: bc.ILS, xe: float, ye: float, H: float) -> dict[str, float]:
+    return {k: float(v) for k, v in ils.signals(xe, ye, H).items()}
+
+
+def test_sensitivities() -> None:
+    assert ILS.S_gs == pytest.approx(625 / (3 * DEG)) == pytest.approx(11936.6, abs=0.1)
+    assert ILS.S_loc == pytest.approx(3080.0)
+    assert ILS.gamma_gs == pytest.approx(-3 * DEG)
+
+
+def test_on_the_centreline_and_glide_path() -> None:
+    # 4 km before the GS antenna, on the glide path (R_gs includes the 100 m lateral offset)
+    x_f = -3700.0
+    R_gs = math.hypot(300.0 - x_f, 100.0)
+    s = sig(ILS, 20000.0 + x_f, -100.0, R_gs * TAN3)
+    assert s["xf"] == pytest.approx(x_f) and s["yf"] == 0.0
+    assert s["R_gs"] == pytest.approx(R_gs) and s["R_loc"] == pytest.approx(2200.0 - x_f)
+    assert s["eps_gs"] == pytest.approx(0.0, abs=1e-15) and s["i_gs"] == pytest.approx(0.0, abs=1e-10)
+    assert s["Gamma_loc"] == 0.0 and s["i_loc"] == 0.0 and s["d_gs"] == pytest.approx(0.0, abs=1e-9)
+    assert s["Gamma_gs"] == pytest.approx(math.asin(100.0 / R_gs))
+    assert s["loc_flag"] == 0.0 and s["gs_flag"] == 0.0
+
+
+@pytest.mark.parametrize("dh", [10.0, -10.0])
+def test_above_and_below_the_glide_path(dh: float) -> None:
+    x_f = -3700.0
+    R_gs = math.hypot(300.0 - x_f, 100.0)
+    s = sig(ILS, 20000.0 + x_f, -100.0, R_gs * TAN3 + dh)
+    expected = -3 * DEG + math.atan((R_gs * TAN3 + dh) / R_gs)
+    assert s["eps_gs"] == pytest.approx(expected, rel=1e-12) and math.copysign(1, s["eps_gs"]) == math.copysign(1, dh)
+    assert s["i_gs"] == pytest.approx(ILS.S_gs * expected, rel=1e-12)
+    assert s["d_gs"] == pytest.approx(dh * math.cos(3 * DEG), rel=1e-9)
+
+
+@pytest.mark.parametrize("dy", [50.0, -50.0])
+def test_left_and_right_of_the_centreline(dy: float) -> None:
+    s = sig(ILS, 20000.0 - 5000.0, -100.0 + dy, 300.0)
+    R_loc = math.hypot(dy, 7200.0)
+    assert s["Gamma_loc"] == pytest.approx(math.asin(dy / R_loc), rel=1e-12)  # positive right (east)
+    assert s["i_loc"] == pytest.approx(3080.0 * math.asin(dy / R_loc), rel=1e-12)
+
+
+def test_at_the_threshold_and_beyond_the_antennas() -> None:
+    s = sig(ILS, 20000.0, -100.0, 0.0)
+    assert (s["xf"], s["yf"], s["hf"]) == (0.0, 0.0, 0.0)
+    assert s["eps_gs"] == pytest.approx(-3 * DEG) and s["i_gs"] == -150.0  # far below: saturated
+    beyond = sig(ILS, 20000.0 + 3000.0, -100.0 + 20.0, 50.0)  # past the LOC antenna at 2200 m
+    assert beyond["R_loc"] == pytest.approx(math.hypot(20.0, 800.0))
+    assert beyond["Gamma_loc"] == pytest.approx(math.asin(20.0 / math.hypot(20.0, 800.0)))
+    assert beyond["R_gs"] == pytest.approx(math.hypot(2700.0, 120.0))
+
+
+def test_saturation_of_the_currents() -> None:
+    far_right = sig(ILS, 20000.0 - 5000.0, 2000.0, 300.0)
+    far_left = sig(ILS, 20000.0 - 5000.0, -2000.0, 300.0)
+    high = sig(ILS, 20000.0 - 5000.0, -100.0, 2000.0)
+    assert far_right["i_loc"] == 150.0 and far_left["i_loc"] == -150.0 and high["i_gs"] == 150.0
+
+
+@pytest.mark.parametrize("heading_deg", [90.0, 225.0, -30.0])
+def test_other_runway_headings(heading_deg: float) -> None:
+    h = heading_deg * DEG
+    ils = bc.ILS(runway_heading=h, threshold=(1000.0, 2000.0, 50.0))
+    # 3 km before the threshold on the extended centreline, 40 m to the right, 200 m up
+    along, right = -3000.0, 40.0
+    xe = 1000.0 + along * math.cos(h) - right * math.sin(h)
+    ye = 2000.0 + along * math.sin(h) + right * math.cos(h)
+    s = sig(ils, xe, ye, 250.0)
+    assert (s["xf"], s["yf"], s["hf"]) == pytest.approx((along, right, 200.0))
+    assert s["Gamma_loc"] == pytest.approx(math.asin(right / math.hypot(right, 2200.0 - along)))
+
+
+def test_coverage_flags_use_nautical_miles_and_absolute_angles() -> None:
+    nm = 1852.0
+    inside = sig(ILS, 20000.0 - 9 * nm, -100.0, 800.0)
+    assert inside["loc_flag"] == 0.0 and inside["gs_flag"] == 0.0
+    gs_far = sig(ILS, 20000.0 - 11 * nm, -100.0, 800.0)
+    assert gs_far["gs_flag"] == 1.0 and gs_far["loc_flag"] == 0.0
+    # 20° to the LEFT at 18 NM from the localiser: outside (|Γ| > 10° beyond 17 NM)
+    R = 18 * nm
+    left = sig(ILS, 20000.0 + 2200.0 - R * math.cos(20 * DEG), -100.0 - R * math.sin(20 * DEG), 1000.0)
+    assert left["Gamma_loc"] < 0 and left["loc_flag"] == 1.0
+    assert sig(ILS, 20000.0 - 26 * nm, -100.0, 1000.0)["loc_flag"] == 1.0
+    wide = sig(ILS, 20000.0 - 1000.0, -100.0 - 1200.0, 100.0)  # |Γ_gs| > 8°
+    assert wide["gs_flag"] == 1.0
+
+
+@pytest.mark.parametrize(
+    ("category", "d_loc", "d_gs", "k_loc", "k_gs"),
+    [(1, 14.70, -46.875, 1.17, 1.25), (2, 10.50, -46.875, 1.17, 1.20), (3, 4.20, -25.0, 1.10, 1.15)],
+)
+def test_icao_steady_errors(category: int, d_loc: float, d_gs: float, k_loc: float, k_gs: float) -> None:
+    errors = bc.ILSErrors(category)  # type: ignore[arg-type]
+    got_loc, got_kloc = errors.localiser(ILS)
+    got_gs, got_kgs = errors.glideslope(ILS)
+    assert got_loc == pytest.approx(d_loc, abs=0.005) and got_gs == pytest.approx(d_gs, rel=1e-12)
+    assert (got_kloc, got_kgs) == pytest.approx((k_loc, k_gs))
+    # on the centreline and the glide path the receiver shows K (0 + Δi)
+    x_f = -3700.0
+    R_gs = math.hypot(300.0 - x_f, 100.0)
+    s = sig(bc.ILS(errors=errors), 20000.0 + x_f, -100.0, R_gs * TAN3)
+    assert s["i_loc"] == pytest.approx(k_loc * got_loc) and s["i_gs"] == pytest.approx(k_gs * got_gs)
+    half = bc.ILSErrors(category, sensitivity_percent=50.0, misalignment_percent=50.0)  # type: ignore[arg-type]
+    assert half.localiser(ILS)[0] == pytest.approx(got_loc / 2) and half.glideslope(ILS)[1] == pytest.approx(1 + (k_gs - 1) / 2)
+    with pytest.raises(ValueError, match="category = 4"):
+        bc.ILSErrors(4)  # type: ignore[arg-type]
+
+
+def h2_variance(tf) -> float:  # type: ignore[no-untyped-def]
+    """Output variance of a stable filter driven by unit two-sided white noise (Lyapunov)."""
+    import control
+
+    ss = control.ss(tf)
+    P = solve_continuous_lyapunov(ss.A, -ss.B @ ss.B.T)
+    return float((ss.C @ P @ ss.C.T)[0, 0])
+
+
+def test_noise_filters_and_their_standard_deviations() -> None:
+    agard = bc.ils_noise_filters("agard", V=40.0, loc_sigma=15.0, loc_L=130.0, gs_sigma=15.0, gs_L=85.0)
+    assert h2_variance(agard["loc"]) == pytest.approx(15.0**2, rel=1e-12)
+    assert h2_variance(agard["gs"]) == pytest.approx(15.0**2, rel=1e-12)
+    nasa = bc.ils_noise_filters("nasa")
+    assert float(np.real(nasa["loc"].dcgain())) == pytest.approx(5 * 1.5 / (0.35 * 10))
+    assert float(np.real(nasa["gs"].dcgain())) == pytest.approx(3.9875 / 0.25)
+    for filters, sample_time in ((agard, 0.05), (nasa, 0.01)):
+        out = bc.ils_noise(20000.0, sample_time, seed=5, filters=filters)
+        for name in ("loc", "gs"):
+            assert out[name].std() == pytest.approx(math.sqrt(h2_variance(filters[name])), rel=0.06)
+    a, b = bc.ils_noise(100.0, seed=1), bc.ils_noise(100.0, seed=1)
+    np.testing.assert_array_equal(a["loc"], b["loc"])
+    assert np.abs(a["gs"] - bc.ils_noise(100.0, seed=2)["gs"]).max() > 1.0
+    rate = bc.ILS.rate_filter()
+    assert rate.num[0][0].tolist() == [1.0, 0.0] and rate.den[0][0].tolist() == [1.0, 1.0]  # s/(s+1), D13
+
+
+VOR = bc.VOR(x=1000.0, y=2000.0, H=0.0, course=0.0)
+
+
+@pytest.mark.parametrize(
+    ("dx", "dy", "qdr_deg"),
+    [(100.0, 100.0, 45.0), (-100.0, 100.0, 135.0), (-100.0, -100.0, 225.0), (100.0, -100.0, 315.0),
+     (1000.0, -1.0, 360.0 - math.degrees(math.atan(1e-3))), (1000.0, 1.0, math.degrees(math.atan(1e-3)))],
+)  # fmt: skip
+def test_vor_bearing_in_all_quadrants_and_across_north(dx: float, dy: float, qdr_deg: float) -> None:
+    s = VOR.signals(1000.0 + dx, 2000.0 + dy, 500.0, 0.0)
+    assert float(s["qdr"]) == pytest.approx(qdr_deg * DEG, rel=1e-12)
+    assert float(s["R_vor"]) == pytest.approx(math.hypot(dx, dy))
+
+
+def test_vor_course_deviation_wraps_and_saturates() -> None:
+    north_west = (1000.0 + 1000.0, 2000.0 - 1000.0 * math.tan(2 * DEG))  # radial 358°
+    course2 = bc.VOR(1000.0, 2000.0, 0.0, course=2 * DEG)
+    assert float(course2.signals(*north_west, 0.0, 0.0)["Gamma_vor"]) == pytest.approx(4 * DEG)
+    course20 = bc.VOR(1000.0, 2000.0, 0.0, course=20 * DEG)
+    assert float(course20.signals(*north_west, 0.0, 0.0)["Gamma_vor"]) == pytest.approx(10 * DEG)
+    erred = bc.VOR(1000.0, 2000.0, 0.0, course=2 * DEG, error_percent=5.0)
+    assert float(erred.signals(*north_west, 0.0, 0.0)["Gamma_vor"]) == pytest.approx(4.2 * DEG)
+
+
+def test_vor_to_from_cone_and_range() -> None:
+    east_of_station = (1000.0, 2000.0 + 5000.0)  # radial 090
+    assert float(VOR.signals(*east_of_station, 500.0, -90 * DEG)["to_from"]) == 1.0  # flying west: to
+    assert float(VOR.signals(*east_of_station, 500.0, 90 * DEG)["to_from"]) == 0.0  # flying east: from
+    assert float(VOR.signals(1000.0 + 100.0, 2000.0, 1000.0, 0.0)["cone_flag"]) == 1.0  # 84° elevation
+    assert float(VOR.signals(1000.0 + 5000.0, 2000.0, 1000.0, 0.0)["cone_flag"]) == 0.0
+    assert float(VOR.range_limit(0.0)) == pytest.approx(80861.2)
+    assert float(VOR.range_limit(500.0)) == pytest.approx(108.8e3, rel=1e-3)
+    assert float(VOR.range_limit(1828.8)) == pytest.approx(177.4e3, rel=1e-3)
+    assert float(VOR.signals(1000.0 + 90e3, 2000.0, 0.0, 0.0)["range_flag"]) == 1.0
+    assert float(VOR.signals(1000.0 + 90e3, 2000.0, 500.0, 0.0)["range_flag"]) == 0.0
+
+
+def test_signals_accept_casadi_expressions() -> None:
+    x = ca.SX.sym("x", 3)
+    s = ILS.signals(x[0], x[1], x[2])
+    assert isinstance(s["eps_gs"], ca.SX)
+    f = ca.Function("f", [x], [s["eps_gs"], s["i_loc"]])
+    eps, iloc = f([15000.0, -80.0, 300.0])
+    direct = sig(ILS, 15000.0, -80.0, 300.0)
+    assert float(eps) == pytest.approx(direct["eps_gs"]) and float(iloc) == pytest.approx(direct["i_loc"])
+
+
+def test_ils_signals_in_linearize_and_simulate() -> None:
+    ils = bc.ILS(threshold=(6000.0, 0.0, 0.0))
+    x_f = -6000.0
+    R_gs = math.hypot(300.0 - x_f, 100.0)
+    point = bc.trim(bc.WingsLevel(40.0, R_gs * TAN3, gamma=-3 * DEG, df=10 * DEG))
+    sys = bc.linearize(point, outputs=["eps_gs", "Gamma_loc"], inputs=["de"], nav=ils)
+    h = R_gs * TAN3
+    # ∂ε/∂H = R/(R² + h²); ∂Γ_loc/∂ye = 1/R_loc at yf = 0
+    assert sys.C[0, 11] == pytest.approx(R_gs / (R_gs**2 + h**2), rel=1e-12)
+    assert sys.C[1, 10] == pytest.approx(1.0 / (2200.0 - x_f), rel=1e-12)
+    run = bc.simulate(point, 20.0, dt=0.5, nav=ils)
+    assert run["eps_gs"][0] == pytest.approx(0.0, abs=1e-9)
+    assert abs(run["eps_gs"][-1]) < 1e-4  # still on the glide path after 20 s of trimmed descent
+    assert "i_gs [uA]" in run.to_frame().columns
+    with pytest.raises(ValueError, match="unknown name 'eps_gs'"):
+        bc.linearize(point, outputs=["eps_gs"])
+    with pytest.raises(TypeError, match="not an ILS or VOR"):
+        bc.simulate(point, 1.0, nav="ILS 27")  # type: ignore[arg-type]
