@@ -1,6 +1,7 @@
 """beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
 
 from .aircraft import Aircraft, Limits
+from .codegen import CodegenError, CompiledModel, compiled_model, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, TrimFileError, ValidityWarning
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
@@ -17,6 +18,10 @@ from .variables import INPUTS, STATES, SignalInfo
 __version__ = "0.1.0"
 
 __all__ = [
+    "CodegenError",
+    "CompiledModel",
+    "compiled_model",
+    "export",
     "ILS",
     "ILSErrors",
     "VOR",

@@ -15,6 +15,7 @@ from .aircraft import Aircraft
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import BeaverError
 from .model import BeaverModel
+from .codegen import FUNCTIONS, export
 from .linearize import linearize as linearize_model
 from .linearize import save_linear
 from .modes import modes
@@ -350,6 +351,23 @@ def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     return trim(condition, m)
+
+
+@main.command(name="codegen")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder to write.")
+@click.option("--functions", default=",".join(FUNCTIONS), show_default=True,
+              help=f"Comma-separated functions to export ({', '.join(FUNCTIONS)}).")
+@_aircraft_option
+def codegen_command(out: Path, functions: str, aircraft_path: Path | None) -> None:
+    """Export the model as dependency-free C99 (CasADi CodeGenerator) with an example and README."""
+    m = _model(aircraft_path)
+    try:
+        paths = export(out, m, [f.strip() for f in functions.split(",") if f.strip()])
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    for role, path in paths.items():
+        click.echo(f"wrote {path} ({role})")
+    click.echo(f"build: cd {out} && gcc -O2 *.c -lm -o beaver && ./beaver")
 
 
 @main.command()
