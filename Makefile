@@ -18,7 +18,7 @@ test: $(BIN)/activate
 	$(BIN)/python -m pytest
 
 bench: $(BIN)/activate
-	$(BIN)/python bench/bench_model.py
+	for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache
+	rm -rf $(VENV) build src/*.egg-info .pytest_cache beaver_tour.png

@@ -22,7 +22,7 @@ import numpy as np
 from ._fastcall import FastFunction
 from .model import BeaverModel, _name_list, default_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
-from .trim import TrimPoint
+from .trim import TrimPoint, operating_point
 
 SUBSYSTEMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "symmetric": (("V", "alpha", "q", "theta"), ("de", "df", "n", "pz")),
@@ -65,20 +65,6 @@ def _jacobians(model: BeaverModel) -> _Jacobians:
     return _CACHE[model]
 
 
-def _operating_point(point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel) -> tuple[np.ndarray, np.ndarray]:
-    if isinstance(point, TrimPoint):
-        x, u = point.x, point.u
-    else:
-        try:
-            x, u = point
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"point must be a TrimPoint or an (x, u) pair, got {type(point).__name__}") from exc
-    xs, us = model.check(x, u)
-    if xs.shape[0] != 1 or us.shape[0] != 1:
-        raise ValueError("point must be one operating point: x and u of shape (12,)")
-    return xs[0], us[0]
-
-
 def jacobians(
     point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel | None = None, xfix: Any = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -87,7 +73,7 @@ def jacobians(
     The fast path for loops (≈30 µs): no `control.StateSpace` is built. Not thread-safe.
     """
     model = model or default_model()
-    x, u = _operating_point(point, model)
+    x, u = operating_point(point, model)
     A, B = _jacobians(model).AB_fast(x, u, xfix_vector(xfix))
     return A, B
 
@@ -154,7 +140,7 @@ def linearize(
         as in `BeaverModel.signal`.
     """
     model = model or default_model()
-    x, u = _operating_point(point, model)
+    x, u = operating_point(point, model)
     nav_fn, nav_names = nav_function(navaids(nav))
     state_list, input_list, output_list = _resolve(states, inputs, outputs, model, nav_names)
     A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))

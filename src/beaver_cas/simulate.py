@@ -32,7 +32,7 @@ from ._fastcall import FastFunction
 from .model import BeaverModel, default_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
 from .signals import Piece, Signal
-from .trim import TrimPoint
+from .trim import TrimPoint, operating_point
 from .wind import Dryden, Wind
 
 _ANGLES = ("alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df")
@@ -322,14 +322,7 @@ def _prepare(
     inputs: Mapping[str, Signal] | None,
     model: BeaverModel,
 ) -> tuple[np.ndarray, np.ndarray, dict[int, Signal]]:
-    if isinstance(point, TrimPoint):
-        x0, u0 = point.x, point.u
-    else:
-        try:
-            x0, u0 = point
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"point must be a TrimPoint or an (x, u) pair, got {type(point).__name__}") from exc
-    xs, us = model.check(x0, u0)
+    x0, u0 = operating_point(point, model)
     signals: dict[int, Signal] = {}
     for name, sig in (inputs or {}).items():
         if name not in model.input_names:
@@ -337,7 +330,7 @@ def _prepare(
         if not isinstance(sig, Signal):
             raise TypeError(f"inputs[{name!r}] = {sig!r} is not a signal (see beaver_cas.signals)")
         signals[model.input_names.index(name)] = sig
-    return xs[0], us[0], signals
+    return x0, u0, signals
 
 
 def _winds(wind: Wind | Sequence[Wind] | None) -> tuple[Wind, ...]:

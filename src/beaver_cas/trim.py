@@ -343,6 +343,21 @@ class TrimPoint:
         return "\n".join(lines)
 
 
+def operating_point(point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel) -> tuple[np.ndarray, np.ndarray]:
+    """(x, u) of a `TrimPoint` or an (x, u) pair, validated by the model, shape (12,) each."""
+    if isinstance(point, TrimPoint):
+        x, u = point.x, point.u
+    else:
+        try:
+            x, u = point
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"point must be a TrimPoint or an (x, u) pair, got {type(point).__name__}") from exc
+    xs, us = model.check(x, u)
+    if xs.shape[0] != 1 or us.shape[0] != 1:
+        raise ValueError("point must be one operating point: x and u of shape (12,)")
+    return xs[0], us[0]
+
+
 def _checksum(payload: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
