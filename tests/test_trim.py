@@ -282,3 +282,14 @@ def test_cli_trim_errors_are_clear() -> None:
     assert two_kinds.exit_code == 2 and "choose one kind" in two_kinds.output
     infeasible = CliRunner().invoke(main, ["trim", "--V", "35", "--gamma-deg", "20"])
     assert infeasible.exit_code == 1 and "TrimError" in infeasible.output
+
+
+def test_saved_file_has_ordinary_permissions(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    path = tmp_path / "t.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(path)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
