@@ -10,6 +10,9 @@ intervals) and cached.
 
 The integrator's time runs over the interval index τ; on each interval t = a + h τ, with (a, h)
 constant over uniformly spaced stretches of the grid so that they do not force restarts.
+
+The cached integrators are called through preallocated buffers: one simulation at a time per
+process (use processes, or `simulate_batch`, for parallel runs).
 """
 
 from __future__ import annotations
