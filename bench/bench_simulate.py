@@ -59,6 +59,10 @@ def main() -> None:
     t_calm = median_time(lambda: bc.simulate(point, 60.0, model=model))
     t_turb60 = median_time(lambda: bc.simulate(point, 60.0, turbulence=turb, seed=1, model=model))
     t_turb600 = median_time(lambda: bc.simulate(point, 600.0, turbulence=turb, seed=1, model=model), 3)
+    bc.simulate(point, 60.0, pulse, model=model, compiled=True)  # compile once (cached on disk)
+    bc.simulate(point, 60.0, turbulence=turb, seed=0, model=model, compiled=True)
+    t_pulse_c = median_time(lambda: bc.simulate(point, 60.0, pulse, model=model, compiled=True))
+    t_turb60_c = median_time(lambda: bc.simulate(point, 60.0, turbulence=turb, seed=1, model=model, compiled=True))
     t_full = median_time(lambda: bc.simulate(point, 60.0, pulse, model=model).y["P_kW"])
     t_rk45 = median_time(lambda: baseline_pulse(model, point, amplitude, "RK45"), 3)
     t_lsoda = median_time(lambda: baseline_pulse(model, point, amplitude, "LSODA"), 3)
@@ -71,9 +75,12 @@ def main() -> None:
     print(f"60 s turbulent (Dryden, Ts = {turb.sample_time} s):     median {t_turb60 * 1e3:8.2f} ms  "
           f"({t_turb60 / t_pulse:.1f}x the pulse run)")
     print(f"600 s turbulent:                          median {t_turb600 * 1e3:8.2f} ms  ({600.0 / t_turb600:,.0f}x real time)")
+    print(f"compiled DAE (compiled=True): 60 s pulse median {t_pulse_c * 1e3:.2f} ms, 60 s turbulent median"
+          f" {t_turb60_c * 1e3:.2f} ms ({t_pulse / t_pulse_c:.2f}x and {t_turb60 / t_turb60_c:.2f}x faster than the VM)")
     print(f"baseline solve_ivp RK45 (default) + model.f from Python, 60 s pulse: median {t_rk45 * 1e3:8.1f} ms")
     print(f"baseline solve_ivp LSODA + model.f from Python, 60 s pulse:          median {t_lsoda * 1e3:8.1f} ms")
-    print(f"ratio RK45 baseline / CVODES: {t_rk45 / t_pulse:.0f}x; LSODA baseline / CVODES: {t_lsoda / t_pulse:.0f}x;"
+    print(f"ratio RK45 baseline / CVODES: {t_rk45 / t_pulse:.0f}x (compiled {t_rk45 / t_pulse_c:.0f}x);"
+          f" LSODA baseline / CVODES: {t_lsoda / t_pulse:.0f}x;"
           f" max |state difference| to RK45 {np.abs(ours - base).max():.1e}")
 
 

@@ -110,3 +110,14 @@ def test_cli_codegen(tmp_path: Path) -> None:
     assert (tmp_path / "c" / "beaver.c").exists() and not (tmp_path / "c" / "main.c").exists()
     bad = CliRunner().invoke(main, ["codegen", "--out", str(tmp_path / "d"), "--functions", "g"])
     assert bad.exit_code == 2 and "unknown function 'g'" in bad.output
+
+
+def test_compiled_simulation_matches_the_vm(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("BEAVER_CAS_CACHE", str(tmp_path / "cache"))
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    kwargs = {"inputs": {"de": bc.signals.doublet(0.03, 1.0, 2.0)}, "wind": bc.BoundaryLayerWind(5.0, 90.0),
+              "turbulence": bc.Dryden(), "seed": 4, "dt": 0.05}  # fmt: skip
+    vm = bc.simulate(point, 10.0, **kwargs)  # type: ignore[arg-type]
+    compiled = bc.simulate(point, 10.0, compiled=True, **kwargs)  # type: ignore[arg-type]
+    np.testing.assert_allclose(compiled.x, vm.x, rtol=1e-9, atol=1e-9)
+    assert any(p.name.startswith("libbeaver_sim_") for p in (tmp_path / "cache").iterdir())

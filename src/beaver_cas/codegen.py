@@ -225,17 +225,31 @@ class CompiledModel:
     library: Path
 
 
-def compiled_model(model: BeaverModel | None = None) -> CompiledModel:
-    """Build (once per aircraft data and CasADi version, cached on disk) and load the compiled model."""
-    model = model or default_model()
-    key = hashlib.sha256(f"{model.aircraft.fingerprint}:{ca.__version__}".encode()).hexdigest()[:16]
+def build_library(functions: Sequence[ca.Function], stem: str) -> Path:
+    """Generate C for ``functions``, compile it once into the cache folder, return the library.
+
+    The library is keyed by a hash of the generated source and the CasADi version, so the same
+    graph is compiled once per machine; it is built in a temporary folder and moved into place
+    atomically, so a half-built library is never picked up.
+    """
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
-    library = folder / f"libbeaver_{key}.so"
-    if not library.exists():
-        with tempfile.TemporaryDirectory(dir=folder) as tmp:
-            export(tmp, model, ["f", "outputs", "jac_f", "step"])
-            built = compile_library(tmp, Path(tmp) / library.name)
-            os.replace(built, library)  # atomic: a half-built library is never picked up
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        cg = ca.CodeGenerator("beaver.c", {"with_header": True})
+        for fn in functions:
+            cg.add(fn)
+        cg.generate(tmp + os.sep)
+        source = (Path(tmp) / "beaver.c").read_bytes()
+        key = hashlib.sha256(source + ca.__version__.encode()).hexdigest()[:16]
+        library = folder / f"lib{stem}_{key}.so"
+        if not library.exists():
+            os.replace(compile_library(tmp, Path(tmp) / library.name), library)
+    return library
+
+
+def compiled_model(model: BeaverModel | None = None) -> CompiledModel:
+    """Build (once per model graph and CasADi version, cached on disk) and load the compiled model."""
+    fns = _functions(model or default_model())
+    library = build_library([fns[name] for name in FUNCTIONS], "beaver")
     loaded = {name: ca.external(name, str(library)) for name in FUNCTIONS}
     return CompiledModel(**loaded, library=library)

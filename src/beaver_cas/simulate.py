@@ -32,6 +32,7 @@ from scipy.linalg import cholesky, solve_continuous_lyapunov
 
 from . import kinematics
 from ._fastcall import FastFunction
+from .codegen import build_library
 from .model import BeaverModel, default_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
 from .signals import Piece, Signal
@@ -52,6 +53,15 @@ class _Config:
     winds: tuple[Wind, ...]
     turbulence: Dryden | None
     n_sines: int
+    compiled: bool
+
+
+def _compiled_dae(dae: dict[str, ca.SX]) -> ca.Function:
+    """The DAE (and its Jacobian, which CVODES's setup asks for) as compiled C, loaded back."""
+    none = ca.SX(0, 1)
+    fn = ca.Function("sim_dae", [dae["t"], dae["x"], ca.SX.sym("z", 0), dae["p"], ca.SX.sym("u", 0)],
+                     [dae["ode"], none, none, none], ca.dyn_in(), ca.dyn_out())  # fmt: skip
+    return ca.external("sim_dae", str(build_library([fn, fn.jacobian()], "beaver_sim")))
 
 
 class _Simulator:
@@ -74,7 +84,10 @@ class _Simulator:
         u, zt_dot = self._inputs(z, t, c, p)
         xfix = ca.DM(cfg.xfix)
         xdot = model.f_fixed(z[:12], u, xfix)
-        self.dae = {"x": z, "p": ca.vertcat(c, p), "t": tau, "ode": c[1] * ca.vertcat(xdot, zt_dot)}
+        self.dae: dict[str, ca.SX] | ca.Function = {"x": z, "p": ca.vertcat(c, p), "t": tau,
+                                                     "ode": c[1] * ca.vertcat(xdot, zt_dot)}  # fmt: skip
+        if cfg.compiled:
+            self.dae = _compiled_dae(self.dae)
         y = model.outputs_fixed(z[:12], u, xfix)
         self.u_fn = ca.Function("sim_inputs", [z, tau, c, p], [u], ["z", "tau", "c", "p"], ["u"])
         self.y_fn = ca.Function("sim_outputs", [z, tau, c, p], [y], ["z", "tau", "c", "p"], ["y"])
@@ -436,6 +449,7 @@ def _plan(
     xfix: Any,
     rtol: float,
     atol: float,
+    compiled: bool = False,
 ) -> _Plan:
     t_final, dt = _check_positive("t_final", t_final), _check_positive("dt", dt)
     rtol, atol = _check_positive("rtol", rtol), _check_positive("atol", atol)
@@ -445,7 +459,7 @@ def _plan(
     x0, u0 = prepared[0][0], prepared[0][1]
     n_sines = max((len(s.piece(float(b)).sines) for _, _, sig in prepared for s in sig.values()
                    for b in (0.0, *s.breakpoints(), t_final)), default=0)  # fmt: skip
-    cfg = _Config(tuple(xfix_vector(xfix)), _winds(wind), turbulence, n_sines)
+    cfg = _Config(tuple(xfix_vector(xfix)), _winds(wind), turbulence, n_sines, bool(compiled))
     sim = _simulator(model, cfg)
     ts = turbulence.sample_time if turbulence else None
     breaks = sorted({b for _, _, sig in prepared for s in sig.values() for b in s.breakpoints()})
@@ -516,6 +530,7 @@ def simulate(
     atol: float = 1e-8,
     model: BeaverModel | None = None,
     nav: Navaid | Sequence[Navaid] | None = None,
+    compiled: bool = False,
 ) -> SimResult:
     """Simulate the nonlinear model from an operating point with CVODES.
 
@@ -544,6 +559,10 @@ def simulate(
         The bundled Beaver by default.
     nav : ILS, VOR or a sequence of them, optional
         Navaids whose signals become columns of the result (``result.nav``, ``result['eps_gs']``).
+    compiled : bool
+        Integrate generated C code of the same graph (needs gcc; compiled once per configuration
+        into the cache folder of `beaver_cas.codegen.cache_dir`). See ``bench/bench_simulate.py``
+        for the measured gain.
 
     Returns
     -------
@@ -553,7 +572,7 @@ def simulate(
     """
     model = model or default_model()
     navs = navaids(nav)
-    plan = _plan(model, point, t_final, [inputs], [seed], dt, wind, turbulence, xfix, rtol, atol)
+    plan = _plan(model, point, t_final, [inputs], [seed], dt, wind, turbulence, xfix, rtol, atol, compiled)
     ((z, stopped),) = plan.integrate([0])
     return _result(plan, 0, z, stopped, model, navs)
 
@@ -573,6 +592,7 @@ def simulate_batch(
     progress: bool | None = None,
     chunk: int = 16,
     nav: Navaid | Sequence[Navaid] | None = None,
+    compiled: bool = False,
 ) -> list[SimResult]:
     """Many runs (Monte Carlo over seeds and/or input sets) through mapped integrators.
 
@@ -593,7 +613,7 @@ def simulate_batch(
         raise ValueError("simulate_batch needs at least one run")
     inputs_list = list(inputs) if inputs is not None else [None] * n_runs
     seed_list = list(seeds) if seeds is not None else [None] * n_runs
-    plan = _plan(model, point, t_final, inputs_list, seed_list, dt, wind, turbulence, xfix, rtol, atol)
+    plan = _plan(model, point, t_final, inputs_list, seed_list, dt, wind, turbulence, xfix, rtol, atol, compiled)
     chunk = max(1, min(int(chunk), n_runs))
     results: list[SimResult] = []
     show = n_runs > chunk if progress is None else progress
