@@ -7,8 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import beaver_cas as bc
+
+# No per-example deadline: a loaded CI machine must not turn a slow first call into a failure.
+settings.register_profile("beaver", deadline=None)
+settings.load_profile("beaver")
 
 REFERENCE = json.loads((Path(__file__).parent / "data" / "fdc13-stored-results.json").read_text())
 
