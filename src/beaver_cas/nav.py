@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Sequence
 from typing import Literal
 
 import casadi as ca
@@ -307,7 +308,7 @@ def ils_noise(
 Navaid = ILS | VOR
 
 
-def navaids(nav: Navaid | tuple[Navaid, ...] | list[Navaid] | None) -> tuple[Navaid, ...]:
+def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
     """Normalise a nav argument to a tuple, refusing non-navaids and repeated signal names."""
     items = () if nav is None else ((nav,) if isinstance(nav, (ILS, VOR)) else tuple(nav))
     names: list[str] = []
