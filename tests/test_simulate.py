@@ -273,3 +273,19 @@ def test_cli_simulate(tmp_path: Path) -> None:
     assert bad.exit_code == 2 and "t_final" in bad.output
     bad_wind = CliRunner().invoke(main, ["simulate", "--wind", "ten"])
     assert bad_wind.exit_code == 2 and "SPEED@FROM_DEG" in bad_wind.output
+
+
+def test_breakpoints_between_output_times_are_honoured(model: bc.BeaverModel, cruise: bc.TrimPoint) -> None:
+    pulse = sig.pulse(2 * DEG, 1.005, 0.5)  # starts and ends between the 0.01 s output times
+    run = bc.simulate(cruise, 3.0, {"de": pulse}, dt=0.01, rtol=1e-10, atol=1e-10)
+    assert 1.005 in run.t and 1.505 in run.t and run.t.size == 301 + 2
+    reference = rk4(model, cruise.x, cruise.u, pulse, 0, 3.0, 0.005)[::2]  # RK4 steps land on the breakpoints
+    on_grid = np.isin(np.round(run.t, 9), np.round(np.arange(301) * 0.01, 9))
+    np.testing.assert_allclose(run.x[on_grid], reference, atol=2e-7)
+    np.testing.assert_array_equal(run.u[:, 0] - cruise.u[0], pulse.value(run.t))
+
+
+def test_noise_samples_off_the_output_grid(cruise: bc.TrimPoint) -> None:
+    run = bc.simulate(cruise, 3.0, dt=0.03, turbulence=bc.Dryden(sample_time=0.1), seed=2)
+    assert run.stopped is None and np.all(np.isin(np.round(np.arange(1, 30) * 0.1, 9), np.round(run.t, 9)))
+    assert np.all(np.diff(run.t) > 0) and run.t[-1] == 3.0

@@ -268,13 +268,10 @@ def _check_positive(name: str, value: float) -> float:
     return float(value)
 
 
-def _grid(t_final: float, dt: float, breaks: Sequence[float], sample_time: float | None) -> np.ndarray:
+def _grid(t_final: float, dt: float, changes: np.ndarray) -> np.ndarray:
+    """Output times every ``dt`` up to ``t_final``, with the control-change times inserted."""
     n_out = int(math.floor(t_final / dt * (1 + 1e-12)))
-    times = [np.arange(n_out + 1) * dt, [t_final]]
-    times.append(np.array([b for b in breaks if 0.0 < b < t_final]))
-    if sample_time is not None:
-        times.append(np.arange(1, int(math.ceil(t_final / sample_time))) * sample_time)
-    T = np.unique(np.concatenate(times))
+    T = np.unique(np.concatenate([np.arange(n_out + 1) * dt, [t_final], changes]))
     keep = np.r_[True, np.diff(T) > 1e-9 * max(1.0, t_final)]
     T = T[keep]
     T[-1] = t_final
@@ -283,40 +280,45 @@ def _grid(t_final: float, dt: float, breaks: Sequence[float], sample_time: float
     return T
 
 
-def _interval_controls(
-    T: np.ndarray, signals: Mapping[int, Signal], n_sines: int, noise: np.ndarray | None, sample_time: float | None
-) -> np.ndarray:
-    """Controls without the time map, (nc − 2, N): signal coefficients and noise per interval."""
-    N = T.size - 1
-    starts = T[:-1]
-    c0, c1 = np.zeros((N, 12)), np.zeros((N, 12))
-    sines = np.zeros((N, 3, n_sines, 12))
+def _segments(T: np.ndarray, changes: Sequence[float]) -> list[tuple[int, int]]:
+    """(first interval, number of intervals) of the stretches between control changes.
+
+    A segment ends where a control may change (a signal breakpoint or a noise sample, all of
+    which are grid points) or where the grid spacing changes, so that inside a segment the
+    controls are constant and t = a + h τ holds with one (a, h).
+    """
+    h = np.diff(T)
+    tol = 1e-9 * max(1.0, T[-1])
+    at_change = np.searchsorted(T, np.asarray(changes, dtype=float) - tol)
+    spacing = np.flatnonzero(np.abs(np.diff(h)) > 1e-9 * h[1:]) + 1
+    starts = np.unique(np.r_[0, at_change, spacing])
+    starts = starts[starts < h.size]
+    return list(zip(starts.tolist(), np.diff(np.r_[starts, h.size]).tolist()))
+
+
+def _segment_controls(
+    T: np.ndarray, starts: np.ndarray, signals: Mapping[int, Signal], n_sines: int,
+    noise: np.ndarray | None, sample_time: float | None,
+) -> np.ndarray:  # fmt: skip
+    """Controls without the time map, (nc − 2, segments): signal coefficients and noise."""
+    t0 = T[starts]
+    n = t0.size
+    c0, c1 = np.zeros((n, 12)), np.zeros((n, 12))
+    sines = np.zeros((n, 3, n_sines, 12))
     for channel, sig in signals.items():
         seg = np.array(sorted({0.0, *[b for b in sig.breakpoints() if 0.0 < b < T[-1]]}))
         pieces: list[Piece] = [sig.piece(float(s)) for s in seg]
-        which = np.searchsorted(seg, starts, side="right") - 1
+        which = np.searchsorted(seg, t0 + 1e-9 * max(1.0, T[-1]), side="right") - 1
         c0[:, channel] = np.array([pc.c0 for pc in pieces])[which]
         c1[:, channel] = np.array([pc.c1 for pc in pieces])[which]
         for j in range(n_sines):
             for k in range(3):
                 vals = np.array([pc.sines[j][k] if j < len(pc.sines) else 0.0 for pc in pieces])
                 sines[:, k, j, channel] = vals[which]
-    blocks = [c0, c1, sines.reshape(N, -1)]
+    blocks = [c0, c1, sines.reshape(n, -1)]
     if noise is not None and sample_time is not None:
-        blocks.append(noise[np.floor(starts / sample_time + 1e-9).astype(int)])
+        blocks.append(noise[np.floor(t0 / sample_time + 1e-9).astype(int)])
     return np.hstack(blocks).T
-
-
-def _segments(T: np.ndarray, controls: np.ndarray) -> list[tuple[int, int]]:
-    """(first interval, number of intervals) of each stretch with constant controls and spacing.
-
-    ``controls`` is (runs, nc − 2, N); a change in any run starts a new segment for all.
-    """
-    h = np.diff(T)
-    change = np.any(controls[:, :, 1:] != controls[:, :, :-1], axis=(0, 1))
-    change |= np.abs(np.diff(h)) > 1e-9 * h[1:]
-    starts = np.r_[0, np.flatnonzero(change) + 1]
-    return list(zip(starts.tolist(), np.diff(np.r_[starts, h.size]).tolist()))
 
 
 def _out_of_range(x: np.ndarray) -> tuple[int, str] | None:
@@ -372,7 +374,7 @@ class _Plan:
     T: np.ndarray
     segments: list[tuple[int, int]]
     z0: np.ndarray  # (runs, nz)
-    controls: np.ndarray  # (runs, nc - 2, N)
+    controls: np.ndarray  # (runs, nc - 2, segments)
     u0: np.ndarray  # (12,)
     rtol: float
     atol: float
@@ -380,9 +382,10 @@ class _Plan:
     def params(self, run: int, first: int, count: int) -> np.ndarray:
         """Integrator parameters (nc + 12, count) of ``count`` segments from segment ``first``."""
         cols = []
-        for start, K in self.segments[first : first + count]:
+        for j in range(first, first + count):
+            start, K = self.segments[j]
             a, h = self.T[start], (self.T[start + K] - self.T[start]) / K
-            cols.append(np.r_[a, h, self.controls[run, :, start], self.u0])
+            cols.append(np.r_[a, h, self.controls[run, :, j], self.u0])
         return np.array(cols).T
 
     def groups(self) -> list[tuple[int, int, int]]:
@@ -462,16 +465,19 @@ def _plan(
     cfg = _Config(tuple(xfix_vector(xfix)), _winds(wind), turbulence, n_sines, bool(compiled))
     sim = _simulator(model, cfg)
     ts = turbulence.sample_time if turbulence else None
-    breaks = sorted({b for _, _, sig in prepared for s in sig.values() for b in s.breakpoints()})
-    T = _grid(t_final, dt, breaks, ts)
+    breaks = sorted({b for _, _, sig in prepared for s in sig.values() for b in s.breakpoints() if 0 < b < t_final})
+    samples = np.arange(1, int(math.ceil(t_final / ts))) * ts if ts else np.zeros(0)
+    changes = np.r_[breaks, samples]
+    T = _grid(t_final, dt, changes)
+    segments = _segments(T, changes)
+    starts = np.array([s for s, _ in segments])
     z0s, controls = [], []
     for (_, _, signals), seed in zip(prepared, seeds):
         rng = np.random.default_rng(seed)
         noise = turbulence.noise(int(math.ceil(t_final / ts)) + 1, rng) if turbulence and ts else None
         z0s.append(np.r_[x0, _turbulence_start(turbulence, x0[0], rng)] if turbulence else x0)
-        controls.append(_interval_controls(T, signals, n_sines, noise, ts))
-    ctrl = np.array(controls)
-    return _Plan(sim, T, _segments(T, ctrl), np.array(z0s), ctrl, u0, rtol, atol)
+        controls.append(_segment_controls(T, starts, signals, n_sines, noise, ts))
+    return _Plan(sim, T, segments, np.array(z0s), np.array(controls), u0, rtol, atol)
 
 
 def _result(plan: _Plan, run: int, z: np.ndarray, stopped: str | None, model: BeaverModel,
