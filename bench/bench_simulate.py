@@ -63,6 +63,10 @@ def main() -> None:
     bc.simulate(point, 60.0, turbulence=turb, seed=0, model=model, compiled=True)
     t_pulse_c = median_time(lambda: bc.simulate(point, 60.0, pulse, model=model, compiled=True))
     t_turb60_c = median_time(lambda: bc.simulate(point, 60.0, turbulence=turb, seed=1, model=model, compiled=True))
+    seeds = list(range(32))
+    bc.simulate_batch(point, 60.0, seeds=seeds[:16], turbulence=turb, model=model, progress=False)
+    t_batch = median_time(lambda: bc.simulate_batch(point, 60.0, seeds=seeds, turbulence=turb, model=model,
+                                                    progress=False), 3)  # fmt: skip
     t_full = median_time(lambda: bc.simulate(point, 60.0, pulse, model=model).y["P_kW"])
     t_rk45 = median_time(lambda: baseline_pulse(model, point, amplitude, "RK45"), 3)
     t_lsoda = median_time(lambda: baseline_pulse(model, point, amplitude, "LSODA"), 3)
@@ -75,6 +79,8 @@ def main() -> None:
     print(f"60 s turbulent (Dryden, Ts = {turb.sample_time} s):     median {t_turb60 * 1e3:8.2f} ms  "
           f"({t_turb60 / t_pulse:.1f}x the pulse run)")
     print(f"600 s turbulent:                          median {t_turb600 * 1e3:8.2f} ms  ({600.0 / t_turb600:,.0f}x real time)")
+    print(f"Monte Carlo, 32 turbulent 60 s runs (simulate_batch, map on 2 threads): median {t_batch:.2f} s,"
+          f" {t_batch / 32 * 1e3:.1f} ms per run")
     print(f"compiled DAE (compiled=True): 60 s pulse median {t_pulse_c * 1e3:.2f} ms, 60 s turbulent median"
           f" {t_turb60_c * 1e3:.2f} ms ({t_pulse / t_pulse_c:.2f}x and {t_turb60 / t_turb60_c:.2f}x faster than the VM)")
     print(f"baseline solve_ivp RK45 (default) + model.f from Python, 60 s pulse: median {t_rk45 * 1e3:8.1f} ms")
