@@ -23,15 +23,13 @@ from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
 from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
 from .trim import TrimPoint, trim
-from .variables import SignalInfo
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, SignalInfo
 
 TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
 """The tour's flight condition: FDC's cruise case cr4520 (45 m/s, 2000 ft, wings level, γ = 0,
 flaps up, 1800 RPM)."""
 TOUR_DOUBLET = doublet(math.radians(2.0), 1.0, 2.0)
 """The tour's input: an elevator doublet of ±2° over 2 s starting at t = 1 s."""
-_ANGLES = {"alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df", "gamma", "chi", "Phi", "gamma_air"}
-_RATES = {"p", "q", "r"}
 
 _aircraft_option = click.option(
     "--aircraft",
@@ -121,6 +119,15 @@ def model(aircraft_path: Path | None, as_json: bool) -> None:
     console.print(_signal_table("Outputs y", m.output_signals))
 
 
+def _display(name: str) -> tuple[float, str]:
+    """Scale and unit to show a signal in: degrees for angles and angular rates, else SI."""
+    if name in DISPLAY_DEGREES:
+        return math.degrees(1.0), "deg"
+    if name in DISPLAY_DEGREES_PER_S:
+        return math.degrees(1.0), "deg/s"
+    return 1.0, BeaverModel.signal(name).unit
+
+
 def _print_trim(console: Console, point: TrimPoint, model: BeaverModel) -> None:
     """The trimmed state and inputs, angles in degrees."""
     console.print(f"Trim: {point.condition}")
@@ -129,12 +136,8 @@ def _print_trim(console: Console, point: TrimPoint, model: BeaverModel) -> None:
         table.add_column(col, justify="right" if col == "value" else "left", no_wrap=True)
     gamma = float(model.outputs(point.x, point.u)[model.output_names.index("gamma")])
     for name, value in [*point.values().items(), ("gamma", gamma)]:
-        unit = model.signal(name).unit
-        if name in _ANGLES:
-            value, unit = math.degrees(value), "deg"
-        elif name in _RATES:
-            value, unit = math.degrees(value), "deg/s"
-        table.add_row(name, f"{value + 0.0:.8g}", unit)
+        scale, unit = _display(name)
+        table.add_row(name, f"{value * scale + 0.0:.8g}", unit)
     console.print(table)
     console.print(f"max |xdot_1..6| = {point.residual:.1e}, {point.iterations} IPOPT iterations, "
                   f"{point.solve_time * 1e3:.2f} ms, {point.status}")  # fmt: skip
@@ -277,16 +280,12 @@ def _print_run(console: Console, result: SimResult) -> None:
     for col in ("state", "initial", "final", "min", "max", "unit"):
         table.add_column(col, justify="left" if col in ("state", "unit") else "right", no_wrap=True)
     for i, name in enumerate(BeaverModel.state_names):
-        values, unit = result.x[:, i], _STATE_UNITS[name]
-        scale = math.degrees(1.0) if unit.startswith("deg") else 1.0
+        values = result.x[:, i]
+        scale, unit = _display(name)
         table.add_row(name, *(f"{v * scale + 0.0:.6g}" for v in (values[0], values[-1], values.min(), values.max())), unit)
     console.print(table)
     if result.stopped:
         console.print(f"[red]stopped early:[/red] {result.stopped}")
-
-
-_STATE_UNITS = {"V": "m/s", "alpha": "deg", "beta": "deg", "p": "deg/s", "q": "deg/s", "r": "deg/s", "psi": "deg",
-                "theta": "deg", "phi": "deg", "xe": "m", "ye": "m", "H": "m"}  # fmt: skip
 
 
 @main.command(name="simulate")

@@ -243,7 +243,8 @@ class BeaverModel:
         assert tuple(values) == self.output_names, "output table and graph disagree"
         return xdot, ca.vertcat(*values.values())
 
-    def signal(self, name: str) -> SignalInfo:
+    @classmethod
+    def signal(cls, name: str) -> SignalInfo:
         """Unit and description of a state, input or output by name."""
         for info in (*STATES, *INPUTS, *OUTPUTS):
             if info.name == name:

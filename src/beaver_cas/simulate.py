@@ -1,15 +1,15 @@
 """Simulation with CVODES on the model graph: signals, state fixing, wind, shear, turbulence.
 
-The whole horizon is one call of a CasADi ``cvodes`` integrator. Its grid is the union of the
-output times, the signals' breakpoints and the turbulence noise samples; on every interval the
-integrator receives, as piecewise-constant controls, the exact local form of the input signals
-(c0 + c1·t + Σ a sin(ωt + φ)) and the held noise. CVODES restarts only where these controls
-change, so breakpoints are honoured exactly and calm runs take few steps. Integrators are built
-once per configuration (model, held states, wind, turbulence, number of sine terms, number of
-intervals) and cached.
-
-The integrator's time runs over the interval index τ; on each interval t = a + h τ, with (a, h)
-constant over uniformly spaced stretches of the grid so that they do not force restarts.
+The output grid is the union of the output times, the signals' breakpoints and the turbulence
+noise samples. It is cut into segments where a control may change (a breakpoint, a noise sample)
+or the spacing changes. On a segment the controls — the exact local form of the input signals,
+c0 + c1·t + Σ a sin(ωt + φ), and the held noise — are constant parameters of a fresh CVODES run,
+so breakpoints are honoured exactly (CasADi's piecewise-constant integrator controls do not
+restart CVODES, which then fails at jumps). Consecutive segments of equal length are chained by
+``mapaccum`` into one call; a calm run is one or a few calls. The integrator's time runs over
+the interval index τ, with t = a + h τ on a segment. Integrators are built once per
+configuration (model, held states, wind, turbulence, number of sine terms, segment length) and
+cached.
 
 The cached integrators are called through preallocated buffers: one simulation at a time per
 process (use processes, or `simulate_batch`, for parallel runs).
@@ -37,9 +37,9 @@ from .model import BeaverModel, default_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
 from .signals import Piece, Signal
 from .trim import TrimPoint, operating_point
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S
 from .wind import Dryden, Wind
 
-_ANGLES = ("alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df")
 _CVODES_METHOD = {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}
 """Adams with functional iteration: the Beaver is not stiff (fastest eigenvalue about −6 /s),
 and without Jacobians every restart (each breakpoint, each noise sample) is cheap."""
@@ -243,9 +243,9 @@ class SimResult:
         model = default_model()
         for ax, name in zip(axes.flat, names):
             values, unit = self[name], model.signal(name).unit
-            if name in _ANGLES:
+            if name in DISPLAY_DEGREES:
                 values, unit = np.degrees(values), "deg"
-            elif name in ("p", "q", "r"):
+            elif name in DISPLAY_DEGREES_PER_S:
                 values, unit = np.degrees(values), "deg/s"
             ax.plot(self.t, values, lw=1.2)
             ax.set_title(f"{name} [{unit}]", fontsize=10)

@@ -55,3 +55,9 @@ INPUTS: tuple[SignalInfo, ...] = (
     SignalInfo("ww_dot", "m/s^2", "rate of change of ww in the body axes"),
 )
 """The 12 inputs, in FDC's order."""
+
+DISPLAY_DEGREES = frozenset({"alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df", "gamma", "gamma_air", "chi",
+                             "Phi"})  # fmt: skip
+"""Signals in rad that tables and plots show in degrees."""
+DISPLAY_DEGREES_PER_S = frozenset({"p", "q", "r"})
+"""Signals in rad/s that tables and plots show in deg/s."""
