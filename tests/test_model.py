@@ -255,3 +255,18 @@ def test_heavier_aircraft_changes_xdot_as_physics_says(model: bc.BeaverModel, li
     stiff = bc.BeaverModel(dataclasses.replace(base, Ix=2 * base.Ix, Iy=2 * base.Iy, Iz=2 * base.Iz, Jxz=2 * base.Jxz))
     x[3:6] = 0.0
     np.testing.assert_allclose(np.asarray(stiff.f(x, u)).ravel()[3:6], xd_light[3:6] / 2, rtol=1e-12)
+
+
+def test_body_axis_accelerations_follow_the_fdc_formulas(model: bc.BeaverModel) -> None:
+    # model.md §2.12: u̇ = V̇ cα cβ − V(α̇ sα cβ + β̇ cα sβ), v̇ = V̇ sβ + V β̇ cβ, ẇ = V̇ sα cβ + V(α̇ cα cβ − β̇ sα sβ)
+    x, u = stored_point(REFERENCE["tri"]["cr35100.tri"])
+    x = x.copy()
+    x[3:6] = [0.1, -0.05, 0.08]
+    y = model.evaluate(x, u, xfix="symmetric")
+    V, a, b = x[0], x[1], x[2]
+    Vd, ad, bd = y["xdot"][:3]
+    ca_, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    assert y["u_dot"] == pytest.approx(Vd * ca_ * cb - V * (ad * sa * cb + bd * ca_ * sb), rel=1e-12)
+    assert y["v_dot"] == pytest.approx(Vd * sb + V * bd * cb, rel=1e-12, abs=1e-15)
+    assert y["w_dot"] == pytest.approx(Vd * sa * cb + V * (ad * ca_ * cb - bd * sa * sb), rel=1e-12)
+    assert bd == 0.0 and y["v_dot"] == pytest.approx(Vd * sb)  # β held by FIXSTATE

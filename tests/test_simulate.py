@@ -289,3 +289,24 @@ def test_noise_samples_off_the_output_grid(cruise: bc.TrimPoint) -> None:
     run = bc.simulate(cruise, 3.0, dt=0.03, turbulence=bc.Dryden(sample_time=0.1), seed=2)
     assert run.stopped is None and np.all(np.isin(np.round(np.arange(1, 30) * 0.1, 9), np.round(run.t, 9)))
     assert np.all(np.diff(run.t) > 0) and run.t[-1] == 3.0
+
+
+def test_dryden_rates_follow_the_filter_equations() -> None:
+    import casadi as ca
+
+    turb = bc.Dryden(sigma=(1.2, 0.8, 0.5), L=(180.0, 90.0, 40.0))
+    xt, w = np.array([0.3, -0.2, 0.4, 0.1, -0.5]), np.array([1.5, -0.7, 0.2])
+    V = 42.0
+    xs = ca.SX.sym("xt", 5)
+    fn = ca.Function("d", [xs], list(turb.dynamics(xs, ca.DM(w), V)))
+    xdot, vel, rate = (np.asarray(m).ravel() for m in fn(xt))
+    ku = 1.2 * math.sqrt(2 * V / 180.0)
+    assert xdot[0] == pytest.approx(w[0] - V / 180.0 * xt[0]) and vel[0] == pytest.approx(ku * xt[0])
+    assert rate[0] == pytest.approx(ku * xdot[0])  # FDC TURB2: u̇_g = σ√(2V/L)·ẋ
+    for k, (s, L) in enumerate(((0.8, 90.0), (0.5, 40.0))):
+        x1, x2 = xt[1 + 2 * k], xt[2 + 2 * k]
+        a0, a1 = (V / L) ** 2, 2 * V / L
+        b0, b1 = s * math.sqrt(L / V) * a0, s * math.sqrt(3 * L / V) * (V / L)
+        x1_dot = w[1 + k] - a1 * x1 - a0 * x2
+        assert vel[1 + k] == pytest.approx(b1 * x1 + b0 * x2)
+        assert rate[1 + k] == pytest.approx(b1 * x1_dot + b0 * x1)  # v̇_g = b1 ẋ1 + b0 x1

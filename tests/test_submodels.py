@@ -168,16 +168,6 @@ def test_ground_velocity_is_body_velocity_rotated_to_north_east_up(uvw, psi: flo
     assert (got.xe_dot, got.ye_dot, -got.H_dot) == pytest.approx(tuple(ned), abs=1e-9)
 
 
-def test_body_acceleration_is_the_time_derivative_of_body_velocity() -> None:
-    s = ca.SX.sym("s", 3)
-    vel = ca.vertcat(*kinematics.body_velocity(s[0], s[1], s[2]))
-    rates = np.array([0.7, -0.2, 0.05])
-    point = [44.0, 0.15, -0.1]
-    expected = np.array(ca.Function("j", [s], [ca.jacobian(vel, s)])(point)) @ rates
-    got = kinematics.body_acceleration(*point, *rates)
-    np.testing.assert_allclose(np.array(got, dtype=float), expected, rtol=1e-12)
-
-
 def test_flight_path_angles_by_hand() -> None:
     gamma, chi = kinematics.flight_path(kinematics.GroundVelocity(0.0, 10.0, 10.0))
     assert (gamma, chi) == pytest.approx((math.pi / 4, math.pi / 2))

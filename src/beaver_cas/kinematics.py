@@ -46,18 +46,6 @@ def body_velocity(V: Scalar, alpha: Scalar, beta: Scalar) -> BodyVelocity:
     return BodyVelocity(V * ca.cos(alpha) * ca.cos(beta), V * ca.sin(beta), V * ca.sin(alpha) * ca.cos(beta))
 
 
-def body_acceleration(
-    V: Scalar, alpha: Scalar, beta: Scalar, V_dot: Scalar, alpha_dot: Scalar, beta_dot: Scalar
-) -> BodyVelocity:
-    """Time derivative [m/s²] of `body_velocity`, from V̇ [m/s²], α̇ and β̇ [rad/s]."""
-    ca_, sa, cb, sb = ca.cos(alpha), ca.sin(alpha), ca.cos(beta), ca.sin(beta)
-    return BodyVelocity(
-        V_dot * ca_ * cb - V * (alpha_dot * sa * cb + beta_dot * ca_ * sb),
-        V_dot * sb + V * beta_dot * cb,
-        V_dot * sa * cb + V * (alpha_dot * ca_ * cb - beta_dot * sa * sb),
-    )
-
-
 def ground_velocity(body: BodyVelocity, psi: Scalar, theta: Scalar, phi: Scalar) -> GroundVelocity:
     """Rotate a body-axis velocity [m/s] into north, east and up (FDC block xyHdot)."""
     u, v, w = body

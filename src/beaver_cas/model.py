@@ -212,8 +212,8 @@ class BeaverModel:
         nav = kinematics.ground_velocity(ground_body, psi, theta, phi)
         xdot = xfix * ca.vertcat(V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, *euler, *nav)
 
-        Vd, ad, bd = xdot[0], xdot[1], xdot[2]
-        body_acc = kinematics.body_acceleration(V, alpha, beta, Vd, ad, bd)
+        # u̇, v̇, ẇ: the time derivative of the body velocity along the (state-fixed) ẋ, by AD
+        body_acc = ca.vertsplit(ca.jtimes(ca.vertcat(*air_velocity), x, xdot))
         gamma, chi = kinematics.flight_path(nav)
         gamma_air, _ = kinematics.flight_path(kinematics.ground_velocity(air_velocity, psi, theta, phi))
         mg0 = ac.m * atmosphere.G0
@@ -222,9 +222,9 @@ class BeaverModel:
         load = [(a + b) / mg0 for a, b in zip(f_aero[:3], f_prop[:3])]
         values = {
             **air_velocity._asdict(),
-            "u_dot": body_acc.u, "v_dot": body_acc.v, "w_dot": body_acc.w,
+            "u_dot": body_acc[0], "v_dot": body_acc[1], "w_dot": body_acc[2],
             **rates._asdict(),
-            "gamma": gamma, "gamma_air": gamma_air, "fpa": Vd / atmosphere.G0, "chi": chi,
+            "gamma": gamma, "gamma_air": gamma_air, "fpa": xdot[0] / atmosphere.G0, "chi": chi,
             "Phi": kinematics.wind_axis_bank(alpha, beta, theta, phi),
             "Vg": ca.sqrt(nav.xe_dot**2 + nav.ye_dot**2 + nav.H_dot**2), "Hdot": xdot[11],
             "dpt": dpt, "P_kW": power,

@@ -169,23 +169,22 @@ class Dryden:
     def dynamics(self, xt: ca.SX, noise: ca.SX, V: Scalar) -> tuple[ca.SX, ca.SX, ca.SX]:
         """Filter state derivative, velocities (u_g, v_g, w_g) [m/s] and their rates [m/s²].
 
-        ``xt`` holds the 5 filter states, ``noise`` the 3 white-noise inputs, ``V`` the airspeed.
+        ``xt`` holds the 5 filter states (a symbol), ``noise`` the 3 white-noise inputs, ``V`` the
+        airspeed. The rates are the derivative of the velocities along the filter dynamics at the
+        current coefficients (by AD; like FDC's TURB2 they leave out the slow change of V).
         """
         su, sv, sw = self.sigma  # type: ignore[misc]
         Lu, Lv, Lw = self.L  # type: ignore[misc]
-        xu_dot = noise[0] - V / Lu * xt[0]
+        derivs = [noise[0] - V / Lu * xt[0]]
         velocity = [su * ca.sqrt(2 * V / Lu) * xt[0]]
-        rate = [su * ca.sqrt(2 * V / Lu) * xu_dot]
-        derivs = [xu_dot]
         for k, (s, L) in enumerate(((sv, Lv), (sw, Lw))):
             x1, x2 = xt[1 + 2 * k], xt[2 + 2 * k]
             a0, a1 = (V / L) ** 2, 2 * V / L
             b0, b1 = s * ca.sqrt(L / V) * (V / L) ** 2, s * ca.sqrt(3 * L / V) * (V / L)
-            x1_dot = noise[1 + k] - a1 * x1 - a0 * x2
-            derivs += [x1_dot, x1]
+            derivs += [noise[1 + k] - a1 * x1 - a0 * x2, x1]
             velocity.append(b1 * x1 + b0 * x2)
-            rate.append(b1 * x1_dot + b0 * x1)
-        return ca.vertcat(*derivs), ca.vertcat(*velocity), ca.vertcat(*rate)
+        xt_dot, vel = ca.vertcat(*derivs), ca.vertcat(*velocity)
+        return xt_dot, vel, ca.jtimes(vel, xt, xt_dot)
 
     def noise(self, n: int, seed: int | np.random.Generator | None) -> np.ndarray:
         """``n`` held white-noise samples (n, 3) of variance 1/Ts (unit two-sided PSD)."""
