@@ -80,8 +80,7 @@ class _Simulator:
         # controls: a, h | c0 (12) | c1 (12) | amplitudes, omegas, phases (12 J each) | noise (3)
         self.nc = 2 + 24 + 36 * J + (3 if cfg.turbulence else 0)
         z, c, p, tau = ca.SX.sym("z", self.nz), ca.SX.sym("c", self.nc), ca.SX.sym("p", 12), ca.SX.sym("tau")
-        t = c[0] + c[1] * tau
-        u, zt_dot = self._inputs(z, t, c, p)
+        u, zt_dot = self._inputs(z, tau, c, p)
         xfix = ca.DM(cfg.xfix)
         xdot = model.f_fixed(z[:12], u, xfix)
         self.dae: dict[str, ca.SX] | ca.Function = {"x": z, "p": ca.vertcat(c, p), "t": tau,
@@ -93,10 +92,15 @@ class _Simulator:
         self.y_fn = ca.Function("sim_outputs", [z, tau, c, p], [y], ["z", "tau", "c", "p"], ["y"])
         self._functions: dict[tuple[Any, ...], Any] = {}
 
-    def _inputs(self, z: ca.SX, t: ca.SX, c: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """Model input (12) and turbulence-state derivative as expressions of the augmented state."""
+    def _inputs(self, z: ca.SX, tau: ca.SX, c: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """Model input (12) and turbulence-state derivative as expressions of the augmented state.
+
+        The mean wind's body-axis rate is the time derivative of C_bn(ψ, θ, φ)·V_w,n(t, H) along
+        the Euler-angle rates and Ḣ, by AD (decision D8); its wind force is then −m C_bn dV_w,n/dt.
+        """
         J, cfg = self.cfg.n_sines, self.cfg
         x = z[:12]
+        t = c[0] + c[1] * tau
         u = p + c[2:14] + c[14:26] * t
         for j in range(J):
             a, w, ph = (c[26 + 12 * (3 * j + k) : 38 + 12 * (3 * j + k)] for k in range(3))
@@ -104,24 +108,19 @@ class _Simulator:
         if not cfg.winds and cfg.turbulence is None:
             return u, ca.SX(0, 1)
         V, alpha, beta, p_, q, r, psi, theta, phi = ca.vertsplit(x[:9])
-        omega = ca.vertcat(p_, q, r)
         wind_b, wind_b_dot, zt_dot = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX(0, 1)
         if cfg.turbulence is not None:
             zt_dot, wind_b, wind_b_dot = cfg.turbulence.dynamics(z[12:], c[self.nc - 3 :], V)
         if cfg.winds:
-            ts, hs = ca.SX.sym("t"), ca.SX.sym("H")
-            v_ned = sum((ca.vertcat(*w.velocity_ned(ts, hs)) for w in cfg.winds), ca.SX.zeros(3))
-            field = ca.Function("wind_field", [ts, hs], [v_ned, ca.jacobian(v_ned, ts), ca.jacobian(v_ned, hs)])
-            vn, dvn_dt, dvn_dh = field(t, x[11])
-            mean_b = ca.vertcat(*kinematics.earth_to_body(*ca.vertsplit(vn), psi, theta, phi))
-            total_b = mean_b + wind_b + u[6:9]
+            v_ned = sum((ca.vertcat(*w.velocity_ned(t, x[11])) for w in cfg.winds), ca.SX.zeros(3))
+            mean_b = ca.vertcat(*kinematics.earth_to_body(*ca.vertsplit(v_ned), psi, theta, phi))
             air = kinematics.body_velocity(V, alpha, beta)
-            ground = kinematics.BodyVelocity(*(air[i] + total_b[i] for i in range(3)))
+            ground = kinematics.BodyVelocity(*(air[i] + mean_b[i] + wind_b[i] + u[6 + i] for i in range(3)))
             h_dot = kinematics.ground_velocity(ground, psi, theta, phi).H_dot
-            vn_dot = dvn_dt + dvn_dh * h_dot
-            mean_b_dot = ca.vertcat(*kinematics.earth_to_body(*ca.vertsplit(vn_dot), psi, theta, phi))
+            along = ca.vertcat(ca.SX.zeros(6), *kinematics.euler_rates(p_, q, r, theta, phi), 0.0, 0.0, h_dot)
+            mean_b_dot = ca.jtimes(mean_b, x, along) + ca.jtimes(mean_b, tau, 1.0 / c[1])
             wind_b = wind_b + mean_b
-            wind_b_dot = wind_b_dot + mean_b_dot - ca.cross(omega, mean_b)
+            wind_b_dot = wind_b_dot + mean_b_dot
         u = ca.vertcat(u[:6], u[6:9] + wind_b, u[9:12] + wind_b_dot)
         return u, zt_dot
 
