@@ -11,6 +11,7 @@ import dataclasses
 import math
 from typing import Any, ClassVar, Literal
 
+from ._checks import require_finite
 from .atmosphere import H_MAX
 
 _HALF_PI = 0.5 * math.pi
@@ -20,9 +21,7 @@ def _finite(cond: object, name: str, *, allow_none: bool = False) -> None:
     value = getattr(cond, name)
     if value is None and allow_none:
         return
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{type(cond).__name__}.{name} = {value!r} must be a finite number")
-    object.__setattr__(cond, name, float(value))
+    object.__setattr__(cond, name, require_finite(f"{type(cond).__name__}.{name}", value))
 
 
 def _in_range(cond: object, name: str, lo: float, hi: float, unit: str, *, open_: bool = False) -> None:

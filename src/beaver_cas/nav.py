@@ -23,6 +23,7 @@ import control
 import numpy as np
 from scipy.signal import cont2discrete, lfilter
 
+from ._checks import require_finite
 from ._types import Scalar
 
 M_PER_NM = 1852.0
@@ -69,9 +70,7 @@ class ILSErrors:
         if self.category not in self._TABLE:
             raise ValueError(f"ILSErrors.category = {self.category!r} must be 1, 2 or 3")
         for name in ("sensitivity_percent", "misalignment_percent"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"ILSErrors.{name} = {v!r} must be a finite number")
+            require_finite(f"ILSErrors.{name}", getattr(self, name))
 
     def localiser(self, ils: ILS) -> tuple[float, float]:
         """(Δi_loc [µA], K_S,loc [-]): offset of the threshold displacement, sensitivity factor."""
@@ -121,8 +120,7 @@ class ILS:
                   "gs_distance": self.gs_distance, "gs_offset": self.gs_offset, "glideslope": self.glideslope,
                   **{f"threshold[{i}]": v for i, v in enumerate(thr)}}  # fmt: skip
         for name, v in values.items():
-            if not math.isfinite(v):
-                raise ValueError(f"ILS.{name} = {v!r} must be finite")
+            require_finite(f"ILS.{name}", v)
         if len(thr) != 3:
             raise ValueError(f"ILS.threshold = {self.threshold!r} must be (x_e, y_e, H)")
         if not 0.0 < abs(self.glideslope) < math.radians(20.0):
@@ -213,9 +211,7 @@ class VOR:
 
     def __post_init__(self) -> None:
         for name in ("x", "y", "H", "course", "error_percent"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"VOR.{name} = {v!r} must be a finite number")
+            require_finite(f"VOR.{name}", getattr(self, name))
 
     def range_limit(self, h: Scalar) -> Scalar:
         """Reception range [m] at height ``h`` [m] above the station (FDC's quadratic fit)."""

@@ -16,6 +16,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._checks import require_finite
+
 
 @dataclasses.dataclass(frozen=True)
 class Piece:
@@ -116,8 +118,7 @@ class Sine(Signal):
 
 def _check(**values: float) -> None:
     for name, v in values.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{name} = {v!r} must be a finite number")
+        require_finite(name, v)
 
 
 def _check_positive(**values: float) -> None:

@@ -31,6 +31,7 @@ from rich.progress import Progress
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
 from . import kinematics
+from ._checks import require_finite
 from ._fastcall import FastFunction
 from .codegen import build_library
 from .model import BeaverModel, default_model, xfix_vector
@@ -261,12 +262,6 @@ class SimResult:
         return fig
 
 
-def _check_positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} = {value!r} must be a finite number > 0")
-    return float(value)
-
-
 def _grid(t_final: float, dt: float, changes: np.ndarray) -> np.ndarray:
     """Output times every ``dt`` up to ``t_final``, with the control-change times inserted."""
     n_out = int(math.floor(t_final / dt * (1 + 1e-12)))
@@ -453,8 +448,8 @@ def _plan(
     atol: float,
     compiled: bool = False,
 ) -> _Plan:
-    t_final, dt = _check_positive("t_final", t_final), _check_positive("dt", dt)
-    rtol, atol = _check_positive("rtol", rtol), _check_positive("atol", atol)
+    t_final, dt, rtol, atol = (require_finite(name, value, positive=True)
+                               for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)))
     if turbulence is not None and not isinstance(turbulence, Dryden):
         raise TypeError(f"turbulence = {turbulence!r} is not a Dryden model")
     prepared = [_prepare(point, inp, model) for inp in inputs_list]

@@ -18,13 +18,13 @@ import casadi as ca
 import control
 import numpy as np
 
+from ._checks import require_finite
 from ._types import Scalar
 
 
 def _finite(owner: str, **values: float) -> None:
     for name, v in values.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{owner}.{name} = {v!r} must be a finite number")
+        require_finite(f"{owner}.{name}", v)
 
 
 class Wind:
