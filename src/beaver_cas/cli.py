@@ -204,11 +204,7 @@ def condition_from_options(
 def trim_command(aircraft_path: Path | None, out: Path | None, **options: object) -> None:
     """Trim a flight condition (IPOPT on the exact model graph) and print the result."""
     m = _model(aircraft_path)
-    try:
-        condition = condition_from_options(**options)  # type: ignore[arg-type]
-    except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
-    point = trim(condition, m)
+    point = _point(m, None, options)
     _print_trim(Console(), point, m)
     if out is not None:
         point.save(out)

@@ -43,11 +43,10 @@ def _functions(model: BeaverModel) -> dict[str, ca.Function]:
     k2 = f(x + dt / 2 * k1, u)
     k3 = f(x + dt / 2 * k2, u)
     k4 = f(x + dt * k3, u)
-    xdot = f(x, u)
     return {
         "f": f,
         "outputs": model.outputs,
-        "jac_f": ca.Function("jac_f", [x, u], [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
+        "jac_f": ca.Function("jac_f", [x, u], [ca.densify(ca.jacobian(k1, x)), ca.densify(ca.jacobian(k1, u))],
                              ["x", "u"], ["A", "B"]),  # fmt: skip
         "step": ca.Function("step", [x, u, dt], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "u", "dt"], ["x_next"]),
     }

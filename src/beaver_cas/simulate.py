@@ -217,7 +217,7 @@ class SimResult:
 
     def to_frame(self, units: bool = True) -> pd.DataFrame:
         """Time histories as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``)."""
-        model = default_model()
+        model = BeaverModel
         unit = {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *self.y)}
         unit.update(self._nav_units)
         data = {(f"{n} [{unit[n]}]" if units else n): self[n] for n in unit}
@@ -240,9 +240,8 @@ class SimResult:
         cols = 4
         rows = math.ceil(len(names) / cols)
         fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.4 * rows), sharex=True, squeeze=False)
-        model = default_model()
         for ax, name in zip(axes.flat, names):
-            values, unit = self[name], model.signal(name).unit
+            values, unit = self[name], BeaverModel.signal(name).unit
             if name in DISPLAY_DEGREES:
                 values, unit = np.degrees(values), "deg"
             elif name in DISPLAY_DEGREES_PER_S:

@@ -379,19 +379,29 @@ def _check_settings(cond: Condition, model: BeaverModel) -> None:
             )
 
 
+def _flight(problem: _Problem, w: np.ndarray, P: np.ndarray, model: BeaverModel) -> tuple[np.ndarray, ...]:
+    """State, input and ẋ of the NLP solution ``w``."""
+    x, u = (np.asarray(v).ravel() for v in problem.point(w, P))
+    return x, u, np.asarray(model.f(x, u)).ravel()
+
+
+def _failure(cond: Condition, stats: dict[str, Any], xdot: np.ndarray, active: tuple[str, ...]) -> TrimError:
+    """The TrimError of a solve: IPOPT's status, the residual of each trim equation, the active bounds."""
+    residuals = dict(zip(BeaverModel.state_names[:6], map(float, xdot[:6])))
+    return TrimError(cond, str(stats.get("return_status", "unknown")), residuals, active)
+
+
 def _finish(
     cond: Condition, model: BeaverModel, problem: _Problem, w: np.ndarray, stats: dict[str, Any], elapsed: float,
     P: np.ndarray,
 ) -> TrimPoint:  # fmt: skip
-    x, u = (np.asarray(v).ravel() for v in problem.point(w, P))
-    xdot = np.asarray(model.f(x, u)).ravel()
+    x, u, xdot = _flight(problem, w, P, model)
     residual = float(np.max(np.abs(xdot[:6])))
-    status = str(stats.get("return_status", "unknown"))
     active = problem.active_bounds(w)
     if not stats.get("success", False) or residual > RESIDUAL_TOL or not np.all(np.isfinite(xdot)):
-        names = model.state_names[:6]
-        raise TrimError(cond, status, dict(zip(names, map(float, xdot[:6]))), active)
+        raise _failure(cond, stats, xdot, active)
     model.check(x, u)
+    status = str(stats.get("return_status", "unknown"))
     return TrimPoint(cond, x, u, xdot, residual, int(stats.get("iter_count", -1)), elapsed, status,
                      model.aircraft.fingerprint, active)  # fmt: skip
 
@@ -493,10 +503,7 @@ def _performance(
     w, stats, elapsed = problem.solve(P, problem.guess, V_range)
     active = problem.active_bounds(w, V_range)
     if not stats.get("success", False):
-        x, u = (np.asarray(v).ravel() for v in problem.point(w, P))
-        xdot = np.asarray(model.f(x, u)).ravel()
-        raise TrimError(cond, str(stats.get("return_status")), dict(zip(model.state_names[:6], map(float, xdot[:6]))),
-                        active)  # fmt: skip
+        raise _failure(cond, stats, _flight(problem, w, P, model)[2], active)
     point, _ = _trim(dataclasses.replace(cond, V=float(w[0])), model, w[1:])
     return dataclasses.replace(point, active_bounds=active, solve_time=elapsed + point.solve_time)
 
