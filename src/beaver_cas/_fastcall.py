@@ -2,41 +2,54 @@
 
 Converting numpy arrays to and from ``casadi.DM`` costs ~15 µs per argument in Python, more
 than evaluating the model. `FastFunction` binds preallocated numpy arrays to the Function's
-argument and result buffers once; a call copies the inputs in, evaluates, and copies results
-out. Not thread-safe: use one instance per thread.
+argument and result buffers; a call copies the inputs in, evaluates, and copies results out.
+Each thread gets its own buffers (made on its first call), so one instance may be shared by
+threads: the cost is one thread-local look-up per call (about 0.1 µs).
 """
 
 from __future__ import annotations
+
+import threading
 
 import casadi as ca
 import numpy as np
 
 
-class FastFunction:
-    """A dense-input, dense-output CasADi Function called on numpy arrays."""
+class _Buffers:
+    """One thread's argument and result arrays bound to the Function's buffer."""
 
     def __init__(self, function: ca.Function) -> None:
-        self.function = function
-        self._buffer, self._evaluate = function.buffer()
-        self._args = []
+        self.buffer, self.evaluate = function.buffer()
+        self.args = []
         for i in range(function.n_in()):
-            sp = function.sparsity_in(i)
-            if not sp.is_dense():
-                raise ValueError(f"input {i} of {function.name()} is not dense")
-            arr = np.zeros(sp.numel())
-            self._buffer.set_arg(i, memoryview(arr))
-            self._args.append(arr)
-        self._res = []
+            arr = np.zeros(function.sparsity_in(i).numel())
+            self.buffer.set_arg(i, memoryview(arr))
+            self.args.append(arr)
+        self.res = []
         for i in range(function.n_out()):
             sp = function.sparsity_out(i)
-            if not sp.is_dense():
-                raise ValueError(f"output {i} of {function.name()} is not dense")
             arr = np.zeros((sp.size2(), sp.size1()))  # CasADi is column-major
-            self._buffer.set_res(i, memoryview(arr))
-            self._res.append(arr)
+            self.buffer.set_res(i, memoryview(arr))
+            self.res.append(arr)
+
+
+class FastFunction:
+    """A dense-input, dense-output CasADi Function called on numpy arrays; safe across threads."""
+
+    def __init__(self, function: ca.Function) -> None:
+        for kind, n, sparsity in (("input", function.n_in(), function.sparsity_in),
+                                  ("output", function.n_out(), function.sparsity_out)):  # fmt: skip
+            for i in range(n):
+                if not sparsity(i).is_dense():
+                    raise ValueError(f"{kind} {i} of {function.name()} is not dense")
+        self.function = function
+        self._local = threading.local()
 
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        for buf, value in zip(self._args, args, strict=True):
+        bufs: _Buffers | None = getattr(self._local, "buffers", None)
+        if bufs is None:
+            bufs = self._local.buffers = _Buffers(self.function)
+        for buf, value in zip(bufs.args, args, strict=True):
             buf[:] = np.ravel(value, order="F")
-        self._evaluate()
-        return [r.T.copy() for r in self._res]
+        bufs.evaluate()
+        return [r.T.copy() for r in bufs.res]
