@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -12,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import beaver_cas as bc
+from beaver_cas._checks import Interval
 from conftest import REFERENCE, stored_point
 
 STORED_TRIMS = sorted(REFERENCE["tri"])
@@ -270,3 +272,148 @@ def test_body_axis_accelerations_follow_the_fdc_formulas(model: bc.BeaverModel) 
     assert y["v_dot"] == pytest.approx(Vd * sb + V * bd * cb, rel=1e-12, abs=1e-15)
     assert y["w_dot"] == pytest.approx(Vd * sa * cb + V * (ad * ca_ * cb - bd * sa * sb), rel=1e-12)
     assert bd == 0.0 and y["v_dot"] == pytest.approx(Vd * sb)  # β held by FIXSTATE
+
+
+HALF_PI_INSIDE = math.nextafter(math.pi / 2, 0.0)  # the largest float below 90 deg
+
+
+@pytest.mark.parametrize(
+    ("vector", "name", "value", "valid"),
+    [
+        ("x", "V", 1e-300, "[1, 200] m/s"), ("x", "V", 0.5, "[1, 200] m/s"), ("x", "V", 1e200, "[1, 200] m/s"),
+        ("x", "alpha", 3.0, "(-1.5708, 1.5708) rad"), ("x", "alpha", -math.pi / 2, "(-1.5708, 1.5708) rad"),
+        ("x", "beta", 1.6, "(-1.5708, 1.5708) rad"), ("x", "theta", math.pi / 2, "(-1.5708, 1.5708) rad"),
+        ("x", "p", 10.5, "[-10, 10] rad/s"), ("x", "q", -20.0, "[-10, 10] rad/s"), ("x", "r", math.nan, "finite"),
+        ("x", "psi", 1.5e6, "[-1e+06, 1e+06] rad"), ("x", "phi", -2e6, "[-1e+06, 1e+06] rad"),
+        ("x", "xe", 2e7, "[-1e+07, 1e+07] m"), ("x", "ye", -math.inf, "finite"),
+        ("x", "H", -0.01, "[0, 11000] m"), ("x", "H", 11000.5, "[0, 11000] m"),
+        ("u", "de", 100.0, "[-1.5708, 1.5708] rad"), ("u", "da", -1.6, "[-1.5708, 1.5708] rad"),
+        ("u", "dr", 2.0, "[-1.5708, 1.5708] rad"), ("u", "df", -1.6, "[-1.5708, 1.5708] rad"),
+        ("u", "n", -1.0, "(0, 5000] RPM"), ("u", "n", 0.0, "(0, 5000] RPM"), ("u", "n", 6000.0, "(0, 5000] RPM"),
+        ("u", "pz", 0.0, '(0, 60] "Hg'), ("u", "pz", -5.0, '(0, 60] "Hg'), ("u", "pz", 1e9, '(0, 60] "Hg'),
+        ("u", "uw", 150.0, "[-100, 100] m/s"), ("u", "ww", -101.0, "[-100, 100] m/s"),
+        ("u", "uw_dot", 1e4, "[-1000, 1000] m/s^2"), ("u", "ww_dot", math.nan, "finite"),
+    ],
+)  # fmt: skip
+def test_values_outside_the_domain_are_refused(
+    model: bc.BeaverModel, lin_point, vector: str, name: str, value: float, valid: str  # type: ignore[no-untyped-def]
+) -> None:
+    x, u = (a.copy() for a in lin_point)
+    target, layout = (x, bc.variables.X) if vector == "x" else (u, bc.variables.U)
+    target[layout.index(name)] = value
+    with pytest.raises(bc.ModelInputError, match=rf"^{name} = ") as info:
+        model.evaluate(x, u)
+    assert info.value.signal == name and isinstance(info.value, ValueError)
+    assert info.value.value == value or (math.isnan(value) and math.isnan(info.value.value))
+    assert valid in str(info.value)
+
+
+# Every state and input at the low and at the high end of its range (just inside an open end).
+LOW_END = (
+    np.array([1.0, -HALF_PI_INSIDE, -HALF_PI_INSIDE, -10.0, -10.0, -10.0, -1e6, -HALF_PI_INSIDE, -1e6, -1e7, -1e7,
+              0.0]),
+    np.array([-math.pi / 2] * 4 + [5e-324, 5e-324] + [-100.0] * 3 + [-1000.0] * 3),
+)
+HIGH_END = (
+    np.array([200.0, HALF_PI_INSIDE, HALF_PI_INSIDE, 10.0, 10.0, 10.0, 1e6, HALF_PI_INSIDE, 1e6, 1e7, 1e7, 11000.0]),
+    np.array([math.pi / 2] * 4 + [5000.0, 60.0] + [100.0] * 3 + [1000.0] * 3),
+)
+
+
+@pytest.mark.parametrize("point", [LOW_END, HIGH_END, (HIGH_END[0], LOW_END[1]), (LOW_END[0], HIGH_END[1])])
+def test_the_ends_of_the_domain_are_accepted_and_finite(
+    model: bc.BeaverModel, point: tuple[np.ndarray, np.ndarray]
+) -> None:
+    with pytest.warns(bc.ValidityWarning):  # V = 1 and 200 m/s are computable, far outside 35-55 m/s
+        y = model.evaluate(*point)
+    assert all(np.all(np.isfinite(v)) for v in y.values())
+
+
+def _inside(interval: Interval) -> st.SearchStrategy[float]:
+    return st.floats(interval.lo, interval.hi, exclude_min=interval.open_lo, exclude_max=interval.open_hi)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    x=st.tuples(*(_inside(bc.model.DOMAIN[s.name]) for s in bc.STATES)),
+    u=st.tuples(*(_inside(bc.model.DOMAIN[s.name]) for s in bc.INPUTS)),
+)
+def test_the_model_is_finite_everywhere_in_its_domain(
+    model: bc.BeaverModel, x: tuple[float, ...], u: tuple[float, ...]
+) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", bc.ValidityWarning)
+        y = model.evaluate(np.array(x), np.array(u))
+    assert all(np.all(np.isfinite(v)) for v in y.values())
+
+
+def test_validity_warning_only_outside_the_fitted_speeds(
+    model: bc.BeaverModel, lin_point: tuple[np.ndarray, np.ndarray]
+) -> None:
+    x, u = lin_point
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", bc.ValidityWarning)
+        model.evaluate(np.r_[55.0, x[1:]], u)
+    with pytest.warns(bc.ValidityWarning, match=r"V = 60\.0 m/s is outside the model's validity range 35\.0-55\.0"):
+        y = model.evaluate(np.r_[60.0, x[1:]], u)
+    assert np.all(np.isfinite(y["xdot"]))
+
+
+def test_domain_violation_finds_the_first_row_leaving_the_domain(lin_point) -> None:  # type: ignore[no-untyped-def]
+    x = np.tile(lin_point[0], (6, 1))
+    assert bc.model.domain_violation(x) is None
+    x[4, 7] = 1.6  # theta past 90 deg
+    x[3, 11] = -0.31  # below sea level, one row earlier
+    assert bc.model.domain_violation(x) == (3, "H = -0.31 m is outside [0, 11000] m")
+    x[2, 6] = math.nan
+    index, reason = bc.model.domain_violation(x)  # type: ignore[misc]
+    assert index == 2 and reason.startswith("non-finite state psi = nan")
+    ahead = np.tile(lin_point[0], (3, 1))
+    ahead[1, 0] = 0.9
+    assert bc.model.domain_violation(ahead) == (1, "V = 0.9 m/s is outside [1, 200] m/s")
+    assert bc.model.domain_violation(ahead[:0]) is None
+    with pytest.raises(ValueError, match=r"x must have shape \(N, 12\)"):
+        bc.model.domain_violation(lin_point[0])
+
+
+@pytest.mark.parametrize("aircraft", ["beaver", 3, {"m": 2288.0}])
+def test_model_refuses_what_is_not_aircraft_data(aircraft: object) -> None:
+    with pytest.raises(TypeError, match=r"^aircraft = .* must be an Aircraft"):
+        bc.BeaverModel(aircraft)  # type: ignore[arg-type]
+
+
+def test_output_order_is_the_published_one() -> None:
+    # Generated C, saved linear models and users index y by position; this order must not change.
+    expected = ("u v w u_dot v_dot w_dot pb2V qcV rb2V gamma gamma_air fpa chi Phi Vg Hdot dpt P_kW Ax Ay Az "
+                "axk ayk azk nx ny nz CX_a CY_a CZ_a Cl_a Cm_a Cn_a CX_p CY_p CZ_p Cl_p Cm_p Cn_p X_a Y_a Z_a "
+                "L_a M_a N_a X_p Y_p Z_p L_p M_p N_p X_gr Y_gr Z_gr X_w Y_w Z_w rho ps T mu g a Mach qdyn qc "
+                "Ve Vc Tt Re Rc").split()
+    assert [o.name for o in bc.OUTPUTS] == expected == list(bc.BeaverModel.output_names)
+    assert bc.BeaverModel.signal("nz").unit == "g" and "not 1" in bc.BeaverModel.signal("nz").description
+
+
+def test_layout_of_x_and_u() -> None:
+    X, U = bc.variables.X, bc.variables.U
+    assert (bc.variables.N_X, bc.variables.N_U) == (12, 12)
+    assert (X.index("V"), X.index("psi"), X.index("H")) == (0, 6, 11)
+    assert (U.index("de"), U.index("pz"), U.index("uw"), U.index("ww_dot")) == (0, 5, 6, 11)
+    assert (X.slice("dynamic"), X.slice("attitude"), X.slice("position")) == (slice(0, 6), slice(6, 9), slice(9, 12))
+    assert (U.slice("controls"), U.slice("wind"), U.slice("wind_rates")) == (slice(0, 6), slice(6, 9), slice(9, 12))
+    assert (U.slice("surfaces"), U.slice("engine")) == (slice(0, 4), slice(4, 6))
+    with pytest.raises(ValueError, match="unknown signal 'Vee'"):
+        X.index("Vee")
+    with pytest.raises(ValueError, match="unknown part 'gusts'"):
+        U.slice("gusts")
+
+
+def test_xfix_takes_any_iterable_of_names_and_refuses_other_types() -> None:
+    np.testing.assert_array_equal(bc.xfix_vector(n for n in ("H", "psi")), [1] * 6 + [0] + [1] * 4 + [0])
+    np.testing.assert_array_equal(bc.xfix_vector("theta"), [1] * 7 + [0] + [1] * 4)
+    with pytest.raises(TypeError, match="^xfix = 5 must be a name or an iterable of names"):
+        bc.xfix_vector(5)  # type: ignore[arg-type]
+
+
+def test_the_domain_covers_every_state_and_input_in_its_unit() -> None:
+    domain = bc.model.DOMAIN
+    assert list(domain) == [*bc.BeaverModel.state_names, *bc.BeaverModel.input_names]
+    assert all(domain[s.name].unit == s.unit for s in (*bc.STATES, *bc.INPUTS))

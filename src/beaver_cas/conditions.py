@@ -11,30 +11,21 @@ import dataclasses
 import math
 from typing import Any, ClassVar, Literal
 
-from ._checks import require_finite
+from ._checks import require_finite, require_range
 from .atmosphere import H_MAX
 
 _HALF_PI = 0.5 * math.pi
-
-
-def _finite(cond: object, name: str, *, allow_none: bool = False) -> None:
-    value = getattr(cond, name)
-    if value is None and allow_none:
-        return
-    object.__setattr__(cond, name, require_finite(f"{type(cond).__name__}.{name}", value))
-
-
-def _in_range(cond: object, name: str, lo: float, hi: float, unit: str, *, open_: bool = False) -> None:
-    value = getattr(cond, name)
-    if value is None:
-        return
-    ok = lo < value < hi if open_ else lo <= value <= hi
-    if not ok:
-        brackets = "()" if open_ else "[]"
-        raise ValueError(
-            f"{type(cond).__name__}.{name} = {value!r} is outside the valid range "
-            f"{brackets[0]}{lo:g}, {hi:g}{brackets[1]} {unit}"
-        )
+_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "V": (0.0, math.inf, "m/s", True),
+    "H": (0.0, H_MAX, "m", False),
+    "n": (0.0, math.inf, "RPM", True),
+    "pz": (0.0, math.inf, '"Hg', True),
+    "gamma": (-_HALF_PI, _HALF_PI, "rad", True),
+    "phi": (-_HALF_PI, _HALF_PI, "rad", True),
+    "beta": (-_HALF_PI, _HALF_PI, "rad", True),
+}
+"""Valid range of the numeric fields that have one: (lo, hi, unit, whether both ends are open)."""
+_NOT_NUMERIC = frozenset({"coordinated", "axis"})
 
 
 class Condition:
@@ -49,20 +40,23 @@ class Condition:
     n: float
     psi: float
 
-    def _validate(self) -> None:
-        for name in ("V", "H", "df", "n", "psi"):
-            _finite(self, name)
-        for name in ("gamma", "pz"):
-            _finite(self, name, allow_none=True)
-        _in_range(self, "V", 0.0, math.inf, "m/s", open_=True)
-        _in_range(self, "H", 0.0, H_MAX, "m")
-        _in_range(self, "n", 0.0, math.inf, "RPM", open_=True)
-        _in_range(self, "pz", 0.0, math.inf, '"Hg', open_=True)
-        _in_range(self, "gamma", -_HALF_PI, _HALF_PI, "rad", open_=True)
+    def __post_init__(self) -> None:
+        """Store every numeric field as a float, finite and within its range; check γ and p_z."""
+        cls = type(self).__name__
+        for field in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, field.name)
+            if field.name in _NOT_NUMERIC or (value is None and field.default is None):
+                continue
+            label = f"{cls}.{field.name}"
+            if field.name in _RANGES:
+                lo, hi, unit, open_ = _RANGES[field.name]
+                number = require_range(label, value, lo, hi, unit, open_lo=open_, open_hi=open_)
+            else:
+                number = require_finite(label, value)
+            object.__setattr__(self, field.name, number)
         if self.gamma is not None and self.pz is not None:
             raise ValueError(
-                f"{type(self).__name__}: give gamma = {self.gamma!r} or pz = {self.pz!r}, not both "
-                "(the other one is solved for)"
+                f"{cls}: give gamma = {self.gamma!r} or pz = {self.pz!r}, not both (the other one is solved for)"
             )
 
     @property
@@ -75,8 +69,8 @@ class Condition:
         return {"kind": type(self).__name__, **dataclasses.asdict(self)}  # type: ignore[call-overload]
 
     def __str__(self) -> str:
-        fields = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v!r}"
-                           for k, v in dataclasses.asdict(self).items() if v is not None)  # type: ignore[call-overload]  # fmt: skip
+        values = dataclasses.asdict(self).items()  # type: ignore[call-overload]
+        fields = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v!r}" for k, v in values if v is not None)
         return f"{type(self).__name__}({fields})"
 
 
@@ -103,9 +97,6 @@ class WingsLevel(Condition):
     df: float = 0.0
     n: float = 1800.0
     psi: float = 0.0
-
-    def __post_init__(self) -> None:
-        self._validate()
 
 
 @dataclasses.dataclass(frozen=True, eq=True, repr=True)
@@ -137,10 +128,7 @@ class SteadyTurn(Condition):
     psi: float = 0.0
 
     def __post_init__(self) -> None:
-        self._validate()
-        _finite(self, "turn_rate", allow_none=True)
-        _finite(self, "radius", allow_none=True)
-        _finite(self, "phi", allow_none=True)
+        super().__post_init__()
         if (self.turn_rate is None) == (self.radius is None):
             raise ValueError(
                 f"SteadyTurn: give turn_rate or radius, exactly one (got turn_rate = {self.turn_rate!r}, "
@@ -149,12 +137,13 @@ class SteadyTurn(Condition):
         if self.radius is not None and self.radius == 0.0:
             raise ValueError("SteadyTurn.radius = 0.0 is invalid: |radius| must be > 0 m")
         if not isinstance(self.coordinated, bool):
-            raise ValueError(f"SteadyTurn.coordinated = {self.coordinated!r} must be True or False")
+            raise TypeError(f"SteadyTurn.coordinated = {self.coordinated!r} must be True or False")
         if self.coordinated and self.phi is not None:
-            raise ValueError(f"SteadyTurn.phi = {self.phi!r} is only for coordinated=False (a coordinated turn solves for phi)")
+            raise ValueError(
+                f"SteadyTurn.phi = {self.phi!r} is only for coordinated=False (a coordinated turn solves for phi)"
+            )
         if not self.coordinated and self.phi is None:
             raise ValueError("SteadyTurn.phi is required when coordinated=False (the roll angle of the turn, rad)")
-        _in_range(self, "phi", -_HALF_PI, _HALF_PI, "rad", open_=True)
 
 
 @dataclasses.dataclass(frozen=True, eq=True, repr=True)
@@ -173,10 +162,6 @@ class PullUp(Condition):
     df: float = 0.0
     n: float = 1800.0
     psi: float = 0.0
-
-    def __post_init__(self) -> None:
-        self._validate()
-        _finite(self, "pitch_rate")
 
 
 @dataclasses.dataclass(frozen=True, eq=True, repr=True)
@@ -200,8 +185,7 @@ class SteadyRoll(Condition):
     psi: float = 0.0
 
     def __post_init__(self) -> None:
-        self._validate()
-        _finite(self, "roll_rate")
+        super().__post_init__()
         if self.axis not in ("stability", "body"):
             raise ValueError(f"SteadyRoll.axis = {self.axis!r} must be 'stability' or 'body'")
 
@@ -223,11 +207,6 @@ class SteadySideslip(Condition):
     df: float = 0.0
     n: float = 1800.0
     psi: float = 0.0
-
-    def __post_init__(self) -> None:
-        self._validate()
-        _finite(self, "beta")
-        _in_range(self, "beta", -_HALF_PI, _HALF_PI, "rad", open_=True)
 
 
 CONDITION_TYPES: dict[str, type[Condition]] = {

@@ -1,7 +1,7 @@
 """Exception and warning types of beaver_cas.
 
-Every error raised for bad input is a ``ValueError`` subclass whose message names the
-parameter, the value received and the valid range.
+An error raised for a bad value is a ``ValueError`` (one of a wrong type a ``TypeError``) whose
+message names the parameter, the value received and the valid range.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ class AircraftDataError(BeaverError, ValueError):
 
 
 class ModelInputError(BeaverError, ValueError):
-    """A state or input passed to the model is non-finite or outside the model's domain.
+    """A state or input passed to the model is non-finite or outside the model's domain (`model.DOMAIN`).
 
     Attributes
     ----------
@@ -33,7 +33,10 @@ class ModelInputError(BeaverError, ValueError):
 
 
 class ValidityWarning(UserWarning):
-    """The model is evaluated outside the range its data are valid for (35–55 m/s TAS)."""
+    """The model is evaluated inside its domain but outside the airspeeds its data are valid for.
+
+    The range is the aircraft's ``V_min``–``V_max`` (35–55 m/s TAS for the bundled Beaver).
+    """
 
 
 class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API promises
@@ -51,7 +54,9 @@ class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API pro
         The bounds the solver ended on, e.g. ``'pz <= 36'``.
     """
 
-    def __init__(self, condition: object, status: str, residuals: dict[str, float], active_bounds: tuple[str, ...]) -> None:
+    def __init__(
+        self, condition: object, status: str, residuals: dict[str, float], active_bounds: tuple[str, ...]
+    ) -> None:
         self.condition = condition
         self.status = status
         self.residuals = residuals

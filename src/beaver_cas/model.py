@@ -4,22 +4,33 @@
 equations of motion, kinematics) into CasADi Functions: ``f`` (x, u) → ẋ, ``outputs``
 (x, u) → y, and their state-fixed variants (FDC's FIXSTATE, ẋ ⊙ xfix).  Trim, linearisation,
 simulation and code generation all use these Functions; no equation of the model exists twice.
+
+`DOMAIN` is the one definition of the states and inputs the model accepts: outside it the
+equations are physically meaningless (or not computable), and `BeaverModel.check` refuses the
+point; `domain_violation` finds where a simulated trajectory leaves it.  Inside the domain but
+outside the airspeed range the polynomials were fitted for, the model warns (`ValidityWarning`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
+import numbers
 import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
+from types import MappingProxyType
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 
 from . import aerodynamics, atmosphere, eom, forces, kinematics, propulsion
+from ._checks import Interval, names_in
+from ._checks import names_in as _name_list  # noqa: F401  linearize.py's import, until it imports names_in itself
 from .aircraft import Aircraft
 from .errors import ModelInputError, ValidityWarning
-from .variables import INPUTS, STATES, SignalInfo
+from .variables import INPUTS, N_U, N_X, STATES, X, SignalInfo
 
 XFIX_PRESETS: Mapping[str, tuple[str, ...]] = {
     "symmetric": ("beta", "p", "r", "psi", "phi", "ye"),
@@ -33,91 +44,178 @@ XFIX_PRESETS: Mapping[str, tuple[str, ...]] = {
 airspeed (an ideal autothrottle).
 """
 
-_OUTPUTS: tuple[tuple[str, str, str], ...] = (
-    ("u", "m/s", "air-relative velocity along body x"),
-    ("v", "m/s", "air-relative velocity along body y"),
-    ("w", "m/s", "air-relative velocity along body z"),
-    ("u_dot", "m/s^2", "rate of change of u (from the state-fixed xdot)"),
-    ("v_dot", "m/s^2", "rate of change of v (from the state-fixed xdot)"),
-    ("w_dot", "m/s^2", "rate of change of w (from the state-fixed xdot)"),
-    ("pb2V", "-", "dimensionless roll rate p b / 2V"),
-    ("qcV", "-", "dimensionless pitch rate q cbar / V (full chord)"),
-    ("rb2V", "-", "dimensionless yaw rate r b / 2V"),
-    ("gamma", "rad", "flight-path angle over the ground, exact atan2(Hdot, horizontal ground speed)"),
-    ("gamma_air", "rad", "flight-path angle relative to the air mass, exact"),
-    ("fpa", "g", "along-path acceleration Vdot / g0 (FDC's fpa)"),
-    ("chi", "rad", "ground track, exact atan2(ye_dot, xe_dot); FDC approximates psi + beta"),
-    ("Phi", "rad", "bank angle of the air-relative velocity axes, exact; FDC approximates phi cos(theta - alpha0)"),
-    ("Vg", "m/s", "ground speed (three-dimensional)"),
-    ("Hdot", "m/s", "rate of climb over the ground"),
-    ("dpt", "-", "total-pressure increase across the propeller over qdyn"),
-    ("P_kW", "kW", "engine power"),
-    ("Ax", "g", "specific force along body x incl. wind forces, (Fx - X_gr)/(m g0) (FDC)"),
-    ("Ay", "g", "specific force along body y incl. wind forces, (Fy - Y_gr)/(m g0) (FDC)"),
-    ("Az", "g", "specific force along body z incl. wind forces, (Fz - Z_gr)/(m g0) (FDC)"),
-    ("axk", "g", "kinematic acceleration along body x, Fx/(m g0)"),
-    ("ayk", "g", "kinematic acceleration along body y, Fy/(m g0)"),
-    ("azk", "g", "kinematic acceleration along body z, Fz/(m g0)"),
-    ("nx", "g", "load factor along body x, aerodynamic + engine force / (m g0)"),
-    ("ny", "g", "load factor along body y, aerodynamic + engine force / (m g0)"),
-    ("nz", "g", "load factor, positive up: -(Z_a + Z_p)/(m g0), 1 in level flight"),
-    ("CX_a", "-", "aerodynamic force coefficient along body x"),
-    ("CY_a", "-", "aerodynamic force coefficient along body y (without the beta-dot term)"),
-    ("CZ_a", "-", "aerodynamic force coefficient along body z"),
-    ("Cl_a", "-", "aerodynamic rolling-moment coefficient"),
-    ("Cm_a", "-", "aerodynamic pitching-moment coefficient"),
-    ("Cn_a", "-", "aerodynamic yawing-moment coefficient"),
-    ("CX_p", "-", "engine force coefficient along body x"),
-    ("CY_p", "-", "engine force coefficient along body y (zero)"),
-    ("CZ_p", "-", "engine force coefficient along body z"),
-    ("Cl_p", "-", "engine rolling-moment coefficient"),
-    ("Cm_p", "-", "engine pitching-moment coefficient"),
-    ("Cn_p", "-", "engine yawing-moment coefficient"),
-    ("X_a", "N", "aerodynamic force along body x"),
-    ("Y_a", "N", "aerodynamic force along body y"),
-    ("Z_a", "N", "aerodynamic force along body z"),
-    ("L_a", "N m", "aerodynamic rolling moment"),
-    ("M_a", "N m", "aerodynamic pitching moment"),
-    ("N_a", "N m", "aerodynamic yawing moment"),
-    ("X_p", "N", "engine force along body x"),
-    ("Y_p", "N", "engine force along body y"),
-    ("Z_p", "N", "engine force along body z"),
-    ("L_p", "N m", "engine rolling moment"),
-    ("M_p", "N m", "engine pitching moment"),
-    ("N_p", "N m", "engine yawing moment"),
-    ("X_gr", "N", "weight along body x"),
-    ("Y_gr", "N", "weight along body y"),
-    ("Z_gr", "N", "weight along body z"),
-    ("X_w", "N", "apparent wind force along body x"),
-    ("Y_w", "N", "apparent wind force along body y"),
-    ("Z_w", "N", "apparent wind force along body z"),
-    ("rho", "kg/m^3", "air density"),
-    ("ps", "Pa", "static pressure"),
-    ("T", "K", "static temperature"),
-    ("mu", "kg/(m s)", "dynamic viscosity"),
-    ("g", "m/s^2", "gravitational acceleration at altitude"),
-    ("a", "m/s", "speed of sound"),
-    ("Mach", "-", "Mach number"),
-    ("qdyn", "Pa", "dynamic pressure"),
-    ("qc", "Pa", "impact pressure"),
-    ("Ve", "m/s", "equivalent airspeed"),
-    ("Vc", "m/s", "calibrated airspeed"),
-    ("Tt", "K", "total temperature"),
-    ("Re", "1/m", "unit Reynolds number"),
-    ("Rc", "-", "Reynolds number based on the mean aerodynamic chord"),
-)
-OUTPUTS: tuple[SignalInfo, ...] = tuple(SignalInfo(*row) for row in _OUTPUTS)
-"""The model's outputs beyond x and ẋ (every column of FDC's ``Out``, D15 exact variants)."""
+_HALF_PI = 0.5 * math.pi
+_ANGLE = Interval(-_HALF_PI, _HALF_PI, "rad", open_lo=True, open_hi=True)
+_DEFLECTION = Interval(-_HALF_PI, _HALF_PI, "rad")
+_RATE = Interval(-10.0, 10.0, "rad/s")
+_TURNS = Interval(-1e6, 1e6, "rad")
+_DISTANCE = Interval(-1e7, 1e7, "m")
+_WIND = Interval(-100.0, 100.0, "m/s")
+_WIND_RATE = Interval(-1000.0, 1000.0, "m/s^2")
 
-_INDEX = {s.name: i for i, s in enumerate(STATES)}
+DOMAIN: Mapping[str, Interval] = MappingProxyType({
+    "V": Interval(1.0, 200.0, "m/s"),
+    "alpha": _ANGLE, "beta": _ANGLE,
+    "p": _RATE, "q": _RATE, "r": _RATE,
+    "psi": _TURNS, "theta": _ANGLE, "phi": _TURNS,
+    "xe": _DISTANCE, "ye": _DISTANCE,
+    "H": Interval(0.0, atmosphere.H_MAX, "m"),
+    "de": _DEFLECTION, "da": _DEFLECTION, "dr": _DEFLECTION, "df": _DEFLECTION,
+    "n": Interval(0.0, 5000.0, "RPM", open_lo=True),
+    "pz": Interval(0.0, 60.0, '"Hg', open_lo=True),
+    "uw": _WIND, "vw": _WIND, "ww": _WIND,
+    "uw_dot": _WIND_RATE, "vw_dot": _WIND_RATE, "ww_dot": _WIND_RATE,
+})  # fmt: skip
+"""The valid range of every state and input, by name (SI units and radians; n [RPM], pz ["Hg]).
+
+Outside it the model's equations are physically meaningless; inside it they are finite.  The
+ranges are wide enough for any sensible simulation: ψ and φ may grow through many turns and
+rolls, and only the airspeed range the polynomials were fitted for is narrower (it warns).
+"""
+
+_WHY: Mapping[str, str] = MappingProxyType({
+    "V": "alpha_dot grows as 1/V and the propeller's dpt as 1/V^3; 200 m/s is far beyond the dive speed",
+    "alpha": "|alpha| < 90 deg; the aerodynamic polynomials mean nothing beyond",
+    "beta": "|beta| < 90 deg; alpha_dot divides by cos(beta)",
+    "theta": "|theta| < 90 deg; the Euler rates divide by cos(theta)",
+    "psi": "any number of turns; beyond 1e6 rad sin and cos lose accuracy",
+    "phi": "any number of rolls; beyond 1e6 rad sin and cos lose accuracy",
+    "xe": "10 000 km; the navigation equations assume a flat Earth",
+    "ye": "10 000 km; the navigation equations assume a flat Earth",
+    "H": "0 m is sea level, the lowest ground; 11 000 m is the top of the troposphere model",
+    "n": "the power polynomial is for a running engine; 5000 RPM is over twice the Beaver's 2300 RPM",
+    "pz": "an absolute pressure; 60 inch Hg is twice the sea-level pressure",
+    **{name: "|deflection| <= 90 deg" for name in ("de", "da", "dr", "df")},
+    **{name: "10 rad/s (570 deg/s) is beyond any aircraft" for name in ("p", "q", "r")},
+    **{name: "100 m/s is beyond any wind or gust an aircraft flies in" for name in ("uw", "vw", "ww")},
+    **{name: "1000 m/s^2 is beyond any wind shear or gust" for name in ("uw_dot", "vw_dot", "ww_dot")},
+})  # fmt: skip
+"""Why each range of `DOMAIN` ends where it does, for the error messages."""
 
 
-def _name_list(values: Iterable[str], valid: tuple[str, ...], parameter: str) -> list[str]:
-    names = [values] if isinstance(values, str) else list(values)
-    for name in names:
-        if name not in valid:
-            raise ValueError(f"{parameter}: unknown name {name!r}; valid: {', '.join(valid)}")
-    return names
+class _Parts(NamedTuple):
+    """The sub-model results that the outputs are made of (CasADi expressions)."""
+
+    xdot: Mapping[str, ca.SX]
+    air_velocity: kinematics.BodyVelocity
+    body_acc: kinematics.BodyVelocity
+    rates: aerodynamics.Rates
+    ground: kinematics.GroundVelocity
+    path: tuple[ca.SX, ca.SX]
+    gamma_air: ca.SX
+    bank: ca.SX
+    dpt: ca.SX
+    power: ca.SX
+    c_aero: aerodynamics.Coefficients
+    c_prop: aerodynamics.Coefficients
+    f_aero: forces.Wrench
+    f_prop: forces.Wrench
+    f_grav: forces.Force
+    f_wind: forces.Force
+    total: forces.Force
+    mg0: float
+    atm: atmosphere.Atmosphere
+    air: atmosphere.AirData
+
+
+@dataclasses.dataclass(frozen=True)
+class _Output:
+    """One output: its name, unit and description, and how its expression is made from `_Parts`."""
+
+    info: SignalInfo
+    expression: Callable[[_Parts], ca.SX]
+
+
+def _out(name: str, unit: str, description: str, expression: Callable[[_Parts], ca.SX]) -> _Output:
+    return _Output(SignalInfo(name, unit, description), expression)
+
+
+_OUTPUT_REGISTRY: tuple[_Output, ...] = (
+    _out("u", "m/s", "air-relative velocity along body x", lambda s: s.air_velocity.u),
+    _out("v", "m/s", "air-relative velocity along body y", lambda s: s.air_velocity.v),
+    _out("w", "m/s", "air-relative velocity along body z", lambda s: s.air_velocity.w),
+    _out("u_dot", "m/s^2", "rate of change of u (from the state-fixed xdot)", lambda s: s.body_acc.u),
+    _out("v_dot", "m/s^2", "rate of change of v (from the state-fixed xdot)", lambda s: s.body_acc.v),
+    _out("w_dot", "m/s^2", "rate of change of w (from the state-fixed xdot)", lambda s: s.body_acc.w),
+    _out("pb2V", "-", "dimensionless roll rate p b / 2V", lambda s: s.rates.pb2V),
+    _out("qcV", "-", "dimensionless pitch rate q cbar / V (full chord)", lambda s: s.rates.qcV),
+    _out("rb2V", "-", "dimensionless yaw rate r b / 2V", lambda s: s.rates.rb2V),
+    _out("gamma", "rad", "flight-path angle over the ground, exact atan2(Hdot, horizontal ground speed)",
+         lambda s: s.path[0]),
+    _out("gamma_air", "rad", "flight-path angle relative to the air mass, exact", lambda s: s.gamma_air),
+    _out("fpa", "g", "rate of change of the true airspeed, Vdot / g0 (FDC's fpa)",
+         lambda s: s.xdot["V"] / atmosphere.G0),
+    _out("chi", "rad", "ground track, exact atan2(ye_dot, xe_dot); FDC approximates psi + beta", lambda s: s.path[1]),
+    _out("Phi", "rad", "bank angle of the air-relative velocity axes, exact; FDC approximates phi cos(theta - alpha0)",
+         lambda s: s.bank),
+    _out("Vg", "m/s", "ground speed (three-dimensional)",
+         lambda s: ca.sqrt(s.ground.xe_dot**2 + s.ground.ye_dot**2 + s.ground.H_dot**2)),
+    _out("Hdot", "m/s", "rate of climb over the ground (the H component of the state-fixed xdot)",
+         lambda s: s.xdot["H"]),
+    _out("dpt", "-", "total-pressure increase across the propeller over qdyn", lambda s: s.dpt),
+    _out("P_kW", "kW", "engine power", lambda s: s.power),
+    _out("Ax", "g", "specific force along body x incl. wind forces, (Fx - X_gr)/(m g0) (FDC)",
+         lambda s: (s.total.X - s.f_grav.X) / s.mg0),
+    _out("Ay", "g", "specific force along body y incl. wind forces, (Fy - Y_gr)/(m g0) (FDC)",
+         lambda s: (s.total.Y - s.f_grav.Y) / s.mg0),
+    _out("Az", "g", "specific force along body z incl. wind forces, (Fz - Z_gr)/(m g0) (FDC)",
+         lambda s: (s.total.Z - s.f_grav.Z) / s.mg0),
+    _out("axk", "g", "kinematic acceleration along body x, Fx/(m g0)", lambda s: s.total.X / s.mg0),
+    _out("ayk", "g", "kinematic acceleration along body y, Fy/(m g0)", lambda s: s.total.Y / s.mg0),
+    _out("azk", "g", "kinematic acceleration along body z, Fz/(m g0)", lambda s: s.total.Z / s.mg0),
+    _out("nx", "g", "load factor along body x, (X_a + X_p)/(m g0)", lambda s: (s.f_aero.X + s.f_prop.X) / s.mg0),
+    _out("ny", "g", "load factor along body y, (Y_a + Y_p)/(m g0)", lambda s: (s.f_aero.Y + s.f_prop.Y) / s.mg0),
+    _out("nz", "g", "load factor along body z, positive up, -(Z_a + Z_p)/(m g0); in steady straight level flight "
+         "cos(theta) g/g0 (0.989 at 45 m/s), not 1", lambda s: -(s.f_aero.Z + s.f_prop.Z) / s.mg0),
+    _out("CX_a", "-", "aerodynamic force coefficient along body x", lambda s: s.c_aero.CX),
+    _out("CY_a", "-", "aerodynamic force coefficient along body y (without the beta-dot term)", lambda s: s.c_aero.CY),
+    _out("CZ_a", "-", "aerodynamic force coefficient along body z", lambda s: s.c_aero.CZ),
+    _out("Cl_a", "-", "aerodynamic rolling-moment coefficient", lambda s: s.c_aero.Cl),
+    _out("Cm_a", "-", "aerodynamic pitching-moment coefficient", lambda s: s.c_aero.Cm),
+    _out("Cn_a", "-", "aerodynamic yawing-moment coefficient", lambda s: s.c_aero.Cn),
+    _out("CX_p", "-", "engine force coefficient along body x", lambda s: s.c_prop.CX),
+    _out("CY_p", "-", "engine force coefficient along body y (zero)", lambda s: s.c_prop.CY),
+    _out("CZ_p", "-", "engine force coefficient along body z", lambda s: s.c_prop.CZ),
+    _out("Cl_p", "-", "engine rolling-moment coefficient", lambda s: s.c_prop.Cl),
+    _out("Cm_p", "-", "engine pitching-moment coefficient", lambda s: s.c_prop.Cm),
+    _out("Cn_p", "-", "engine yawing-moment coefficient", lambda s: s.c_prop.Cn),
+    _out("X_a", "N", "aerodynamic force along body x", lambda s: s.f_aero.X),
+    _out("Y_a", "N", "aerodynamic force along body y", lambda s: s.f_aero.Y),
+    _out("Z_a", "N", "aerodynamic force along body z", lambda s: s.f_aero.Z),
+    _out("L_a", "N m", "aerodynamic rolling moment", lambda s: s.f_aero.L),
+    _out("M_a", "N m", "aerodynamic pitching moment", lambda s: s.f_aero.M),
+    _out("N_a", "N m", "aerodynamic yawing moment", lambda s: s.f_aero.N),
+    _out("X_p", "N", "engine force along body x", lambda s: s.f_prop.X),
+    _out("Y_p", "N", "engine force along body y", lambda s: s.f_prop.Y),
+    _out("Z_p", "N", "engine force along body z", lambda s: s.f_prop.Z),
+    _out("L_p", "N m", "engine rolling moment", lambda s: s.f_prop.L),
+    _out("M_p", "N m", "engine pitching moment", lambda s: s.f_prop.M),
+    _out("N_p", "N m", "engine yawing moment", lambda s: s.f_prop.N),
+    _out("X_gr", "N", "weight along body x", lambda s: s.f_grav.X),
+    _out("Y_gr", "N", "weight along body y", lambda s: s.f_grav.Y),
+    _out("Z_gr", "N", "weight along body z", lambda s: s.f_grav.Z),
+    _out("X_w", "N", "apparent wind force along body x", lambda s: s.f_wind.X),
+    _out("Y_w", "N", "apparent wind force along body y", lambda s: s.f_wind.Y),
+    _out("Z_w", "N", "apparent wind force along body z", lambda s: s.f_wind.Z),
+    _out("rho", "kg/m^3", "air density", lambda s: s.atm.rho),
+    _out("ps", "Pa", "static pressure", lambda s: s.atm.ps),
+    _out("T", "K", "static temperature", lambda s: s.atm.T),
+    _out("mu", "kg/(m s)", "dynamic viscosity", lambda s: s.atm.mu),
+    _out("g", "m/s^2", "gravitational acceleration at altitude", lambda s: s.atm.g),
+    _out("a", "m/s", "speed of sound", lambda s: s.air.a),
+    _out("Mach", "-", "Mach number", lambda s: s.air.Mach),
+    _out("qdyn", "Pa", "dynamic pressure", lambda s: s.air.qdyn),
+    _out("qc", "Pa", "impact pressure", lambda s: s.air.qc),
+    _out("Ve", "m/s", "equivalent airspeed", lambda s: s.air.Ve),
+    _out("Vc", "m/s", "calibrated airspeed", lambda s: s.air.Vc),
+    _out("Tt", "K", "total temperature", lambda s: s.air.Tt),
+    _out("Re", "1/m", "unit Reynolds number", lambda s: s.air.Re),
+    _out("Rc", "-", "Reynolds number based on the mean aerodynamic chord", lambda s: s.air.Rc),
+)  # fmt: skip
+"""Every output, in the order of the output vector y, with the expression that computes it."""
+
+OUTPUTS: tuple[SignalInfo, ...] = tuple(o.info for o in _OUTPUT_REGISTRY)
+"""The model's outputs beyond x and ẋ (every column of FDC's ``Out``, with exact flight-path variants)."""
 
 
 def xfix_vector(spec: str | Iterable[str] | np.ndarray | None) -> np.ndarray:
@@ -127,20 +225,22 @@ def xfix_vector(spec: str | Iterable[str] | np.ndarray | None) -> np.ndarray:
     ----------
     spec : None, preset name, state names, or array
         ``None`` frees every state; a name of `XFIX_PRESETS` (``'symmetric'``, ``'asymmetric'``,
-        ``'V'``); an iterable of state names to hold; or a length-12 array of 0s and 1s.
+        ``'V'``); a state name or an iterable of state names to hold; or 12 values of 0 and 1.
     """
-    mask = np.ones(len(STATES))
+    mask = np.ones(N_X)
     if spec is None:
         return mask
-    if isinstance(spec, str) and spec in XFIX_PRESETS:
-        spec = XFIX_PRESETS[spec]
-    if isinstance(spec, np.ndarray) or (not isinstance(spec, str) and all(isinstance(v, (int, float)) for v in spec)):
+    if isinstance(spec, str):
+        spec = XFIX_PRESETS.get(spec, (spec,))
+    if isinstance(spec, Iterable) and not isinstance(spec, np.ndarray):
+        spec = list(spec)
+    numeric = isinstance(spec, list) and bool(spec) and all(isinstance(v, numbers.Real) for v in spec)
+    if isinstance(spec, np.ndarray) or numeric:
         arr = np.asarray(spec, dtype=float)
         if arr.shape != mask.shape or not np.all((arr == 0.0) | (arr == 1.0)):
-            raise ValueError(f"xfix = {arr!r} must be 12 values of 0 (held) or 1 (free)")
+            raise ValueError(f"xfix = {arr!r} must be {N_X} values of 0 (held) or 1 (free)")
         return arr
-    names = _name_list(spec, tuple(s.name for s in STATES), "xfix")
-    mask[[_INDEX[n] for n in names]] = 0.0
+    mask[[X.index(n) for n in names_in(spec, X.names, "xfix")]] = 0.0
     return mask
 
 
@@ -172,14 +272,19 @@ class BeaverModel:
     output_names: tuple[str, ...] = tuple(s.name for s in OUTPUTS)
 
     def __init__(self, aircraft: Aircraft | None = None) -> None:
+        if aircraft is not None and not isinstance(aircraft, Aircraft):
+            raise TypeError(
+                f"aircraft = {aircraft!r} must be an Aircraft (e.g. Aircraft.from_toml(path)) or None for the bundled "
+                "Beaver"
+            )
         self.aircraft = aircraft if aircraft is not None else Aircraft.beaver()
-        x = ca.SX.sym("x", 12)
-        u = ca.SX.sym("u", 12)
-        xfix = ca.SX.sym("xfix", 12)
+        x = ca.SX.sym("x", N_X)
+        u = ca.SX.sym("u", N_U)
+        xfix = ca.SX.sym("xfix", N_X)
         xdot, y = self._graph(x, u, xfix)
         self.f_fixed = ca.Function("f_fixed", [x, u, xfix], [xdot], ["x", "u", "xfix"], ["xdot"])
         self.outputs_fixed = ca.Function("outputs_fixed", [x, u, xfix], [y], ["x", "u", "xfix"], ["y"])
-        free = ca.DM.ones(12)
+        free = ca.DM.ones(N_X)
         self.f = ca.Function("f", [x, u], [self.f_fixed(x, u, free)], ["x", "u"], ["xdot"])
         self.outputs = ca.Function("outputs", [x, u], [self.outputs_fixed(x, u, free)], ["x", "u"], ["y"])
 
@@ -212,36 +317,30 @@ class BeaverModel:
         nav = kinematics.ground_velocity(ground_body, psi, theta, phi)
         xdot = xfix * ca.vertcat(V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, *euler, *nav)
 
-        # u̇, v̇, ẇ: the time derivative of the body velocity along the (state-fixed) ẋ, by AD
-        body_acc = ca.vertsplit(ca.jtimes(ca.vertcat(*air_velocity), x, xdot))
-        gamma, chi = kinematics.flight_path(nav)
-        gamma_air, _ = kinematics.flight_path(kinematics.ground_velocity(air_velocity, psi, theta, phi))
-        mg0 = ac.m * atmosphere.G0
-        specific = [(F - G) / mg0 for F, G in zip(total, f_grav)]
-        kinematic = [F / mg0 for F in total]
-        load = [(a + b) / mg0 for a, b in zip(f_aero[:3], f_prop[:3])]
-        values = {
-            **air_velocity._asdict(),
-            "u_dot": body_acc[0], "v_dot": body_acc[1], "w_dot": body_acc[2],
-            **rates._asdict(),
-            "gamma": gamma, "gamma_air": gamma_air, "fpa": xdot[0] / atmosphere.G0, "chi": chi,
-            "Phi": kinematics.wind_axis_bank(alpha, beta, theta, phi),
-            "Vg": ca.sqrt(nav.xe_dot**2 + nav.ye_dot**2 + nav.H_dot**2), "Hdot": xdot[11],
-            "dpt": dpt, "P_kW": power,
-            "Ax": specific[0], "Ay": specific[1], "Az": specific[2],
-            "axk": kinematic[0], "ayk": kinematic[1], "azk": kinematic[2],
-            "nx": load[0], "ny": load[1], "nz": -load[2],
-            **{f"{k}_a": v for k, v in c_aero._asdict().items()},
-            **{f"{k}_p": v for k, v in c_prop._asdict().items()},
-            **{f"{k}_a": v for k, v in f_aero._asdict().items()},
-            **{f"{k}_p": v for k, v in f_prop._asdict().items()},
-            **{f"{k}_gr": v for k, v in f_grav._asdict().items()},
-            **{f"{k}_w": v for k, v in f_wind._asdict().items()},
-            **atm._asdict(),
-            **air._asdict(),
-        }  # fmt: skip
-        assert tuple(values) == self.output_names, "output table and graph disagree"
-        return xdot, ca.vertcat(*values.values())
+        parts = _Parts(
+            xdot=dict(zip(X.names, ca.vertsplit(xdot))),
+            air_velocity=air_velocity,
+            # u̇, v̇, ẇ: the time derivative of the body velocity along the (state-fixed) ẋ, by AD
+            body_acc=kinematics.BodyVelocity(*ca.vertsplit(ca.jtimes(ca.vertcat(*air_velocity), x, xdot))),
+            rates=rates,
+            ground=nav,
+            path=kinematics.flight_path(nav),
+            gamma_air=kinematics.flight_path(kinematics.ground_velocity(air_velocity, psi, theta, phi))[0],
+            bank=kinematics.wind_axis_bank(alpha, beta, theta, phi),
+            dpt=dpt,
+            power=power,
+            c_aero=c_aero,
+            c_prop=c_prop,
+            f_aero=f_aero,
+            f_prop=f_prop,
+            f_grav=f_grav,
+            f_wind=f_wind,
+            total=total,
+            mg0=ac.m * atmosphere.G0,
+            atm=atm,
+            air=air,
+        )
+        return xdot, ca.vertcat(*(o.expression(parts) for o in _OUTPUT_REGISTRY))
 
     @classmethod
     def signal(cls, name: str) -> SignalInfo:
@@ -252,26 +351,23 @@ class BeaverModel:
         raise ValueError(f"name: unknown signal {name!r}; see state_names, input_names and output_names")
 
     def check(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Validate states and inputs, shape (12,) or (N, 12); return them as float arrays.
+        """Validate states and inputs, shape (12,) or (N, 12); return them as (N, 12) float arrays.
 
-        Raises `ModelInputError` (a ``ValueError``) naming the signal for non-finite values,
-        V ≤ 0, |θ| ≥ 90°, |β| ≥ 90° or H outside 0–11 000 m, and warns with `ValidityWarning`
-        outside the aircraft's validity range of airspeed.
+        Raises `ModelInputError` (a ``ValueError``) naming the first signal that is non-finite or
+        outside `DOMAIN`, its value and its valid range; warns with `ValidityWarning` where the
+        airspeed is inside the domain but outside the aircraft's validity range.
         """
-        x = _as_points(x, "x")
-        u = _as_points(u, "u")
+        x = _as_points(x, "x", N_X)
+        u = _as_points(u, "u", N_U)
         if x.shape[0] != u.shape[0] and u.shape[0] != 1 and x.shape[0] != 1:
             raise ValueError(f"x has {x.shape[0]} points but u has {u.shape[0]}; give one u or as many as x")
         for arr, infos in ((x, STATES), (u, INPUTS)):
-            bad = ~np.isfinite(arr)
-            if bad.any():
-                i, j = np.argwhere(bad)[0]
-                raise ModelInputError(infos[j].name, float(arr[i, j]), "must be finite")
-        _check_range(x[:, 0], "V", lambda v: v > 0.0, "must be > 0 m/s")
-        for j, name in ((2, "beta"), (7, "theta")):
-            _check_range(x[:, j], name, lambda v: np.abs(v) < 0.5 * math.pi, "|value| must be < pi/2 rad (90 deg)")
-        _check_range(x[:, 11], "H", lambda h: (h >= 0.0) & (h <= atmosphere.H_MAX), "must be within 0-11000 m")
-        V = x[:, 0]
+            hit = _first_outside(arr, infos)
+            if hit is not None:
+                name, value = infos[hit[1]].name, float(arr[hit])
+                valid = "must be finite, within" if not math.isfinite(value) else "outside the valid range"
+                raise ModelInputError(name, value, f"{valid} {DOMAIN[name]} ({_WHY[name]})")
+        V = x[:, X.index("V")]
         lo, hi = self.aircraft.V_min, self.aircraft.V_max
         outside = (V < lo) | (V > hi)
         if outside.any():
@@ -295,7 +391,7 @@ class BeaverModel:
         xs, us = self.check(x, u)
         mask = xfix_vector(xfix)
         N = max(xs.shape[0], us.shape[0])
-        xs, us = np.broadcast_to(xs, (N, 12)), np.broadcast_to(us, (N, 12))
+        xs, us = np.broadcast_to(xs, (N, N_X)), np.broadcast_to(us, (N, N_U))
         xdot = np.asarray(self.f_fixed(xs.T, us.T, mask)).T
         y = np.asarray(self.outputs_fixed(xs.T, us.T, mask)).T
         if single:
@@ -303,17 +399,47 @@ class BeaverModel:
         return {"xdot": xdot, **{k: y[:, i] for i, k in enumerate(self.output_names)}}
 
 
-def _as_points(a: np.ndarray, name: str) -> np.ndarray:
+def domain_violation(x: np.ndarray) -> tuple[int, str] | None:
+    """Where a trajectory of states leaves `DOMAIN`: the first such row and a short reason.
+
+    Parameters
+    ----------
+    x : array (N, 12)
+        States, one row per time point (SI units and radians).
+
+    Returns
+    -------
+    (index, reason) or None
+        The first row with a non-finite state or a state outside `DOMAIN`, and a reason such as
+        ``'H = -0.31 m is outside [0, 11000] m'``; None when every row is inside.
+    """
+    states = np.asarray(x, dtype=float)
+    if states.ndim != 2 or states.shape[1] != N_X:
+        raise ValueError(f"x must have shape (N, {N_X}), got {states.shape}")
+    hit = _first_outside(states, STATES)
+    if hit is None:
+        return None
+    row, column = hit
+    info, value = STATES[column], float(states[hit])
+    if not math.isfinite(value):
+        return row, f"non-finite state {info.name} = {value!r}"
+    return row, f"{info.name} = {value:.4g} {info.unit} is outside {DOMAIN[info.name]}"
+
+
+def _first_outside(arr: np.ndarray, infos: tuple[SignalInfo, ...]) -> tuple[int, int] | None:
+    """(row, column) of the first value of ``arr`` (N, len(infos)) outside its `DOMAIN` range, NaN included."""
+    bad = np.column_stack([~DOMAIN[info.name].contains(arr[:, j]) for j, info in enumerate(infos)])
+    if not bad.any():
+        return None
+    row, column = np.argwhere(bad)[0]
+    return int(row), int(column)
+
+
+def _as_points(a: np.ndarray, name: str, size: int) -> np.ndarray:
     arr = np.atleast_2d(np.asarray(a, dtype=float))
-    if arr.ndim != 2 or arr.shape[1] != 12:
-        raise ValueError(f"{name} must have shape (12,) or (N, 12), got {np.shape(a)}")
+    if arr.ndim != 2 or arr.shape[1] != size:
+        raise ValueError(f"{name} must have shape ({size},) or (N, {size}), got {np.shape(a)}")
     return arr
-
-
-def _check_range(values: np.ndarray, name: str, ok, valid: str) -> None:  # type: ignore[no-untyped-def]
-    good = ok(values)
-    if not np.all(good):
-        raise ModelInputError(name, float(values[~good][0]), valid)
 
 
 @functools.lru_cache(maxsize=1)

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._checks import require_finite
+from .variables import INPUTS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,8 +104,9 @@ class Sine(Signal):
     start: float = 0.0
 
     def __post_init__(self) -> None:
-        _check(amplitude=self.amplitude, start=self.start)
-        _check_positive(frequency_hz=self.frequency_hz)
+        require_finite("amplitude", self.amplitude)
+        require_finite("start", self.start)
+        require_finite("frequency_hz", self.frequency_hz, positive=True)
 
     def breakpoints(self) -> tuple[float, ...]:
         return (self.start,)
@@ -116,18 +118,6 @@ class Sine(Signal):
         return Piece(sines=((self.amplitude, w, -w * self.start),))
 
 
-def _check(**values: float) -> None:
-    for name, v in values.items():
-        require_finite(name, v)
-
-
-def _check_positive(**values: float) -> None:
-    _check(**values)
-    for name, v in values.items():
-        if v <= 0.0:
-            raise ValueError(f"{name} = {v!r} must be > 0")
-
-
 def _levels(times: Sequence[float], levels: Sequence[float]) -> Piecewise:
     """Piecewise-constant signal taking levels[k] from times[k] on."""
     return Piecewise(tuple(float(t) for t in times), tuple(float(v) for v in levels), (0.0,) * len(levels))
@@ -135,21 +125,24 @@ def _levels(times: Sequence[float], levels: Sequence[float]) -> Piecewise:
 
 def step(amplitude: float, start: float = 0.0) -> Signal:
     """``amplitude`` from ``start`` [s] on."""
-    _check(amplitude=amplitude, start=start)
+    require_finite("amplitude", amplitude)
+    require_finite("start", start)
     return _levels([start], [amplitude])
 
 
 def pulse(amplitude: float, start: float, duration: float) -> Signal:
     """``amplitude`` on [start, start + duration) [s], 0 elsewhere."""
-    _check(amplitude=amplitude, start=start)
-    _check_positive(duration=duration)
+    require_finite("amplitude", amplitude)
+    require_finite("start", start)
+    require_finite("duration", duration, positive=True)
     return _levels([start, start + duration], [amplitude, 0.0])
 
 
 def doublet(amplitude: float, start: float, duration: float) -> Signal:
     """+amplitude for the first half of [start, start + duration), −amplitude for the second."""
-    _check(amplitude=amplitude, start=start)
-    _check_positive(duration=duration)
+    require_finite("amplitude", amplitude)
+    require_finite("start", start)
+    require_finite("duration", duration, positive=True)
     return _levels([start, start + duration / 2, start + duration], [amplitude, -amplitude, 0.0])
 
 
@@ -158,19 +151,20 @@ def multistep(amplitudes: Sequence[float], start: float, step_duration: float) -
 
     The 3-2-1-1 input is ``multistep([a, a, a, -a, -a, a, -a], start, dt)``.
     """
-    levels = [float(a) for a in amplitudes]
+    levels = [require_finite(f"amplitudes[{i}]", a) for i, a in enumerate(amplitudes)]
     if not levels:
         raise ValueError("amplitudes = [] must hold at least one level")
-    _check(start=start, **{f"amplitudes[{i}]": a for i, a in enumerate(levels)})
-    _check_positive(step_duration=step_duration)
+    require_finite("start", start)
+    require_finite("step_duration", step_duration, positive=True)
     times = [start + i * step_duration for i in range(len(levels) + 1)]
     return _levels(times, [*levels, 0.0])
 
 
 def ramp(amplitude: float, start: float, duration: float) -> Signal:
     """0 until ``start``, rising linearly to ``amplitude`` over ``duration`` [s], then held."""
-    _check(amplitude=amplitude, start=start)
-    _check_positive(duration=duration)
+    require_finite("amplitude", amplitude)
+    require_finite("start", start)
+    require_finite("duration", duration, positive=True)
     slope = amplitude / duration
     return Piecewise((start, start + duration), (-slope * start, amplitude), (slope, 0.0))
 
@@ -202,37 +196,53 @@ def sampled(times: Sequence[float], values: Sequence[float]) -> Signal:
     return Piecewise((-math.inf, *map(float, t)), tuple(map(float, c0)), tuple(map(float, c1)))
 
 
-_UNITS = {"": 1.0, "rad": 1.0, "deg": math.pi / 180.0}
+ANGLE_INPUTS: tuple[str, ...] = tuple(s.name for s in INPUTS if s.unit == "rad")
+"""Inputs in radians (de, da, dr, df), whose command-line amplitude must carry ``deg`` or ``rad``."""
+_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 _KINDS = {"step": (step, 2), "pulse": (pulse, 3), "doublet": (doublet, 3), "ramp": (ramp, 3), "sine": (sine, 3)}
 
 
 def parse(text: str) -> tuple[str, Signal]:
-    """Parse a command-line signal ``name=kind:amplitude[deg]:start[:duration]``.
+    """Parse a command-line signal ``name=kind:amplitude:start[:duration]``.
 
     Kinds: ``step:A:start``, ``pulse:A:start:duration``, ``doublet:A:start:duration``,
     ``ramp:A:start:duration``, ``sine:A:frequency_hz:start``, ``3211:A:start:step_duration``.
-    A ``deg`` suffix on the amplitude converts degrees to radians.
+    The amplitude of an angle input (`ANGLE_INPUTS`) needs its unit, ``2deg`` or ``0.035rad``;
+    that of any other input or name is a bare number in its unit (RPM, "Hg, m/s, ...).
     """
     match = re.fullmatch(r"\s*(\w+)\s*=\s*(\w+)\s*:(.*)", text)
     if not match:
         raise ValueError(f"signal {text!r}: expected name=kind:amplitude:start[:duration]")
     name, kind, rest = match.groups()
+    if kind not in (*_KINDS, "3211"):
+        raise ValueError(f"signal {text!r}: unknown kind {kind!r}; valid: {', '.join([*_KINDS, '3211'])}")
     parts = [p.strip() for p in rest.split(":")]
     amp = re.fullmatch(r"([-+0-9.eE]+)\s*(deg|rad)?", parts[0])
     if not amp:
-        raise ValueError(f"signal {text!r}: amplitude {parts[0]!r} is not a number (optionally with deg)")
+        raise ValueError(f"signal {text!r}: amplitude {parts[0]!r} is not a number (with deg or rad for an angle)")
     try:
-        amplitude = float(amp.group(1)) * _UNITS[amp.group(2) or ""]
+        number = float(amp.group(1))
         numbers = [float(p) for p in parts[1:]]
     except ValueError as exc:
         raise ValueError(f"signal {text!r}: {exc}") from exc
+    unit = amp.group(2)
+    if name in ANGLE_INPUTS and unit is None:
+        raise ValueError(
+            f"signal {text!r}: {name} is an angle, so its amplitude needs a unit: {amp.group(1)}deg or "
+            f"{math.radians(number):.2g}rad ({amp.group(1)} rad would be {math.degrees(number):.4g} deg)"
+        )
+    if name not in ANGLE_INPUTS and unit is not None:
+        own = next((s.unit for s in INPUTS if s.name == name), f"{name}'s unit")
+        raise ValueError(
+            f"signal {text!r}: {name} is not an angle input ({', '.join(ANGLE_INPUTS)}), so its amplitude "
+            f"{parts[0]!r} takes no {unit}; give a bare number in {own}"
+        )
+    amplitude = number * _UNITS[unit] if unit else number
     if kind == "3211":
         if len(numbers) != 2:
             raise ValueError(f"signal {text!r}: 3211 takes amplitude:start:step_duration")
         a = amplitude
         return name, multistep([a, a, a, -a, -a, a, -a], numbers[0], numbers[1])
-    if kind not in _KINDS:
-        raise ValueError(f"signal {text!r}: unknown kind {kind!r}; valid: {', '.join([*_KINDS, '3211'])}")
     make, n_args = _KINDS[kind]
     if len(numbers) != n_args - 1:
         raise ValueError(f"signal {text!r}: {kind} takes {n_args} numbers separated by ':'")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
+from types import MappingProxyType
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,8 +58,74 @@ INPUTS: tuple[SignalInfo, ...] = (
 )
 """The 12 inputs, in FDC's order."""
 
-DISPLAY_DEGREES = frozenset({"alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df", "gamma", "gamma_air", "chi",
-                             "Phi"})  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """Where each named signal sits in one vector (x or u), and the vector's named parts.
+
+    Attributes
+    ----------
+    signals : tuple[SignalInfo, ...]
+        The vector's signals, in order.
+    parts : Mapping[str, tuple[str, str]]
+        Named contiguous parts, each by its first and last signal.
+    """
+
+    signals: tuple[SignalInfo, ...]
+    parts: Mapping[str, tuple[str, str]]
+
+    @property
+    def size(self) -> int:
+        """Length of the vector."""
+        return len(self.signals)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The signals' names, in order."""
+        return tuple(s.name for s in self.signals)
+
+    def index(self, name: str) -> int:
+        """Position of the signal ``name``; ``ValueError`` listing the valid names if unknown."""
+        names = self.names
+        if name not in names:
+            raise ValueError(f"name: unknown signal {name!r}; valid: {', '.join(names)}")
+        return names.index(name)
+
+    def slice(self, part: str) -> slice:
+        """The positions of a named part, e.g. ``U.slice('wind')``; ``ValueError`` if unknown."""
+        if part not in self.parts:
+            raise ValueError(f"part: unknown part {part!r}; valid: {', '.join(self.parts)}")
+        first, last = self.parts[part]
+        return slice(self.index(first), self.index(last) + 1)
+
+
+X = Layout(STATES, MappingProxyType({
+    "dynamic": ("V", "r"),      # the six states of the force and moment equations (zero in a trim)
+    "air": ("V", "beta"),       # V, alpha, beta
+    "rates": ("p", "r"),        # body rates
+    "attitude": ("psi", "phi"),  # Euler angles
+    "position": ("xe", "H"),    # north, east, altitude
+}))  # fmt: skip
+"""Layout of the state vector x: ``X.index('H')`` is 11, ``X.slice('position')`` is x[9:12]."""
+
+U = Layout(INPUTS, MappingProxyType({
+    "controls": ("de", "pz"),     # control surfaces and engine
+    "surfaces": ("de", "df"),
+    "engine": ("n", "pz"),
+    "wind": ("uw", "ww"),         # air-mass velocity along the body axes
+    "wind_rates": ("uw_dot", "ww_dot"),
+}))  # fmt: skip
+"""Layout of the input vector u: ``U.slice('wind')`` is u[6:9], ``U.slice('wind_rates')`` u[9:12]."""
+
+N_X = X.size
+"""Number of states (12)."""
+N_U = U.size
+"""Number of inputs (12)."""
+
+DISPLAY_DEGREES = frozenset(
+    {"alpha", "beta", "psi", "theta", "phi", "de", "da", "dr", "df", "gamma", "gamma_air", "chi", "Phi"}
+)
 """Signals in rad that tables and plots show in degrees."""
 DISPLAY_DEGREES_PER_S = frozenset({"p", "q", "r"})
 """Signals in rad/s that tables and plots show in deg/s."""
