@@ -66,7 +66,7 @@ def rk4(model: bc.BeaverModel, x0: np.ndarray, u0: np.ndarray, signal: sig.Signa
 
 def test_cvodes_agrees_with_rk4_through_a_doublet(model: bc.BeaverModel, cruise: bc.TrimPoint) -> None:
     doublet = sig.doublet(3 * DEG, 0.5, 1.0)
-    run = bc.simulate(cruise, 5.0, {"de": doublet}, dt=0.01, rtol=1e-10, atol=1e-10)
+    run = bc.simulate(cruise, 5.0, {"de": doublet}, dt=0.01, rtol=1e-10, atol=1e-10, method="cvodes")
     reference = rk4(model, cruise.x, cruise.u, doublet, 0, 5.0, 0.01)
     np.testing.assert_allclose(run.x, reference, rtol=0, atol=2e-7)
     assert np.abs(run.x[:, 4]).max() > 0.05  # the doublet moved the aircraft
@@ -180,7 +180,7 @@ def test_xfix_holds_states_exactly(cruise: bc.TrimPoint) -> None:
 def test_leaving_the_domain_stops_the_run_early() -> None:
     point = bc.trim(bc.WingsLevel(45.0, 30.0, gamma=-3 * DEG))
     run = bc.simulate(point, 60.0, dt=0.1)
-    assert run.stopped is not None and run.stopped.startswith("H < 0")
+    assert run.stopped is not None and run.stopped.startswith("H = -")
     assert run.t[-1] < 60.0 and np.all(run.x[:, 11] >= 0.0)
     assert run.t[-1] == pytest.approx(30.0 / (45.0 * math.sin(3 * DEG)), abs=0.2)
 
@@ -219,11 +219,11 @@ def test_sine_and_ramp_inputs_are_integrated_exactly(model: bc.BeaverModel, crui
         (lambda p: bc.simulate(p, 0.0), r"t_final = 0\.0 must be a finite number > 0"),
         (lambda p: bc.simulate(p, -5.0), r"t_final = -5\.0"),
         (lambda p: bc.simulate(p, 10.0, dt=0.0), r"dt = 0\.0"),
-        (lambda p: bc.simulate(p, 10.0, {"elevator": sig.step(0.1)}), "unknown input 'elevator'"),
-        (lambda p: bc.simulate(p, 10.0, {"de": 0.1}), "is not a signal"),
+        (lambda p: bc.simulate(p, 10.0, {"elevator": sig.step(0.1)}), "'elevator' is neither a model input"),
+        (lambda p: bc.simulate(p, 10.0, {"de": "0.1"}), "is not a signal"),
         (lambda p: bc.simulate(p, 10.0, wind="strong"), "not a wind model"),
         (lambda p: bc.simulate(p, 10.0, xfix=["Vee"]), "unknown name 'Vee'"),
-        (lambda p: sig.pulse(1.0, 0.0, -1.0), r"duration = -1\.0 must be > 0"),
+        (lambda p: sig.pulse(1.0, 0.0, -1.0), r"duration = -1\.0 must be a finite number > 0"),
         (lambda p: sig.step(math.nan), r"amplitude = nan must be a finite number"),
         (lambda p: sig.sampled([0.0, 0.0], [1.0, 2.0]), "strictly increasing"),
         (lambda p: sig.multistep([], 0.0, 1.0), "at least one level"),

@@ -1,18 +1,24 @@
-"""Simulation with CVODES on the model graph: signals, state fixing, wind, shear, turbulence.
+"""Closed-loop simulation of the nonlinear model: controllers, actuators, sensors, limits, environment.
 
-The output grid is the union of the output times, the signals' breakpoints and the turbulence
-noise samples. It is cut into segments where a control may change (a breakpoint, a noise sample)
-or the spacing changes. On a segment the controls — the exact local form of the input signals,
-c0 + c1·t + Σ a sin(ωt + φ), and the held noise — are constant parameters of a fresh CVODES run,
-so breakpoints are honoured exactly (CasADi's piecewise-constant integrator controls do not
-restart CVODES, which then fails at jumps). Consecutive segments of equal length are chained by
-``mapaccum`` into one call; a calm run is one or a few calls. The integrator's time runs over
-the interval index τ, with t = a + h τ on a segment. Integrators are built once per
-configuration (model, held states, wind, turbulence, number of sine terms, segment length) and
-cached.
+The horizon is a grid of slots: the output times every ``dt``, at most ``max_step`` apart, with
+every input-signal breakpoint, noise sample and discrete-block sample instant inserted. On a slot
+the discrete blocks due at its start are updated (in wiring order), then the continuous state —
+aircraft, turbulence and ILS-noise filters, continuous blocks — is integrated over the slot with
+the exogenous signals in their exact local form c0 + c1 t + Σ a sin(ω t + φ) and the noise held.
 
-The cached integrators are called through preallocated buffers: one simulation at a time per
-process (use processes, or `simulate_batch`, for parallel runs).
+Two methods share that graph (`beaver_cas.closedloop.Loop`):
+
+- ``'rk4'`` (default): one classic RK4 step per slot, the whole horizon in one call — slots in
+  chunks of `CHUNK`, generated C when a compiler is available (built once per configuration and
+  cached on disk), CasADi's VM otherwise. Over a 60 s turbulent run it agrees with CVODES at
+  rtol = atol = 1e-10 to about 1e-8 m/s in V and 1e-7 m in H (``bench/bench_simulate.py``).
+- ``'cvodes'``: CVODES (Adams, functional iteration) over every slot, a fresh start per slot,
+  at ``rtol``/``atol``: the accurate reference.
+
+Every control is held within the aircraft file's limits unless ``limits=False``;
+`SimResult.saturation` says for how long each limit was active. A run that leaves the model's
+domain stops there with the reason and keeps its data up to that point. Loops are built once per
+configuration and shared; runs may be made from several threads at once.
 """
 
 from __future__ import annotations
@@ -20,6 +26,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import shutil
+import threading
 import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -30,143 +38,101 @@ import pandas as pd
 from rich.progress import Progress
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
-from . import kinematics
 from ._checks import require_finite
 from ._fastcall import FastFunction
+from .blocks import Controller, as_controller
+from .closedloop import SIGNALS, Loop, LoopConfig
 from .codegen import build_library
-from .model import BeaverModel, default_model, xfix_vector
-from .nav import Navaid, nav_function, navaids
-from .signals import Piece, Signal
+from .environment import Environment
+from .model import BeaverModel, default_model, domain_violation, xfix_vector
+from .nav import Navaid, navaids
+from .signals import Piecewise, Signal
 from .trim import TrimPoint, operating_point
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S
-from .wind import Dryden, Wind
+from .wind import Dryden, Gust, Wind
 
-_CVODES_METHOD = {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}
-"""Adams with functional iteration: the Beaver is not stiff (fastest eigenvalue about −6 /s),
-and without Jacobians every restart (each breakpoint, each noise sample) is cheap."""
 MAX_INTERVALS = 2_000_000
-"""Largest number of integration intervals in one run."""
+"""Largest number of grid slots in one run."""
+CHUNK = 20
+"""Slots per compiled call of the RK4 method (the horizon is a sequence of such chunks)."""
+METHODS = ("rk4", "cvodes")
+"""Integration methods of `simulate`."""
 
 
-@dataclasses.dataclass(frozen=True)
-class _Config:
-    xfix: tuple[float, ...]
-    winds: tuple[Wind, ...]
-    turbulence: Dryden | None
-    n_sines: int
-    compiled: bool
+def _constant(value: float) -> Signal:
+    return Piecewise((-math.inf,), (value,), (0.0,))
 
 
-def _compiled_dae(dae: dict[str, ca.SX]) -> ca.Function:
-    """The DAE (and its Jacobian, which CVODES's setup asks for) as compiled C, loaded back."""
-    none = ca.SX(0, 1)
-    fn = ca.Function("sim_dae", [dae["t"], dae["x"], ca.SX.sym("z", 0), dae["p"], ca.SX.sym("u", 0)],
-                     [dae["ode"], none, none, none], ca.dyn_in(), ca.dyn_out())  # fmt: skip
-    return ca.external("sim_dae", str(build_library([fn, fn.jacobian()], "beaver_sim")))
-
-
+# -- the simulator of one configuration ------------------------------------------------------------
 class _Simulator:
-    """The DAE and output Functions of one configuration, and its segment integrators.
+    """A `Loop` and its integration Functions (built on first use, shared by threads)."""
 
-    A segment is a stretch of the grid with constant controls and uniform spacing; its
-    integrator takes the controls and the trim input as parameters, so each segment is a
-    fresh CVODES start.
-    """
-
-    def __init__(self, model: BeaverModel, cfg: _Config) -> None:
-        self.cfg = cfg
-        n_turb = Dryden.n_states if cfg.turbulence else 0
-        self.nz = 12 + n_turb
-        J = cfg.n_sines
-        # controls: a, h | c0 (12) | c1 (12) | amplitudes, omegas, phases (12 J each) | noise (3)
-        self.nc = 2 + 24 + 36 * J + (3 if cfg.turbulence else 0)
-        z, c, p, tau = ca.SX.sym("z", self.nz), ca.SX.sym("c", self.nc), ca.SX.sym("p", 12), ca.SX.sym("tau")
-        u, zt_dot = self._inputs(z, tau, c, p)
-        xfix = ca.DM(cfg.xfix)
-        xdot = model.f_fixed(z[:12], u, xfix)
-        self.dae: dict[str, ca.SX] | ca.Function = {"x": z, "p": ca.vertcat(c, p), "t": tau,
-                                                     "ode": c[1] * ca.vertcat(xdot, zt_dot)}  # fmt: skip
-        if cfg.compiled:
-            self.dae = _compiled_dae(self.dae)
-        y = model.outputs_fixed(z[:12], u, xfix)
-        self.u_fn = ca.Function("sim_inputs", [z, tau, c, p], [u], ["z", "tau", "c", "p"], ["u"])
-        self.y_fn = ca.Function("sim_outputs", [z, tau, c, p], [y], ["z", "tau", "c", "p"], ["y"])
+    def __init__(self, model: BeaverModel, cfg: LoopConfig, compiled: bool) -> None:
+        self.loop = Loop(model, cfg)
+        self.compiled = compiled
+        self._lock = threading.RLock()
         self._functions: dict[tuple[Any, ...], Any] = {}
 
-    def _inputs(self, z: ca.SX, tau: ca.SX, c: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """Model input (12) and turbulence-state derivative as expressions of the augmented state.
-
-        The mean wind's body-axis rate is the time derivative of C_bn(ψ, θ, φ)·V_w,n(t, H) along
-        the Euler-angle rates and Ḣ, by AD (decision D8); its wind force is then −m C_bn dV_w,n/dt.
-        """
-        J, cfg = self.cfg.n_sines, self.cfg
-        x = z[:12]
-        t = c[0] + c[1] * tau
-        u = p + c[2:14] + c[14:26] * t
-        for j in range(J):
-            a, w, ph = (c[26 + 12 * (3 * j + k) : 38 + 12 * (3 * j + k)] for k in range(3))
-            u += a * ca.sin(w * t + ph)
-        if not cfg.winds and cfg.turbulence is None:
-            return u, ca.SX(0, 1)
-        V, alpha, beta, p_, q, r, psi, theta, phi = ca.vertsplit(x[:9])
-        wind_b, wind_b_dot, zt_dot = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX(0, 1)
-        if cfg.turbulence is not None:
-            zt_dot, wind_b, wind_b_dot = cfg.turbulence.dynamics(z[12:], c[self.nc - 3 :], V)
-        if cfg.winds:
-            v_ned = sum((ca.vertcat(*w.velocity_ned(t, x[11])) for w in cfg.winds), ca.SX.zeros(3))
-            mean_b = ca.vertcat(*kinematics.earth_to_body(*ca.vertsplit(v_ned), psi, theta, phi))
-            air = kinematics.body_velocity(V, alpha, beta)
-            ground = kinematics.BodyVelocity(*(air[i] + mean_b[i] + wind_b[i] + u[6 + i] for i in range(3)))
-            h_dot = kinematics.ground_velocity(ground, psi, theta, phi).H_dot
-            along = ca.vertcat(ca.SX.zeros(6), *kinematics.euler_rates(p_, q, r, theta, phi), 0.0, 0.0, h_dot)
-            mean_b_dot = ca.jtimes(mean_b, x, along) + ca.jtimes(mean_b, tau, 1.0 / c[1])
-            wind_b = wind_b + mean_b
-            wind_b_dot = wind_b_dot + mean_b_dot
-        u = ca.vertcat(u[:6], u[6:9] + wind_b, u[9:12] + wind_b_dot)
-        return u, zt_dot
-
     def _cached(self, key: tuple[Any, ...], build):  # type: ignore[no-untyped-def]
-        if key not in self._functions:
-            self._functions[key] = build()
-        return self._functions[key]
+        with self._lock:
+            if key not in self._functions:
+                self._functions[key] = build()
+            return self._functions[key]
 
-    def segments(self, K: int, M: int, runs: int, rtol: float, atol: float) -> FastFunction:
-        """M consecutive segments of K intervals each, for ``runs`` runs side by side.
+    def chunk(self) -> ca.Function:
+        """CHUNK RK4 slots, as generated C when ``compiled``."""
 
-        (z0 (nz, runs), params (nc + 12, M·runs)) → states at the K·M grid points of each run.
-        """
+        def build() -> ca.Function:
+            fn = _broadcast(self.loop.rk4_slot().mapaccum("chunk", CHUNK), "chunk", CHUNK)
+            if not self.compiled:
+                return fn
+            return ca.external("chunk", str(build_library([fn], "beaver_loop")))
+
+        return self._cached(("chunk",), build)
+
+    def runner(self, method: str, n_slots: int, runs: int, rtol: float, atol: float) -> FastFunction:
+        """(zd0 (nzd, runs), W (nw, slots·runs), P (np, runs)) → the state after every slot."""
 
         def build() -> FastFunction:
-            opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000, "disable_internal_warnings": True,
-                    **_CVODES_METHOD}  # fmt: skip
-            F = self._cached(("integrator", K, rtol, atol),
-                             lambda: ca.integrator("segment", "cvodes", self.dae, 0.0, np.arange(1.0, K + 1.0), opts))  # fmt: skip
-            z0, par = ca.MX.sym("z0", self.nz), ca.MX.sym("par", self.nc + 12)
-            xf = F(x0=z0, p=par)["xf"]
-            step = ca.Function("segment_step", [z0, par], [xf[:, -1], xf])
-            chain = step.mapaccum("segments", M) if M > 1 else step
-            zs, ps = ca.MX.sym("z0", self.nz, 1), ca.MX.sym("par", self.nc + 12, M)
-            whole = ca.Function("run", [zs, ps], [chain(zs, ps)[1]])
-            return FastFunction(whole.map(runs, "thread", 2) if runs > 1 else whole)
+            if method == "rk4":
+                M = math.ceil(n_slots / CHUNK)
+                steps, count = self.chunk(), M
+            else:
+                steps = self._cached(("cvodes", rtol, atol), lambda: self.loop.cvodes_slot(rtol, atol))
+                count = n_slots
+            run = _broadcast(steps.mapaccum("run", count), "run", count) if count > 1 else steps
+            return FastFunction(run.map(runs, "thread", 2) if runs > 1 else run)
 
-        return self._cached(("segments", K, M, runs, rtol, atol), build)
+        return self._cached(("run", method, n_slots, runs, rtol, atol), build)
 
-    def evaluator(self, which: str, n: int) -> FastFunction:
-        """The input (``'u'``) or output (``'y'``) Function mapped over n grid points."""
-        fn = self.u_fn if which == "u" else self.y_fn
-        return self._cached((which, n), lambda: FastFunction(fn.map(n)))
+    def evaluator(self, n: int) -> FastFunction:
+        """The loop's signals mapped over n grid points."""
+        return self._cached(("signals", n), lambda: FastFunction(_broadcast(self.loop.signals.map(n), "signals", n)))
 
 
-_CACHE: weakref.WeakKeyDictionary[BeaverModel, dict[_Config, _Simulator]] = weakref.WeakKeyDictionary()
+def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
+    """``fn`` (a map or mapaccum over ``count`` steps) with its last input, the run parameters p,
+    given once instead of once per step."""
+    args = [ca.MX.sym(f"a{i}", fn.sparsity_in(i)) for i in range(fn.n_in() - 1)]
+    p = ca.MX.sym("p", fn.size1_in(fn.n_in() - 1), fn.size2_in(fn.n_in() - 1) // count)
+    out = fn(*args, p)
+    return ca.Function(name, [*args, p], out if isinstance(out, (list, tuple)) else [out])
 
 
-def _simulator(model: BeaverModel, cfg: _Config) -> _Simulator:
-    cache = _CACHE.setdefault(model, {})
-    if cfg not in cache:
-        cache[cfg] = _Simulator(model, cfg)
-    return cache[cfg]
+_CACHE: weakref.WeakKeyDictionary[BeaverModel, dict[tuple[Any, ...], _Simulator]] = weakref.WeakKeyDictionary()
+_CACHE_LOCK = threading.Lock()
 
 
+def _simulator(model: BeaverModel, cfg: LoopConfig, compiled: bool) -> _Simulator:
+    key = (cfg.key(), compiled)
+    with _CACHE_LOCK:
+        cache = _CACHE.setdefault(model, {})
+        if key not in cache:
+            cache[key] = _Simulator(model, cfg, compiled)
+        return cache[key]
+
+
+# -- results --------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False)
 class SimResult:
     """A simulation run.
@@ -176,59 +142,95 @@ class SimResult:
     t : numpy.ndarray
         Output times (N,) [s].
     x : numpy.ndarray
-        States (N, 12), SI units and radians.
-    u : numpy.ndarray
-        Inputs the model saw (N, 12), wind and turbulence included (evaluated on first use).
-    y : dict[str, numpy.ndarray]
-        Every model output by name, (N,) each (evaluated on first use, in one mapped call).
+        Aircraft states (N, 12), SI units and radians.
     stopped : str or None
-        Why the run ended before ``t_final`` (H < 0, leaving the model's range, integrator
-        failure); None for a complete run.
+        Why the run ended before ``t_final`` (it left the model's domain, or the integrator
+        failed); None for a complete run.
+    u : numpy.ndarray
+        Inputs the model saw (N, 12): limited controls, wind and turbulence (evaluated on first use).
+    y : dict[str, numpy.ndarray]
+        Every model output by name, (N,) each.
+    nav : dict[str, numpy.ndarray]
+        Signals of the navaids given to `simulate` (with ILS noise when it was on).
+    signals : dict[str, numpy.ndarray]
+        Every block output label (controller commands, actuator positions, measured signals) and
+        every exogenous input signal, by name.
+    states : dict[str, numpy.ndarray]
+        Environment and block states by name (``turbulence_0``, ``<block>_<state>``).
+    saturation : dict[str, float]
+        Per control input, the time [s] its command lay outside the aircraft's limits (the
+        limit was active); all zeros with ``limits=False``.
     """
 
     t: np.ndarray
     x: np.ndarray
     stopped: str | None
     _derived: _Derived = dataclasses.field(repr=False)
-    nav: dict[str, np.ndarray] = dataclasses.field(default_factory=dict, repr=False)
-    """Signals of the navaids given to `simulate` (e.g. ``'eps_gs'``), (N,) each."""
-
-    _nav_units: dict[str, str] = dataclasses.field(default_factory=dict, repr=False)
 
     @property
     def u(self) -> np.ndarray:
-        return self._derived.u
+        return self._derived.values["u"].T
 
     @property
     def y(self) -> dict[str, np.ndarray]:
-        return self._derived.y
+        return self._derived.named("y", self._derived.loop.model.output_names)
+
+    @property
+    def nav(self) -> dict[str, np.ndarray]:
+        return self._derived.named("nav", self._derived.loop.nav_names)
+
+    @property
+    def signals(self) -> dict[str, np.ndarray]:
+        d = self._derived
+        return {**d.named("labels", d.loop.labels), **d.named("exo", d.loop.cfg.channels)}
+
+    @property
+    def states(self) -> dict[str, np.ndarray]:
+        d = self._derived
+        return {n: d.z[12 + i] for i, n in enumerate(d.loop.state_names()[12:])}
+
+    @property
+    def saturation(self) -> dict[str, float]:
+        return self._derived.saturation(self.t)
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A state, input or output time history by name."""
-        if name in BeaverModel.state_names:
-            return self.x[:, BeaverModel.state_names.index(name)]
-        if name in BeaverModel.input_names:
-            return self.u[:, BeaverModel.input_names.index(name)]
-        if name in self.nav:
-            return self.nav[name]
-        if name in self.y:
-            return self.y[name]
-        raise KeyError(f"{name!r} is not a state, input or output")
+        """A state, input, output, nav signal, label or block state by name."""
+        model = self._derived.loop.model
+        if name in model.state_names:
+            return self.x[:, model.state_names.index(name)]
+        if name in model.input_names:
+            return self.u[:, model.input_names.index(name)]
+        for group in (self.y, self.nav, self.signals, self.states):
+            if name in group:
+                return group[name]
+        raise KeyError(f"{name!r} is not a state, input, output, nav signal, label or block state of this run")
+
+    def units(self) -> dict[str, str]:
+        """Unit of every column of `to_frame` ('' where a block did not declare one)."""
+        d = self._derived
+        model = d.loop.model
+        out = {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *model.output_names)}
+        for item in d.loop.cfg.navs:
+            out.update(item.units)
+        block_units = {k: v for b in d.loop.cfg.blocks for k, v in b.units.items()}
+        for name in self.signals:
+            out[name] = block_units.get(name, model.signal(name).unit if name in model.input_names else "")
+        out.update(dict.fromkeys(self.states, ""))
+        return out
 
     def to_frame(self, units: bool = True) -> pd.DataFrame:
         """Time histories as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``)."""
-        model = BeaverModel
-        unit = {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *self.y)}
-        unit.update(self._nav_units)
-        data = {(f"{n} [{unit[n]}]" if units else n): self[n] for n in unit}
+        unit = self.units()
+        data = {(f"{n} [{u}]" if units and u else n): self[n] for n, u in unit.items()}
         frame = pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
         frame.attrs["units"] = unit
         return frame
 
-    def plot(self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz")):  # type: ignore[no-untyped-def]
-        """FDC RESULTS-style panels (V, α, β, p, q, r, ψ, θ, φ, H and inputs; degrees for angles).
+    def plot(self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz"),  # type: ignore[no-untyped-def]
+             signals: Sequence[str] = ()):  # fmt: skip
+        """FDC RESULTS-style panels (V, α, β, p, q, r, ψ, θ, φ, H, the inputs, then ``signals``).
 
-        Saves a PNG when ``path`` is given; returns the matplotlib Figure.
+        Angles in degrees. Saves a PNG when ``path`` is given; returns the matplotlib Figure.
         """
         import matplotlib
 
@@ -236,18 +238,19 @@ class SimResult:
             matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        names = ["V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "H", *inputs]
+        names = ["V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "H", *inputs, *signals]
+        unit_of = self.units()
         cols = 4
         rows = math.ceil(len(names) / cols)
         fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.4 * rows), sharex=True, squeeze=False)
         for ax, name in zip(axes.flat, names):
-            values, unit = self[name], BeaverModel.signal(name).unit
-            if name in DISPLAY_DEGREES:
+            values, unit = self[name], unit_of.get(name, "")
+            if name in DISPLAY_DEGREES or unit == "rad":
                 values, unit = np.degrees(values), "deg"
-            elif name in DISPLAY_DEGREES_PER_S:
+            elif name in DISPLAY_DEGREES_PER_S or unit == "rad/s":
                 values, unit = np.degrees(values), "deg/s"
             ax.plot(self.t, values, lw=1.2)
-            ax.set_title(f"{name} [{unit}]", fontsize=10)
+            ax.set_title(f"{name} [{unit}]" if unit else name, fontsize=10)
             ax.grid(True, alpha=0.3)
         for ax in axes.flat[len(names) :]:
             ax.set_visible(False)
@@ -261,265 +264,243 @@ class SimResult:
         return fig
 
 
-def _grid(t_final: float, dt: float, changes: np.ndarray) -> np.ndarray:
-    """Output times every ``dt`` up to ``t_final``, with the control-change times inserted."""
-    n_out = int(math.floor(t_final / dt * (1 + 1e-12)))
-    T = np.unique(np.concatenate([np.arange(n_out + 1) * dt, [t_final], changes]))
-    keep = np.r_[True, np.diff(T) > 1e-9 * max(1.0, t_final)]
-    T = T[keep]
+class _Derived:
+    """Everything of a run beyond t and x, evaluated in one mapped call on first use."""
+
+    def __init__(self, sim: _Simulator, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> None:
+        self.sim, self.loop = sim, sim.loop
+        self.z, self._args = z, (z, d_prev, W, p)
+
+    @functools.cached_property
+    def values(self) -> dict[str, np.ndarray]:
+        n = self.z.shape[1]
+        signals = self.loop.signals
+        if n == 0:
+            return {k: np.zeros((signals.size1_out(k), 0)) for k in SIGNALS}
+        return dict(zip(SIGNALS, self.sim.evaluator(n)(*self._args)))
+
+    def named(self, key: str, names: Sequence[str]) -> dict[str, np.ndarray]:
+        values = self.values[key]
+        return {name: values[i] for i, name in enumerate(names)}
+
+    def saturation(self, t: np.ndarray) -> dict[str, float]:
+        model = self.loop.model
+        cmd = self.values["cmd"]
+        h = np.diff(t)
+        out = {}
+        for i, (name, (lo, hi)) in enumerate(model.aircraft.limits.input_bounds().items()):
+            active = (cmd[i, :-1] < lo) | (cmd[i, :-1] > hi) if self.loop.cfg.limits else np.zeros(h.size, bool)
+            out[name] = float(np.sum(h[active]))
+        return out
+
+
+# -- planning a run -------------------------------------------------------------------------------
+def _signal(name: str, value: Signal | float) -> Signal:
+    if isinstance(value, Signal):
+        return value
+    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        return _constant(require_finite(f"inputs[{name!r}]", float(value)))
+    raise TypeError(f"inputs[{name!r}] = {value!r} is not a signal (see beaver_cas.signals) or a number; "
+                    "for feedback, give a controller")  # fmt: skip
+
+
+def _blocks(controllers: Sequence[Any] | None) -> tuple[Controller, ...]:
+    if controllers is None:
+        return ()
+    if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Sequence):
+        items = [controllers]
+    else:
+        items = list(controllers)
+    return tuple(as_controller(c) for c in items)
+
+
+def _grid(t_final: float, dt: float, max_step: float, events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Slot boundaries (the output times, at most ``max_step`` apart, with ``events``) and the output mask."""
+    h = dt / math.ceil(dt / max_step * (1 - 1e-12))
+    n_base = int(math.floor(t_final / h * (1 + 1e-12)))
+    if n_base + events.size > MAX_INTERVALS:
+        raise ValueError(f"t_final = {t_final!r} s needs {n_base + events.size} integration slots (dt = {dt!r} s, "
+                         f"max_step = {max_step!r} s), more than {MAX_INTERVALS}; shorten the run or enlarge the steps")  # fmt: skip
+    base = np.arange(n_base + 1) * h
+    T = np.unique(np.concatenate([base, [t_final], events]))
+    tol = 1e-9 * max(1.0, t_final)
+    T = T[np.r_[True, np.diff(T) > tol]]
     T[-1] = t_final
-    if T.size - 1 > MAX_INTERVALS:
-        raise ValueError(f"t_final / dt = {T.size - 1} intervals exceeds {MAX_INTERVALS}; use a larger dt")
-    return T
-
-
-def _segments(T: np.ndarray, changes: Sequence[float]) -> list[tuple[int, int]]:
-    """(first interval, number of intervals) of the stretches between control changes.
-
-    A segment ends where a control may change (a signal breakpoint or a noise sample, all of
-    which are grid points) or where the grid spacing changes, so that inside a segment the
-    controls are constant and t = a + h τ holds with one (a, h).
-    """
-    h = np.diff(T)
-    tol = 1e-9 * max(1.0, T[-1])
-    at_change = np.searchsorted(T, np.asarray(changes, dtype=float) - tol)
-    spacing = np.flatnonzero(np.abs(np.diff(h)) > 1e-9 * h[1:]) + 1
-    starts = np.unique(np.r_[0, at_change, spacing])
-    starts = starts[starts < h.size]
-    return list(zip(starts.tolist(), np.diff(np.r_[starts, h.size]).tolist()))
-
-
-def _segment_controls(
-    T: np.ndarray, starts: np.ndarray, signals: Mapping[int, Signal], n_sines: int,
-    noise: np.ndarray | None, sample_time: float | None,
-) -> np.ndarray:  # fmt: skip
-    """Controls without the time map, (nc − 2, segments): signal coefficients and noise."""
-    t0 = T[starts]
-    n = t0.size
-    c0, c1 = np.zeros((n, 12)), np.zeros((n, 12))
-    sines = np.zeros((n, 3, n_sines, 12))
-    for channel, sig in signals.items():
-        seg = np.array(sorted({0.0, *[b for b in sig.breakpoints() if 0.0 < b < T[-1]]}))
-        pieces: list[Piece] = [sig.piece(float(s)) for s in seg]
-        which = np.searchsorted(seg, t0 + 1e-9 * max(1.0, T[-1]), side="right") - 1
-        c0[:, channel] = np.array([pc.c0 for pc in pieces])[which]
-        c1[:, channel] = np.array([pc.c1 for pc in pieces])[which]
-        for j in range(n_sines):
-            for k in range(3):
-                vals = np.array([pc.sines[j][k] if j < len(pc.sines) else 0.0 for pc in pieces])
-                sines[:, k, j, channel] = vals[which]
-    blocks = [c0, c1, sines.reshape(n, -1)]
-    if noise is not None and sample_time is not None:
-        blocks.append(noise[np.floor(t0 / sample_time + 1e-9).astype(int)])
-    return np.hstack(blocks).T
-
-
-def _out_of_range(x: np.ndarray) -> tuple[int, str] | None:
-    """First row index where the state leaves the model's domain, with the reason."""
-    checks = (
-        (~np.all(np.isfinite(x), axis=1), "non-finite state"),
-        (x[:, 11] < 0.0, "H < 0 (ground)"),
-        (x[:, 11] > 11000.0, "H > 11000 m"),
-        (x[:, 0] <= 0.0, "V <= 0"),
-        (np.abs(x[:, 7]) >= 0.5 * math.pi, "|theta| >= 90 deg"),
-        (np.abs(x[:, 2]) >= 0.5 * math.pi, "|beta| >= 90 deg"),
-    )
-    hits = [(int(np.argmax(bad)), reason) for bad, reason in checks if bad.any()]
-    return min(hits) if hits else None
-
-
-def _prepare(
-    point: TrimPoint | tuple[np.ndarray, np.ndarray],
-    inputs: Mapping[str, Signal] | None,
-    model: BeaverModel,
-) -> tuple[np.ndarray, np.ndarray, dict[int, Signal]]:
-    x0, u0 = operating_point(point, model)
-    signals: dict[int, Signal] = {}
-    for name, sig in (inputs or {}).items():
-        if name not in model.input_names:
-            raise ValueError(f"inputs: unknown input {name!r}; valid: {', '.join(model.input_names)}")
-        if not isinstance(sig, Signal):
-            raise TypeError(f"inputs[{name!r}] = {sig!r} is not a signal (see beaver_cas.signals)")
-        signals[model.input_names.index(name)] = sig
-    return x0, u0, signals
-
-
-def _winds(wind: Wind | Sequence[Wind] | None) -> tuple[Wind, ...]:
-    winds = () if wind is None else ((wind,) if isinstance(wind, Wind) else tuple(wind))
-    for w in winds:
-        if not isinstance(w, Wind):
-            raise TypeError(f"wind = {w!r} is not a wind model (ConstantWind, BoundaryLayerWind)")
-    return winds
-
-
-def _turbulence_start(turb: Dryden, V: float, rng: np.random.Generator) -> np.ndarray:
-    """Filter state drawn from the stationary distribution at airspeed V, so turbulence is stationary from t = 0."""
-    sys = turb.filter_system(V)
-    P = solve_continuous_lyapunov(sys.A, -sys.B @ sys.B.T)
-    return cholesky(P + 1e-12 * np.eye(P.shape[0]), lower=True) @ rng.standard_normal(P.shape[0])
+    ratio = T / dt
+    out = (np.abs(ratio - np.round(ratio)) < 1e-7) | np.isin(np.round(T / tol), np.round(events / tol))
+    out[-1] = True
+    return T, out
 
 
 @dataclasses.dataclass
 class _Plan:
-    """Everything a set of runs needs: simulator, grid, segments and per-run data."""
+    """A set of runs of one configuration on one grid."""
 
     sim: _Simulator
     T: np.ndarray
-    segments: list[tuple[int, int]]
-    z0: np.ndarray  # (runs, nz)
-    controls: np.ndarray  # (runs, nc - 2, segments)
-    u0: np.ndarray  # (12,)
+    out: np.ndarray
+    W: list[np.ndarray]  # per run (nw, slots + 1); the last column is the end point
+    p: np.ndarray  # (runs, np)
+    zd0: np.ndarray  # (runs, nzd)
+    method: str
     rtol: float
     atol: float
 
-    def params(self, run: int, first: int, count: int) -> np.ndarray:
-        """Integrator parameters (nc + 12, count) of ``count`` segments from segment ``first``."""
-        cols = []
-        for j in range(first, first + count):
-            start, K = self.segments[j]
-            a, h = self.T[start], (self.T[start + K] - self.T[start]) / K
-            cols.append(np.r_[a, h, self.controls[run, :, j], self.u0])
-        return np.array(cols).T
 
-    def groups(self) -> list[tuple[int, int, int]]:
-        """(first segment, number of segments, K) of consecutive segments of equal length K."""
-        out: list[tuple[int, int, int]] = []
-        for i, (_, K) in enumerate(self.segments):
-            if out and out[-1][2] == K:
-                out[-1] = (out[-1][0], out[-1][1] + 1, K)
-            else:
-                out.append((i, 1, K))
-        return out
+def _multiple(t: np.ndarray, period: float) -> np.ndarray:
+    r = t / period
+    return (np.abs(r - np.round(r)) < 1e-7).astype(float)
 
-    def integrate(self, runs: Sequence[int]) -> list[tuple[np.ndarray, str | None]]:
-        """States at every grid point for each run, stopping where a run leaves the domain."""
-        z = [[self.z0[r][None, :]] for r in runs]
-        stopped: list[str | None] = [None] * len(runs)
-        for first, count, K in self.groups():
-            active = [i for i, s in enumerate(stopped) if s is None]
-            if not active:
-                break
-            fn = self.sim.segments(K, count, len(active), self.rtol, self.atol)
-            z0 = np.array([z[i][-1][-1] for i in active]).T
-            par = np.hstack([self.params(runs[i], first, count) for i in active])
-            try:
-                (states,) = fn(z0, par)
-            except RuntimeError:  # keep what integrates, run by run and segment by segment
-                for i in active:
-                    sub, stopped[i] = self.integrate_from(runs[i], z[i][-1][-1], first, count, K)
-                    z[i].append(sub)
-                continue
-            per_run = K * count
-            for k, i in enumerate(active):
-                block = states[:, k * per_run : (k + 1) * per_run].T
-                z[i].append(block)
-                if _out_of_range(block[:, :12]) is not None:
-                    stopped[i] = "left the model's domain"  # the reason is found by _result
-        return [(np.vstack(zi), s) for zi, s in zip(z, stopped)]
 
-    def integrate_from(self, run: int, z0: np.ndarray, first: int, count: int, K: int
-                       ) -> tuple[np.ndarray, str | None]:  # fmt: skip
-        """Segment by segment, to keep what integrates before a CVODES failure."""
-        fn = self.sim.segments(K, 1, 1, self.rtol, self.atol)
-        out = [z0[None, :]]
-        for j in range(first, first + count):
-            try:
-                (states,) = fn(out[-1][-1], self.params(run, j, 1))
-            except RuntimeError as exc:
-                start = self.segments[j][0]
-                why = f"integrator failed after t = {self.T[start]:.4g} s ({str(exc).splitlines()[-1][:100]})"
-                return np.vstack(out[1:]) if len(out) > 1 else np.zeros((0, z0.size)), why
-            out.append(states.T)
-        return np.vstack(out[1:]), None
+def _coefficients(T: np.ndarray, sig: Signal, n_sines: int) -> np.ndarray:
+    """(2 + 3 n_sines, len(T)): the local form of ``sig`` on the slot that starts at each T."""
+    tol = 1e-9 * max(1.0, T[-1])
+    starts = np.array(sorted({-math.inf, *[b for b in sig.breakpoints() if b <= T[-1] + tol]}))
+    pieces = [sig.piece(float(s) if math.isfinite(s) else float(T[0]) - 1.0) for s in starts]
+    which = np.searchsorted(starts, T + tol, side="right") - 1
+    table = np.zeros((len(pieces), 2 + 3 * n_sines))
+    for i, pc in enumerate(pieces):
+        table[i, :2] = pc.c0, pc.c1
+        for j, sine in enumerate(pc.sines):
+            table[i, 2 + 3 * j : 5 + 3 * j] = sine
+    return table[which].T
+
+
+def _stationary(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Cholesky factor of the stationary covariance of ẋ = A x + B w (unit-PSD white noise w)."""
+    P = solve_continuous_lyapunov(A, -B @ B.T)
+    return cholesky(P + 1e-12 * np.eye(P.shape[0]), lower=True)
+
+
+@functools.lru_cache(maxsize=64)
+def _turbulence_factor(turbulence: Dryden, V: float) -> np.ndarray:
+    fs = turbulence.filter_system(V)
+    return _stationary(fs.A, fs.B)
+
+
+@functools.lru_cache(maxsize=8)
+def _noise_factors(loop: Loop) -> list[np.ndarray]:
+    return [_stationary(np.asarray(f.A), np.asarray(f.B)) for f in loop.noise_filters or ()]
 
 
 def _plan(
-    model: BeaverModel,
-    point: TrimPoint | tuple[np.ndarray, np.ndarray],
-    t_final: float,
-    inputs_list: Sequence[Mapping[str, Signal] | None],
-    seeds: Sequence[int | None],
-    dt: float,
-    wind: Wind | Sequence[Wind] | None,
-    turbulence: Dryden | None,
-    xfix: Any,
-    rtol: float,
-    atol: float,
-    compiled: bool = False,
-) -> _Plan:
-    t_final, dt, rtol, atol = (require_finite(name, value, positive=True)
-                               for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)))
-    if turbulence is not None and not isinstance(turbulence, Dryden):
-        raise TypeError(f"turbulence = {turbulence!r} is not a Dryden model")
-    prepared = [_prepare(point, inp, model) for inp in inputs_list]
-    x0, u0 = prepared[0][0], prepared[0][1]
-    n_sines = max((len(s.piece(float(b)).sines) for _, _, sig in prepared for s in sig.values()
-                   for b in (0.0, *s.breakpoints(), t_final)), default=0)  # fmt: skip
-    cfg = _Config(tuple(xfix_vector(xfix)), _winds(wind), turbulence, n_sines, bool(compiled))
-    sim = _simulator(model, cfg)
-    ts = turbulence.sample_time if turbulence else None
-    breaks = sorted({b for _, _, sig in prepared for s in sig.values() for b in s.breakpoints() if 0 < b < t_final})
-    samples = np.arange(1, int(math.ceil(t_final / ts))) * ts if ts else np.zeros(0)
-    changes = np.r_[breaks, samples]
-    T = _grid(t_final, dt, changes)
-    segments = _segments(T, changes)
-    starts = np.array([s for s, _ in segments])
-    z0s, controls = [], []
-    for (_, _, signals), seed in zip(prepared, seeds):
-        rng = np.random.default_rng(seed)
-        noise = turbulence.noise(int(math.ceil(t_final / ts)) + 1, rng) if turbulence and ts else None
-        z0s.append(np.r_[x0, _turbulence_start(turbulence, x0[0], rng)] if turbulence else x0)
-        controls.append(_segment_controls(T, starts, signals, n_sines, noise, ts))
-    return _Plan(sim, T, segments, np.array(z0s), np.array(controls), u0, rtol, atol)
-
-
-def _result(plan: _Plan, run: int, z: np.ndarray, stopped: str | None, model: BeaverModel,
-            navs: tuple[Navaid, ...] = ()) -> SimResult:  # fmt: skip
-    """The run's result at its grid points, truncated where it left the model's domain."""
-    T = plan.T[: len(z)]
-    cut = _out_of_range(z[:, :12])
-    if cut is not None:
-        index, reason = cut
-        stopped = f"{reason} at t = {T[index]:.4g} s"
-        z, T = z[:index], T[:index]
+    model: BeaverModel, point: Any, t_final: float, inputs_list: Sequence[Mapping[str, Any] | None],
+    seeds: Sequence[int | None], *, dt: float, max_step: float, wind: Any, turbulence: Any, xfix: Any,
+    controllers: Any, nav: Any, ils_noise: bool | str, limits: bool, method: str, rtol: float, atol: float,
+    compiled: bool | None,
+) -> _Plan:  # fmt: skip
+    t_final, dt, max_step = (require_finite(n, v, positive=True) for n, v in
+                             (("t_final", t_final), ("dt", dt), ("max_step", max_step)))  # fmt: skip
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        tol = require_finite(name, tol, positive=True)
+        if tol > 1e-3:
+            raise ValueError(f"{name} = {tol!r} is outside the valid range (0, 1e-3]")
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}; valid: {', '.join(METHODS)}")
+    if not isinstance(limits, bool):
+        raise TypeError(f"limits = {limits!r} must be True or False")
+    noise_kind = {False: None, True: "agard", "agard": "agard", "nasa": "nasa"}.get(ils_noise, "?")  # type: ignore[arg-type]
+    if noise_kind == "?":
+        raise ValueError(f"ils_noise = {ils_noise!r} must be False, True, 'agard' or 'nasa'")
+    if compiled is None:
+        compiled = method == "rk4" and shutil.which("gcc") is not None
+    x0, u0 = operating_point(point, model)
+    env = Environment.of(wind, turbulence)
+    blocks = _blocks(controllers)
+    signals_list = []
+    for inputs in inputs_list:
+        if inputs is not None and not isinstance(inputs, Mapping):
+            raise TypeError(f"inputs = {inputs!r} must be a mapping of signal name -> Signal or number")
+        signals_list.append({str(k): _signal(str(k), v) for k, v in (inputs or {}).items()})
+    read = {lab for b in blocks for lab in b.inputs}
+    channels = sorted({k for s in signals_list for k in s})
+    for ch in channels:
+        if ch not in model.input_names and ch not in read:
+            raise ValueError(f"inputs: {ch!r} is neither a model input ({', '.join(model.input_names)}) nor an input "
+                             f"label of a controller ({', '.join(sorted(read)) or 'none given'})")  # fmt: skip
+    n_sines = max((len(s.piece(float(b)).sines) for sigs in signals_list for s in sigs.values()
+                   for b in (0.0, *s.breakpoints(), t_final) if math.isfinite(b)), default=0)  # fmt: skip
+    navs = navaids(nav)
+    cfg = LoopConfig(tuple(xfix_vector(xfix)), env, blocks, navs, noise_kind, limits, tuple(channels), n_sines)
+    sim = _simulator(model, cfg, bool(compiled))
+    loop = sim.loop
+    # events: breakpoints, noise samples, discrete samples, gust starts
+    periods = [s.sample_time for s in loop.noise_sources] + list(loop.rates)
+    n_events = sum(int(t_final / period) for period in periods)
+    if n_events > MAX_INTERVALS:
+        raise ValueError(f"t_final = {t_final!r} s needs {n_events} noise and controller samples, more than "
+                         f"{MAX_INTERVALS}; shorten the run")  # fmt: skip
+    events = [np.arange(1, int(math.ceil(t_final / period))) * period for period in periods]
+    events.append(np.array([b for sigs in signals_list for s in sigs.values() for b in s.breakpoints()
+                            if 0.0 < b < t_final]))  # fmt: skip
+    events.append(np.array([w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final]))
+    T, out = _grid(t_final, dt, max_step, np.concatenate(events) if events else np.zeros(0))
     n = T.size
-    # Right-continuous controls at each grid point: those of the interval that starts there.
-    seg_of = np.searchsorted([s for s, _ in plan.segments], np.minimum(np.arange(n), plan.T.size - 2), side="right") - 1
-    par = plan.params(run, 0, len(plan.segments))[:, seg_of] if n else np.zeros((plan.sim.nc + 12, 0))
-    a, h = par[0], par[1]
-    tau = (T - a) / h
-    args = (z.T, tau[None, :], par[: plan.sim.nc], par[plan.sim.nc :])
-    nav_signals, nav_units = {}, {}
-    if navs and n:
-        fn, names = nav_function(navs)
-        values = np.asarray(fn(z[:, :12].T)[0]).reshape(len(names), n)
-        nav_signals = dict(zip(names, values))
-        nav_units = {k: unit for item in navs for k, unit in item.units.items()}
-    return SimResult(T, z[:, :12], stopped, _Derived(plan.sim, args, model.output_names), nav_signals, nav_units)
+    y0 = np.asarray(model.outputs(x0, u0)).ravel()
+    nav0 = np.asarray(loop.nav_function(x0)[0]).ravel() if loop.nav_names else np.zeros(0)
+    p = np.r_[u0, x0, y0, nav0, x0[0]]
+    W_list, zd0 = [], []
+    fixed = np.vstack([T, np.r_[np.diff(T), 0.0], *[_multiple(T, r) for r in loop.rates]])
+    for sigs, seed in zip(signals_list, seeds):
+        rng = np.random.default_rng(seed)
+        z_env: list[np.ndarray] = []
+        if env.turbulence is not None:
+            factor = _turbulence_factor(env.turbulence, float(x0[0]))
+            z_env.append(factor @ rng.standard_normal(factor.shape[0]))
+        z_env += [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop)]
+        noise_rows = []
+        for src in loop.noise_sources:
+            count = int(math.floor(t_final / src.sample_time + 1e-9)) + 1
+            samples = rng.standard_normal((count, src.count)) / math.sqrt(src.sample_time)
+            index = np.minimum(np.floor(T / src.sample_time + 1e-9).astype(int), count - 1)
+            noise_rows.append(samples[index].T)
+        coef = [_coefficients(T, sigs[ch], n_sines) if ch in sigs else np.zeros((loop.n_coef, n)) for ch in channels]
+        W_list.append(np.vstack([fixed, *noise_rows, *coef]))
+        zd0.append(np.r_[x0, *z_env, loop.initial_blocks(), loop.initial_discrete()])
+    return _Plan(sim, T, out, W_list, np.tile(p, (len(W_list), 1)), np.array(zd0), method, rtol, atol)
 
 
-class _Derived:
-    """Inputs and outputs of a run at its grid points, each evaluated in one mapped call on first use."""
-
-    def __init__(self, sim: _Simulator, args: tuple[np.ndarray, ...], names: tuple[str, ...]) -> None:
-        self._sim, self._args, self._names = sim, args, names
-        self._n = args[0].shape[1]
-
-    @functools.cached_property
-    def u(self) -> np.ndarray:
-        (u,) = self._sim.evaluator("u", self._n)(*self._args)
-        return u.T
-
-    @functools.cached_property
-    def y(self) -> dict[str, np.ndarray]:
-        (y,) = self._sim.evaluator("y", self._n)(*self._args)
-        return {name: y[i] for i, name in enumerate(self._names)}
+def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult]:
+    """Integrate ``runs`` of the plan side by side and cut each where it left the model's domain."""
+    loop = plan.sim.loop
+    n_slots = plan.T.size - 1
+    if plan.method == "rk4":
+        width = math.ceil(n_slots / CHUNK) * CHUNK
+        pad = lambda W: np.hstack([W[:, :n_slots], np.repeat(W[:, -1:], width - n_slots, axis=1)])  # noqa: E731
+    else:
+        width = n_slots
+        pad = lambda W: W[:, :n_slots]  # noqa: E731
+    fn = plan.sim.runner(plan.method, n_slots, len(runs), plan.rtol, plan.atol)
+    W = np.hstack([pad(plan.W[r]) for r in runs])
+    stopped: list[str | None] = [None] * len(runs)
+    try:
+        (traj,) = fn(plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
+    except RuntimeError as exc:
+        traj = np.full((loop.nz + loop.nd, width * len(runs)), np.nan)
+        reason = f"integrator failed ({str(exc).strip().splitlines()[-1][:120]})"
+        stopped = [reason] * len(runs)
+    results = []
+    for k, r in enumerate(runs):
+        block = traj[:, k * width : k * width + n_slots]
+        zd = np.hstack([plan.zd0[r][:, None], block])
+        z, d = zd[: loop.nz], zd[loop.nz :]
+        d_prev = np.hstack([plan.zd0[r][loop.nz :, None], d[:, 1:]])
+        keep = np.flatnonzero(plan.out)
+        cut = domain_violation(z[:12, keep].T)
+        why = stopped[k]
+        if cut is not None:
+            index, reason = cut
+            why = f"{reason} at t = {plan.T[keep][index]:.4g} s"
+            keep = keep[:index]
+        derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
+        results.append(SimResult(plan.T[keep], z[:12, keep].T.copy(), why, derived))
+    return results
 
 
 def simulate(
     point: TrimPoint | tuple[np.ndarray, np.ndarray],
     t_final: float,
-    inputs: Mapping[str, Signal] | None = None,
+    inputs: Mapping[str, Signal | float] | None = None,
     dt: float = 0.01,
     wind: Wind | Sequence[Wind] | None = None,
     turbulence: Dryden | None = None,
@@ -529,57 +510,92 @@ def simulate(
     atol: float = 1e-8,
     model: BeaverModel | None = None,
     nav: Navaid | Sequence[Navaid] | None = None,
-    compiled: bool = False,
+    compiled: bool | None = None,
+    *,
+    controllers: Sequence[Any] | None = None,
+    limits: bool = True,
+    method: str = "rk4",
+    max_step: float = 0.01,
+    ils_noise: bool | str = False,
 ) -> SimResult:
-    """Simulate the nonlinear model from an operating point with CVODES.
+    """Simulate the nonlinear model from an operating point, open or closed loop.
 
     Parameters
     ----------
     point : TrimPoint or (x, u)
-        Initial state and the constant part of the input.
+        Initial state and the constant part of the input (the operating point).
     t_final : float
         End time [s].
-    inputs : dict of input name → Signal, optional
-        Deviations added to the point's input (as in FDC), e.g. ``{'de': doublet(...)}``.
+    inputs : dict of name → Signal or number, optional
+        Model-input deviations added to the point's input (e.g. ``{'de': doublet(...)}``), and
+        the reference signals of the controllers by their input labels (e.g. ``'theta_ref'``).
+        A raw ``uw``, ``vw`` or ``ww`` gets its body-axis rate by differentiation.
     dt : float
-        Output spacing [s]; the integrator chooses its own steps. Breakpoints and noise samples
-        that fall between output times are added to the output grid.
+        Output spacing [s]. Breakpoints and noise samples between output times are added.
     wind : Wind or list of Wind, optional
-        Deterministic wind fields (Earth frame), summed.
+        Deterministic wind (`ConstantWind`, `BoundaryLayerWind`, `Gust`), summed.
     turbulence : Dryden, optional
-        Body-axis turbulence, driven by seeded band-limited white noise.
+        Body-axis turbulence driven by seeded band-limited white noise.
     xfix : FIXSTATE spec, optional
-        States held at their initial values (`xfix_vector`).
+        States held at their initial values (`xfix_vector`); the wind's rate follows the held ẋ.
     seed : int, optional
-        Seed of the turbulence noise (same seed, same run).
+        Seed of every noise (turbulence, ILS noise, sensor noise): same seed, same run.
     rtol, atol : float
-        CVODES tolerances.
+        CVODES tolerances, in (0, 1e-3] (``method='cvodes'``).
     model : BeaverModel, optional
         The bundled Beaver by default.
     nav : ILS, VOR or a sequence of them, optional
-        Navaids whose signals become columns of the result (``result.nav``, ``result['eps_gs']``).
-    compiled : bool
-        Integrate generated C code of the same graph (needs gcc; compiled once per configuration
-        into the cache folder of `beaver_cas.codegen.cache_dir`). See ``bench/bench_simulate.py``
-        for the measured gain.
+        Navaids whose signals become columns (``result.nav``) and controller input labels.
+    compiled : bool, optional
+        Run the RK4 horizon as generated C (built once per configuration into the cache folder,
+        `beaver_cas.codegen.cache_dir`); by default whenever gcc is available.
+    controllers : sequence of Controller or python-control systems, optional
+        Blocks wired by their labels (see `beaver_cas.closedloop`): controllers, actuators
+        (`beaver_cas.actuators`), sensors (`beaver_cas.sensors`). A python-control system's
+        ``dt`` makes it a discrete controller sampled and held on the grid.
+    limits : bool
+        Hold every control within the aircraft file's limits (the default); False studies the
+        model without them.
+    method : ``'rk4'`` or ``'cvodes'``
+        Fixed-step RK4 per slot (fast, the default) or CVODES per slot (the accurate reference).
+    max_step : float
+        Largest slot [s] (the RK4 step).
+    ils_noise : bool, ``'agard'`` or ``'nasa'``
+        Add ILS noise (filter states in the graph, seeded) to the ILS signals; needs an ILS in ``nav``.
 
     Returns
     -------
     SimResult
-        Truncated, with ``stopped`` set, if the run left the model's domain (H < 0, V ≤ 0,
-        |θ| or |β| ≥ 90°, H > 11 000 m) or the integrator failed.
+        Truncated, with ``stopped`` set, where the run left the model's domain
+        (`beaver_cas.model.DOMAIN`: the ground, |α|, |β| or |θ| ≥ 90°, ...) or the integrator failed.
     """
-    model = model or default_model()
-    navs = navaids(nav)
-    plan = _plan(model, point, t_final, [inputs], [seed], dt, wind, turbulence, xfix, rtol, atol, compiled)
-    ((z, stopped),) = plan.integrate([0])
-    return _result(plan, 0, z, stopped, model, navs)
+    model = _model(model)
+    plan = _plan(model, point, t_final, [inputs], [_seed(seed)], dt=dt, max_step=max_step, wind=wind,
+                 turbulence=turbulence, xfix=xfix, controllers=controllers, nav=nav, ils_noise=ils_noise,
+                 limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled)  # fmt: skip
+    return _run(plan, [0], model)[0]
+
+
+def _model(model: Any) -> BeaverModel:
+    if model is None:
+        return default_model()
+    if not isinstance(model, BeaverModel):
+        raise TypeError(f"model = {model!r} is not a BeaverModel")
+    return model
+
+
+def _seed(seed: Any) -> int | None:
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r} must be None or an int >= 0")
+    return int(seed)
 
 
 def simulate_batch(
     point: TrimPoint | tuple[np.ndarray, np.ndarray],
     t_final: float,
-    inputs: Sequence[Mapping[str, Signal] | None] | None = None,
+    inputs: Sequence[Mapping[str, Signal | float] | None] | None = None,
     seeds: Sequence[int | None] | None = None,
     dt: float = 0.01,
     wind: Wind | Sequence[Wind] | None = None,
@@ -591,7 +607,13 @@ def simulate_batch(
     progress: bool | None = None,
     chunk: int = 16,
     nav: Navaid | Sequence[Navaid] | None = None,
-    compiled: bool = False,
+    compiled: bool | None = None,
+    *,
+    controllers: Sequence[Any] | None = None,
+    limits: bool = True,
+    method: str = "rk4",
+    max_step: float = 0.01,
+    ils_noise: bool | str = False,
 ) -> list[SimResult]:
     """Many runs (Monte Carlo over seeds and/or input sets) through mapped integrators.
 
@@ -600,8 +622,7 @@ def simulate_batch(
     on two threads, with a progress bar for more than one chunk unless ``progress`` is False.
     Other parameters as for `simulate`.
     """
-    model = model or default_model()
-    navs = navaids(nav)
+    model = _model(model)
     lengths = {len(v) for v in (inputs, seeds) if v is not None}
     if not lengths:
         raise ValueError("simulate_batch needs seeds or inputs (one run per element)")
@@ -611,8 +632,10 @@ def simulate_batch(
     if n_runs < 1:
         raise ValueError("simulate_batch needs at least one run")
     inputs_list = list(inputs) if inputs is not None else [None] * n_runs
-    seed_list = list(seeds) if seeds is not None else [None] * n_runs
-    plan = _plan(model, point, t_final, inputs_list, seed_list, dt, wind, turbulence, xfix, rtol, atol, compiled)
+    seed_list = [_seed(s) for s in seeds] if seeds is not None else [None] * n_runs
+    plan = _plan(model, point, t_final, inputs_list, seed_list, dt=dt, max_step=max_step, wind=wind,
+                 turbulence=turbulence, xfix=xfix, controllers=controllers, nav=nav, ils_noise=ils_noise,
+                 limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled)  # fmt: skip
     chunk = max(1, min(int(chunk), n_runs))
     results: list[SimResult] = []
     show = n_runs > chunk if progress is None else progress
@@ -620,7 +643,6 @@ def simulate_batch(
         task = bar.add_task("simulating", total=n_runs)
         for start in range(0, n_runs, chunk):
             runs = list(range(start, min(start + chunk, n_runs)))
-            for run, (z, stopped) in zip(runs, plan.integrate(runs)):
-                results.append(_result(plan, run, z, stopped, model, navs))
+            results += _run(plan, runs, model)
             bar.advance(task, len(runs))
     return results

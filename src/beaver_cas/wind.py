@@ -28,7 +28,7 @@ def _finite(owner: str, **values: float) -> None:
 
 
 class Wind:
-    """Base class of deterministic wind fields."""
+    """Base class of deterministic wind fields (a `Gust` gives `Gust.velocity` instead)."""
 
     def velocity_ned(self, t: Scalar, H: Scalar) -> tuple[Scalar, Scalar, Scalar]:
         """Air-mass velocity (north, east, down) [m/s] at time ``t`` [s] and altitude ``H`` [m]."""
@@ -102,6 +102,63 @@ class BoundaryLayerWind(Wind):
     def velocity_ned(self, t: Scalar, H: Scalar) -> tuple[Scalar, Scalar, Scalar]:
         north, east = _from_direction(self.speed_ref * self.profile(H - self.ground), self.from_deg)
         return north, east, 0.0
+
+
+_AXES = {"u": (1.0, 0.0, 0.0), "v": (0.0, 1.0, 0.0), "w": (0.0, 0.0, 1.0),
+         "north": (1.0, 0.0, 0.0), "east": (0.0, 1.0, 0.0), "down": (0.0, 0.0, 1.0)}
+
+
+@dataclasses.dataclass(frozen=True)
+class Gust(Wind):
+    """Discrete (1 − cos) gust of MIL-F-8785C.
+
+    With x = V_ref·(t − start) the distance flown into the gust,
+    v = 0 for x < 0, v = (amplitude/2)(1 − cos(π x/length)) for 0 ≤ x ≤ length, and
+    v = amplitude beyond (the gust rises over ``length`` and stays; add a second, negative gust
+    to end it). V_ref is the run's initial true airspeed.
+
+    Parameters
+    ----------
+    amplitude : gust velocity v_m [m/s] (the air mass moves this way; along +w is a downdraft).
+    length : gust length d_m [m], > 0.
+    start : time the aircraft enters the gust [s].
+    direction : ``'u'``, ``'v'``, ``'w'`` (body axes, as MIL-F-8785C defines them), ``'north'``,
+        ``'east'``, ``'down'`` (Earth axes, rotated with the attitude), or a unit vector
+        (north, east, down).
+    """
+
+    amplitude: float
+    length: float = 120.0
+    start: float = 0.0
+    direction: str | tuple[float, float, float] = "w"
+
+    def __post_init__(self) -> None:
+        _finite("Gust", amplitude=self.amplitude, length=self.length, start=self.start)
+        if self.length <= 0.0:
+            raise ValueError(f"Gust.length = {self.length!r} must be > 0 m")
+        if self.start < 0.0:
+            raise ValueError(f"Gust.start = {self.start!r} must be >= 0 s")
+        if isinstance(self.direction, str):
+            if self.direction not in _AXES:
+                raise ValueError(f"Gust.direction = {self.direction!r}; valid: {', '.join(_AXES)} or a unit vector")
+        else:
+            vec = _triple("Gust", "direction", self.direction)
+            norm = math.sqrt(sum(v * v for v in vec))
+            if abs(norm - 1.0) > 1e-9:
+                raise ValueError(f"Gust.direction = {self.direction!r} must be a unit vector (its norm is {norm:g})")
+            object.__setattr__(self, "direction", vec)
+
+    @property
+    def body_axes(self) -> bool:
+        """True if the gust is along a body axis, False if fixed in the Earth frame."""
+        return self.direction in ("u", "v", "w")
+
+    def velocity(self, t: Scalar, V_ref: Scalar) -> tuple[Scalar, Scalar, Scalar]:
+        """Gust velocity [m/s] along the body axes (``body_axes``) or north, east, down."""
+        x = ca.fmin(ca.fmax(V_ref * (t - self.start), 0.0), self.length)
+        v = 0.5 * self.amplitude * (1.0 - ca.cos(math.pi * x / self.length))
+        unit = _AXES[self.direction] if isinstance(self.direction, str) else self.direction
+        return tuple(v * c for c in unit)  # type: ignore[return-value]
 
 
 def _triple(owner: str, name: str, value: float | Sequence[float]) -> tuple[float, float, float]:

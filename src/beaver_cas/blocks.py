@@ -1,0 +1,230 @@
+"""Blocks of a closed loop around the nonlinear model: controllers, actuators, sensors.
+
+A `Controller` is a small dynamic system written as CasADi expressions, wired by its labels as in
+``control.interconnect`` (see `beaver_cas.simulate.simulate`): continuous,
+ẋ = dynamics(x, u), y = output(x, u); or discrete with sample time ``dt``,
+x[k+1] = dynamics(x[k], u[k]), y[k] = output(x[k], u[k]), held until the next sample. Every
+python-control `StateSpace` or `TransferFunction` converts to one (`Controller.from_lti`), and the
+actuator and sensor blocks of `beaver_cas.actuators` and `beaver_cas.sensors` are Controllers too.
+
+States are deviations: they start at ``initial`` (zeros by default), so a loop closed at a trim
+starts in equilibrium.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import casadi as ca
+import control
+import numpy as np
+
+from ._checks import require_finite
+
+Expression = Callable[[ca.SX, ca.SX], Any]
+"""A function of (x, u) — CasADi column vectors — returning an expression or a list of them."""
+
+_LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+def _labels(owner: str, kind: str, names: Sequence[str]) -> tuple[str, ...]:
+    if isinstance(names, str):
+        names = (names,)
+    out = tuple(names)
+    for n in out:
+        if not isinstance(n, str) or not _LABEL.match(n):
+            raise ValueError(f"{owner}: {kind} label {n!r} must be an identifier (letters, digits, _)")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{owner}: {kind} labels {list(out)} repeat a name")
+    return out
+
+
+def _column(value: Any, size: int, what: str) -> ca.SX:
+    expr = ca.vertcat(*value) if isinstance(value, (list, tuple)) else ca.SX(value)
+    if expr.numel() != size:
+        raise ValueError(f"{what} has {expr.numel()} elements, expected {size}")
+    return ca.reshape(expr, size, 1)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Controller:
+    """A block of a closed loop: states, labelled inputs and outputs, CasADi expressions.
+
+    Parameters
+    ----------
+    name : str
+        Block name (prefixes its state names in results and linear models).
+    states : sequence of str
+        State names (may be empty for a static block).
+    inputs, outputs : sequence of str
+        Labels that wire the block (see `beaver_cas.simulate.simulate`).
+    dynamics : callable (x, u) -> expression, optional
+        ẋ (continuous) or x[k+1] (discrete); required when there are states.
+    output : callable (x, u) -> expression
+        y, one element per output label.
+    dt : float, optional
+        Sample time [s] of a discrete block (sampled and held on the simulation grid); None for
+        a continuous block.
+    initial : sequence of float, optional
+        Initial state (zeros by default).
+    hold : callable (x_next, y_k, s) -> expression, optional
+        Discrete blocks only: the output at s seconds after the sample (default: y_k held).
+    noise : int
+        Number of unit-PSD white-noise inputs appended to u (seeded by the run's seed, held over
+        ``noise_sample_time``).
+    noise_sample_time : float, optional
+        Hold time of the noise [s] (required when ``noise`` > 0).
+    linear : Controller, optional
+        A continuous stand-in used by closed-loop linearisation (e.g. a Padé delay for a
+        transport delay, identity for a quantiser).
+    units : mapping of output label -> unit, optional
+        Units of the outputs, for tables and plots.
+    """
+
+    name: str
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    dynamics: Expression | None
+    output: Expression
+    dt: float | None = None
+    initial: tuple[float, ...] | None = None
+    hold: Callable[[ca.SX, ca.SX, ca.SX], Any] | None = None
+    noise: int = 0
+    noise_sample_time: float | None = None
+    linear: Controller | None = None
+    units: Mapping[str, str] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not _LABEL.match(self.name):
+            raise ValueError(f"Controller.name = {self.name!r} must be an identifier")
+        owner = f"Controller {self.name!r}"
+        set_ = object.__setattr__
+        set_(self, "states", _labels(owner, "state", self.states))
+        set_(self, "inputs", _labels(owner, "input", self.inputs))
+        set_(self, "outputs", _labels(owner, "output", self.outputs))
+        if not self.outputs:
+            raise ValueError(f"{owner}: needs at least one output label")
+        if set(self.inputs) & set(self.outputs):
+            raise ValueError(f"{owner}: labels {sorted(set(self.inputs) & set(self.outputs))} are both input and "
+                             "output (use e.g. de_cmd -> de)")  # fmt: skip
+        if self.dt is not None:
+            set_(self, "dt", require_finite(f"{owner}.dt", self.dt, positive=True))
+        if self.hold is not None and self.dt is None:
+            raise ValueError(f"{owner}: hold is only for discrete blocks (give dt)")
+        if not isinstance(self.noise, int) or isinstance(self.noise, bool) or self.noise < 0:
+            raise ValueError(f"{owner}.noise = {self.noise!r} must be an int >= 0")
+        if self.noise:
+            set_(self, "noise_sample_time", require_finite(f"{owner}.noise_sample_time", self.noise_sample_time,
+                                                             positive=True))  # fmt: skip
+        nx = len(self.states)
+        init = np.zeros(nx) if self.initial is None else np.asarray(self.initial, dtype=float).ravel()
+        if init.shape != (nx,) or not np.all(np.isfinite(init)):
+            raise ValueError(f"{owner}.initial = {self.initial!r} must be {nx} finite numbers")
+        set_(self, "initial", tuple(float(v) for v in init))
+        if nx and self.dynamics is None:
+            raise ValueError(f"{owner}: has states {list(self.states)} but no dynamics")
+        if self.linear is not None:
+            if not isinstance(self.linear, Controller) or self.linear.dt is not None:
+                raise TypeError(f"{owner}.linear must be a continuous Controller")
+            if self.linear.inputs != self.inputs or self.linear.outputs != self.outputs:
+                raise ValueError(f"{owner}.linear must have the same input and output labels")
+        x = ca.SX.sym(f"{self.name}_x", nx)
+        u = ca.SX.sym(f"{self.name}_u", len(self.inputs) + self.noise)
+        what = f"{owner}"
+        f = _column(self.dynamics(x, u), nx, f"{what} dynamics") if nx else ca.SX(0, 1)
+        g = _column(self.output(x, u), len(self.outputs), f"{what} output")
+        funcs = [ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"])]
+        if self.hold is not None:
+            y, s = ca.SX.sym("y", len(self.outputs)), ca.SX.sym("s")
+            funcs.append(ca.Function(f"{self.name}_hold", [x, y, s], [_column(self.hold(x, y, s), len(self.outputs),
+                                                                                    f"{what} hold")]))  # fmt: skip
+        for fn in funcs:
+            if fn.has_free():
+                raise ValueError(f"{owner}: the expressions use symbols other than x and u")
+        set_(self, "function", funcs[0])
+        set_(self, "hold_function", funcs[1] if self.hold is not None else None)
+        key = (self.name, self.states, self.inputs, self.outputs, self.dt, self.initial, self.noise,
+               self.noise_sample_time, *(fn.serialize() for fn in funcs), self.linear.key if self.linear else None)
+        set_(self, "key", key)
+
+    function: ca.Function = dataclasses.field(init=False, repr=False)
+    """``(x, u) -> (f, g)``: the block's dynamics and output."""
+    hold_function: ca.Function | None = dataclasses.field(init=False, repr=False)
+    key: tuple[Any, ...] = dataclasses.field(init=False, repr=False)
+    """Structural identity (labels, sample time, serialised expressions): equal keys, equal blocks."""
+
+    @property
+    def discrete(self) -> bool:
+        """True for a sampled block."""
+        return self.dt is not None
+
+    @classmethod
+    def from_lti(cls, sys: control.StateSpace | control.TransferFunction, name: str | None = None) -> Controller:
+        """A python-control system as a Controller; its labels wire it, its ``dt`` makes it discrete.
+
+        ``dt = 0`` (or None) is continuous; ``dt > 0`` discrete with that period (python-control's
+        x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k]); ``dt = True`` (unspecified period) is refused.
+        """
+        if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+            raise TypeError(f"controller {sys!r} is not a python-control StateSpace or TransferFunction")
+        ss = control.ss(sys) if isinstance(sys, control.TransferFunction) else sys
+        dt = ss.dt
+        if dt is True:
+            raise ValueError(f"controller {sys.name!r}: dt=True (unspecified sample time); give the period in seconds")
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
+        if not all(np.all(np.isfinite(m)) for m in (A, B, C, D)):
+            raise ValueError(f"controller {sys.name!r}: its matrices must be finite")
+        label = name or re.sub(r"\W", "_", sys.name)
+        states = [f"x{i}" for i in range(A.shape[0])] if not ss.state_labels or any(
+            not _LABEL.match(s) for s in ss.state_labels) else list(ss.state_labels)  # fmt: skip
+        return cls(label, states, list(sys.input_labels), list(sys.output_labels),
+                   (lambda x, u: ca.mtimes(A, x) + ca.mtimes(B, u)) if A.size else None,
+                   lambda x, u: ca.mtimes(C, x) + ca.mtimes(D, u) if A.size else ca.mtimes(D, u),
+                   dt=float(dt) if dt else None)  # fmt: skip
+
+
+def as_controller(item: Any) -> Controller:
+    """A Controller, or a python-control system converted by `Controller.from_lti`."""
+    if isinstance(item, Controller):
+        return item
+    if isinstance(item, (control.StateSpace, control.TransferFunction)):
+        return Controller.from_lti(item)
+    raise TypeError(f"controllers: {item!r} is not a Controller or a python-control StateSpace/TransferFunction")
+
+
+def pade(delay: float, order: int) -> control.StateSpace:
+    """Padé approximation of a transport delay [s] of the given order, as a state space."""
+    num, den = control.pade(delay, order)
+    return control.ss(control.tf(num, den))
+
+
+def transport_delay(name: str, input: str, output: str, delay: float, sample_time: float = 0.01,
+                    pade_order: int = 3, unit: str = "") -> Controller:  # fmt: skip
+    """A transport delay, exact on the sample grid.
+
+    The input is sampled every ``sample_time`` [s] into a shift register of n = delay /
+    sample_time samples (``delay`` must be a multiple of ``sample_time``); the output is the
+    input of n samples ago, interpolated linearly between samples. At every sample instant the
+    output equals the input ``delay`` seconds earlier exactly; between samples the error is that
+    of linear interpolation, (h²/8)·|ü| with h the sample time. Closed-loop linearisation uses a
+    Padé approximation of ``pade_order``.
+    """
+    delay = require_finite(f"{name}: delay", delay, positive=True)
+    sample_time = require_finite(f"{name}: sample_time", sample_time, positive=True)
+    n = round(delay / sample_time)
+    if n < 1 or abs(n * sample_time - delay) > 1e-9 * max(1.0, delay):
+        raise ValueError(f"{name}: delay = {delay!r} s must be a whole multiple (>= 1) of sample_time = "
+                         f"{sample_time!r} s")  # fmt: skip
+    lin = Controller.from_lti(control.ss(pade(delay, pade_order), inputs=[input], outputs=[output]), name=f"{name}_pade")
+    return Controller(
+        name, [f"u{i}" for i in range(1, n + 1)], [input], [output],
+        dynamics=lambda x, u: ca.vertcat(u[0], x[: n - 1]),
+        output=lambda x, u: x[n - 1],
+        hold=lambda x, y, s: y + s / sample_time * (x[n - 1] - y),
+        dt=sample_time, linear=lin, units={output: unit} if unit else {},
+    )  # fmt: skip

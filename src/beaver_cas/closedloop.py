@@ -1,0 +1,358 @@
+"""A closed loop around the nonlinear model as one CasADi graph: wiring by labels, limits, environment.
+
+`Loop` joins the model, the environment (wind, gusts, turbulence), the navaids (with optional
+ILS noise) and the blocks (`beaver_cas.blocks.Controller`: controllers, actuators, sensors)
+into three Functions that simulation and closed-loop linearisation share:
+
+- ``flow(z, d, t, w, p) -> ż``: the continuous state z = [aircraft x (12), turbulence filters,
+  ILS-noise filters, continuous block states] with the discrete states d held;
+- ``instant(z, d, w, p) -> d⁺``: the sample-instant update of the discrete blocks whose sample
+  time divides the slot's start time (flags in w), in wiring order;
+- ``signals(z, d, w, p)``: the model input u, the model outputs, nav signals, every label and the
+  unclipped control commands and the exogenous input signals.
+
+Wiring rules (as ``control.interconnect``'s implicit wiring): a block input label that names a
+block output reads the sum of those outputs; one that names a state, model output, model input or
+nav signal reads its deviation from the operating point (value − trim value); any other label is
+an exogenous signal given to `simulate` by that name. A block output label that names a model
+input (``de``, ``da``, ``dr``, ``df``, ``n``, ``pz``, wind ``uw``…) is added to the trim input.
+Algebraic loops (a chain of direct feedthrough that returns to where it started) are refused.
+
+Per slot (a grid interval) w = [t, h, flags per sample time, held noise, coefficients of each
+exogenous signal's local form c0 + c1 t + Σ a sin(ω t + φ)]; per run p = [u0 (12), x0 (12),
+trim outputs, trim nav signals, V_ref].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import casadi as ca
+import control
+import numpy as np
+
+from .blocks import Controller
+from .environment import Environment
+from .model import BeaverModel
+from .nav import ILS, Navaid, ils_noise_filters, nav_function
+
+SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo")
+"""Outputs of `Loop.signals`: model input, model outputs, nav signals, labels, control commands, input signals."""
+ILS_NOISE_SAMPLE_TIME = 0.1
+"""Hold time of the white noise that drives the ILS noise filters [s]."""
+
+
+@dataclasses.dataclass(frozen=True)
+class NoiseSource:
+    """Held white noise of unit two-sided PSD: ``count`` channels, sample time ``sample_time`` [s]."""
+
+    name: str
+    count: int
+    sample_time: float
+
+
+@dataclasses.dataclass(frozen=True)
+class LoopConfig:
+    """What shapes a loop's graph (hashable, the cache key of `Loop`)."""
+
+    xfix: tuple[float, ...]
+    env: Environment
+    blocks: tuple[Controller, ...]
+    navs: tuple[Navaid, ...]
+    ils_noise: str | None
+    limits: bool
+    channels: tuple[str, ...]
+    n_sines: int
+
+    def key(self) -> tuple[Any, ...]:
+        """Structural identity: blocks by their `Controller.key`."""
+        return (self.xfix, self.env, tuple(b.key for b in self.blocks), self.navs, self.ils_noise, self.limits,
+                self.channels, self.n_sines)  # fmt: skip
+
+
+def _ils(navs: Sequence[Navaid]) -> ILS | None:
+    return next((n for n in navs if isinstance(n, ILS)), None)
+
+
+def _noise_filters(kind: str) -> tuple[control.StateSpace, control.StateSpace]:
+    filters = ils_noise_filters(kind)  # type: ignore[arg-type]
+    return control.ss(filters["loc"]), control.ss(filters["gs"])
+
+
+class Loop:
+    """The graph of one closed-loop configuration (built once, cached by the simulator)."""
+
+    def __init__(self, model: BeaverModel, cfg: LoopConfig) -> None:
+        self.model, self.cfg = model, cfg
+        self.nav_function, self.nav_names = nav_function(cfg.navs)
+        self.ils = _ils(cfg.navs)
+        if cfg.ils_noise is not None and self.ils is None:
+            raise ValueError("ils_noise needs an ILS in nav")
+        self.noise_filters = _noise_filters(cfg.ils_noise) if cfg.ils_noise else None
+        blocks = cfg.blocks
+        names = [b.name for b in blocks]
+        if len(set(names)) != len(names):
+            raise ValueError(f"controllers: block names {names} repeat a name; give each block its own name")
+        self.continuous = [b for b in blocks if not b.discrete]
+        self.discrete = [b for b in blocks if b.discrete]
+        self.rates = tuple(sorted({b.dt for b in self.discrete}))  # type: ignore[type-var]
+        sources = []
+        if cfg.env.turbulence is not None:
+            sources.append(NoiseSource("turbulence", 3, cfg.env.turbulence.sample_time))
+        if self.noise_filters is not None:
+            sources.append(NoiseSource("ils", 2, ILS_NOISE_SAMPLE_TIME))
+        sources += [NoiseSource(b.name, b.noise, b.noise_sample_time) for b in blocks if b.noise]  # type: ignore[arg-type]
+        self.noise_sources = tuple(sources)
+        self.labels = tuple(dict.fromkeys(lab for b in blocks for lab in b.outputs))
+        self._check_wiring()
+        n_ils = sum(f.nstates for f in self.noise_filters) if self.noise_filters else 0
+        self.sizes = {"x": 12, "env": cfg.env.n_states, "ils": n_ils,
+                      **{f"block:{b.name}": len(b.states) for b in self.continuous}}  # fmt: skip
+        self.nz = sum(self.sizes.values())
+        self.nd = sum(len(b.states) + len(b.outputs) + 1 for b in self.discrete)
+        self.n_noise = sum(s.count for s in self.noise_sources)
+        self.n_coef = 2 + 3 * cfg.n_sines
+        self.nw = 2 + len(self.rates) + self.n_noise + len(cfg.channels) * self.n_coef
+        self.ny = len(model.output_names)
+        self.np = 24 + self.ny + len(self.nav_names) + 1
+        self._build()
+
+    # -- wiring -------------------------------------------------------------------------------
+    def sources(self) -> dict[str, str]:
+        """Every label a block input may read, with what it is."""
+        m = self.model
+        out = {n: "state" for n in m.state_names}
+        out.update({n: "model input" for n in m.input_names})
+        out.update({n: "model output" for n in m.output_names})
+        out.update({n: "nav signal" for n in self.nav_names})
+        out.update({n: "input signal" for n in self.cfg.channels})
+        out.update({n: "block output" for n in self.labels})
+        return out
+
+    def _check_wiring(self) -> None:
+        m = self.model
+        available = self.sources()
+        physical = set(m.state_names) | set(m.output_names) | set(self.nav_names)
+        for b in self.cfg.blocks:
+            for lab in b.inputs:
+                if lab not in available:
+                    raise ValueError(f"controller {b.name!r}: input label {lab!r} is not wired: it is no block "
+                                     f"output, state, model output or nav signal, and no input signal of that name "
+                                     f"was given; available: {', '.join(sorted(available))}")  # fmt: skip
+            for lab in b.outputs:
+                if lab in physical:
+                    raise ValueError(f"controller {b.name!r}: output label {lab!r} names a state, model output or "
+                                     "nav signal; outputs drive model inputs or other blocks")  # fmt: skip
+        read = {lab for b in self.cfg.blocks for lab in b.inputs}
+        for b in self.cfg.blocks:
+            for lab in b.outputs:
+                if lab not in read and lab not in m.input_names:
+                    raise ValueError(f"controller {b.name!r}: output label {lab!r} is read by nothing; outputs drive "
+                                     f"a model input ({', '.join(m.input_names[:6])}) or a block input; block "
+                                     f"inputs: {', '.join(sorted(read)) or 'none'}")  # fmt: skip
+        for ch in self.cfg.channels:
+            if ch.endswith("_dot") and ch in m.input_names:
+                raise ValueError(f"inputs: {ch!r} is derived from {ch[:-4]!r} by differentiation; give {ch[:-4]!r}")
+
+    # -- the graph ----------------------------------------------------------------------------
+    def _exogenous(self, w: ca.SX, t: ca.SX) -> dict[str, ca.SX]:
+        J, base = self.cfg.n_sines, 2 + len(self.rates) + self.n_noise
+        out = {}
+        for i, name in enumerate(self.cfg.channels):
+            c = w[base + i * self.n_coef : base + (i + 1) * self.n_coef]
+            value = c[0] + c[1] * t
+            for j in range(J):
+                value += c[2 + 3 * j] * ca.sin(c[3 + 3 * j] * t + c[4 + 3 * j])
+            out[name] = value
+        return out
+
+    def _network(self, z: ca.SX, d: ca.SX, t: ca.SX, w: ca.SX, p: ca.SX, instant: bool) -> dict[str, ca.SX]:
+        m, cfg = self.model, self.cfg
+        xfix = ca.DM(cfg.xfix)
+        x = z[:12]
+        k = 12
+        xt = z[k : k + self.sizes["env"]]
+        k += self.sizes["env"]
+        xi = z[k : k + self.sizes["ils"]]
+        k += self.sizes["ils"]
+        u0, x0 = p[:12], p[12:24]
+        y0 = p[24 : 24 + self.ny]
+        nav0 = p[24 + self.ny : 24 + self.ny + len(self.nav_names)]
+        V_ref = p[self.np - 1]
+        flags = dict(zip(self.rates, ca.vertsplit(w[2 : 2 + len(self.rates)])))
+        noise_all = w[2 + len(self.rates) : 2 + len(self.rates) + self.n_noise]
+        noise, j = {}, 0
+        for src in self.noise_sources:
+            noise[src.name] = noise_all[j : j + src.count]
+            j += src.count
+        exo = self._exogenous(w, t)
+        L = {lab: ca.SX.sym(f"label_{lab}") for lab in self.labels}
+        U = ca.SX.sym("u", 12)
+        y_model = m.outputs_fixed(x, U, xfix)
+        nav = {}
+        for item in cfg.navs:
+            nav.update(item.expressions(x))
+        ils_dot = ca.SX(0, 1)
+        if self.noise_filters is not None and self.ils is not None:
+            loc, gs = self.noise_filters
+            n_loc = loc.nstates
+            parts = [(loc, xi[:n_loc], noise["ils"][0]), (gs, xi[n_loc:], noise["ils"][1])]
+            derivs, currents = [], []
+            for sys, xs, wn in parts:
+                derivs.append(ca.mtimes(sys.A, xs) + ca.mtimes(sys.B, wn))
+                currents.append(ca.mtimes(sys.C, xs))
+            ils_dot = ca.vertcat(*derivs)
+            i_loc, i_gs = currents
+            nav["Gamma_loc"] = nav["Gamma_loc"] + i_loc / self.ils.S_loc
+            nav["eps_gs"] = nav["eps_gs"] + i_gs / self.ils.S_gs
+            nav["i_loc"] = ca.fmin(ca.fmax(nav["i_loc"] + i_loc, -150.0), 150.0)
+            nav["i_gs"] = ca.fmin(ca.fmax(nav["i_gs"] + i_gs, -150.0), 150.0)
+        nav_vec = ca.vertcat(*(nav[n] for n in self.nav_names)) if self.nav_names else ca.SX(0, 1)
+
+        def source(label: str) -> ca.SX:
+            if label in L:
+                return L[label]
+            if label in m.state_names:
+                i = m.state_names.index(label)
+                return x[i] - x0[i]
+            if label in m.input_names:
+                i = m.input_names.index(label)
+                return U[i] - u0[i]
+            if label in m.output_names:
+                i = m.output_names.index(label)
+                return y_model[i] - y0[i]
+            if label in self.nav_names:
+                i = self.nav_names.index(label)
+                return nav_vec[i] - nav0[i]
+            return exo[label]
+
+        label_expr = {lab: ca.SX(0.0) for lab in self.labels}
+        block_dot, d_new = [], []
+        kd = 0
+        for b in self.cfg.blocks:
+            ub = ca.vertcat(*(source(lab) for lab in b.inputs), noise.get(b.name, ca.SX(0, 1)))
+            nx = len(b.states)
+            if b.discrete:
+                xd = d[kd : kd + nx]
+                yh = d[kd + nx : kd + nx + len(b.outputs)]
+                tl = d[kd + nx + len(b.outputs)]
+                kd += nx + len(b.outputs) + 1
+
+                def held(xs: ca.SX, ys: ca.SX, s: ca.SX, b: Controller = b) -> ca.SX:
+                    return b.hold_function(xs, ys, s) if b.hold_function is not None else ys
+
+                if instant:
+                    f, g = b.function(xd, ub)
+                    flag = flags[b.dt]
+                    out = flag * g + (1 - flag) * held(xd, yh, t - tl)
+                    d_new += [flag * f + (1 - flag) * xd, flag * g + (1 - flag) * yh, flag * t + (1 - flag) * tl]
+                else:
+                    out = held(xd, yh, t - tl)
+            else:
+                xb = z[k : k + nx]
+                k += nx
+                f, out = b.function(xb, ub)
+                block_dot.append(f)
+            for i, lab in enumerate(b.outputs):
+                label_expr[lab] = label_expr[lab] + out[i]
+
+        du = [label_expr.get(n, 0.0) + exo.get(n, 0.0) for n in m.input_names]
+        cmd = u0[:6] + ca.vertcat(*du[:6])
+        controls = cmd
+        if cfg.limits:
+            bounds = m.aircraft.limits.input_bounds()
+            lo = ca.DM([bounds[n][0] for n in m.input_names[:6]])
+            hi = ca.DM([bounds[n][1] for n in m.input_names[:6]])
+            controls = ca.fmin(ca.fmax(cmd, lo), hi)
+        raw_wind = u0[6:9] + ca.vertcat(*du[6:9])
+        u_env, xt_dot = cfg.env.model_inputs(m, x, controls, raw_wind, t, xt, noise.get("turbulence", ca.SX(0, 1)),
+                                             xfix, V_ref)  # fmt: skip
+        u_full = ca.vertcat(u_env[:9], u_env[9:12] + u0[9:12])
+        syms = [*L.values(), U]
+        vals = [*(label_expr[lab] for lab in self.labels), u_full]
+        sym_vec = ca.vertcat(*syms)
+        for _ in range(len(syms) + 1):
+            if not ca.depends_on(ca.vertcat(*vals), sym_vec):
+                break
+            vals = ca.substitute(vals, syms, vals)
+        else:
+            looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
+            raise ValueError(f"controllers: algebraic loop through the labels {', '.join(looped) or 'u'}: a chain of "
+                             "direct feedthrough (D != 0) returns to its start; add dynamics (e.g. an actuator or a "
+                             "sensor delay) or remove the feedthrough")  # fmt: skip
+        if ca.depends_on(ca.vertcat(*vals), sym_vec):
+            looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
+            raise ValueError(f"controllers: algebraic loop through the labels {', '.join(looped) or 'u'}")
+        xdot = m.f_fixed(x, U, xfix)
+        exprs = {
+            "zdot": ca.vertcat(xdot, xt_dot, ils_dot, *block_dot),
+            "d_new": ca.vertcat(*d_new) if d_new else ca.SX(0, 1),
+            "u": U,
+            "y": y_model,
+            "nav": nav_vec,
+            "labels": ca.vertcat(*L.values()) if L else ca.SX(0, 1),
+            "cmd": cmd,
+            "exo": ca.vertcat(*exo.values()) if exo else ca.SX(0, 1),
+        }
+        keys = list(exprs)
+        resolved = ca.substitute([exprs[k] for k in keys], syms, vals)
+        return dict(zip(keys, resolved))
+
+    def _build(self) -> None:
+        z, d, t = ca.SX.sym("z", self.nz), ca.SX.sym("d", self.nd), ca.SX.sym("t")
+        w, p = ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
+        flow = self._network(z, d, t, w, p, instant=False)
+        self.flow = ca.Function("flow", [z, d, t, w, p], [flow["zdot"]], ["z", "d", "t", "w", "p"], ["zdot"])
+        inst = self._network(z, d, t, w, p, instant=True)
+        d_new = ca.substitute(inst["d_new"], t, w[0])
+        self.instant = ca.Function("instant", [z, d, w, p], [d_new], ["z", "d", "w", "p"], ["d_new"])
+        outs = [ca.substitute(flow[k], t, w[0]) for k in SIGNALS]
+        at = ca.Function("at", [z, d, w, p], outs)
+        self.signals = ca.Function("signals", [z, d, w, p], at(z, self.instant(z, d, w, p), w, p),
+                                   ["z", "d_prev", "w", "p"], list(SIGNALS))  # fmt: skip
+
+    def rk4_slot(self) -> ca.Function:
+        """``slot(zd, w, p) -> zd⁺``: the instant update at the slot's start, then one RK4 step over h."""
+        zd, w, p = ca.SX.sym("zd", self.nz + self.nd), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
+        z, d = zd[: self.nz], zd[self.nz :]
+        d1 = self.instant(z, d, w, p)
+        t0, h = w[0], w[1]
+        k1 = self.flow(z, d1, t0, w, p)
+        k2 = self.flow(z + h / 2 * k1, d1, t0 + h / 2, w, p)
+        k3 = self.flow(z + h / 2 * k2, d1, t0 + h / 2, w, p)
+        k4 = self.flow(z + h * k3, d1, t0 + h, w, p)
+        return ca.Function("slot", [zd, w, p], [ca.vertcat(z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), d1)])
+
+    def cvodes_slot(self, rtol: float, atol: float) -> ca.Function:
+        """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot)."""
+        z, tau = ca.SX.sym("z", self.nz), ca.SX.sym("tau")
+        par = ca.SX.sym("par", self.nd + self.nw + self.np)
+        d, w, p = par[: self.nd], par[self.nd : self.nd + self.nw], par[self.nd + self.nw :]
+        ode = w[1] * self.flow(z, d, w[0] + w[1] * tau, w, p)
+        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000, "disable_internal_warnings": True,
+                "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}  # fmt: skip
+        integ = ca.integrator("slot_cvodes", "cvodes", {"x": z, "p": par, "t": tau, "ode": ode}, 0.0, 1.0, opts)
+        zd, wm, pm = ca.MX.sym("zd", self.nz + self.nd), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
+        d1 = self.instant(zd[: self.nz], zd[self.nz :], wm, pm)
+        xf = integ(x0=zd[: self.nz], p=ca.vertcat(d1, wm, pm))["xf"]
+        return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1)])
+
+    def initial_discrete(self) -> np.ndarray:
+        """Discrete states before the first sample: initial states, zero held outputs, t = 0."""
+        parts = [np.r_[b.initial, np.zeros(len(b.outputs)), 0.0] for b in self.discrete]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def initial_blocks(self) -> np.ndarray:
+        """Initial continuous block states."""
+        parts = [np.asarray(b.initial) for b in self.continuous]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def state_names(self) -> list[str]:
+        """Names of z: the aircraft states, ``turbulence_i``, ``ils_noise_i``, ``<block>_<state>``."""
+        names = list(self.model.state_names)
+        names += [f"turbulence_{i}" for i in range(self.sizes["env"])]
+        names += [f"ils_noise_{i}" for i in range(self.sizes["ils"])]
+        names += [f"{b.name}_{s}" for b in self.continuous for s in b.states]
+        return names

@@ -1,0 +1,90 @@
+"""Sensor blocks: transport delay, quantiser, moving average, seeded noise, and FDC's sensor set.
+
+A sensor reads a signal by its label (a state, model output or nav signal gives its deviation
+from the operating point) and writes a measured label (``H_meas`` by default) that controllers read.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import control
+
+from ._checks import require_finite
+from .blocks import Controller, pade, transport_delay
+
+
+def _out(signal: str, output: str | None) -> str:
+    return output or f"{signal}_meas"
+
+
+def delay(signal: str, delay: float, output: str | None = None, sample_time: float = 0.01) -> Controller:
+    """The signal delayed by ``delay`` [s], exact on the sample grid (`beaver_cas.blocks.transport_delay`)."""
+    out = _out(signal, output)
+    return transport_delay(f"{out}_delay", signal, out, delay, sample_time)
+
+
+def quantizer(signal: str, step: float, output: str | None = None) -> Controller:
+    """Round the signal to multiples of ``step`` (in the signal's unit); linearised as a pass-through."""
+    step = require_finite("step", step, positive=True)
+    out = _out(signal, output)
+    lin = Controller(f"{out}_quantizer_linear", [], [signal], [out], None, lambda x, u: u[0])
+    return Controller(f"{out}_quantizer", [], [signal], [out], None, lambda x, u: step * ca.floor(u[0] / step + 0.5),
+                      linear=lin)  # fmt: skip
+
+
+def moving_average(signal: str, samples: int, sample_time: float, output: str | None = None) -> Controller:
+    """Mean of the last ``samples`` samples taken every ``sample_time`` [s], held between samples.
+
+    Linearised as a Padé delay of half the window, (samples − 1)·sample_time/2.
+    """
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+        raise ValueError(f"samples = {samples!r} must be an int >= 2")
+    sample_time = require_finite("sample_time", sample_time, positive=True)
+    out = _out(signal, output)
+    n = samples
+    lin = Controller.from_lti(control.ss(pade((n - 1) * sample_time / 2, 3), inputs=[signal], outputs=[out]),
+                              name=f"{out}_average_pade")  # fmt: skip
+    return Controller(
+        f"{out}_average", [f"u{i}" for i in range(1, n)], [signal], [out],
+        dynamics=lambda x, u: ca.vertcat(u[0], x[: n - 2]),
+        output=lambda x, u: (u[0] + ca.sum1(x)) / n,
+        dt=sample_time, linear=lin,
+    )  # fmt: skip
+
+
+def noise(signal: str, sigma: float, sample_time: float = 0.01, output: str | None = None) -> Controller:
+    """The signal plus seeded white noise of standard deviation ``sigma`` (the signal's unit), held over ``sample_time`` [s].
+
+    The run's seed fixes the noise; linearisation ignores it.
+    """
+    sigma = require_finite("sigma", sigma)
+    if sigma < 0.0:
+        raise ValueError(f"sigma = {sigma!r} must be >= 0")
+    sample_time = require_finite("sample_time", sample_time, positive=True)
+    out = _out(signal, output)
+    scale = sigma * sample_time**0.5  # unit-PSD noise has variance 1/Ts
+    lin = Controller(f"{out}_noise_linear", [], [signal], [out], None, lambda x, u: u[0])
+    return Controller(f"{out}_noise", [], [signal], [out], None, lambda x, u: u[0] + scale * u[1], noise=1,
+                      noise_sample_time=sample_time, linear=lin)  # fmt: skip
+
+
+FT = 0.3048
+"""Metres per foot."""
+
+
+def fdc(altitude_filter: str | None = None, sample_time: float = 0.01) -> list[Controller]:
+    """FDC's sensor set: H delayed 0.4 s, Ḣ 0.8 s, V 0.4 s; all other signals ideal.
+
+    Outputs ``H_meas``, ``Hdot_meas``, ``V_meas``. ``altitude_filter`` adds, after the H delay,
+    ``'quantizer'`` (4 ft steps) or ``'moving_average'`` (10 samples at 0.033 s, FDC's APILOT3).
+    """
+    blocks: list[Controller] = [delay("Hdot", 0.8, sample_time=sample_time), delay("V", 0.4, sample_time=sample_time)]
+    if altitude_filter is None:
+        return [delay("H", 0.4, sample_time=sample_time), *blocks]
+    raw = delay("H", 0.4, output="H_delayed", sample_time=sample_time)
+    if altitude_filter == "quantizer":
+        return [raw, quantizer("H_delayed", 4 * FT, output="H_meas"), *blocks]
+    if altitude_filter == "moving_average":
+        return [raw, moving_average("H_delayed", 10, 0.033, output="H_meas"), *blocks]
+    raise ValueError(f"altitude_filter = {altitude_filter!r} must be None, 'quantizer' or 'moving_average'")
+
