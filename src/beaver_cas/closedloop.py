@@ -356,3 +356,78 @@ class Loop:
         names += [f"ils_noise_{i}" for i in range(self.sizes["ils"])]
         names += [f"{b.name}_{s}" for b in self.continuous for s in b.states]
         return names
+
+
+def linear_loop(
+    model: BeaverModel,
+    x0: np.ndarray,
+    u0: np.ndarray,
+    blocks: Sequence[Controller],
+    *,
+    xfix: np.ndarray,
+    navs: tuple[Navaid, ...],
+    states: Sequence[str] | None,
+    inputs: Sequence[str] | None,
+    outputs: Sequence[str] | None,
+    limits: bool = True,
+) -> control.StateSpace:
+    """The closed loop linearised at (x0, u0) by exact Jacobians of the loop's graph.
+
+    Blocks with a ``linear`` stand-in (delays as Padé, quantisers as pass-throughs) use it;
+    other discrete blocks are refused. The linear model's states are the aircraft states
+    (``states``, all by default; a subset truncates as in `beaver_cas.linearize`) and every block
+    state (``<block>_<state>``); its inputs are exogenous labels (the block inputs that nothing
+    drives, e.g. ``theta_ref``, by default) or model inputs (added as deviations); its outputs
+    any state, model output, nav signal or label (the aircraft states by default).
+    """
+    lin = []
+    for b in blocks:
+        stand_in = b.linear or b
+        if stand_in.discrete:
+            raise ValueError(f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and has no continuous stand-in; "
+                             "linearise the continuous design")  # fmt: skip
+        lin.append(stand_in)
+    labels = {lab for b in lin for lab in b.outputs}
+    driven = set(model.state_names) | set(model.input_names) | set(model.output_names) | labels
+    driven |= {n for item in navs for n in item.output_names}
+    free = tuple(dict.fromkeys(lab for b in lin for lab in b.inputs if lab not in driven))
+    input_list = list(free) if inputs is None else list(inputs)
+    channels = tuple(dict.fromkeys([*free, *input_list]))
+    for name in input_list:
+        if name not in free and name not in model.input_names[:9]:
+            raise ValueError(f"inputs: {name!r} is neither an exogenous controller input ({', '.join(free) or 'none'}) "
+                             f"nor a model input ({', '.join(model.input_names[:9])})")  # fmt: skip
+    cfg = LoopConfig(tuple(float(v) for v in xfix), Environment(), tuple(lin), navs, None, limits, channels, 0)
+    loop = Loop(model, cfg)
+    z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))
+    coef = [ca.vertcat(r[i], 0.0) for i in range(len(channels))]
+    w = ca.vertcat(0.0, 0.0, ca.SX.zeros(loop.n_noise), *coef)
+    y0 = np.asarray(model.outputs(x0, u0)).ravel()
+    nav0 = np.asarray(loop.nav_function(x0)[0]).ravel() if loop.nav_names else np.zeros(0)
+    p = ca.DM(np.r_[u0, x0, y0, nav0, x0[0]])
+    zdot = loop.flow(z, ca.DM.zeros(0, 1), 0.0, w, p)
+    sig = dict(zip(SIGNALS, loop.signals(z, ca.DM.zeros(0, 1), w, p)))
+    named = {n: z[i] - x0[i] for i, n in enumerate(model.state_names)}
+    named.update({n: sig["y"][i] - y0[i] for i, n in enumerate(model.output_names)})
+    named.update({n: sig["nav"][i] - nav0[i] for i, n in enumerate(loop.nav_names)})
+    named.update({n: sig["labels"][i] for i, n in enumerate(loop.labels)})
+    named.update({f"{n}": sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
+    aircraft = list(model.state_names) if states is None else list(states)
+    for n in aircraft:
+        if n not in model.state_names:
+            raise ValueError(f"states: unknown state {n!r}; valid: {', '.join(model.state_names)}")
+    output_list = aircraft if outputs is None else list(outputs)
+    for n in output_list:
+        if n not in named:
+            raise ValueError(f"outputs: unknown signal {n!r}; valid: {', '.join(named)}")
+    keep = [model.state_names.index(n) for n in aircraft] + list(range(12 + loop.sizes["env"] + loop.sizes["ils"],
+                                                                       loop.nz))  # fmt: skip
+    index = [channels.index(n) for n in input_list]
+    y = ca.vertcat(*(named[n] for n in output_list))
+    jac = ca.Function("closed_loop_jacobians", [z, r], [ca.jacobian(zdot, z), ca.jacobian(zdot, r),
+                                                          ca.jacobian(y, z), ca.jacobian(y, r)])  # fmt: skip
+    z0 = np.r_[x0, loop.initial_blocks()]
+    A, B, C, D = (np.asarray(m) for m in jac(z0, np.zeros(len(channels))))
+    names = [*aircraft, *loop.state_names()[12:]]
+    return control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
+                      inputs=input_list, outputs=output_list, name="closed_loop")  # fmt: skip

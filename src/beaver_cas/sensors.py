@@ -6,10 +6,12 @@ from the operating point) and writes a measured label (``H_meas`` by default) th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 import control
 
-from ._checks import require_finite
+from ._checks import names_in, require_finite
 from .blocks import Controller, pade, transport_delay
 
 
@@ -70,21 +72,27 @@ def noise(signal: str, sigma: float, sample_time: float = 0.01, output: str | No
 
 FT = 0.3048
 """Metres per foot."""
+FDC_DELAYS = {"H": 0.4, "Hdot": 0.8, "V": 0.4}
+"""FDC's sensor delays [s]."""
 
 
-def fdc(altitude_filter: str | None = None, sample_time: float = 0.01) -> list[Controller]:
-    """FDC's sensor set: H delayed 0.4 s, Ḣ 0.8 s, V 0.4 s; all other signals ideal.
+def fdc(signals: Sequence[str] = ("H", "Hdot", "V"), altitude_filter: str | None = None,
+        sample_time: float = 0.01) -> list[Controller]:  # fmt: skip
+    """FDC's sensor set: H delayed 0.4 s, Ḣ 0.8 s, V 0.4 s (all other signals are ideal).
 
-    Outputs ``H_meas``, ``Hdot_meas``, ``V_meas``. ``altitude_filter`` adds, after the H delay,
+    ``signals`` picks which of them to measure (every block output must be read by something);
+    outputs ``H_meas``, ``Hdot_meas``, ``V_meas``. ``altitude_filter`` adds, after the H delay,
     ``'quantizer'`` (4 ft steps) or ``'moving_average'`` (10 samples at 0.033 s, FDC's APILOT3).
     """
-    blocks: list[Controller] = [delay("Hdot", 0.8, sample_time=sample_time), delay("V", 0.4, sample_time=sample_time)]
-    if altitude_filter is None:
-        return [delay("H", 0.4, sample_time=sample_time), *blocks]
-    raw = delay("H", 0.4, output="H_delayed", sample_time=sample_time)
-    if altitude_filter == "quantizer":
-        return [raw, quantizer("H_delayed", 4 * FT, output="H_meas"), *blocks]
-    if altitude_filter == "moving_average":
-        return [raw, moving_average("H_delayed", 10, 0.033, output="H_meas"), *blocks]
-    raise ValueError(f"altitude_filter = {altitude_filter!r} must be None, 'quantizer' or 'moving_average'")
-
+    names = names_in(signals, tuple(FDC_DELAYS), "signals")
+    if altitude_filter not in (None, "quantizer", "moving_average"):
+        raise ValueError(f"altitude_filter = {altitude_filter!r} must be None, 'quantizer' or 'moving_average'")
+    blocks: list[Controller] = []
+    for name in names:
+        if name == "H" and altitude_filter is not None:
+            blocks.append(delay("H", FDC_DELAYS["H"], output="H_delayed", sample_time=sample_time))
+            blocks.append(quantizer("H_delayed", 4 * FT, output="H_meas") if altitude_filter == "quantizer"
+                          else moving_average("H_delayed", 10, 0.033, output="H_meas"))  # fmt: skip
+        else:
+            blocks.append(delay(name, FDC_DELAYS[name], sample_time=sample_time))
+    return blocks
