@@ -1,23 +1,33 @@
 """beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
 
+from . import actuators, sensors
 from .aircraft import Aircraft, Limits
+from .blocks import Controller
 from .codegen import CodegenError, CompiledModel, compiled_model, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, TrimFileError, ValidityWarning
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
 from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
-from .model import OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, xfix_vector
+from .model import DOMAIN, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
 from .modes import Mode, Modes, modes
 from . import signals
 from .signals import Signal
+from .environment import Environment
 from .simulate import SimResult, simulate, simulate_batch
-from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
 from .variables import INPUTS, STATES, SignalInfo
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Controller",
+    "DOMAIN",
+    "Environment",
+    "Gust",
+    "actuators",
+    "domain_violation",
+    "sensors",
     "CodegenError",
     "CompiledModel",
     "compiled_model",
