@@ -1,4 +1,5 @@
 # `make tour` runs the main job, `make test` the test suite; both create .venv on first use.
+# `make bench` also installs the `bench` extra (JSBSim, the peer the benchmarks compare with).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -17,7 +18,11 @@ tour: $(BIN)/activate
 test: $(BIN)/activate
 	$(BIN)/python -m pytest
 
-bench: $(BIN)/activate
+$(VENV)/.bench: $(BIN)/activate
+	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	touch $(VENV)/.bench
+
+bench: $(VENV)/.bench
 	for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:

@@ -2,27 +2,37 @@
 
 from __future__ import annotations
 
+import inspect
 import json
+import linecache
 import math
+import os
+import re
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import click
 import numpy as np
+from click.core import ParameterSource
 from rich.console import Console
 from rich.table import Table
 
+from ._checks import require_finite
 from .aircraft import Aircraft
+from .codegen import FUNCTIONS, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import BeaverError
-from .model import BeaverModel
-from .codegen import FUNCTIONS, export
 from .linearize import linearize as linearize_model
 from .linearize import save_linear
+from .model import BeaverModel
 from .modes import modes
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
-from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
 from .trim import TrimPoint, trim
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, SignalInfo
 
 TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
@@ -40,8 +50,79 @@ _aircraft_option = click.option(
 )
 
 
+class _OutputPath(click.Path):
+    """A file (or, with ``folder=True``, a folder) that a command writes, checked before any computation.
+
+    The folder it goes in (for a folder to create: its nearest existing parent) must exist and be
+    writable; with ``plot=True`` the suffix must be a file type matplotlib writes.
+    """
+
+    def __init__(self, *, folder: bool = False, plot: bool = False) -> None:
+        super().__init__(file_okay=not folder, dir_okay=folder, writable=True, path_type=Path)
+        self.folder = folder
+        self.plot = plot
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Path:
+        path = Path(super().convert(value, param, ctx))
+        base = path if self.folder else path.parent
+        while self.folder and not base.exists():
+            base = base.parent
+        if not base.is_dir():
+            problem = "is a file, not a folder" if base.exists() else "does not exist"
+            self.fail(f"{str(path)!r}: {str(base)!r} {problem}", param, ctx)
+        if not os.access(base, os.W_OK | os.X_OK):
+            self.fail(f"{str(path)!r}: the folder {str(base)!r} is not writable", param, ctx)
+        if self.plot:
+            from matplotlib.backend_bases import FigureCanvasBase
+
+            kinds = FigureCanvasBase.get_supported_filetypes()
+            if path.suffix.lower().lstrip(".") not in kinds:
+                self.fail(f"{str(path)!r}: the suffix {path.suffix!r} is not a plot file type; valid: "
+                          f"{', '.join('.' + k for k in sorted(kinds))}", param, ctx)  # fmt: skip
+        return path
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (its type name if it has none)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _shown(value: object) -> str:
+    """An option value as the user typed it: several values of a repeated option separated by spaces."""
+    if value is None:
+        return ""
+    return " ".join(map(str, value)) if isinstance(value, tuple) else str(value)
+
+
+def _param(ctx: click.Context, name: str) -> click.Parameter:
+    return next(p for p in ctx.command.params if p.name == name)
+
+
+def _bad(name: str, message: str) -> click.BadParameter:
+    """A usage error (exit 2) naming the option whose Python name is ``name`` and the value it was given."""
+    ctx = click.get_current_context()
+    shown = _shown(ctx.params.get(name))
+    return click.BadParameter(message if shown in message else f"{shown}: {message}", ctx, _param(ctx, name))
+
+
+@contextmanager
+def _user_value(name: str) -> Iterator[None]:
+    """Report a ``ValueError``, ``TypeError``, ``OSError`` or ``RecursionError`` as a bad value of option ``name``.
+
+    ``name`` is the option's Python name (e.g. ``'trim_file'``); the error exits 2 with one line naming
+    the option, e.g. for a file that cannot be read or is nested too deeply to parse.
+    """
+    try:
+        yield
+    except RecursionError as exc:
+        raise _bad(name, "nested too deeply to read") from exc
+    except (ValueError, TypeError, OSError) as exc:
+        raise _bad(name, _one_line(exc)) from exc
+
+
 def _model(aircraft_path: Path | None) -> BeaverModel:
-    return BeaverModel(Aircraft.from_toml(aircraft_path) if aircraft_path else None)
+    with _user_value("aircraft_path"):
+        return BeaverModel(Aircraft.from_toml(aircraft_path) if aircraft_path else None)
 
 
 def _signal_table(title: str, infos: tuple[SignalInfo, ...], values: np.ndarray | None = None) -> Table:
@@ -80,14 +161,94 @@ def _data_tables(ac: Aircraft) -> list[Table]:
     return [general, coeffs]
 
 
-class _Group(click.Group):
-    """Command group that reports beaver_cas errors as one clean line instead of a traceback."""
+_NAMED = re.compile(r"(?:\w+\.)?(\w+)(?:\[[^\]]*\])?(?: =|:) ")
+"""The parameter an error message starts with: ``WingsLevel.df = ...``, ``t_final = ...``, ``xfix: ...``."""
+_FIELD_OPTIONS = {"df": "flaps_deg", "gamma": "gamma_deg", "psi": "psi_deg", "turn_rate": "turn_rate_deg",
+                  "phi": "phi_deg", "pitch_rate": "pull_up_rate_deg", "roll_rate": "roll_rate_deg",
+                  "beta": "sideslip_deg", "axis": "roll_axis", "inputs": "input_specs"}  # fmt: skip
+"""Option (Python name) of each flight-condition field and `simulate` argument whose name differs."""
+_NEEDS = (("roll_axis", "roll_rate_deg"), ("seed", "turbulence"))
+"""(option, the option without which it would be ignored)."""
 
-    def invoke(self, ctx: click.Context) -> object:
-        try:
-            return super().invoke(ctx)
-        except BeaverError as exc:
-            raise click.ClickException(f"{type(exc).__name__}: {exc}") from exc
+
+def _given(ctx: click.Context, name: str) -> bool:
+    """Whether the user gave option ``name`` (its Python name), rather than it taking its default."""
+    return ctx.get_parameter_source(name) not in (None, ParameterSource.DEFAULT, ParameterSource.DEFAULT_MAP)
+
+
+def _refuse_ignored_options(ctx: click.Context) -> None:
+    """A usage error for options that the chosen mode would ignore (given explicitly, not defaults)."""
+    if _given(ctx, "trim_file"):
+        ignored = [_param(ctx, name).opts[0] for name in _CONDITION_PARAMS if _given(ctx, name)]
+        if ignored:
+            raise click.UsageError(f"--trim takes the flight condition from the file, so {', '.join(ignored)} would "
+                                   "be ignored: drop them, or drop --trim to trim a new condition", ctx)
+    for name, needed in _NEEDS:
+        if _given(ctx, name) and not _given(ctx, needed):
+            option, other = _param(ctx, name).opts[0], _param(ctx, needed).opts[0]
+            raise click.UsageError(f"{option} only acts together with {other}: give {other} too, or drop {option}", ctx)
+
+
+def _raised_by_beaver_cas(exc: BaseException) -> bool:
+    """Whether ``exc`` comes from a ``raise`` statement in beaver_cas (a check of a value), not from a bug.
+
+    A numpy or CasADi error inside beaver_cas code (e.g. a failed broadcast) is not a check and keeps
+    its traceback.
+    """
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    if tb is None or not str(tb.tb_frame.f_globals.get("__name__", "")).startswith("beaver_cas."):
+        return False
+    return linecache.getline(tb.tb_frame.f_code.co_filename, tb.tb_lineno).lstrip().startswith("raise ")
+
+
+def _usage_error(ctx: click.Context, exc: Exception) -> click.UsageError:
+    """A usage error of the option the message of ``exc`` names, else of the command."""
+    message = _one_line(exc)
+    found = _NAMED.match(message)
+    names = {p.name for p in ctx.command.params}
+    for name in (found[1], _FIELD_OPTIONS.get(found[1])) if found else ():
+        if name in names:
+            return _bad(name, message)
+    return click.UsageError(message, ctx)
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: object = None, line: str | None = None) -> None:  # fmt: skip
+    """Print a warning as one line on stderr (no source line)."""
+    click.echo(f"Warning: {category.__name__}: {message}", err=True)
+
+
+class _Command(click.Command):
+    """A command that reports a user's mistake as one line and an exit status, never as a traceback.
+
+    Before it runs, options that the chosen mode would ignore are refused. A ``ValueError`` or
+    ``TypeError`` raised by beaver_cas is a usage error (exit 2), naming the option when the message
+    starts with a parameter name; any other beaver_cas error (a condition that cannot be trimmed) and
+    a failed write exit 1. Warnings print as one line.
+    """
+
+    def invoke(self, ctx: click.Context) -> Any:
+        _refuse_ignored_options(ctx)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            try:
+                return super().invoke(ctx)
+            except (ValueError, TypeError) as exc:
+                if not _raised_by_beaver_cas(exc):
+                    raise
+                raise _usage_error(ctx, exc) from exc
+            except BeaverError as exc:
+                raise click.ClickException(f"{type(exc).__name__}: {_one_line(exc)}") from exc
+            except OSError as exc:
+                raise click.ClickException(_one_line(exc)) from exc
+
+
+class _Group(click.Group):
+    """Command group whose commands are `_Command`: user mistakes as one clean line."""
+
+    command_class = _Command
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -187,7 +348,8 @@ def condition_from_options(
         raise click.UsageError("--phi-deg is for an uncoordinated turn: give --turn-rate-deg or --radius too")
     if turn_rate_deg is not None or radius is not None:
         return SteadyTurn(turn_rate=None if turn_rate_deg is None else rad(turn_rate_deg), radius=radius,
-                          coordinated=phi_deg is None, phi=None if phi_deg is None else rad(phi_deg), **common)  # fmt: skip
+                          coordinated=phi_deg is None, phi=None if phi_deg is None else rad(phi_deg),
+                          **common)  # fmt: skip
     if pull_up_rate_deg is not None:
         return PullUp(pitch_rate=rad(pull_up_rate_deg), **common)
     if roll_rate_deg is not None:
@@ -197,10 +359,14 @@ def condition_from_options(
     return WingsLevel(**common)
 
 
+_CONDITION_PARAMS = tuple(inspect.signature(condition_from_options).parameters)
+"""Python names of the options that define a flight condition to trim."""
+
+
 @main.command(name="trim")
 @_trim_options
 @_aircraft_option
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Write the trim as JSON.")
+@click.option("--out", type=_OutputPath(), default=None, help="Write the trim as JSON.")
 def trim_command(aircraft_path: Path | None, out: Path | None, **options: object) -> None:
     """Trim a flight condition (IPOPT on the exact model graph) and print the result."""
     m = _model(aircraft_path)
@@ -229,8 +395,8 @@ _SUBSYSTEM_NAMES = ("symmetric", "symmetric+H", "asymmetric", "asymmetric+psi")
               "asymmetric+psi. Default: all 12.")
 @click.option("--inputs", default=None, help="Comma-separated inputs. Default: all (or the subsystem's).")
 @click.option("--outputs", default=None, help="Comma-separated outputs (states or model outputs), or fdc.")
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Save the model (.npz).")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Save a pole plot (PNG).")
+@click.option("--out", type=_OutputPath(), default=None, help="Save the model (.npz).")
+@click.option("--plot", type=_OutputPath(plot=True), default=None, help="Save a pole plot (PNG).")
 @_trim_options
 @_aircraft_option
 def linearize_command(
@@ -241,10 +407,7 @@ def linearize_command(
     m = _model(aircraft_path)
     console = Console()
     point = _point(m, trim_file, options)
-    try:
-        sys = linearize_model(point, _names(states), _names(inputs), _names(outputs), model=m)  # type: ignore[arg-type]
-    except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
+    sys = linearize_model(point, _names(states), _names(inputs), _names(outputs), model=m)  # type: ignore[arg-type]
     console.print(f"Operating point: {point.condition}")
     console.print(f"A {sys.A.shape}, B {sys.B.shape}, C {sys.C.shape}, D {sys.D.shape}")
     console.print(f"states:  {', '.join(sys.state_labels)}")
@@ -264,10 +427,11 @@ def linearize_command(
 
 
 def _wind(text: str, kind: type[Wind]) -> Wind:
+    """The wind of a ``SPEED@FROM_DEG`` option value (m/s, the direction it blows from in degrees)."""
     try:
         speed, direction = (float(v) for v in text.split("@"))
     except ValueError as exc:
-        raise click.UsageError(f"wind {text!r}: expected SPEED@FROM_DEG, e.g. 10@270") from exc
+        raise ValueError(f"{text!r}: expected SPEED@FROM_DEG, e.g. 10@270") from exc
     return kind(speed, direction)  # type: ignore[call-arg]
 
 
@@ -278,10 +442,27 @@ def _print_run(console: Console, result: SimResult) -> None:
     for i, name in enumerate(BeaverModel.state_names):
         values = result.x[:, i]
         scale, unit = _display(name)
-        table.add_row(name, *(f"{v * scale + 0.0:.6g}" for v in (values[0], values[-1], values.min(), values.max())), unit)
+        extremes = (values[0], values[-1], values.min(), values.max())
+        table.add_row(name, *(f"{v * scale + 0.0:.6g}" for v in extremes), unit)
     console.print(table)
+
+
+def _refuse_stopped(result: SimResult, written: list[Path]) -> None:
+    """Exit 1 with the reason if the run stopped early (diverged or left the model's range)."""
     if result.stopped:
-        console.print(f"[red]stopped early:[/red] {result.stopped}")
+        files = ", ".join(map(str, written))
+        kept = f"; {files} {'holds' if len(written) == 1 else 'hold'} the run up to there" if written else ""
+        raise click.ClickException(f"the run stopped early: {result.stopped}{kept}")
+
+
+def _check_grid(t_final: float, dt: float) -> None:
+    """Refuse, before any computation, a --t-final or --dt that is not a positive number, or a --dt > --t-final."""
+    with _user_value("t_final"):
+        require_finite("t_final", t_final, positive=True)
+    with _user_value("dt"):
+        require_finite("dt", dt, positive=True)
+    if dt > t_final:
+        raise _bad("dt", f"{dt!r} s is longer than --t-final {t_final!r} s")
 
 
 @main.command(name="simulate")
@@ -290,15 +471,16 @@ def _print_run(console: Console, result: SimResult) -> None:
 @click.option("--t-final", type=float, default=60.0, show_default=True, help="End time [s].")
 @click.option("--dt", type=float, default=0.01, show_default=True, help="Output spacing [s].")
 @click.option("--input", "input_specs", multiple=True, metavar="NAME=KIND:AMP[deg]:START[:DURATION]",
-              help="Input deviation, e.g. de=doublet:2deg:1:2 (kinds: step, pulse, doublet, ramp, sine, 3211). Repeatable.")
+              help="Input deviation, e.g. de=doublet:2deg:1:2 (kinds: step, pulse, doublet, ramp, sine, 3211). "
+                   "Repeatable.")
 @click.option("--wind", "wind_spec", default=None, metavar="SPEED@FROM_DEG", help="Constant wind, e.g. 10@270.")
 @click.option("--shear", "shear_spec", default=None, metavar="SPEED@FROM_DEG",
               help="Boundary-layer wind with this speed at 9.14 m (30 ft).")
 @click.option("--turbulence", type=float, default=None, help="Dryden turbulence with this sigma [m/s] (L = 150 m).")
 @click.option("--seed", type=int, default=None, help="Seed of the turbulence noise.")
 @click.option("--xfix", default=None, help="States to hold: symmetric, asymmetric, V or comma-separated names.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None, help="Save the plot (PNG).")
-@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=_OutputPath(plot=True), default=None, help="Save the plot (PNG).")
+@click.option("--csv", "csv_path", type=_OutputPath(), default=None,
               help="Save the time histories (CSV, columns with units).")
 @_trim_options
 @_aircraft_option
@@ -307,59 +489,60 @@ def simulate_command(
     wind_spec: str | None, shear_spec: str | None, turbulence: float | None, seed: int | None, xfix: str | None,
     plot: Path | None, csv_path: Path | None, **options: object,
 ) -> None:  # fmt: skip
-    """Simulate the nonlinear model from a trim (CVODES) and summarise the run."""
-    m = _model(aircraft_path)
-    console = Console()
-    point = _point(m, trim_file, options)
+    """Simulate the nonlinear model from a trim (CVODES) and summarise the run.
+
+    Exits 1, after writing the requested files, if the run stops early (diverged or left the model's range).
+    """
+    _check_grid(t_final, dt)
     signals: dict[str, Signal] = {}
-    winds: list[Wind] = []
-    try:
+    with _user_value("input_specs"):
         for spec in input_specs:
             name, sig = parse(spec)
             signals[name] = signals[name] + sig if name in signals else sig
-        if wind_spec:
-            winds.append(_wind(wind_spec, ConstantWind))
-        if shear_spec:
-            winds.append(_wind(shear_spec, BoundaryLayerWind))
+    winds: list[Wind] = []
+    for option, spec, kind in (("wind_spec", wind_spec, ConstantWind), ("shear_spec", shear_spec, BoundaryLayerWind)):
+        if spec is not None:
+            with _user_value(option):
+                winds.append(_wind(spec, kind))
+    with _user_value("turbulence"):
         turb = Dryden(sigma=turbulence) if turbulence is not None else None
-        held = _names(xfix) if xfix not in ("symmetric", "asymmetric", "V") else xfix
-        result = simulate(point, t_final, signals, dt=dt, wind=winds or None, turbulence=turb, xfix=held,
-                          seed=seed, model=m)  # fmt: skip
-    except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
+    m = _model(aircraft_path)
+    console = Console()
+    point = _point(m, trim_file, options)
+    held = _names(xfix) if xfix not in ("symmetric", "asymmetric", "V") else xfix
+    result = simulate(point, t_final, signals, dt=dt, wind=winds or None, turbulence=turb, xfix=held, seed=seed,
+                      model=m)  # fmt: skip
     console.print(f"Initial trim: {point.condition}")
     _print_run(console, result)
+    written: list[Path] = []
     if plot is not None:
         result.plot(str(plot))
-        console.print(f"wrote {plot}")
+        written.append(plot)
     if csv_path is not None:
         result.to_frame().to_csv(csv_path)
-        console.print(f"wrote {csv_path}")
+        written.append(csv_path)
+    for path in written:
+        console.print(f"wrote {path}")
+    _refuse_stopped(result, written)
 
 
 def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:
     """The operating point: a trim file, or the trim of the condition the options describe."""
     if trim_file is not None:
-        return TrimPoint.load(trim_file, m)
-    try:
-        condition = condition_from_options(**options)
-    except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
-    return trim(condition, m)
+        with _user_value("trim_file"):
+            return TrimPoint.load(trim_file, m)
+    return trim(condition_from_options(**options), m)
 
 
 @main.command(name="codegen")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder to write.")
+@click.option("--out", type=_OutputPath(folder=True), required=True, help="Folder to write.")
 @click.option("--functions", default=",".join(FUNCTIONS), show_default=True,
               help=f"Comma-separated functions to export ({', '.join(FUNCTIONS)}).")
 @_aircraft_option
 def codegen_command(out: Path, functions: str, aircraft_path: Path | None) -> None:
     """Export the model as dependency-free C99 (CasADi CodeGenerator) with an example and README."""
     m = _model(aircraft_path)
-    try:
-        paths = export(out, m, [f.strip() for f in functions.split(",") if f.strip()])
-    except ValueError as exc:
-        raise click.UsageError(str(exc)) from exc
+    paths = export(out, m, [f.strip() for f in functions.split(",") if f.strip()])
     for role, path in paths.items():
         click.echo(f"wrote {path} ({role})")
     click.echo(f"build: cd {out} && gcc -O2 *.c -lm -o beaver && ./beaver")
@@ -367,7 +550,7 @@ def codegen_command(out: Path, functions: str, aircraft_path: Path | None) -> No
 
 @main.command()
 @_aircraft_option
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=Path("beaver_tour.png"),
+@click.option("--plot", type=_OutputPath(plot=True), default=Path("beaver_tour.png"),
               show_default=True, help="Where to save the plot of the doublet response.")
 def tour(aircraft_path: Path | None, plot: Path) -> None:
     """The main job, FDC's tour: data, trim at 45 m/s / 2000 ft, modes, an elevator doublet, its plot."""
@@ -389,3 +572,4 @@ def tour(aircraft_path: Path | None, plot: Path) -> None:
     _print_run(console, run)
     run.plot(str(plot))
     console.print(f"wrote {plot}")
+    _refuse_stopped(run, [plot])
