@@ -29,10 +29,11 @@ from .linearize import linearize as linearize_model
 from .linearize import save_linear
 from .model import BeaverModel
 from .modes import modes
+from .nav import ILS
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, trim
-from .wind import BoundaryLayerWind, ConstantWind, Dryden, Wind
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, SignalInfo
 
 TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
@@ -167,8 +168,8 @@ _FIELD_OPTIONS = {"df": "flaps_deg", "gamma": "gamma_deg", "psi": "psi_deg", "tu
                   "phi": "phi_deg", "pitch_rate": "pull_up_rate_deg", "roll_rate": "roll_rate_deg",
                   "beta": "sideslip_deg", "axis": "roll_axis", "inputs": "input_specs"}  # fmt: skip
 """Option (Python name) of each flight-condition field and `simulate` argument whose name differs."""
-_NEEDS = (("roll_axis", "roll_rate_deg"), ("seed", "turbulence"))
-"""(option, the option without which it would be ignored)."""
+_NEEDS = (("roll_axis", ("roll_rate_deg",)), ("seed", ("turbulence", "ils_noise")))
+"""(option, the options of which at least one must be given, or it would be ignored)."""
 
 
 def _given(ctx: click.Context, name: str) -> bool:
@@ -184,8 +185,10 @@ def _refuse_ignored_options(ctx: click.Context) -> None:
             raise click.UsageError(f"--trim takes the flight condition from the file, so {', '.join(ignored)} would "
                                    "be ignored: drop them, or drop --trim to trim a new condition", ctx)
     for name, needed in _NEEDS:
-        if _given(ctx, name) and not _given(ctx, needed):
-            option, other = _param(ctx, name).opts[0], _param(ctx, needed).opts[0]
+        present = [n for n in needed if any(p.name == n for p in ctx.command.params)]
+        if _given(ctx, name) and present and not any(_given(ctx, n) for n in present):
+            option = _param(ctx, name).opts[0]
+            other = " or ".join(_param(ctx, n).opts[0] for n in present)
             raise click.UsageError(f"{option} only acts together with {other}: give {other} too, or drop {option}", ctx)
 
 
@@ -435,6 +438,15 @@ def _wind(text: str, kind: type[Wind]) -> Wind:
     return kind(speed, direction)  # type: ignore[call-arg]
 
 
+def _gust(text: str) -> Gust:
+    """The gust of an ``AMP@START[:LENGTH[:AXIS]]`` option value."""
+    match = re.fullmatch(r"\s*([-+0-9.eE]+)\s*@\s*([-+0-9.eE]+)\s*(?::\s*([-+0-9.eE]+)\s*)?(?::\s*(\w+)\s*)?", text)
+    if match is None:
+        raise ValueError(f"{text!r}: expected AMP@START[:LENGTH[:AXIS]], e.g. 3@5 or 3@5:120:w")
+    amplitude, start, length, axis = match.groups()
+    return Gust(float(amplitude), float(length) if length else 120.0, float(start), axis or "w")
+
+
 def _print_run(console: Console, result: SimResult) -> None:
     table = Table(title=f"t = {result.t[0]:g} .. {result.t[-1]:g} s, {result.t.size} points", title_justify="left")
     for col in ("state", "initial", "final", "min", "max", "unit"):
@@ -445,6 +457,9 @@ def _print_run(console: Console, result: SimResult) -> None:
         extremes = (values[0], values[-1], values.min(), values.max())
         table.add_row(name, *(f"{v * scale + 0.0:.6g}" for v in extremes), unit)
     console.print(table)
+    limited = {name: seconds for name, seconds in result.saturation.items() if seconds > 0.0}
+    if limited:
+        console.print("limits active: " + ", ".join(f"{name} {seconds:.3g} s" for name, seconds in limited.items()))
 
 
 def _refuse_stopped(result: SimResult, written: list[Path]) -> None:
@@ -477,7 +492,15 @@ def _check_grid(t_final: float, dt: float) -> None:
 @click.option("--shear", "shear_spec", default=None, metavar="SPEED@FROM_DEG",
               help="Boundary-layer wind with this speed at 9.14 m (30 ft).")
 @click.option("--turbulence", type=float, default=None, help="Dryden turbulence with this sigma [m/s] (L = 150 m).")
-@click.option("--seed", type=int, default=None, help="Seed of the turbulence noise.")
+@click.option("--gust", "gust_specs", multiple=True, metavar="AMP@START[:LENGTH[:AXIS]]",
+              help="MIL-F-8785C (1 - cos) gust: amplitude [m/s] from START [s] over LENGTH [m] (default 120) along "
+                   "AXIS (u, v, w, north, east, down; default w), e.g. 3@5. Repeatable.")
+@click.option("--ils-noise", is_flag=True, help="Fly with the default ILS (bc.ILS()) and AGARD ILS noise; "
+              "its signals become columns of --csv.")
+@click.option("--no-limits", is_flag=True, help="Do not hold the controls within the aircraft's limits.")
+@click.option("--method", type=click.Choice(["rk4", "cvodes"]), default="rk4", show_default=True,
+              help="Fixed-step RK4 as compiled C (fast) or CVODES (the accurate reference).")
+@click.option("--seed", type=int, default=None, help="Seed of the turbulence and ILS noise.")
 @click.option("--xfix", default=None, help="States to hold: symmetric, asymmetric, V or comma-separated names.")
 @click.option("--plot", type=_OutputPath(plot=True), default=None, help="Save the plot (PNG).")
 @click.option("--csv", "csv_path", type=_OutputPath(), default=None,
@@ -486,10 +509,11 @@ def _check_grid(t_final: float, dt: float) -> None:
 @_aircraft_option
 def simulate_command(
     aircraft_path: Path | None, trim_file: Path | None, t_final: float, dt: float, input_specs: tuple[str, ...],
-    wind_spec: str | None, shear_spec: str | None, turbulence: float | None, seed: int | None, xfix: str | None,
+    wind_spec: str | None, shear_spec: str | None, turbulence: float | None, gust_specs: tuple[str, ...],
+    ils_noise: bool, no_limits: bool, method: str, seed: int | None, xfix: str | None,
     plot: Path | None, csv_path: Path | None, **options: object,
 ) -> None:  # fmt: skip
-    """Simulate the nonlinear model from a trim (CVODES) and summarise the run.
+    """Simulate the nonlinear model from a trim and summarise the run.
 
     Exits 1, after writing the requested files, if the run stops early (diverged or left the model's range).
     """
@@ -504,6 +528,8 @@ def simulate_command(
         if spec is not None:
             with _user_value(option):
                 winds.append(_wind(spec, kind))
+    with _user_value("gust_specs"):
+        winds += [_gust(spec) for spec in gust_specs]
     with _user_value("turbulence"):
         turb = Dryden(sigma=turbulence) if turbulence is not None else None
     m = _model(aircraft_path)
@@ -511,7 +537,8 @@ def simulate_command(
     point = _point(m, trim_file, options)
     held = _names(xfix) if xfix not in ("symmetric", "asymmetric", "V") else xfix
     result = simulate(point, t_final, signals, dt=dt, wind=winds or None, turbulence=turb, xfix=held, seed=seed,
-                      model=m)  # fmt: skip
+                      model=m, nav=ILS() if ils_noise else None, ils_noise=ils_noise, limits=not no_limits,
+                      method=method)  # fmt: skip
     console.print(f"Initial trim: {point.condition}")
     _print_run(console, result)
     written: list[Path] = []

@@ -23,10 +23,14 @@ configuration and shared; runs may be made from several threads at once.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
+import os
 import shutil
+import sys
+import tempfile
 import threading
 import weakref
 from collections.abc import Mapping, Sequence
@@ -55,6 +59,10 @@ MAX_INTERVALS = 2_000_000
 """Largest number of grid slots in one run."""
 CHUNK = 20
 """Slots per compiled call of the RK4 method (the horizon is a sequence of such chunks)."""
+MIN_T_FINAL = 1e-6
+"""Shortest run [s]."""
+GROUND_TOLERANCE = 1e-9
+"""Round-off below H = 0 [m] that a run starting on the ground (a trim at H = 0) may show without stopping."""
 METHODS = ("rk4", "cvodes")
 """Integration methods of `simulate`."""
 
@@ -391,6 +399,8 @@ def _plan(
 ) -> _Plan:  # fmt: skip
     t_final, dt, max_step = (require_finite(n, v, positive=True) for n, v in
                              (("t_final", t_final), ("dt", dt), ("max_step", max_step)))  # fmt: skip
+    if t_final < MIN_T_FINAL:
+        raise ValueError(f"t_final = {t_final!r} s is outside the valid range [{MIN_T_FINAL:g}, inf) s")
     for name, tol in (("rtol", rtol), ("atol", atol)):
         tol = require_finite(name, tol, positive=True)
         if tol > 1e-3:
@@ -472,21 +482,28 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
         pad = lambda W: W[:, :n_slots]  # noqa: E731
     fn = plan.sim.runner(plan.method, n_slots, len(runs), plan.rtol, plan.atol)
     W = np.hstack([pad(plan.W[r]) for r in runs])
+    valid = [n_slots] * len(runs)
     stopped: list[str | None] = [None] * len(runs)
     try:
-        (traj,) = fn(plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
-    except RuntimeError as exc:
+        with _captured_stderr() if plan.method == "cvodes" else contextlib.nullcontext():
+            (traj,) = fn(plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
+    except RuntimeError:  # CVODES failed: keep what integrates, run by run and slot by slot
+        if plan.method != "cvodes":
+            raise
         traj = np.full((loop.nz + loop.nd, width * len(runs)), np.nan)
-        reason = f"integrator failed ({str(exc).strip().splitlines()[-1][:120]})"
-        stopped = [reason] * len(runs)
+        for k, r in enumerate(runs):
+            block, valid[k], stopped[k] = _slot_by_slot(plan, r)
+            traj[:, k * width : k * width + valid[k]] = block
     results = []
     for k, r in enumerate(runs):
-        block = traj[:, k * width : k * width + n_slots]
+        block = traj[:, k * width : k * width + valid[k]]
         zd = np.hstack([plan.zd0[r][:, None], block])
         z, d = zd[: loop.nz], zd[loop.nz :]
         d_prev = np.hstack([plan.zd0[r][loop.nz :, None], d[:, 1:]])
-        keep = np.flatnonzero(plan.out)
-        cut = domain_violation(z[:12, keep].T)
+        keep = np.flatnonzero(plan.out[: valid[k] + 1])
+        x = z[:12, keep].T.copy()
+        x[:, 11] = np.where((x[:, 11] < 0.0) & (x[:, 11] >= -GROUND_TOLERANCE), 0.0, x[:, 11])
+        cut = domain_violation(x)
         why = stopped[k]
         if cut is not None:
             index, reason = cut
@@ -495,6 +512,54 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
         derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
         results.append(SimResult(plan.T[keep], z[:12, keep].T.copy(), why, derived))
     return results
+
+
+def _slot_by_slot(plan: _Plan, run: int) -> tuple[np.ndarray, int, str]:
+    """The states after each slot up to the one where the integrator fails, their count, and why."""
+    fn = plan.sim.runner(plan.method, 1, 1, plan.rtol, plan.atol)
+    zd, out = plan.zd0[run], []
+    W = plan.W[run]
+    for j in range(plan.T.size - 1):
+        try:
+            with _captured_stderr() as err:
+                (zd,) = fn(zd, W[:, j], plan.p[run])
+        except RuntimeError as exc:
+            lines = [*err.lines(), *str(exc).strip().splitlines()]
+            summary = lines[-1][:160] if lines else "no message"
+            why = f"integrator failed after t = {plan.T[j]:.4g} s ({summary}; {len(lines)} lines of solver output)"
+            return (np.array(out).T if out else np.zeros((zd.size, 0))), len(out), why
+        zd = zd.ravel()
+        out.append(zd)
+    return np.array(out).T, len(out), "integrator failed (the whole horizon failed, each slot alone did not)"
+
+
+class _Stderr:
+    """What C code wrote to standard error inside `_captured_stderr`."""
+
+    def __init__(self) -> None:
+        self.file = tempfile.TemporaryFile(mode="w+b")
+
+    def lines(self) -> list[str]:
+        self.file.seek(0)
+        return [ln for ln in self.file.read().decode(errors="replace").splitlines() if ln.strip()]
+
+
+_STDERR_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _captured_stderr():  # type: ignore[no-untyped-def]
+    """Send file descriptor 2 (CasADi's and the solvers' C-level messages) to a temporary file."""
+    err = _Stderr()
+    with _STDERR_LOCK:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(err.file.fileno(), 2)
+        try:
+            yield err
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
 
 
 def simulate(
