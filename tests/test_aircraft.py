@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
 import re
+import tomllib
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import beaver_cas as bc
 
@@ -64,20 +70,22 @@ def _edit(pattern: str, replacement: str) -> str:
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        (_edit(r"^CXq = .*$", ""), "missing coefficient.*CXq"),
+        (_edit(r"^CXq = .*$", ""), r"\[aerodynamics\]: missing key\(s\) CXq; valid keys: CX0, CXa, "),
         (_edit(r"^Cmq = .*$", 'Cmq = "large"'), r"aerodynamics\.Cmq = 'large' is not a number"),
         (_edit(r"^Cnr = .*$", "Cnr = true"), r"aerodynamics\.Cnr = True is not a number"),
         (_edit(r"^CZdpt = .*$", "CZdpt = nan"), r"propulsion\.CZdpt = nan is not finite"),
-        (_edit(r"^C2 = .*$", "C2 = 191.18\nC3 = 1.0"), "unknown coefficient.*C3"),
-        (_edit(r"^m = .*$", "m = 0.0"), r"mass\.m = 0\.0 must be > 0"),
-        (_edit(r"^m = .*$", "m = -5.0"), r"mass\.m = -5\.0 must be > 0"),
+        (_edit(r"^C2 = .*$", "C2 = 191.18\nC3 = 1.0"), r"\[propulsion\]: unknown key\(s\) C3; valid keys: CXdpt, "),
+        (_edit(r"^m = .*$", "m = 0.0"), r"mass\.m = 0\.0 is outside the valid range \[10, 100000\] kg"),
+        (_edit(r"^m = .*$", "m = -5.0"), r"mass\.m = -5\.0 is outside the valid range \[10, 100000\] kg"),
         (_edit(r"^Iz = .*$", "Iz = 20000.0"), "triangle inequality"),
         (_edit(r"^Jxz = .*$", "Jxz = 9000.0"), "not positive definite"),
-        (_edit(r"^S = .*$", ""), r"missing field geometry\.S"),
-        (_edit(r"^\[envelope\].*$", "[envelope_]"), r"missing section \[envelope\]"),
-        (_edit(r"^V_max = .*$", "V_max = 30.0"), "V_min < V_max"),
+        (_edit(r"^S = .*$", ""), r"\[geometry\]: missing key\(s\) S; valid keys: cbar, b, S"),
+        (_edit(r"^\[envelope\].*\nV_min.*\nV_max.*\n", ""), r"missing section \[envelope\]"),
+        (_edit(r"^\[envelope\].*$", "[envelope_]"), r"unknown top-level key\(s\) envelope_; valid keys: .*envelope"),
+        (_edit(r"^\[propulsion\.power\].*$", "[propulsion.powr]"), r"\[propulsion\]: unknown key\(s\) powr"),
+        (_edit(r"^V_max = .*$", "V_max = 30.0"), r"envelope\.V_min = 35\.0 must be below envelope\.V_max = 30\.0"),
         (_edit(r"^pz_max = .*$", "pz_max = 5.0"), r"limits\.pz_min = 10\.0 must be below limits\.pz_max = 5\.0"),
-        (_edit(r"^de_max_deg = .*$", "de_max_deg = 0.0"), r"limits\.de_max = 0\.0 must be > 0"),
+        (_edit(r"^de_max_deg = .*$", "de_max_deg = 0.0"), r"limits\.de_max_deg = 0\.0 is outside the valid range"),
         ("not = [valid", "not valid TOML"),
     ],
 )
@@ -92,3 +100,222 @@ def test_replace_revalidates() -> None:
     with pytest.raises(bc.AircraftDataError, match=r"mass\.Ix"):
         dataclasses.replace(bc.Aircraft.beaver(), Ix=-1.0)
     assert isinstance(bc.AircraftDataError("x"), ValueError)
+
+
+AC = bc.Aircraft.beaver()
+
+
+def _set(key: str, value: str) -> str:
+    """The bundled file with the first line setting ``key`` replaced by ``key = value``."""
+    return _edit(rf"^{re.escape(key)} = .*$", f"{key} = {value}")
+
+
+def _load(tmp_path: Path, text: str) -> bc.Aircraft:
+    path = tmp_path / "variant.toml"
+    path.write_text(text, encoding="utf-8")
+    return bc.Aircraft.from_toml(path)
+
+
+@pytest.mark.parametrize(
+    ("key", "message"),
+    [
+        ("name", r"unknown top-level key\(s\) NAME; valid keys: schema_version, name, geometry, mass, envelope, "),
+        ("b", r"\[geometry\]: unknown key\(s\) B; valid keys: cbar, b, S$"),
+        ("m", r"\[mass\]: unknown key\(s\) M; valid keys: m, Ix, Iy, Iz, Jxy, Jxz, Jyz$"),
+        ("CX0", r"\[aerodynamics\]: unknown key\(s\) cx0; valid keys: CX0, CXa, .*, Cndr$"),
+        ("C1", r"\[propulsion\]: unknown key\(s\) c1; valid keys: CXdpt, .*, C2, power$"),
+        ("P0", r"\[propulsion\.power\]: unknown key\(s\) p0; valid keys: kW_per_hp, P0, Ppn, pz0, n0, Pr0, Prn, rho"),
+        ("V_min", r"\[envelope\]: unknown key\(s\) v_MIN; valid keys: V_min, V_max$"),
+        ("n_min", r"\[limits\]: unknown key\(s\) N_MIN; valid keys: de_max_deg, da_max_deg, .*, pz_max$"),
+    ],
+)
+def test_a_typo_next_to_a_key_is_refused_in_every_section(tmp_path: Path, key: str, message: str) -> None:
+    # e.g. `M = 9999` next to `m = 2288.231` in [mass]: TOML keys are case-sensitive, so it used to load
+    text = _edit(rf"^{re.escape(key)} = .*$", rf"\g<0>\n{key.swapcase()} = 9999")
+    with pytest.raises(bc.AircraftDataError, match=message):
+        _load(tmp_path, text)
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"), [("2", "2"), ("0", "0"), ('"1"', "'1'"), ("1.0", r"1\.0"), ("true", "True")]
+)
+def test_an_unsupported_schema_version_is_refused(tmp_path: Path, value: str, shown: str) -> None:
+    expected = rf"schema_version = {shown} is not supported; the supported version is 1$"
+    with pytest.raises(bc.AircraftDataError, match=expected):
+        _load(tmp_path, _set("schema_version", value))
+
+
+def test_a_missing_schema_version_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(bc.AircraftDataError, match=r"missing schema_version \(the supported version is 1\)$"):
+        _load(tmp_path, _edit(r"^schema_version = .*\n", ""))
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("m", "1e-9", r"mass\.m = 1e-09 is outside the valid range \[10, 100000\] kg$"),
+        ("m", "2e5", r"mass\.m = 200000\.0 is outside the valid range \[10, 100000\] kg$"),
+        ("cbar", "0.0", r"geometry\.cbar = 0\.0 is outside the valid range \[0\.05, 20\] m$"),
+        ("cbar", "150.0", r"geometry\.cbar = 150\.0 is outside the valid range \[0\.05, 20\] m$"),
+        ("b", "1e4", r"geometry\.b = 10000\.0 is outside the valid range \[0\.2, 100\] m$"),
+        ("S", "1e-6", r"geometry\.S = 1e-06 is outside the valid range \[0\.01, 1000\] m\^2$"),
+        ("Ix", "1e12", r"mass\.Ix = 1000000000000\.0 is outside the valid range \[0\.01, 1e\+08\] kg m\^2$"),
+        ("Jxz", "-1e9", r"mass\.Jxz = -1000000000\.0 is outside the valid range \[-1e\+08, 1e\+08\] kg m\^2$"),
+        ("V_min", "0.5", r"envelope\.V_min = 0\.5 is outside the valid range \[1, 300\] m/s$"),
+        ("V_max", "400.0", r"envelope\.V_max = 400\.0 is outside the valid range \[1, 300\] m/s$"),
+        ("de_max_deg", "400.0", r"limits\.de_max_deg = 400\.0 is outside the valid range \[0\.1, 90\] deg$"),
+        ("da_max_deg", "90.5", r"limits\.da_max_deg = 90\.5 is outside the valid range \[0\.1, 90\] deg$"),
+        ("dr_max_deg", "-30.0", r"limits\.dr_max_deg = -30\.0 is outside the valid range \[0\.1, 90\] deg$"),
+        ("df_min_deg", "-95.0", r"limits\.df_min_deg = -95\.0 is outside the valid range \[-90, 90\] deg$"),
+        ("df_max_deg", "120.0", r"limits\.df_max_deg = 120\.0 is outside the valid range \[-90, 90\] deg$"),
+        ("n_min", "0.0", r"limits\.n_min = 0\.0 is outside the valid range \[10, 30000\] RPM$"),
+        ("n_max", "-2300.0", r"limits\.n_max = -2300\.0 is outside the valid range \[10, 30000\] RPM$"),
+        ("pz_min", "0.0", r'limits\.pz_min = 0\.0 is outside the valid range \[1, 100\] "Hg$'),
+        ("pz_max", "-36.0", r'limits\.pz_max = -36\.0 is outside the valid range \[1, 100\] "Hg$'),
+        ("CXa", "1e5", r"aerodynamics\.CXa = 100000\.0 is outside the valid range \[-10000, 10000\]$"),
+        ("Cmq", "-2e4", r"aerodynamics\.Cmq = -20000\.0 is outside the valid range \[-10000, 10000\]$"),
+        ("C2", "1e6", r"propulsion\.C2 = 1000000\.0 is outside the valid range \[-10000, 10000\]$"),
+        ("rho_ref", "0.0", r"propulsion\.power\.rho_ref = 0\.0 is outside the valid range \[0\.01, 2\] kg/m\^3$"),
+        ("rho_ref", "-1.225", r"propulsion\.power\.rho_ref = -1\.225 is outside the valid range"),
+        ("kW_per_hp", "0.0", r"propulsion\.power\.kW_per_hp = 0\.0 is outside the valid range \[0\.7, 1\] kW/hp$"),
+        ("Ppn", "0.0", r"propulsion\.power\.Ppn = 0\.0 is outside the valid range \[1e-07, 10\]"),
+        ("P0", "1e9", r"propulsion\.power\.P0 = 1000000000\.0 is outside the valid range \[-100000, 100000\] hp$"),
+        ("n0", "1e6", r"propulsion\.power\.n0 = 1000000\.0 is outside the valid range \[-30000, 30000\] RPM$"),
+        ("pz0", "inf", r"propulsion\.power\.pz0 = inf is not finite; expected a number in the valid range \[-100, "),
+        ("Prn", '"fast"', r"propulsion\.power\.Prn = 'fast' is not a number; expected one in the valid range"),
+    ],
+)
+def test_absurd_numbers_in_a_file_are_refused_naming_section_key_value_and_range(
+    tmp_path: Path, key: str, value: str, message: str
+) -> None:
+    path = tmp_path / "absurd.toml"
+    path.write_text(_set(key, value), encoding="utf-8")
+    with pytest.raises(bc.AircraftDataError, match=message) as info:
+        bc.Aircraft.from_toml(path)
+    assert str(info.value).startswith(f"{path}: ")
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"m": 1e-9}, r"^mass\.m = 1e-09 is outside the valid range \[10, 100000\] kg$"),
+        ({"cbar": 50.0}, r"^geometry\.cbar = 50\.0 is outside the valid range \[0\.05, 20\] m$"),
+        ({"S": -23.23}, r"^geometry\.S = -23\.23 is outside the valid range"),
+        ({"Iy": 5e9}, r"^mass\.Iy = 5000000000\.0 is outside the valid range \[0\.01, 1e\+08\] kg m\^2$"),
+        ({"Iz": math.inf}, r"^mass\.Iz = inf is not finite"),
+        ({"Jxy": np.nan}, r"^mass\.Jxy = nan is not finite"),
+        ({"V_min": 0.0}, r"^envelope\.V_min = 0\.0 is outside the valid range \[1, 300\] m/s$"),
+        ({"V_max": 301.0}, r"^envelope\.V_max = 301\.0 is outside the valid range \[1, 300\] m/s$"),
+        ({"m": 10**400}, r"^mass\.m = 1000.* is not finite"),
+        ({"m": np.bool_(True)}, r"^mass\.m = .*True.* is not a number"),
+        ({"name": 42}, r"^name = 42 is not a string$"),
+        ({"aero": {**AC.aero, "Cmq": 1e5}}, r"^aerodynamics\.Cmq = 100000\.0 is outside the valid range \[-10000, "),
+        ({"aero": {**AC.aero, "CMQ": -15.56}}, r"^aerodynamics: unknown key\(s\) CMQ; valid keys: CX0, "),
+        ({"prop": {k: v for k, v in AC.prop.items() if k != "C2"}}, r"^propulsion: missing key\(s\) C2; valid keys: "),
+        ({"prop": [1.0, 2.0]}, r"^propulsion = \[1\.0, 2\.0\] is not a mapping of CXdpt, "),
+        ({"power": {**AC.power, "rho_ref": -1.0}}, r"^propulsion\.power\.rho_ref = -1\.0 is outside the valid range"),
+        ({"limits": "wide"}, r"^limits = 'wide' is not a Limits instance$"),
+    ],
+)
+def test_building_or_replacing_an_aircraft_refuses_absurd_data(changes: dict[str, Any], message: str) -> None:
+    with pytest.raises(bc.AircraftDataError, match=message):
+        dataclasses.replace(AC, **changes)
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"de_max": math.radians(400.0)}, r"^limits\.de_max = 6\.98\d* is outside the valid range \[0\.00174533, "),
+        ({"da_max": math.pi / 2 + 1e-9}, r"^limits\.da_max = 1\.57\d* is outside the valid range"),
+        ({"dr_max": 0.0}, r"^limits\.dr_max = 0\.0 is outside the valid range"),
+        ({"df_min": -math.radians(91.0)}, r"^limits\.df_min = -1\.58\d* is outside the valid range \[-1\.5708, "),
+        ({"n_min": 0.0}, r"^limits\.n_min = 0\.0 is outside the valid range \[10, 30000\] RPM$"),
+        ({"n_max": -1.0}, r"^limits\.n_max = -1\.0 is outside the valid range \[10, 30000\] RPM$"),
+        ({"pz_min": 0.0}, r'^limits\.pz_min = 0\.0 is outside the valid range \[1, 100\] "Hg$'),
+        ({"pz_max": math.nan}, r"^limits\.pz_max = nan is not finite"),
+        ({"dr_max": True}, r"^limits\.dr_max = True is not a number"),
+        ({"df_min": 0.5, "df_max": 0.2}, r"^limits\.df_min = 0\.5 must be below limits\.df_max = 0\.2$"),
+    ],
+)
+def test_limits_refuse_absurd_values(changes: dict[str, Any], message: str) -> None:
+    with pytest.raises(bc.AircraftDataError, match=message):
+        dataclasses.replace(AC.limits, **changes)
+
+
+def test_the_ranges_admit_a_small_model_and_a_heavy_transport() -> None:
+    # a 12 kg radio-controlled model and a C-130-class 70 t transport (rounded published figures)
+    small = dataclasses.replace(AC, cbar=0.25, b=2.0, S=0.5, m=12.0, Ix=0.8, Iy=1.0, Iz=1.7, Jxz=0.01,
+                                V_min=10.0, V_max=35.0)  # fmt: skip
+    heavy = dataclasses.replace(AC, cbar=4.2, b=40.4, S=162.1, m=70_000.0, Ix=1.3e6, Iy=1.6e6, Iz=2.8e6, Jxz=1e4,
+                                V_min=50.0, V_max=180.0)  # fmt: skip
+    assert (small.m, heavy.m) == (12.0, 70_000.0)
+    # the documented ends are inside: 90° control limits, flaps from −90° to 90°, 10 kg and 100 t
+    wide = bc.Limits(math.pi / 2, math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2, 10.0, 30_000.0, 1.0, 100.0)
+    assert wide.input_bounds()["df"] == (-math.pi / 2, math.pi / 2)
+    assert dataclasses.replace(AC, m=10.0).m == 10.0 and dataclasses.replace(AC, m=100_000.0).m == 100_000.0
+
+
+@given(st.floats(allow_nan=False, allow_infinity=False))
+def test_a_mass_is_accepted_exactly_within_10_kg_to_100_t(m: float) -> None:
+    if 10.0 <= m <= 100_000.0:
+        assert dataclasses.replace(AC, m=m).m == m
+    else:
+        with pytest.raises(bc.AircraftDataError, match=r"mass\.m = .* is outside the valid range \[10, 100000\] kg"):
+            dataclasses.replace(AC, m=m)
+
+
+def test_integers_and_numpy_scalars_are_numbers_stored_as_floats(tmp_path: Path) -> None:
+    ac = _load(tmp_path, _set("m", "2500").replace("n_min = 1500.0", "n_min = 1500"))
+    assert (ac.m, ac.limits.n_min) == (2500.0, 1500.0)
+    assert type(ac.m) is float and type(ac.limits.n_min) is float
+    numpy_limits = dataclasses.replace(AC.limits, n_min=np.int64(1500))
+    from_numpy = dataclasses.replace(AC, m=np.float32(2500.0), limits=numpy_limits)
+    assert type(from_numpy.m) is float and type(from_numpy.limits.n_min) is float
+    assert from_numpy.fingerprint == ac.fingerprint == dataclasses.replace(AC, m=2500.0).fingerprint
+
+
+def test_a_binary_or_non_utf8_file_is_an_aircraft_data_error(tmp_path: Path) -> None:
+    binary = tmp_path / "image.toml"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xd8")
+    with pytest.raises(bc.AircraftDataError, match=rf"^{re.escape(str(binary))}: not a UTF-8 text file \(byte 0: "):
+        bc.Aircraft.from_toml(binary)
+    latin1 = tmp_path / "latin1.toml"
+    latin1.write_bytes(b'schema_version = 1\nname = "Beaver \xe9t\xe9"\n')  # "été" in Latin-1
+    with pytest.raises(bc.AircraftDataError, match=rf"^{re.escape(str(latin1))}: not a UTF-8 text file"):
+        bc.Aircraft.from_toml(latin1)
+
+
+def test_a_missing_file_or_a_directory_is_an_aircraft_data_error_naming_the_path(tmp_path: Path) -> None:
+    missing = tmp_path / "nowhere.toml"
+    for path in (missing, tmp_path):
+        expected = rf"^{re.escape(str(path))}: cannot read the aircraft data file: "
+        with pytest.raises(bc.AircraftDataError, match=expected):
+            bc.Aircraft.from_toml(path)
+
+
+def _expected_fingerprint(text: str) -> str:
+    """SHA-256 of a data file's numbers in SI units, computed here from the TOML text alone."""
+    data = tomllib.loads(text)
+    limits = {k.removesuffix("_deg"): math.radians(v) if k.endswith("_deg") else v for k, v in data["limits"].items()}
+    numbers = {
+        **data["geometry"], **data["mass"], **data["envelope"], "aero": data["aerodynamics"],
+        "prop": {k: v for k, v in data["propulsion"].items() if k != "power"}, "power": data["propulsion"]["power"],
+        "limits": limits,
+    }  # fmt: skip
+    return hashlib.sha256(json.dumps(numbers, sort_keys=True).encode()).hexdigest()
+
+
+def test_fingerprint_is_the_hash_of_the_numbers_computed_once_per_instance() -> None:
+    ac = bc.Aircraft.beaver()
+    assert ac.fingerprint == _expected_fingerprint(BUNDLED)
+    assert ac.fingerprint is ac.fingerprint  # the same str object: kept, not re-hashed on each access
+
+
+def test_replace_gives_a_new_correct_fingerprint() -> None:
+    ac = bc.Aircraft.beaver()
+    original = ac.fingerprint  # computed and kept before the replace
+    heavy = dataclasses.replace(ac, m=2500.0)
+    assert heavy.fingerprint == _expected_fingerprint(_set("m", "2500.0")) != original
+    narrow = dataclasses.replace(ac, limits=dataclasses.replace(ac.limits, pz_max=30.0))
+    assert narrow.fingerprint == _expected_fingerprint(_set("pz_max", "30.0")) != original
+    assert ac.fingerprint == original

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.linalg import solve_continuous_lyapunov
 
 import beaver_cas as bc
+from beaver_cas.nav import nav_function
 
 DEG = math.pi / 180.0
 ILS = bc.ILS()  # threshold (20000, -100, 0), runway heading north, LOC 2200 m, GS 300 m / 100 m left, 3 deg
@@ -119,7 +123,8 @@ def test_icao_steady_errors(category: int, d_loc: float, d_gs: float, k_loc: flo
     s = sig(bc.ILS(errors=errors), 20000.0 + x_f, -100.0, R_gs * TAN3)
     assert s["i_loc"] == pytest.approx(k_loc * got_loc) and s["i_gs"] == pytest.approx(k_gs * got_gs)
     half = bc.ILSErrors(category, sensitivity_percent=50.0, misalignment_percent=50.0)  # type: ignore[arg-type]
-    assert half.localiser(ILS)[0] == pytest.approx(got_loc / 2) and half.glideslope(ILS)[1] == pytest.approx(1 + (k_gs - 1) / 2)
+    assert half.localiser(ILS)[0] == pytest.approx(got_loc / 2)
+    assert half.glideslope(ILS)[1] == pytest.approx(1 + (k_gs - 1) / 2)
     with pytest.raises(ValueError, match="category = 4"):
         bc.ILSErrors(4)  # type: ignore[arg-type]
 
@@ -148,7 +153,7 @@ def test_noise_filters_and_their_standard_deviations() -> None:
     np.testing.assert_array_equal(a["loc"], b["loc"])
     assert np.abs(a["gs"] - bc.ils_noise(100.0, seed=2)["gs"]).max() > 1.0
     rate = bc.ILS.rate_filter()
-    assert rate.num[0][0].tolist() == [1.0, 0.0] and rate.den[0][0].tolist() == [1.0, 1.0]  # s/(s+1), D13
+    assert rate.num[0][0].tolist() == [1.0, 0.0] and rate.den[0][0].tolist() == [1.0, 1.0]  # s/(s+1)
 
 
 VOR = bc.VOR(x=1000.0, y=2000.0, H=0.0, course=0.0)
@@ -216,3 +221,181 @@ def test_ils_signals_in_linearize_and_simulate() -> None:
         bc.linearize(point, outputs=["eps_gs"])
     with pytest.raises(TypeError, match="not an ILS or VOR"):
         bc.simulate(point, 1.0, nav="ILS 27")  # type: ignore[arg-type]
+
+
+# -- hardening: ranges, types, the antennas themselves, float results ----------------------------
+LOC_ANTENNA = (20000.0 + 2200.0, -100.0)  # (x_e, y_e) of the default ILS's localiser antenna
+GS_ANTENNA = (20000.0 + 300.0, -100.0 - 100.0)  # 300 m past the threshold, 100 m left of the centreline
+
+
+@pytest.mark.parametrize("name", ["sensitivity_percent", "misalignment_percent"])
+@pytest.mark.parametrize("value", [100.5, -101.0, 1e3, -1e6, math.nan, math.inf])
+def test_ils_error_percentages_beyond_the_icao_maximum_are_refused(name: str, value: float) -> None:
+    with pytest.raises(ValueError, match=rf"ILSErrors\.{name} = .* is outside the valid range \[-100, 100\] %|"
+                                         rf"ILSErrors\.{name} = .* must be a finite number"):  # fmt: skip
+        bc.ILSErrors(2, **{name: value})
+
+
+@pytest.mark.parametrize("name", ["sensitivity_percent", "misalignment_percent"])
+@pytest.mark.parametrize("value", [True, "50", None])
+def test_ils_error_percentages_must_be_numbers(name: str, value: object) -> None:
+    with pytest.raises(ValueError, match=rf"ILSErrors\.{name} = .* must be a finite number"):
+        bc.ILSErrors(2, **{name: value})
+
+
+@given(st.sampled_from([1, 2, 3]), st.floats(-100.0, 100.0))
+def test_the_sensitivity_error_never_nulls_or_reverses_a_signal(category: int, percent: float) -> None:
+    errors = bc.ILSErrors(category, sensitivity_percent=percent, misalignment_percent=0.0)  # type: ignore[arg-type]
+    # ICAO's largest sensitivity increment is 25 % (category 1 glideslope), so K_S >= 1 - 0.25
+    assert errors.localiser(ILS)[1] >= 0.75 and errors.glideslope(ILS)[1] >= 0.75
+    # 5 km before the threshold, 10 m right of the centreline and 200 m high: below the 278 m glide path
+    right = sig(bc.ILS(errors=errors), 15000.0, -100.0 + 10.0, 200.0)
+    assert right["i_loc"] > 0.0 and right["i_gs"] < 0.0
+
+
+@pytest.mark.parametrize("category", [True, False, 2.0, "2", None, np.bool_(True)])
+def test_ils_category_must_be_an_int(category: object) -> None:
+    with pytest.raises(TypeError, match=r"ILSErrors\.category = .* must be the int 1, 2 or 3"):
+        bc.ILSErrors(category)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("category", [0, 4, -1])
+def test_ils_category_must_be_1_2_or_3(category: int) -> None:
+    with pytest.raises(ValueError, match=rf"ILSErrors\.category = {category} must be 1, 2 or 3"):
+        bc.ILSErrors(category)  # type: ignore[arg-type]
+
+
+def test_numpy_scalars_are_accepted_for_ils_errors_and_stored_as_python_numbers() -> None:
+    errors = bc.ILSErrors(np.int64(3), np.float32(50.0), np.array(-20.0))  # type: ignore[arg-type]
+    assert errors == bc.ILSErrors(3, 50.0, -20.0)
+    assert type(errors.category) is int and type(errors.sensitivity_percent) is float
+    assert type(errors.misalignment_percent) is float
+
+
+@pytest.mark.parametrize("value", [50.5, -50.5, -100.0, -200.0, 1e3, math.nan, True])
+def test_vor_error_that_could_null_or_reverse_the_deviation_is_refused(value: float) -> None:
+    expected = r"VOR\.error_percent = .* (is outside the valid range \[-50, 50\] %|must be a finite number)"
+    with pytest.raises(ValueError, match=expected):
+        bc.VOR(0.0, 0.0, 0.0, 0.0, error_percent=value)
+
+
+@given(st.floats(-50.0, 50.0), st.floats(-9.0, 9.0).filter(lambda d: abs(d) > 1e-3))
+def test_the_vor_error_keeps_the_sign_of_the_deviation(error: float, radial_deg: float) -> None:
+    vor = bc.VOR(0.0, 0.0, 0.0, course=0.0, error_percent=error)
+    r = math.radians(radial_deg)
+    gamma = vor.signals(10_000.0 * math.cos(r), 10_000.0 * math.sin(r), 0.0, 0.0)["Gamma_vor"]
+    # course 0 minus QDR = radial: |Γ| = (1 + e/100)|radial| (up to the ±10° saturation), sign opposite to the radial
+    assert math.copysign(1.0, gamma) == -math.copysign(1.0, radial_deg)
+    assert abs(gamma) == pytest.approx(min((1.0 + error / 100.0) * abs(r), math.radians(10.0)), rel=1e-9)
+
+
+def test_ils_errors_of_the_wrong_type_fail_at_construction() -> None:
+    with pytest.raises(TypeError, match=r"ILS\.errors = 'category 2' must be None or an ILSErrors"):
+        bc.ILS(errors="category 2")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match=r"ILS\.errors = 2 must be None or an ILSErrors"):
+        bc.ILS(errors=2)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"loc_distance": 0.0}, r"ILS\.loc_distance = 0\.0 is outside the valid range \(0, 20000\] m"),
+        ({"loc_distance": -2200.0}, r"ILS\.loc_distance = -2200\.0 is outside the valid range \(0, 20000\] m"),
+        ({"loc_distance": 25_000.0}, r"ILS\.loc_distance = 25000\.0 is outside"),
+        ({"loc_distance": math.nan}, r"ILS\.loc_distance = nan must be a finite number"),
+        ({"gs_distance": -1.0}, r"ILS\.gs_distance = -1\.0 is outside the valid range \[0, 3000\] m"),
+        ({"gs_distance": 3500.0}, r"ILS\.gs_distance = 3500\.0 is outside the valid range \[0, 3000\] m"),
+        ({"gs_offset": 1500.0}, r"ILS\.gs_offset = 1500\.0 is outside the valid range \[-1000, 1000\] m"),
+        ({"glideslope": 0.0}, r"ILS\.glideslope = 0\.0 rad must be within \(0, 20 deg\)"),
+        ({"threshold": (1.0, 2.0)}, r"ILS\.threshold = \(1\.0, 2\.0\) must be \(x_e, y_e, H\)"),
+        ({"threshold": (1.0, 2.0, True)}, r"ILS\.threshold\[2\] = True must be a finite number"),
+        ({"threshold": (1.0, math.inf, 0.0)}, r"ILS\.threshold\[1\] = inf must be a finite number"),
+        ({"loc_distance": True}, r"ILS\.loc_distance = True must be a finite number"),
+    ],
+)
+def test_ils_geometry_outside_its_range_is_refused(changes: dict[str, Any], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        bc.ILS(**changes)
+
+
+def test_an_ils_threshold_that_is_not_a_sequence_is_a_type_error() -> None:
+    with pytest.raises(TypeError, match=r"ILS\.threshold = 5\.0 must be a sequence \(x_e, y_e, H\)"):
+        bc.ILS(threshold=5.0)  # type: ignore[arg-type]
+
+
+def test_numpy_scalars_are_accepted_for_navaids_and_stored_as_floats() -> None:
+    ils = bc.ILS(runway_heading=np.float32(0.0), threshold=np.array([20000.0, -100.0, 0.0]),
+                 loc_distance=np.int64(2200), gs_distance=np.float32(300.0), gs_offset=np.array(100.0),
+                 glideslope=np.float64(math.radians(3.0)))  # fmt: skip
+    assert ils == bc.ILS() and hash(ils) == hash(bc.ILS())  # the same navaid: one cached nav Function
+    assert all(type(v) is float for v in (ils.runway_heading, ils.loc_distance, ils.gs_distance, ils.gs_offset))
+    assert all(type(v) is float for v in ils.threshold)
+    vor = bc.VOR(np.float32(1000.0), np.int64(2000), np.array(0.0), np.float64(0.0), error_percent=np.float32(5.0))
+    assert vor == bc.VOR(1000.0, 2000.0, 0.0, 0.0, error_percent=5.0)
+    with pytest.raises(ValueError, match=r"VOR\.x = True must be a finite number"):
+        bc.VOR(True, 0.0, 0.0, 0.0)  # type: ignore[arg-type]
+
+
+def test_ils_signals_of_floats_are_python_floats() -> None:
+    for ils in (ILS, bc.ILS(errors=bc.ILSErrors(1))):
+        for position in ((15000.0, -80.0, 300.0), (np.float32(15000.0), np.int64(-80), np.array(300.0))):
+            out = ils.signals(*position)
+            assert set(out) == set(ils.output_names)
+            assert {k: type(v) for k, v in out.items()} == {k: float for k in out}
+
+
+def test_vor_signals_of_floats_are_python_floats() -> None:
+    out = VOR.signals(1000.0 + 5000.0, 2000.0 + 100.0, 500.0, np.float32(0.3))
+    assert set(out) == set(VOR.output_names)
+    assert {k: type(v) for k, v in out.items()} == {k: float for k in out}
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, True, "15000"])
+def test_signals_refuse_non_finite_or_non_numeric_positions(bad: object) -> None:
+    with pytest.raises(ValueError, match=r"ILS\.signals: xe = .* must be a finite number"):
+        ILS.signals(bad, 0.0, 0.0)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"VOR\.signals: psi = .* must be a finite number"):
+        VOR.signals(0.0, 0.0, 0.0, bad)  # type: ignore[arg-type]
+
+
+def _at(x_e: float, y_e: float, H: float) -> tuple[dict[str, float], dict[str, float]]:
+    """ILS signals at a position from floats and from the CasADi nav Function (the graph)."""
+    x = np.zeros(12)
+    x[9:12] = (x_e, y_e, H)
+    fn, names = nav_function((ILS,))
+    graph = dict(zip(names, np.asarray(fn(x)[0]).ravel().tolist()))
+    return sig(ILS, x_e, y_e, H), graph
+
+
+def test_exactly_on_the_localiser_antenna_the_signals_are_defined() -> None:
+    for values in _at(*LOC_ANTENNA, 0.0):
+        assert all(math.isfinite(v) for v in values.values()), values
+        assert values["R_loc"] == 0.0 and values["Gamma_loc"] == 0.0 and values["i_loc"] == 0.0
+        # GS antenna 1900 m behind and 100 m left: Γ_gs = asin(100 / R_gs)
+        assert values["R_gs"] == pytest.approx(math.hypot(1900.0, 100.0))
+        assert values["Gamma_gs"] == pytest.approx(math.asin(100.0 / math.hypot(1900.0, 100.0)))
+
+
+@pytest.mark.parametrize(("H", "eps"), [(0.0, -3 * DEG), (50.0, -3 * DEG + math.pi / 2)])
+def test_exactly_on_or_above_the_glideslope_antenna_the_signals_are_defined(H: float, eps: float) -> None:
+    for values in _at(*GS_ANTENNA, H):
+        assert all(math.isfinite(v) for v in values.values()), values
+        assert values["R_gs"] == 0.0 and values["Gamma_gs"] == 0.0
+        assert values["eps_gs"] == pytest.approx(eps)  # directly above the antenna: 90° elevation
+        assert values["Gamma_loc"] == pytest.approx(-math.asin(100.0 / math.hypot(1900.0, 100.0)))
+
+
+def test_abeam_the_localiser_antenna_the_angle_is_a_right_angle() -> None:
+    for values in _at(LOC_ANTENNA[0], LOC_ANTENNA[1] + 50.0, 100.0):
+        assert values["R_loc"] == 50.0 and values["Gamma_loc"] == pytest.approx(math.pi / 2)
+
+
+@given(st.floats(-60_000.0, 60_000.0), st.floats(-20_000.0, 20_000.0))
+def test_the_lateral_angles_are_the_spec_asin_of_offset_over_distance(xf: float, yf: float) -> None:
+    s = sig(ILS, 20000.0 + xf, -100.0 + yf, 300.0)
+    R_loc, R_gs = math.hypot(yf, 2200.0 - xf), math.hypot(300.0 - xf, yf + 100.0)
+    if R_loc > 1e-6:
+        assert s["Gamma_loc"] == pytest.approx(math.asin(max(-1.0, min(1.0, yf / R_loc))), abs=1e-12)
+    if R_gs > 1e-6:
+        assert s["Gamma_gs"] == pytest.approx(math.asin(max(-1.0, min(1.0, (yf + 100.0) / R_gs))), abs=1e-12)
+        assert s["eps_gs"] == pytest.approx(-3 * DEG + math.atan(300.0 / R_gs), abs=1e-12)

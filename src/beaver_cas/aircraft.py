@@ -1,18 +1,29 @@
 """Aircraft data (FDC's MODBUILD): geometry, mass, inertia, aerodynamic and engine coefficients.
 
 The bundled DHC-2 Beaver data live in ``beaver_cas/data/beaver.toml``; `Aircraft.beaver()` loads
-them and `Aircraft.from_toml` loads any file of the same layout.  Every field is validated when an
-`Aircraft` is built (also by `dataclasses.replace`), so a model is never assembled from bad data.
+them and `Aircraft.from_toml` loads any file of the same layout (`SCHEMA_VERSION`).  Every field is
+validated when an `Aircraft` or `Limits` is built (also by `dataclasses.replace`), against the one
+table of physical ranges `VALID_RANGES`, so a model is never assembled from bad data.
+
+The ranges are generous enough for any light aircraft variant, from a 10 kg model to a 100 t
+transport: geometry cbar 0.05–20 m, b 0.2–100 m, S 0.01–1000 m²; mass 10–100 000 kg; moments of
+inertia 0.01–1e8 kg·m², products of inertia within ±1e8 kg·m²; airspeed envelope 1–300 m/s;
+control limits 0.1–90° (|de|, |da|, |dr|), flaps −90…90°, engine speed 10–30 000 RPM, manifold
+pressure 1–100 "Hg; aerodynamic and engine coefficients within ±1e4 (the Beaver's largest is
+|C2| = 191); engine power constants as listed in `VALID_RANGES` (e.g. ρ_ref 0.01–2 kg/m³, and
+P_pn > 0 so that power rises with manifold pressure and engine speed).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
+import numbers
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
@@ -21,6 +32,9 @@ from typing import Any
 import numpy as np
 
 from .errors import AircraftDataError
+
+SCHEMA_VERSION = 1
+"""Version of the aircraft data file layout read by `Aircraft.from_toml` (the file's ``schema_version``)."""
 
 AERO_COEFFICIENTS: tuple[str, ...] = (
     "CX0", "CXa", "CXa2", "CXa3", "CXq", "CXdr", "CXdf", "CXadf",
@@ -40,25 +54,93 @@ PROP_COEFFICIENTS: tuple[str, ...] = (
 POWER_CONSTANTS: tuple[str, ...] = ("kW_per_hp", "P0", "Ppn", "pz0", "n0", "Pr0", "Prn", "rho_ref")
 """Names of the constants of the engine power formula (see `propulsion.engine_power`)."""
 
+COEFFICIENT_MAX = 1e4
+"""Largest magnitude accepted for an aerodynamic or engine coefficient."""
 
-def _number(section: str, key: str, value: Any) -> float:
-    """Return ``value`` as a finite float or raise naming ``section.key``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise AircraftDataError(f"{section}.{key} = {value!r} is not a number")
-    if not math.isfinite(value):
-        raise AircraftDataError(f"{section}.{key} = {value!r} is not finite")
-    return float(value)
+_SCALAR_SECTIONS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "geometry": ("cbar", "b", "S"),
+    "mass": ("m", "Ix", "Iy", "Iz", "Jxy", "Jxz", "Jyz"),
+    "envelope": ("V_min", "V_max"),
+})  # fmt: skip
+"""The scalar `Aircraft` fields by the file section that holds them."""
+
+VALID_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
+    "geometry.cbar": (0.05, 20.0, "m"),
+    "geometry.b": (0.2, 100.0, "m"),
+    "geometry.S": (0.01, 1000.0, "m^2"),
+    "mass.m": (10.0, 100_000.0, "kg"),
+    **{f"mass.{k}": (0.01, 1e8, "kg m^2") for k in ("Ix", "Iy", "Iz")},
+    **{f"mass.{k}": (-1e8, 1e8, "kg m^2") for k in ("Jxy", "Jxz", "Jyz")},
+    **{f"aerodynamics.{k}": (-COEFFICIENT_MAX, COEFFICIENT_MAX, "") for k in AERO_COEFFICIENTS},
+    **{f"propulsion.{k}": (-COEFFICIENT_MAX, COEFFICIENT_MAX, "") for k in PROP_COEFFICIENTS},
+    "propulsion.power.kW_per_hp": (0.7, 1.0, "kW/hp"),
+    "propulsion.power.P0": (-1e5, 1e5, "hp"),
+    "propulsion.power.Ppn": (1e-7, 10.0, 'hp/("Hg RPM)'),
+    "propulsion.power.pz0": (-100.0, 100.0, '"Hg'),
+    "propulsion.power.n0": (-30_000.0, 30_000.0, "RPM"),
+    "propulsion.power.Pr0": (-1e5, 1e5, "hp"),
+    "propulsion.power.Prn": (-100.0, 100.0, "hp/RPM"),
+    "propulsion.power.rho_ref": (0.01, 2.0, "kg/m^3"),
+    "envelope.V_min": (1.0, 300.0, "m/s"),
+    "envelope.V_max": (1.0, 300.0, "m/s"),
+    **{f"limits.{k}": (math.radians(0.1), math.pi / 2, "rad") for k in ("de_max", "da_max", "dr_max")},
+    **{f"limits.{k}": (-math.pi / 2, math.pi / 2, "rad") for k in ("df_min", "df_max")},
+    **{f"limits.{k}": (10.0, 30_000.0, "RPM") for k in ("n_min", "n_max")},
+    **{f"limits.{k}": (1.0, 100.0, '"Hg') for k in ("pz_min", "pz_max")},
+})  # fmt: skip
+"""Valid closed range (lo, hi, unit) of every number, by ``section.key`` (angles in rad; kW_per_hp is
+0.7355 for metric and 0.7457 for mechanical horsepower, 1 if the power constants are in kW)."""
 
 
-def _coefficients(section: str, table: Mapping[str, Any], names: tuple[str, ...]) -> Mapping[str, float]:
-    """Validate a coefficient table: every name present and numeric, no unknown names."""
-    missing = [k for k in names if k not in table]
-    if missing:
-        raise AircraftDataError(f"{section}: missing coefficient(s) {', '.join(missing)}")
-    unknown = sorted(set(table) - set(names))
+def _checked(key: str, value: Any) -> float:
+    """``value`` as a float within ``VALID_RANGES[key]``, or an `AircraftDataError` naming key, value and range.
+
+    A key ending in ``_deg`` (a file's angle) is checked in degrees against the range of the radian key.
+    """
+    if key.endswith("_deg"):
+        lo, hi, _ = VALID_RANGES[key.removesuffix("_deg")]
+        lo, hi, unit = math.degrees(lo), math.degrees(hi), "deg"
+    else:
+        lo, hi, unit = VALID_RANGES[key]
+    valid = f"the valid range [{lo:g}, {hi:g}]{' ' + unit if unit else ''}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise AircraftDataError(f"{key} = {value!r} is not a number; expected one in {valid}")
+    try:
+        number = float(value)
+    except OverflowError:  # an int beyond the float range
+        number = math.inf
+    if not math.isfinite(number):
+        raise AircraftDataError(f"{key} = {value!r} is not finite; expected a number in {valid}")
+    if not lo <= number <= hi:
+        raise AircraftDataError(f"{key} = {value!r} is outside {valid}")
+    return number
+
+
+def _check_keys(where: str, table: Mapping[Any, Any], required: Sequence[str], optional: Sequence[str] = ()) -> None:
+    """Refuse unknown and missing keys of ``table``, naming them, ``where`` and the valid keys."""
+    valid = (*required, *optional)
+    unknown = [str(k) for k in table if k not in valid]
+    missing = [k for k in required if k not in table]
+    problems = []
     if unknown:
-        raise AircraftDataError(f"{section}: unknown coefficient(s) {', '.join(unknown)}; valid: {', '.join(names)}")
-    return MappingProxyType({k: _number(section, k, table[k]) for k in names})
+        problems.append(f"unknown key(s) {', '.join(unknown)}")
+    if missing:
+        problems.append(f"missing key(s) {', '.join(missing)}")
+    if problems:
+        raise AircraftDataError(f"{where}: {'; '.join(problems)}; valid keys: {', '.join(valid)}")
+
+
+def _coefficients(section: str, table: Any, names: tuple[str, ...]) -> Mapping[str, float]:
+    """Validate a coefficient table: a mapping with exactly ``names``, each a number in its valid range."""
+    if not isinstance(table, Mapping):
+        raise AircraftDataError(f"{section} = {table!r} is not a mapping of {', '.join(names)}")
+    _check_keys(section, table, names)
+    return MappingProxyType({k: _checked(f"{section}.{k}", table[k]) for k in names})
+
+
+def _limit_file_key(name: str) -> str:
+    """Key of `Limits` field ``name`` in a data file: angles are given in degrees there (``de_max_deg``)."""
+    return f"{name}_deg" if VALID_RANGES[f"limits.{name}"][2] == "rad" else name
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,6 +157,8 @@ class Limits:
         Engine speed range [RPM].
     pz_min, pz_max : float
         Manifold pressure range ["Hg].
+
+    Every field must lie in its `VALID_RANGES` entry (``limits.<field>``) and each minimum below its maximum.
     """
 
     de_max: float
@@ -89,10 +173,7 @@ class Limits:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            _number("limits", f.name, getattr(self, f.name))
-        for name in ("de_max", "da_max", "dr_max"):
-            if getattr(self, name) <= 0.0:
-                raise AircraftDataError(f"limits.{name} = {getattr(self, name)!r} must be > 0")
+            object.__setattr__(self, f.name, _checked(f"limits.{f.name}", getattr(self, f.name)))
         for lo, hi in (("df_min", "df_max"), ("n_min", "n_max"), ("pz_min", "pz_max")):
             if getattr(self, lo) >= getattr(self, hi):
                 raise AircraftDataError(
@@ -136,6 +217,9 @@ class Aircraft:
         True airspeed range in which the data are valid [m/s].
     limits : Limits
         Control and engine limits.
+
+    Every number must lie in its `VALID_RANGES` entry, V_min below V_max, and the inertia tensor must
+    be positive definite with principal moments that satisfy the triangle inequality.
     """
 
     name: str
@@ -158,21 +242,16 @@ class Aircraft:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for section, names in (("geometry", ("cbar", "b", "S")), ("mass", ("m", "Ix", "Iy", "Iz"))):
-            for key in names:
-                value = _number(section, key, getattr(self, key))
-                if value <= 0.0:
-                    raise AircraftDataError(f"{section}.{key} = {value!r} must be > 0")
-                set_(self, key, value)
-        for key in ("Jxy", "Jxz", "Jyz"):
-            set_(self, key, _number("mass", key, getattr(self, key)))
+        if not isinstance(self.name, str):
+            raise AircraftDataError(f"name = {self.name!r} is not a string")
+        for section, keys in _SCALAR_SECTIONS.items():
+            for key in keys:
+                set_(self, key, _checked(f"{section}.{key}", getattr(self, key)))
         set_(self, "aero", _coefficients("aerodynamics", self.aero, AERO_COEFFICIENTS))
         set_(self, "prop", _coefficients("propulsion", self.prop, PROP_COEFFICIENTS))
         set_(self, "power", _coefficients("propulsion.power", self.power, POWER_CONSTANTS))
-        v_min = _number("envelope", "V_min", self.V_min)
-        v_max = _number("envelope", "V_max", self.V_max)
-        if not 0.0 < v_min < v_max:
-            raise AircraftDataError(f"envelope: need 0 < V_min < V_max, got V_min = {v_min!r}, V_max = {v_max!r}")
+        if self.V_min >= self.V_max:
+            raise AircraftDataError(f"envelope.V_min = {self.V_min!r} must be below envelope.V_max = {self.V_max!r}")
         if not isinstance(self.limits, Limits):
             raise AircraftDataError(f"limits = {self.limits!r} is not a Limits instance")
         self._check_inertia()
@@ -239,17 +318,29 @@ class Aircraft:
         out["limits"] = dataclasses.asdict(self.limits)
         return out
 
-    @property
+    @functools.cached_property
     def fingerprint(self) -> str:
-        """SHA-256 of the numerical data (not the name), to tie saved results to their aircraft."""
+        """SHA-256 of the numerical data (not the name), to tie saved results to their aircraft.
+
+        Computed on first use and kept: the instance is frozen (`dataclasses.replace` builds a new one).
+        """
         data = self.to_dict()
         del data["name"]
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Aircraft:
-        """Load and validate an aircraft data file (layout of ``data/beaver.toml``)."""
-        text = Path(path).read_text(encoding="utf-8")
+        """Load and validate an aircraft data file (layout of ``data/beaver.toml``, `SCHEMA_VERSION`).
+
+        Raises `AircraftDataError` naming the file for a file that cannot be read, is not UTF-8 text,
+        is not valid TOML, or holds data that are missing, unknown or outside `VALID_RANGES`.
+        """
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise AircraftDataError(f"{path}: cannot read the aircraft data file: {exc.strerror or exc}") from exc
+        except UnicodeDecodeError as exc:
+            raise AircraftDataError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason})") from exc
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -264,50 +355,61 @@ class Aircraft:
 
     @classmethod
     def _from_mapping(cls, data: Mapping[str, Any], origin: str) -> Aircraft:
-        def section(name: str) -> Mapping[str, Any]:
+        """Build an `Aircraft` from a parsed data file; every error is prefixed with ``origin``."""
+        try:
+            return cls._parse(data, origin)
+        except AircraftDataError as exc:
+            raise AircraftDataError(f"{origin}: {exc}") from exc
+
+    @classmethod
+    def _parse(cls, data: Mapping[str, Any], origin: str) -> Aircraft:
+        """Check the layout of a parsed data file (version, sections, keys) and build the `Aircraft`.
+
+        The aircraft's name defaults to ``origin``.
+        """
+        version = data.get("schema_version")
+        if version is not None and (type(version) is not int or version != SCHEMA_VERSION):
+            raise AircraftDataError(
+                f"schema_version = {version!r} is not supported; the supported version is {SCHEMA_VERSION}"
+            )
+        sections = (*_SCALAR_SECTIONS, "aerodynamics", "propulsion", "limits")
+        valid = ("schema_version", "name", *sections)
+        unknown = [str(k) for k in data if k not in valid]
+        if unknown:
+            raise AircraftDataError(f"unknown top-level key(s) {', '.join(unknown)}; valid keys: {', '.join(valid)}")
+        missing = [f"section [{name}]" for name in sections if name not in data]
+        if version is None:
+            missing.append(f"schema_version (the supported version is {SCHEMA_VERSION})")
+        if missing:
+            raise AircraftDataError(f"missing {', '.join(missing)}")
+        name = data.get("name", origin)
+        if not isinstance(name, str):
+            raise AircraftDataError(f"name = {name!r} is not a string")
+
+        def table(path: str, required: Sequence[str], optional: Sequence[str] = ()) -> Mapping[str, Any]:
             node: Any = data
-            for part in name.split("."):
-                if not isinstance(node, Mapping) or part not in node:
-                    raise AircraftDataError(f"{origin}: missing section [{name}]")
+            for part in path.split("."):
+                if part not in node:
+                    raise AircraftDataError(f"missing section [{path}]")
                 node = node[part]
-            if not isinstance(node, Mapping):
-                raise AircraftDataError(f"{origin}: [{name}] is not a table")
+                if not isinstance(node, Mapping):
+                    raise AircraftDataError(f"[{path}] is not a table")
+            _check_keys(f"[{path}]", node, required, optional)
             return node
 
-        def value(sec: str, key: str) -> float:
-            table = section(sec)
-            if key not in table:
-                raise AircraftDataError(f"{origin}: missing field {sec}.{key}")
-            return _number(sec, key, table[key])
-
-        prop = {k: v for k, v in section("propulsion").items() if k != "power"}
-        lim = section("limits")
-        deg = math.radians
-        limits = Limits(
-            de_max=deg(value("limits", "de_max_deg")),
-            da_max=deg(value("limits", "da_max_deg")),
-            dr_max=deg(value("limits", "dr_max_deg")),
-            df_min=deg(value("limits", "df_min_deg")),
-            df_max=deg(value("limits", "df_max_deg")),
-            n_min=value("limits", "n_min"),
-            n_max=value("limits", "n_max"),
-            pz_min=value("limits", "pz_min"),
-            pz_max=value("limits", "pz_max"),
-        )
-        known_limits = {"de_max_deg", "da_max_deg", "dr_max_deg", "df_min_deg", "df_max_deg"} | {
-            "n_min", "n_max", "pz_min", "pz_max"
-        }  # fmt: skip
-        unknown = sorted(set(lim) - known_limits)
-        if unknown:
-            raise AircraftDataError(f"{origin}: unknown field(s) in [limits]: {', '.join(unknown)}")
+        scalars = {key: value for sec, keys in _SCALAR_SECTIONS.items() for key, value in table(sec, keys).items()}
+        prop = {k: v for k, v in table("propulsion", PROP_COEFFICIENTS, ("power",)).items() if k != "power"}
+        file_keys = {f.name: _limit_file_key(f.name) for f in dataclasses.fields(Limits)}
+        lim = table("limits", tuple(file_keys.values()))
+        limits = Limits(**{
+            field: math.radians(_checked(f"limits.{key}", lim[key])) if key.endswith("_deg") else lim[key]
+            for field, key in file_keys.items()
+        })  # fmt: skip
         return cls(
-            name=str(data.get("name", origin)),
-            **{k: value("geometry", k) for k in ("cbar", "b", "S")},
-            **{k: value("mass", k) for k in ("m", "Ix", "Iy", "Iz", "Jxy", "Jxz", "Jyz")},
-            aero=section("aerodynamics"),
+            name=name,
+            **scalars,
+            aero=table("aerodynamics", AERO_COEFFICIENTS),
             prop=prop,
-            power=section("propulsion.power"),
-            V_min=value("envelope", "V_min"),
-            V_max=value("envelope", "V_max"),
+            power=table("propulsion.power", POWER_CONSTANTS),
             limits=limits,
         )

@@ -1,13 +1,16 @@
 """Radio navigation: ILS (localiser, glideslope, ICAO steady errors, noise) and VOR (FDC's NAVLIB).
 
 The signals are CasADi expressions of the aircraft's position (and heading), so they can be
-outputs of `linearize` and columns of a simulation, and they accept floats as well. Every angle
-is in radians (decision D14): the glideslope sensitivity S_gs = 625/|γ_gs| is per radian.
+outputs of `linearize` and columns of a simulation; called with numbers they return Python floats.
+Every angle is in radians: the glideslope sensitivity S_gs = 625/|γ_gs| is per radian.
 
-Departures from FDC: the VOR bearing uses atan2 (D11); the ILS coverage flags convert metres to
-nautical miles with 1/1852 and compare absolute angles (D12); the ILS rate signals use the
-filtered derivative s/(s + 1) (D13); the steady errors and VOR error scale the deviation before
-the ±150 µA / ±10° saturation, as a receiver would.
+Departures from FDC: the VOR bearing uses atan2 (FDC's atan is quadrant-ambiguous); the ILS
+coverage flags convert metres to nautical miles with 1/1852 and compare absolute angles (FDC uses
+1.852e-3 and signed angles); the ILS rate signals use the filtered derivative s/(s + 1) (FDC's
+block is the lag 1/(s + 1)); the steady errors and VOR error scale the deviation before the
+±150 µA / ±10° saturation, as a receiver would. The lateral ILS angles are computed as
+atan2(offset, |distance along the runway|), which equals FDC's asin(offset/R) and is defined (0)
+at the antenna itself, where the asin form divides 0 by 0.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import control
 import numpy as np
 from scipy.signal import cont2discrete, lfilter
 
-from ._checks import require_finite
+from ._checks import require_finite, require_range
 from ._types import Scalar
 
 M_PER_NM = 1852.0
@@ -46,6 +49,16 @@ def _wrap(angle: Scalar) -> Scalar:
     return ca.atan2(ca.sin(angle), ca.cos(angle))
 
 
+def _position(owner: str, **values: Scalar) -> dict[str, Scalar] | None:
+    """``values`` as finite Python floats if none is a CasADi value, else None (build expressions).
+
+    Numbers (numpy scalars and 0-d arrays included) are checked, so a float call never yields NaN.
+    """
+    if any(isinstance(v, (ca.SX, ca.MX, ca.DM)) for v in values.values()):
+        return None
+    return {name: require_finite(f"{owner}: {name}", v) for name, v in values.items()}
+
+
 @dataclasses.dataclass(frozen=True)
 class ILSErrors:
     """ICAO steady ILS errors (FDC's LOCERR/GSERR): i_actual = K_S (i_nominal + Δi).
@@ -53,11 +66,15 @@ class ILSErrors:
     Parameters
     ----------
     category : 1, 2 or 3
-        ICAO performance category (FDC's default 2).
+        ICAO performance category (FDC's default 2): an int (numpy integers accepted); bool and
+        float values such as 2.0 are refused, as a category is a label, not a quantity.
     sensitivity_percent : float
-        Percentage of the maximum allowable sensitivity error applied [%].
+        Percentage of the maximum allowable sensitivity error applied [%], within [−100, 100]:
+        the sensitivity factor 1 + k·(percent/100) then stays within 1 ± 0.25, so the error
+        never nulls or reverses the signal; a negative value lowers the sensitivity.
     misalignment_percent : float
-        Percentage of the maximum allowable misalignment applied [%].
+        Percentage of the maximum allowable misalignment applied [%], within [−100, 100]; a
+        negative value misaligns to the other side.
     """
 
     category: Literal[1, 2, 3] = 2
@@ -67,15 +84,19 @@ class ILSErrors:
     _TABLE = {1: (10.5, 0.17, 0.075, 0.25), 2: (7.5, 0.17, 0.075, 0.20), 3: (3.0, 0.10, 0.04, 0.15)}
 
     def __post_init__(self) -> None:
-        if self.category not in self._TABLE:
-            raise ValueError(f"ILSErrors.category = {self.category!r} must be 1, 2 or 3")
+        category = self.category
+        if isinstance(category, (bool, np.bool_)) or not isinstance(category, (int, np.integer)):
+            raise TypeError(f"ILSErrors.category = {category!r} must be the int 1, 2 or 3 (the ICAO category)")
+        if category not in self._TABLE:
+            raise ValueError(f"ILSErrors.category = {category!r} must be 1, 2 or 3 (the ICAO category)")
+        object.__setattr__(self, "category", int(category))
         for name in ("sensitivity_percent", "misalignment_percent"):
-            require_finite(f"ILSErrors.{name}", getattr(self, name))
+            object.__setattr__(self, name, require_range(f"ILSErrors.{name}", getattr(self, name), -100.0, 100.0, "%"))
 
     def localiser(self, ils: ILS) -> tuple[float, float]:
         """(Δi_loc [µA], K_S,loc [-]): offset of the threshold displacement, sensitivity factor."""
         offset_m, k_loc, _, _ = self._TABLE[self.category]
-        delta = ils.S_loc * math.atan(offset_m / abs(ils.loc_distance)) * self.misalignment_percent / 100.0
+        delta = ils.S_loc * math.atan(offset_m / ils.loc_distance) * self.misalignment_percent / 100.0
         return delta, 1.0 + k_loc * self.sensitivity_percent / 100.0
 
     def glideslope(self, ils: ILS) -> tuple[float, float]:
@@ -93,11 +114,15 @@ class ILS:
     ----------
     runway_heading : runway direction ψ_RW [rad] (0 = north).
     threshold : runway threshold (x_e north, y_e east, H) [m]; the runway frame's origin.
-    loc_distance : threshold to localiser antenna, along the runway [m].
-    gs_distance : threshold to glideslope antenna, along the runway [m].
-    gs_offset : centreline to glideslope antenna [m] (the antenna is on the left side).
-    glideslope : nominal glide-path angle [rad] (its magnitude is used).
-    errors : optional ICAO steady errors applied to the currents.
+    loc_distance : threshold to localiser antenna, along the runway [m], within (0, 20 000]
+        (FDC takes |x_loc| and uses S_loc = 1 at x_loc = 0; here zero and negative are refused).
+    gs_distance : threshold to glideslope antenna, along the runway [m], within [0, 3000].
+    gs_offset : centreline to glideslope antenna [m] (the antenna is on the left side; its
+        magnitude is used), within [−1000, 1000].
+    glideslope : nominal glide-path angle [rad] (its magnitude is used), 0 < |glideslope| < 20°.
+    errors : optional ICAO steady errors applied to the currents (None or `ILSErrors`).
+
+    Numbers may be Python or numpy scalars; they are stored as Python floats.
     """
 
     runway_heading: float = 0.0
@@ -114,17 +139,25 @@ class ILS:
              "yf": "m", "hf": "m", "d_gs": "m", "R_gs": "m", "R_loc": "m", "loc_flag": "-", "gs_flag": "-"}  # fmt: skip
 
     def __post_init__(self) -> None:
-        thr = tuple(float(v) for v in self.threshold)
-        object.__setattr__(self, "threshold", thr)
-        values = {"runway_heading": self.runway_heading, "loc_distance": self.loc_distance,
-                  "gs_distance": self.gs_distance, "gs_offset": self.gs_offset, "glideslope": self.glideslope,
-                  **{f"threshold[{i}]": v for i, v in enumerate(thr)}}  # fmt: skip
-        for name, v in values.items():
-            require_finite(f"ILS.{name}", v)
+        set_ = object.__setattr__
+        if self.errors is not None and not isinstance(self.errors, ILSErrors):
+            raise TypeError(f"ILS.errors = {self.errors!r} must be None or an ILSErrors")
+        try:
+            thr = () if isinstance(self.threshold, (str, bytes)) else tuple(self.threshold)
+        except TypeError:
+            raise TypeError(f"ILS.threshold = {self.threshold!r} must be a sequence (x_e, y_e, H) [m]") from None
         if len(thr) != 3:
-            raise ValueError(f"ILS.threshold = {self.threshold!r} must be (x_e, y_e, H)")
-        if not 0.0 < abs(self.glideslope) < math.radians(20.0):
-            raise ValueError(f"ILS.glideslope = {self.glideslope!r} rad must be within (0, 20 deg) in magnitude")
+            raise ValueError(f"ILS.threshold = {self.threshold!r} must be (x_e, y_e, H) [m], 3 numbers")
+        set_(self, "threshold", tuple(require_finite(f"ILS.threshold[{i}]", v) for i, v in enumerate(thr)))
+        set_(self, "runway_heading", require_finite("ILS.runway_heading", self.runway_heading))
+        loc_distance = require_range("ILS.loc_distance", self.loc_distance, 0.0, 20_000.0, "m", open_lo=True)
+        set_(self, "loc_distance", loc_distance)
+        set_(self, "gs_distance", require_range("ILS.gs_distance", self.gs_distance, 0.0, 3000.0, "m"))
+        set_(self, "gs_offset", require_range("ILS.gs_offset", self.gs_offset, -1000.0, 1000.0, "m"))
+        glideslope = require_finite("ILS.glideslope", self.glideslope)
+        if not 0.0 < abs(glideslope) < math.radians(20.0):
+            raise ValueError(f"ILS.glideslope = {glideslope!r} rad must be within (0, 20 deg) in magnitude")
+        set_(self, "glideslope", glideslope)
 
     @property
     def gamma_gs(self) -> float:
@@ -138,28 +171,36 @@ class ILS:
 
     @property
     def S_loc(self) -> float:
-        """Localiser sensitivity 1.4 x_loc [µA/rad] (1 if x_loc = 0)."""
-        return 1.4 * abs(self.loc_distance) if self.loc_distance != 0.0 else 1.0
+        """Localiser sensitivity 1.4 x_loc [µA/rad]."""
+        return 1.4 * self.loc_distance
 
     def signals(self, xe: Scalar, ye: Scalar, H: Scalar) -> dict[str, Scalar]:
-        """ILS signals at position (x_e, y_e, H) [m]; floats or CasADi expressions.
+        """ILS signals at position (x_e, y_e, H) [m].
+
+        Numbers (Python or numpy scalars, finite) give Python floats; CasADi values (SX, MX, DM)
+        give CasADi expressions of them.
 
         Returns i_gs, i_loc [µA, ±150], eps_gs (positive above the glide path), Gamma_loc
         (positive right of the centreline), Gamma_gs [rad], xf, yf, hf, d_gs, R_gs, R_loc [m],
-        loc_flag and gs_flag (1 = outside coverage).
+        loc_flag and gs_flag (1 = outside coverage). Exactly on an antenna (R_loc = 0 or
+        R_gs = 0) the lateral angle is 0 and eps_gs = γ_gs + atan2(h_f, 0); the derivatives of
+        the distances and angles do not exist at that point.
         """
+        given = _position("ILS.signals", xe=xe, ye=ye, H=H)
+        if given is not None:
+            xe, ye, H = given["xe"], given["ye"], given["H"]
         x0, y0, h0 = self.threshold
         dx, dy = xe - x0, ye - y0
         c, s = math.cos(self.runway_heading), math.sin(self.runway_heading)
         xf = dx * c + dy * s
         yf = -dx * s + dy * c
         hf = H - h0
-        x_loc, y_gs = abs(self.loc_distance), -abs(self.gs_offset)
+        x_loc, y_gs = self.loc_distance, -abs(self.gs_offset)
         R_loc = ca.sqrt(yf**2 + (x_loc - xf) ** 2)
         R_gs = ca.sqrt((self.gs_distance - xf) ** 2 + (yf - y_gs) ** 2)
-        gamma_loc = ca.asin(yf / R_loc)
-        gamma_gs_lat = ca.asin((yf - y_gs) / R_gs)
-        eps = self.gamma_gs + ca.atan(hf / R_gs)
+        gamma_loc = ca.atan2(yf, ca.fabs(x_loc - xf))
+        gamma_gs_lat = ca.atan2(yf - y_gs, ca.fabs(self.gs_distance - xf))
+        eps = self.gamma_gs + ca.atan2(hf, R_gs)
         d_gs = (R_gs * math.tan(self.gamma_gs) + hf) * math.cos(self.gamma_gs)
         i_gs, i_loc = self.S_gs * eps, self.S_loc * gamma_loc
         if self.errors is not None:
@@ -171,11 +212,12 @@ class ILS:
                                                  ca.logic_and(ca.fabs(gamma_loc) > 10 * deg, nm_loc > 17)),
                                      nm_loc > 25))  # fmt: skip
         gs_flag = _flag(ca.logic_or(ca.fabs(gamma_gs_lat) > 8 * deg, nm_gs > 10))
-        return {
+        out = {
             "i_gs": _sat(i_gs, I_MAX), "i_loc": _sat(i_loc, I_MAX), "eps_gs": eps, "Gamma_loc": gamma_loc,
             "Gamma_gs": gamma_gs_lat, "xf": xf, "yf": yf, "hf": hf, "d_gs": d_gs, "R_gs": R_gs, "R_loc": R_loc,
             "loc_flag": loc_flag, "gs_flag": gs_flag,
         }  # fmt: skip
+        return out if given is None else {k: float(v) for k, v in out.items()}
 
     def expressions(self, x: ca.SX) -> dict[str, ca.SX]:
         """The signals as expressions of the aircraft state x (12)."""
@@ -183,7 +225,7 @@ class ILS:
 
     @staticmethod
     def rate_filter() -> control.TransferFunction:
-        """Filtered derivative s/(s + 1) of the ILS angle signals (decision D13)."""
+        """Filtered derivative s/(s + 1) of the ILS angle signals (FDC's block is the lag 1/(s + 1))."""
         return control.tf([1.0, 0.0], [1.0, 1.0])
 
 
@@ -195,7 +237,10 @@ class VOR:
     ----------
     x, y, H : station position north, east and elevation [m].
     course : selected course (course datum) [rad], 0 = north.
-    error_percent : VORERR, the course deviation is scaled by 1 + error_percent/100.
+    error_percent : VORERR, the course deviation is scaled by 1 + error_percent/100 [%], within
+        [−50, 50] (FDC's default 5), so the error never nulls or reverses the deviation.
+
+    Numbers may be Python or numpy scalars; they are stored as Python floats.
     """
 
     x: float
@@ -210,8 +255,10 @@ class VOR:
     """Saturation of the course deviation [rad]."""
 
     def __post_init__(self) -> None:
-        for name in ("x", "y", "H", "course", "error_percent"):
-            require_finite(f"VOR.{name}", getattr(self, name))
+        for name in ("x", "y", "H", "course"):
+            object.__setattr__(self, name, require_finite(f"VOR.{name}", getattr(self, name)))
+        error = require_range("VOR.error_percent", self.error_percent, -50.0, 50.0, "%")
+        object.__setattr__(self, "error_percent", error)
 
     def range_limit(self, h: Scalar) -> Scalar:
         """Reception range [m] at height ``h`` [m] above the station (FDC's quadratic fit)."""
@@ -220,16 +267,22 @@ class VOR:
     def signals(self, xe: Scalar, ye: Scalar, H: Scalar, psi: Scalar) -> dict[str, Scalar]:
         """VOR signals at position (x_e, y_e, H) [m] with heading ψ [rad].
 
-        Returns qdr (bearing from the station, [0, 2π)), Gamma_vor (course − QDR wrapped, scaled by
-        the error, saturated ±10°), R_vor [m], to_from (1 = to), cone_flag (above 40° elevation),
-        range_flag (beyond the reception range).
+        Numbers (Python or numpy scalars, finite) give Python floats; CasADi values (SX, MX, DM)
+        give CasADi expressions of them.
+
+        Returns qdr (bearing from the station, [0, 2π); 0 at the station itself), Gamma_vor
+        (course − QDR wrapped, scaled by the error, saturated ±10°), R_vor [m], to_from (1 = to),
+        cone_flag (above 40° elevation), range_flag (beyond the reception range).
         """
+        given = _position("VOR.signals", xe=xe, ye=ye, H=H, psi=psi)
+        if given is not None:
+            xe, ye, H, psi = given["xe"], given["ye"], given["H"], given["psi"]
         dx, dy = xe - self.x, ye - self.y
         qdr = ca.fmod(ca.atan2(dy, dx) + 2 * math.pi, 2 * math.pi)
         deviation = (1.0 + self.error_percent / 100.0) * _wrap(self.course - qdr)
         R = ca.sqrt(dx**2 + dy**2)
         h = H - self.H
-        return {
+        out = {
             "qdr": qdr,
             "Gamma_vor": _sat(deviation, self.GAMMA_MAX),
             "R_vor": R,
@@ -237,6 +290,7 @@ class VOR:
             "cone_flag": _flag(ca.atan2(h, R) > math.radians(40.0)),
             "range_flag": _flag(R > self.range_limit(h)),
         }
+        return out if given is None else {k: float(v) for k, v in out.items()}
 
     def expressions(self, x: ca.SX) -> dict[str, ca.SX]:
         """The signals as expressions of the aircraft state x (12)."""
@@ -259,7 +313,10 @@ def ils_noise_filters(
     3.9875/(s + 0.25), without parameters.
     """
     if kind == "nasa":
-        return {"loc": control.tf([5.0, 7.5], np.polymul([1.0, 0.35], [1.0, 10.0])), "gs": control.tf([3.9875], [1.0, 0.25])}
+        return {
+            "loc": control.tf([5.0, 7.5], np.polymul([1.0, 0.35], [1.0, 10.0])),
+            "gs": control.tf([3.9875], [1.0, 0.25]),
+        }
     if kind != "agard":
         raise ValueError(f"kind = {kind!r} must be 'agard' or 'nasa'")
     for name, v in (("V", V), ("loc_sigma", loc_sigma), ("loc_L", loc_L), ("gs_sigma", gs_sigma), ("gs_L", gs_L)):
@@ -278,7 +335,7 @@ def ils_noise(
     seed: int | None = None,
     filters: dict[str, control.TransferFunction] | None = None,
 ) -> dict[str, np.ndarray]:
-    """Seeded band-limited ILS noise sequences [µA] (decision D10).
+    """Seeded band-limited ILS noise sequences [µA].
 
     White noise of unit two-sided PSD is held over ``sample_time`` (variance 1/Ts) and passed
     through the filters (`ils_noise_filters`, AGARD by default) by their exact zero-order-hold
