@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 import beaver_cas as bc
 from beaver_cas.cli import main
-from beaver_cas.codegen import compile_library
+from beaver_cas._build import build_library, compile_library, load_external
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
@@ -53,25 +53,26 @@ def test_generated_code_has_no_dynamic_allocation(exported: Path) -> None:
     source = (exported / "beaver.c").read_text()
     assert "malloc" not in source and "calloc" not in source and "new " not in source
     sizes = (exported / "beaver_sizes.h").read_text()
-    assert "#define STEP_SZ_W" in sizes and "#define F_SZ_ARG 2" in sizes
+    assert "#define BEAVER_STEP_SZ_W" in sizes and "#define BEAVER_F_SZ_ARG 2" in sizes
     readme = (exported / "README.md").read_text()
-    assert "gcc -O2 *.c -lm" in readme and "| `jac_f` |" in readme
+    assert "gcc -O2 *.c -lm" in readme and "| `beaver_jac_f` |" in readme
+    assert "beaver_step(arg, res, iw, w, 0)" in (exported / "main.c").read_text()
 
 
 def test_compiled_functions_match_the_python_model(library: Path, model: bc.BeaverModel) -> None:
     X, U = random_points(1000)
     for name, reference in (("f", model.f), ("outputs", model.outputs)):
-        ext = ca.external(name, str(library))
+        ext = ca.external("beaver_" + name, str(library))
         got, want = np.asarray(ext(X.T, U.T)), np.asarray(reference(X.T, U.T))
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
-    jac = ca.external("jac_f", str(library))
+    jac = ca.external("beaver_jac_f", str(library))
     x, u = ca.SX.sym("x", 12), ca.SX.sym("u", 12)
     exact = ca.Function("exact", [x, u], [ca.jacobian(model.f(x, u), x), ca.jacobian(model.f(x, u), u)])
     for k in range(0, 1000, 10):
         for got, want in zip(jac(X[k], U[k]), exact(X[k], U[k])):
             got, want = np.asarray(got), np.asarray(want)
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(want).max()))
-    step = ca.external("step", str(library))
+    step = ca.external("beaver_step", str(library))
     for dt in (0.01, 0.05):
         got = np.asarray(step(X.T, U.T, dt))
         want = rk4_step(model, X.T, U.T, dt)
@@ -120,4 +121,132 @@ def test_compiled_simulation_matches_the_vm(tmp_path: Path, monkeypatch: pytest.
     vm = bc.simulate(point, 10.0, **kwargs)  # type: ignore[arg-type]
     compiled = bc.simulate(point, 10.0, compiled=True, **kwargs)  # type: ignore[arg-type]
     np.testing.assert_allclose(compiled.x, vm.x, rtol=1e-9, atol=1e-9)
-    assert any(p.name.startswith("libbeaver_sim_") for p in (tmp_path / "cache").iterdir())
+    assert any(p.suffix == ".so" for p in (tmp_path / "cache").iterdir())  # the compiled run used the cache
+
+
+def _square(name: str) -> ca.Function:
+    x = ca.SX.sym("x")
+    return ca.Function(name, [x], [x**2 + 1.0])
+
+
+def test_prefixed_symbols_and_one_function_name(tmp_path: Path, model: bc.BeaverModel) -> None:
+    out = tmp_path / "c"
+    paths = bc.export(out, functions="jac_f", prefix="ac1_")  # a str is one function name
+    assert set(paths) == {"source", "header", "sizes", "readme"} and not (out / "main.c").exists()
+    sizes = (out / "beaver_sizes.h").read_text()
+    assert "#define AC1_JAC_F_SZ_W" in sizes and "BEAVER" not in sizes and "STEP" not in sizes
+    assert "| `ac1_jac_f` |" in (out / "README.md").read_text()
+    lib = compile_library(out, tmp_path / "libac1.so")
+    table = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True, check=True)
+    symbols = [line.split()[-1] for line in table.stdout.splitlines() if line.strip()]
+    assert "ac1_jac_f" in symbols and all(s.startswith("ac1_") for s in symbols), symbols
+    jac = ca.external("ac1_jac_f", str(lib))
+    x, u = ca.SX.sym("x", 12), ca.SX.sym("u", 12)
+    exact = ca.Function("exact", [x, u], [ca.jacobian(model.f(x, u), x), ca.jacobian(model.f(x, u), u)])
+    X, U = random_points(3, 7)
+    for k in range(3):
+        for got, want in zip(jac(X[k], U[k]), exact(X[k], U[k])):
+            np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=1e-12, atol=1e-12)
+
+
+def test_export_arguments_are_validated(tmp_path: Path) -> None:
+    import dataclasses
+
+    from beaver_cas.trim import AircraftMismatchError
+
+    out = tmp_path / "never"
+    for prefix in ("1a", "a-b", "a b", "é_"):
+        with pytest.raises(ValueError, match=rf"prefix = '{prefix}' is not the start of a C identifier"):
+            bc.export(out, prefix=prefix)
+    with pytest.raises(TypeError, match="prefix = 3 must be a str"):
+        bc.export(out, prefix=3)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="functions = 42 must be a function name"):
+        bc.export(out, functions=42)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="unknown function 'j'"):
+        bc.export(out, functions=list("jac_f"))
+    with pytest.raises(ValueError, match="names a function more than once"):
+        bc.export(out, functions=["f", "f"])
+    with pytest.raises(ValueError, match="at least one"):
+        bc.export(out, functions=[])
+    with pytest.raises(TypeError, match="model = 'beaver' must be a BeaverModel"):
+        bc.export(out, model="beaver")  # type: ignore[arg-type]
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    with pytest.raises(ValueError, match="point is the start of the example main.c, which needs 'step'"):
+        bc.export(out, functions="f", point=point)
+    heavy = bc.BeaverModel(dataclasses.replace(bc.Aircraft.beaver(), m=2600.0))
+    with pytest.raises(AircraftMismatchError):
+        bc.export(out, heavy, point=point)
+    assert not out.exists()  # nothing written by a refused export
+
+
+def test_example_starts_from_the_given_point(tmp_path: Path) -> None:
+    point = bc.trim(bc.SteadyTurn(40.0, 1500.0, turn_rate=0.05))
+    paths = bc.export(tmp_path, functions=["step"], prefix="", point=point)
+    main_c = paths["example"].read_text()
+    arrays = {}
+    for name in ("x0", "u0"):
+        body = main_c.split(f"{name}[12] = {{")[1].split("}")[0]
+        arrays[name] = np.array([float(v) for v in body.split(",")])
+    np.testing.assert_array_equal(arrays["x0"], point.x)
+    np.testing.assert_array_equal(arrays["u0"], point.u)
+    assert "(step(arg, res, iw, w, 0)" in main_c and "STEP_SZ_W" in main_c and "SteadyTurn(V=40" in main_c
+    x, u = point.x.copy(), point.u.copy()
+    x[0] = 38.0
+    bc.export(tmp_path, functions=["step"], point=(x, u))
+    assert "38.0, " in (tmp_path / "main.c").read_text() and "the given state and input" in (tmp_path / "main.c").read_text()
+
+
+def _carries_its_digest(library: Path) -> bool:
+    """The cached-library format: the bytes, b'\\0beaver_cas-sha256:', then the SHA-256 of the bytes."""
+    import hashlib
+
+    data = library.read_bytes()
+    return data[-51:-32] == b"\0beaver_cas-sha256:" and hashlib.sha256(data[:-51]).digest() == data[-32:]
+
+
+def test_damaged_cached_libraries_are_rebuilt(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import hashlib
+    import os
+
+    # Damage is done only to files this process has not loaded: rewriting a loaded library in place
+    # kills its users with SIGBUS (build_library itself always replaces files, never rewrites them).
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("BEAVER_CAS_CACHE", str(cache))
+    fns = [_square("bc_test_sq")]
+    library = build_library(fns, "bc_test")
+    good = library.read_bytes()
+    assert _carries_its_digest(library)
+    for damage in (good[: len(good) // 3], os.urandom(len(good)), good[:-1] + bytes([good[-1] ^ 1])):
+        library.write_bytes(damage)  # truncated, overwritten, one bit of the digest flipped
+        assert build_library(fns, "bc_test") == library and _carries_its_digest(library)
+    library.write_bytes(good[: len(good) // 2])  # truncated: loading it would raise SIGBUS
+    loaded, again = load_external(["bc_test_sq"], fns, "bc_test")
+    assert again == library and float(loaded["bc_test_sq"](3.0)) == 10.0
+    # Intact by its digest but not loadable: deleted and rebuilt once by load_external.
+    other = [_square("bc_test_sq2")]
+    library = build_library(other, "bc_test2")
+    junk = os.urandom(4000)
+    library.write_bytes(junk + b"\0beaver_cas-sha256:" + hashlib.sha256(junk).digest())
+    assert build_library(other, "bc_test2") == library and library.stat().st_size == 4000 + 19 + 32
+    loaded, again = load_external(["bc_test_sq2"], other, "bc_test2")
+    assert again == library and float(loaded["bc_test_sq2"](2.0)) == 5.0 and _carries_its_digest(library)
+    assert sorted(p.name for p in cache.iterdir()) == sorted({again.name, build_library(fns, "bc_test").name})
+
+
+def test_concurrent_builds_of_one_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("BEAVER_CAS_CACHE", str(cache))
+    barrier = threading.Barrier(3)
+
+    def build(_: int) -> float:
+        barrier.wait()
+        loaded, _library = load_external(["bc_test_cube"], [_square("bc_test_cube")], "bc_cube")
+        return float(loaded["bc_test_cube"](5.0))
+
+    with ThreadPoolExecutor(3) as pool:
+        assert list(pool.map(build, range(3))) == [26.0] * 3
+    names = [p.name for p in cache.iterdir()]
+    assert len(names) == 1 and names[0].startswith("libbc_cube_")  # no temporary file or folder left

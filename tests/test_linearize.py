@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
 import casadi as ca
+import control
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from click.testing import CliRunner
 
 import beaver_cas as bc
@@ -176,3 +180,201 @@ def test_cli_linearize(tmp_path: Path) -> None:
     assert lin_file.exists() and png.stat().st_size > 1000
     bad = CliRunner().invoke(main, ["linearize", "--V", "45", "--outputs", "nope"])
     assert bad.exit_code == 2 and "unknown name 'nope'" in bad.output
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
+    """The arrays of a valid saved linear model (2 states, 1 input, 3 outputs), to corrupt."""
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    path = tmp_path_factory.mktemp("lin") / "lin.npz"
+    bc.save_linear(bc.linearize(point, states=["V", "alpha"], inputs=["de"], outputs=["V", "alpha", "nz"]), path, point)
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
+
+
+def _meta(arrays: dict[str, np.ndarray], **changes: object) -> np.ndarray:
+    meta = json.loads(str(arrays["meta"]))
+    meta.update(changes)
+    return np.array(json.dumps(meta))
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda a: a.update(A=np.r_[a["A"][:1], [[np.nan, 0.0]]]), "A holds NaN or inf"),
+        (lambda a: a.update(D=np.full_like(a["D"], np.inf)), "D holds NaN or inf"),
+        (lambda a: a.update(x=np.r_[a["x"][:11], np.nan]), "x holds NaN or inf"),
+        (lambda a: a.update(B=np.zeros((3, 1))), r"B has shape \(3, 1\); 2 states, 1 inputs and 3 outputs need \(2, 1\)"),
+        (lambda a: a.update(C=np.zeros((3, 3))), r"C has shape \(3, 3\).*need \(3, 2\)"),
+        (lambda a: a.update(A=np.zeros(4)), r"A has shape \(4,\)"),
+        (lambda a: a.update(A=np.zeros((2, 2), dtype=int)), "A must hold real floating-point numbers, got dtype int64"),
+        (lambda a: a.update(A=np.zeros((2, 2), dtype=complex)), "dtype complex128"),
+        (lambda a: a.update(C=np.array([["a", "b"]] * 3)), "C must hold real floating-point numbers"),
+        (lambda a: a.pop("D"), r"arrays \['A', 'B', 'C', 'meta', 'u', 'x'\], expected A, B, C, D, meta"),
+        (lambda a: a.pop("meta"), "expected A, B, C, D, meta"),
+        (lambda a: a.update(extra=np.zeros(1)), "expected A, B, C, D, meta"),
+        (lambda a: a.pop("u"), "needs both x and u, found only x"),
+        (lambda a: a.update(meta=np.array("{not json")), "meta is not valid JSON"),
+        (lambda a: a.update(meta=np.array("[1, 2]")), "meta must be a JSON object, got list"),
+        (lambda a: a.update(meta=np.array(["{}", "{}"])), r"meta must be one JSON string, got a <U2 array of shape \(2,\)"),
+        (lambda a: a.update(meta=np.array(3.0)), "meta must be one JSON string"),
+        (lambda a: a.update(meta=_meta(a, schema="other")), "schema 'other', version 1; expected 'beaver_cas.linear', 1"),
+        (lambda a: a.update(meta=_meta(a, schema_version=2)), "version 2"),
+        (lambda a: a.update(meta=_meta(a, states="V alpha")), r"meta\['states'\] = 'V alpha' must be a non-empty list"),
+        (lambda a: a.update(meta=_meta(a, inputs=[])), r"meta\['inputs'\] = \[\]"),
+        (lambda a: a.update(meta=_meta(a, outputs=["V", "V", "nz"])), "distinct names"),
+        (lambda a: a.update(meta=_meta(a, outputs=["V", 1, "nz"])), r"meta\['outputs'\]"),
+        (lambda a: a.update(meta=_meta(a, trim=[1])), r"meta\['trim'\] must be a JSON object, got list"),
+    ],
+)
+def test_inconsistent_linear_files_are_refused(saved: dict[str, np.ndarray], tmp_path: Path, change, message: str) -> None:  # type: ignore[no-untyped-def]
+    arrays = dict(saved)
+    change(arrays)
+    path = tmp_path / "lin.npz"
+    np.savez(path, **arrays)
+    with pytest.raises(ValueError, match=message):
+        bc.load_linear(path)
+
+
+def test_foreign_and_damaged_linear_files_are_refused(saved: dict[str, np.ndarray], tmp_path: Path) -> None:
+    import pickle
+
+    good = tmp_path / "good.npz"
+    np.savez(good, **saved)
+    sys, meta = bc.load_linear(good)  # the unchanged arrays load
+    assert sys.state_labels == ["V", "alpha"] and meta["schema"] == "beaver_cas.linear"
+    files = {
+        "text.npz": b"A B C D\n1 2 3 4\n",
+        "empty.npz": b"",
+        "pickle.npz": pickle.dumps({"A": 1}),
+        "truncated.npz": good.read_bytes()[: good.stat().st_size // 2],
+    }
+    for name, content in files.items():
+        (tmp_path / name).write_bytes(content)
+    np.save(tmp_path / "array.npy", np.zeros(3))
+    np.savez(tmp_path / "other.npz", weights=np.zeros(3))
+    np.savez(tmp_path / "objects.npz", **{**saved, "A": np.array([{"evil": 1}, None], dtype=object)})
+    expected = {"text.npz": "not a beaver_cas linear model", "empty.npz": "not a beaver_cas linear model",
+                "pickle.npz": "pickled", "truncated.npz": "not a beaver_cas linear model",
+                "array.npy": "not an .npz archive", "other.npz": r"arrays \['weights'\]",
+                "objects.npz": "Object arrays cannot be loaded", "missing.npz": "No such file"}  # fmt: skip
+    for name, message in expected.items():
+        with pytest.raises(ValueError, match=message):
+            bc.load_linear(tmp_path / name)
+
+
+@settings(max_examples=60)
+@given(cut=st.floats(0.0, 1.0, exclude_max=True), flip=st.integers(0, 10**9), bit=st.integers(0, 7))
+def test_any_damage_is_refused_or_harmless(saved: dict[str, np.ndarray], tmp_path_factory: pytest.TempPathFactory,
+                                           cut: float, flip: int, bit: int) -> None:  # fmt: skip
+    folder = tmp_path_factory.mktemp("damage")
+    good = folder / "good.npz"
+    np.savez(good, **saved)
+    data = good.read_bytes()
+    truncated = folder / "cut.npz"
+    truncated.write_bytes(data[: int(cut * len(data))])
+    with pytest.raises(ValueError):
+        bc.load_linear(truncated)
+    flipped = bytearray(data)
+    flipped[flip % len(data)] ^= 1 << bit
+    damaged = folder / "flip.npz"
+    damaged.write_bytes(bytes(flipped))
+    try:
+        sys, _ = bc.load_linear(damaged)
+    except ValueError:
+        return
+    for k in "ABCD":  # a flip the zip checksums cannot see (e.g. in a header field) changes nothing
+        np.testing.assert_array_equal(getattr(sys, k), saved[k])
+
+
+def test_save_linear_writes_through_symlinks_and_keeps_permissions(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    target = tmp_path / "real" / "lin.npz"
+    target.parent.mkdir()
+    bc.save_linear(bc.linearize(point, "symmetric"), target)
+    os.chmod(target, 0o604)
+    link = tmp_path / "lin.npz"
+    link.symlink_to(target)
+    bc.save_linear(bc.linearize(point, "asymmetric"), link)
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o604
+    assert bc.load_linear(target)[0].state_labels == ["beta", "p", "r", "phi"]
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["lin.npz", "lin.npz", "real"]
+
+
+def test_failed_save_linear_leaves_no_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    sys = bc.linearize(point, "symmetric")
+    with pytest.raises(FileNotFoundError, match=r"cannot write the linear model file.*missing/lin\.npz"):
+        bc.save_linear(sys, tmp_path / "missing" / "lin.npz")
+    path = tmp_path / "lin.npz"
+    bc.save_linear(sys, path)
+    before = path.read_bytes()
+
+    def fail(src: str, dst: str) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", fail)
+    with pytest.raises(OSError, match=r"No space left on device: '.*lin\.npz'"):
+        bc.save_linear(bc.linearize(point, "asymmetric"), path, point)
+    monkeypatch.undo()
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["lin.npz"]
+    with pytest.raises(TypeError, match="sys must be a control.StateSpace"):
+        bc.save_linear(sys.A, path)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="point must be a TrimPoint"):
+        bc.save_linear(sys, path, (point.x, point.u))  # type: ignore[arg-type]
+    broken = control.ss(np.array([[np.nan]]), [[1.0]], [[1.0]], [[0.0]])
+    with pytest.raises(ValueError, match=r"sys\.A holds NaN or inf"):
+        bc.save_linear(broken, path)
+    assert path.read_bytes() == before
+
+
+def test_jacobians_and_linearize_from_threads_give_the_serial_results() -> None:
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    points = [bc.trim(bc.WingsLevel(36.0 + k, 300.0 * k)) for k in range(12)]
+    serial = [bc.jacobians(p) for p in points]
+    serial_sys = [bc.linearize(p, "symmetric", outputs=["V", "nz"]) for p in points]
+    barrier = threading.Barrier(4)
+
+    def work(offset: int) -> bool:
+        barrier.wait()
+        ok = True
+        for _ in range(20):
+            for i in (*range(offset, 12), *range(offset)):
+                A, B = bc.jacobians(points[i])
+                ok &= np.array_equal(A, serial[i][0]) and np.array_equal(B, serial[i][1])
+            sys = bc.linearize(points[offset], "symmetric", outputs=["V", "nz"])
+            ok &= all(np.array_equal(getattr(sys, k), getattr(serial_sys[offset], k)) for k in "ABCD")
+        return ok
+
+    with ThreadPoolExecutor(4) as pool:
+        assert all(pool.map(work, (0, 3, 6, 9)))
+
+
+def test_a_point_of_other_aircraft_is_refused(lin_point) -> None:  # type: ignore[no-untyped-def]
+    import dataclasses
+
+    from beaver_cas.trim import AircraftMismatchError
+
+    heavy = bc.BeaverModel(dataclasses.replace(bc.Aircraft.beaver(), m=2600.0))
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0), heavy)
+    default = bc.default_model().aircraft.fingerprint[:12]
+    theirs = heavy.aircraft.fingerprint[:12]
+    assert default != theirs
+    for call in (lambda: bc.linearize(point), lambda: bc.jacobians(point), lambda: bc.linearize(point, model=bc.BeaverModel())):
+        with pytest.raises(AircraftMismatchError, match=rf"trimmed for aircraft data {theirs}.* {default}.*model=BeaverModel"):
+            call()
+    assert issubclass(AircraftMismatchError, ValueError)
+    A, _ = bc.jacobians(point, heavy)  # the right model: Z_alpha per unit mass is smaller for the heavier aircraft
+    A_light, _ = bc.jacobians(bc.trim(bc.WingsLevel(45.0, 1000.0)))
+    assert 0 > A[1, 1] > A_light[1, 1]
+    np.testing.assert_array_equal(bc.linearize(point, model=heavy).A, A)
+    with pytest.raises(TypeError, match=r"^model = 'beaver' must be a BeaverModel"):
+        bc.linearize(lin_point, model="beaver")  # type: ignore[arg-type]

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -293,3 +294,166 @@ def test_saved_file_has_ordinary_permissions(tmp_path: Path) -> None:
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
+
+
+def test_save_keeps_permissions_and_writes_through_a_symlink(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    first, second = bc.trim(bc.WingsLevel(45.0, 1000.0)), bc.trim(bc.WingsLevel(50.0, 1000.0))
+    target = tmp_path / "data" / "t.json"
+    target.parent.mkdir()
+    first.save(target)
+    os.chmod(target, 0o640)
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    second.save(link)
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
+    assert bc.TrimPoint.load(target).condition == second.condition
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["data", "link.json", "t.json"]
+
+
+def test_failed_save_names_the_path_and_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    missing = tmp_path / "no" / "such" / "t.json"
+    with pytest.raises(FileNotFoundError, match=r"cannot write the trim file.*no/such/t\.json"):
+        point.save(missing)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(NotADirectoryError, match=r"file/t\.json"):
+        point.save(tmp_path / "file" / "t.json")
+    path = tmp_path / "t.json"
+    bc.trim(bc.WingsLevel(40.0, 1000.0)).save(path)
+    before = path.read_bytes()
+
+    def fail(src: str, dst: str) -> None:
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(os, "replace", fail)
+    with pytest.raises(PermissionError, match=r"cannot write the trim file: Permission denied: '.*t\.json'"):
+        point.save(path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "t.json"]  # no temporary file
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "geteuid") or __import__("os").geteuid() == 0,
+                    reason="root may write into a read-only folder")  # fmt: skip
+def test_save_into_a_read_only_folder_is_refused(tmp_path: Path) -> None:
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    try:
+        with pytest.raises(PermissionError, match=r"ro/t\.json"):
+            bc.trim(bc.WingsLevel(45.0, 1000.0)).save(folder / "t.json")
+        assert not list(folder.iterdir())
+    finally:
+        folder.chmod(0o700)
+
+
+def test_sweep_keeps_bad_elements_as_failed_rows() -> None:
+    conditions = [
+        bc.WingsLevel(45.0, 1000.0),
+        "not a condition",
+        bc.WingsLevel(45.0, 1200.0, n=2500.0),  # outside the engine's limits
+        bc.SteadyTurn(45.0, 1000.0, turn_rate=60 * DEG),  # too tight to fly
+        bc.SteadyTurn(42.0, 800.0, radius=600.0, gamma=2 * DEG, n=2600.0),
+        bc.WingsLevel(33.0, 1000.0, pz=20.0),  # trims, below the 35 m/s validity range
+        bc.SteadyTurn(56.0, 900.0, turn_rate=3 * DEG),  # trims, above 55 m/s
+    ]
+    with pytest.warns(bc.ValidityWarning):
+        table = bc.trim_sweep(conditions, progress=False)
+    assert list(table["success"]) == [True, False, False, False, False, True, True]
+    assert list(table["outside_validity"]) == [False, False, False, False, False, True, True]
+    assert table["outside_validity"].dtype == bool
+    assert list(table["kind"][[0, 2, 3, 5]]) == ["wings level", "wings level", "steady turn", "wings level"]
+    assert pd.isna(table.loc[1, "kind"]) and "is not a flight condition" in table.loc[1, "message"]
+    assert "n = 2500.0 is outside the aircraft's limits" in table.loc[2, "message"]
+    assert "IPOPT status" in table.loc[3, "message"]
+    for i in (2, 3, 4):
+        c = conditions[i]
+        assert (table.loc[i, "V"], table.loc[i, "H"]) == (c.V, c.H)  # type: ignore[union-attr]
+        assert math.isnan(table.loc[i, "alpha"]) and math.isnan(table.loc[i, "residual"])
+    assert table.loc[2, "gamma"] == 0.0 and table.loc[2, "turn_rate"] == 0.0
+    assert table.loc[3, "turn_rate"] == 60 * DEG
+    assert table.loc[4, "gamma"] == 2 * DEG
+    assert table.loc[4, "turn_rate"] == pytest.approx(42.0 * math.cos(2 * DEG) / 600.0, rel=1e-15)
+    assert math.isnan(table.loc[1, "V"]) and math.isnan(table.loc[1, "turn_rate"])
+    assert table.loc[6, "turn_rate"] == pytest.approx(3 * DEG, abs=1e-12)  # the trim's psi_dot
+    assert table.loc[0, "turn_rate"] == pytest.approx(0.0, abs=1e-12) and table.loc[0, "gamma"] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("bad", ["x", 3, bc.Aircraft.beaver()], ids=type)
+def test_a_model_that_is_not_a_beaver_model_is_refused(bad: object) -> None:
+    cond = bc.WingsLevel(45.0, 1000.0)
+    calls = [lambda: bc.trim(cond, model=bad), lambda: bc.trim_sweep([cond], model=bad),
+             lambda: bc.min_power_speed(1000.0, model=bad), lambda: bc.best_climb(1000.0, 25.0, model=bad),
+             lambda: bc.TrimPoint.load("t.json", model=bad)]  # fmt: skip
+    for call in calls:
+        with pytest.raises(TypeError, match=r"^model = .* must be a BeaverModel"):
+            call()  # type: ignore[no-untyped-call]
+
+
+def _signature(point: bc.TrimPoint) -> tuple:  # type: ignore[type-arg]
+    return (point.x.tobytes(), point.u.tobytes(), point.iterations, point.status)
+
+
+def test_trims_from_several_threads_give_the_serial_results() -> None:
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    conditions = [c for k in range(8) for c in (
+        bc.WingsLevel(38.0 + 2 * k, 500.0 + 100 * k), bc.SteadyTurn(45.0, 1000.0, turn_rate=(k - 4) * DEG),
+        bc.WingsLevel(42.0 + k, 1500.0, pz=20.0 + k), bc.PullUp(45.0, 1000.0, pitch_rate=k * DEG),
+    )]  # fmt: skip
+    serial = [_signature(bc.trim(c)) for c in conditions]
+    serial_sweep = bc.trim_sweep(conditions, progress=False)
+    best = _signature(bc.min_power_speed(1000.0))
+    barrier = threading.Barrier(4)
+
+    def work(offset: int) -> list[tuple]:  # type: ignore[type-arg]
+        barrier.wait()
+        order = conditions[offset:] + conditions[:offset]  # the threads trim different conditions at once
+        got = [_signature(bc.trim(c)) for c in order]
+        return got[-offset:] + got[:-offset] if offset else got
+
+    for _ in range(3):
+        with ThreadPoolExecutor(4) as pool:
+            results = list(pool.map(work, (0, 5, 11, 19)))
+        assert all(r == serial for r in results)
+    with ThreadPoolExecutor(2) as pool:
+        sweeps = list(pool.map(lambda _: bc.trim_sweep(conditions, progress=False), range(2)))
+        optima = list(pool.map(lambda _: _signature(bc.min_power_speed(1000.0)), range(4)))
+    cols = ["success", "residual", "iterations", *bc.BeaverModel.state_names, "de", "da", "dr", "pz"]
+    for sweep in sweeps:
+        assert sweep[cols].equals(serial_sweep[cols])
+    assert optima == [best] * 4
+
+
+def test_threads_build_a_problem_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    trim_module = sys.modules["beaver_cas.trim"]
+    built = []
+
+    class Counted(trim_module._Problem):  # type: ignore[name-defined, misc]
+        def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+            built.append(args[1])
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(trim_module, "_Problem", Counted)
+    model = bc.BeaverModel()
+    barrier = threading.Barrier(4)
+    cond = bc.SteadyRoll(45.0, 1000.0, roll_rate=5 * DEG)
+
+    def work(_: int) -> tuple:  # type: ignore[type-arg]
+        barrier.wait()
+        return _signature(bc.trim(cond, model))
+
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(work, range(4)))
+    assert len(built) == 1 and len(set(results)) == 1
+    assert results[0] == _signature(bc.trim(cond, model))

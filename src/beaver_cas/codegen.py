@@ -2,41 +2,46 @@
 
 `export` writes ``beaver.c``/``beaver.h`` with the functions ``f`` (x, u → ẋ), ``outputs``
 (x, u → y), ``jac_f`` (x, u → A, B) and ``step`` (x, u, dt → one classic RK4 step of f), an
-example ``main.c`` and a README. The generated code allocates nothing: the caller passes work
-arrays whose sizes the README (and ``beaver_sizes.h``) give. `compiled_model` builds the same
-functions into a shared library, once per aircraft data and CasADi version in the user's cache
-folder, and loads them with ``casadi.external`` for faster evaluation from Python.
+example ``main.c`` and a README. Their C symbols carry a prefix (``beaver_f``, ``beaver_step``,
+... by default) so that the code links next to other generated code. The generated code
+allocates nothing: the caller passes work arrays whose sizes the README (and ``beaver_sizes.h``)
+give. `compiled_model` builds the same functions into a shared library, once per aircraft data
+and CasADi version in the user's cache folder, and loads them with ``casadi.external`` for
+faster evaluation from Python.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
-import shutil
-import subprocess
-import tempfile
+import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
+import numpy as np
 
-from .errors import BeaverError
-from .model import BeaverModel, default_model
-from .trim import trim
+from ._build import CodegenError, build_library, cache_dir, compile_library, load_external
 from .conditions import WingsLevel
+from .model import BeaverModel, default_model
+
+if TYPE_CHECKING:
+    from .trim import TrimPoint
+
+__all__ = ["EXAMPLE_CONDITION", "FUNCTIONS", "CodegenError", "CompiledModel", "build_library", "cache_dir",
+           "compile_library", "compiled_model", "export"]  # fmt: skip
 
 FUNCTIONS = ("f", "outputs", "jac_f", "step")
 """The functions `export` can write."""
 EXAMPLE_CONDITION = WingsLevel(V=45.0, H=609.6)
-"""The documented state the example ``main.c`` starts from (trimmed at export time)."""
+"""The flight condition the example ``main.c`` starts from when `export` is given no ``point``."""
+DEFAULT_PREFIX = "beaver_"
+"""Prefix of the generated C symbols (``beaver_f``, ...)."""
+_C_PREFIX = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
-class CodegenError(BeaverError, RuntimeError):
-    """The C compiler is missing or failed."""
-
-
-def _functions(model: BeaverModel) -> dict[str, ca.Function]:
+def _functions(model: BeaverModel, prefix: str) -> dict[str, ca.Function]:
     x, u, dt = ca.SX.sym("x", 12), ca.SX.sym("u", 12), ca.SX.sym("dt")
     f = model.f
     k1 = f(x, u)
@@ -44,22 +49,51 @@ def _functions(model: BeaverModel) -> dict[str, ca.Function]:
     k3 = f(x + dt / 2 * k2, u)
     k4 = f(x + dt * k3, u)
     return {
-        "f": f,
-        "outputs": model.outputs,
-        "jac_f": ca.Function("jac_f", [x, u], [ca.densify(ca.jacobian(k1, x)), ca.densify(ca.jacobian(k1, u))],
+        "f": ca.Function(prefix + "f", [x, u], [k1], ["x", "u"], ["xdot"]),
+        "outputs": ca.Function(prefix + "outputs", [x, u], [model.outputs(x, u)], ["x", "u"], ["y"]),
+        "jac_f": ca.Function(prefix + "jac_f", [x, u], [ca.densify(ca.jacobian(k1, x)), ca.densify(ca.jacobian(k1, u))],
                              ["x", "u"], ["A", "B"]),  # fmt: skip
-        "step": ca.Function("step", [x, u, dt], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "u", "dt"], ["x_next"]),
+        "step": ca.Function(prefix + "step", [x, u, dt], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+                            ["x", "u", "dt"], ["x_next"]),  # fmt: skip
     }
 
 
-def _select(functions: Sequence[str] | None) -> list[str]:
-    names = list(FUNCTIONS if functions is None else functions)
+def _select(functions: str | Sequence[str] | None) -> list[str]:
+    if functions is None:
+        names = list(FUNCTIONS)
+    elif isinstance(functions, str):
+        names = [functions]
+    else:
+        try:
+            names = list(functions)
+        except TypeError as exc:
+            raise TypeError(f"functions = {functions!r} must be a function name or a sequence of them "
+                            f"({', '.join(FUNCTIONS)})") from exc  # fmt: skip
     for name in names:
         if name not in FUNCTIONS:
             raise ValueError(f"functions: unknown function {name!r}; valid: {', '.join(FUNCTIONS)}")
     if not names:
         raise ValueError("functions must name at least one function")
+    if len(set(names)) != len(names):
+        raise ValueError(f"functions = {names!r} names a function more than once")
     return names
+
+
+def _check_prefix(prefix: str) -> str:
+    if not isinstance(prefix, str):
+        raise TypeError(f"prefix = {prefix!r} must be a str, got {type(prefix).__name__}")
+    if prefix and not _C_PREFIX.fullmatch(prefix):
+        raise ValueError(f"prefix = {prefix!r} is not the start of a C identifier: use ASCII letters, digits and "
+                         "'_', not starting with a digit (or '' for none)")  # fmt: skip
+    return prefix
+
+
+def _check_model(model: BeaverModel | None) -> BeaverModel:
+    if model is None:
+        return default_model()
+    if not isinstance(model, BeaverModel):
+        raise TypeError(f"model = {model!r} must be a BeaverModel (or None for the bundled Beaver)")
+    return model
 
 
 def _sizes(fn: ca.Function) -> dict[str, int]:
@@ -70,14 +104,37 @@ def _c_array(values: Sequence[float]) -> str:
     return ", ".join(repr(float(v)) for v in values)
 
 
-def export(directory: str | Path, model: BeaverModel | None = None, functions: Sequence[str] | None = None) -> dict[str, Path]:
+def _example(
+    model: BeaverModel, point: TrimPoint | tuple[np.ndarray, np.ndarray] | None
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """The example's start x, u and its description; the trim of `EXAMPLE_CONDITION` by default."""
+    from .trim import TrimPoint, operating_point, trim  # only the example needs a trimmed state
+
+    start = trim(EXAMPLE_CONDITION, model) if point is None else point
+    x0, u0 = operating_point(start, model)
+    return x0, u0, f"the trim {start.condition}" if isinstance(start, TrimPoint) else "the given state and input"
+
+
+def export(
+    directory: str | Path,
+    model: BeaverModel | None = None,
+    functions: str | Sequence[str] | None = None,
+    *,
+    prefix: str = DEFAULT_PREFIX,
+    point: TrimPoint | tuple[np.ndarray, np.ndarray] | None = None,
+) -> dict[str, Path]:
     """Write the C sources, header, example and README into ``directory``.
 
     Parameters
     ----------
     directory : folder to write (created if needed).
     model : the model to export; the bundled Beaver by default.
-    functions : names from `FUNCTIONS`; all by default (``main.c`` needs ``step``).
+    functions : a name or names from `FUNCTIONS`; all by default (``main.c`` needs ``step``).
+    prefix : start of every generated C symbol and size macro (``beaver_step``, ``BEAVER_STEP_SZ_W``),
+        CasADi's helper symbols included; letters, digits and ``_``, or ``''`` for the bare names.
+    point : TrimPoint or (x, u), optional
+        The state and input the example ``main.c`` starts from (SI units, radians); the trim of
+        `EXAMPLE_CONDITION` by default. Only with ``step``.
 
     Returns
     -------
@@ -85,12 +142,19 @@ def export(directory: str | Path, model: BeaverModel | None = None, functions: S
         Paths of the written files by role: ``source``, ``header``, ``sizes``, ``readme`` and,
         with ``step``, ``example``.
     """
-    model = model or default_model()
+    model = _check_model(model)
     names = _select(functions)
+    prefix = _check_prefix(prefix)
+    if point is not None and "step" not in names:
+        raise ValueError(f"point is the start of the example main.c, which needs 'step'; functions = {names!r}")
+    example = _example(model, point) if "step" in names else None
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
-    fns = _functions(model)
-    cg = ca.CodeGenerator("beaver.c", {"with_header": True})
+    fns = _functions(model, prefix)
+    options: dict[str, object] = {"with_header": True}
+    if prefix.rstrip("_"):
+        options["prefix"] = prefix.rstrip("_")  # CasADi's own helper symbols: <prefix>_casadi_version, ...
+    cg = ca.CodeGenerator("beaver.c", options)
     for name in names:
         cg.add(fns[name])
     cg.generate(str(out) + os.sep)
@@ -98,14 +162,16 @@ def export(directory: str | Path, model: BeaverModel | None = None, functions: S
     lines = ["/* Work-array sizes of the exported functions (generated by beaver_cas). */", "#pragma once"]
     for name, sz in sizes.items():
         for key, value in sz.items():
-            lines.append(f"#define {name.upper()}_SZ_{key.upper()} {max(value, 1)}")
+            lines.append(f"#define {(prefix + name).upper()}_SZ_{key.upper()} {max(value, 1)}")
     (out / "beaver_sizes.h").write_text("\n".join(lines) + "\n")
     paths = {"source": out / "beaver.c", "header": out / "beaver.h", "sizes": out / "beaver_sizes.h"}
-    if "step" in names:
-        point = trim(EXAMPLE_CONDITION, model)
-        (out / "main.c").write_text(_MAIN.format(condition=point.condition, x0=_c_array(point.x), u0=_c_array(point.u)))
+    start = None
+    if example is not None:
+        x0, u0, start = example
+        (out / "main.c").write_text(_MAIN.format(start=start, x0=_c_array(x0), u0=_c_array(u0), step=prefix + "step",
+                                                 STEP=(prefix + "step").upper()))  # fmt: skip
         paths["example"] = out / "main.c"
-    (out / "README.md").write_text(_readme(model, names, sizes))
+    (out / "README.md").write_text(_readme(model, names, sizes, prefix, start))
     paths["readme"] = out / "README.md"
     return paths
 
@@ -119,31 +185,33 @@ _SIGNATURES = {
 }  # fmt: skip
 
 
-def _readme(model: BeaverModel, names: list[str], sizes: dict[str, dict[str, int]]) -> str:
+def _readme(model: BeaverModel, names: list[str], sizes: dict[str, dict[str, int]], prefix: str,
+            start: str | None) -> str:  # fmt: skip
     rows = []
     for name in names:
         args, res, what = _SIGNATURES[name]
         sz = sizes[name]
-        rows.append(f"| `{name}` | {args} | {res.format(ny=len(model.output_names))} | {what} | "
+        rows.append(f"| `{prefix}{name}` | {args} | {res.format(ny=len(model.output_names))} | {what} | "
                     f"{sz['arg']} / {sz['res']} / {sz['iw']} / {sz['w']} |")  # fmt: skip
     units = ", ".join(f"{s.name} [{s.unit}]" for s in (*model.states, *model.inputs))
+    example = "" if start is None else f"""Build and run the example (it steps the model for 5 s from {start}):
+
+    gcc -O2 *.c -lm -o beaver && ./beaver
+
+"""
     return f"""# DHC-2 Beaver model, C99 generated by beaver_cas
 
 Generated from the beaver_cas model graph (aircraft data fingerprint `{model.aircraft.fingerprint[:12]}`,
 CasADi {ca.__version__}). No dependencies, no dynamic allocation.
 
-Build and run the example (it steps the model for 5 s from the trim {EXAMPLE_CONDITION}):
-
-    gcc -O2 *.c -lm -o beaver && ./beaver
-
-Shared library for `casadi.external('f', './libbeaver.so')`:
+{example}Shared library for `casadi.external('{prefix}{names[0]}', './libbeaver.so')`:
 
     gcc -O2 -shared -fPIC beaver.c -o libbeaver.so -lm
 
 Every function has CasADi's calling convention
 `int name(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem)`,
 returning 0 on success. The caller provides `arg`, `res`, `iw` and `w` arrays of at least the sizes
-below (also in `beaver_sizes.h` as `NAME_SZ_ARG` etc.).
+below (also in `beaver_sizes.h` as `{prefix.upper()}NAME_SZ_ARG` etc.).
 
 | function | inputs | outputs | meaning | sz_arg / sz_res / sz_iw / sz_w |
 |---|---|---|---|---|
@@ -155,7 +223,7 @@ Output names and units: see `beaver-cas model --json`.
 
 
 _MAIN = """/* Example: step the exported Beaver model from a trimmed state (generated by beaver_cas).
- * Start: {condition}. Classic RK4, dt = 0.01 s, inputs held; prints the state every second.
+ * Start: {start}. Classic RK4, dt = 0.01 s, inputs held; prints the state every second.
  * Build: gcc -O2 *.c -lm -o beaver && ./beaver
  */
 #include <stdio.h>
@@ -167,10 +235,10 @@ static const casadi_real u0[12] = {{{u0}}};
 
 int main(void) {{
     casadi_real x[12], x_next[12], dt = 0.01;
-    const casadi_real* arg[STEP_SZ_ARG];
-    casadi_real* res[STEP_SZ_RES];
-    casadi_int iw[STEP_SZ_IW];
-    casadi_real w[STEP_SZ_W];
+    const casadi_real* arg[{STEP}_SZ_ARG];
+    casadi_real* res[{STEP}_SZ_RES];
+    casadi_int iw[{STEP}_SZ_IW];
+    casadi_real w[{STEP}_SZ_W];
     int i, k;
     for (i = 0; i < 12; ++i) x[i] = x0[i];
     for (k = 0; k <= 500; ++k) {{
@@ -181,7 +249,7 @@ int main(void) {{
         }}
         arg[0] = x; arg[1] = u0; arg[2] = &dt;
         res[0] = x_next;
-        if (step(arg, res, iw, w, 0) != 0) return 1;
+        if ({step}(arg, res, iw, w, 0) != 0) return 1;
         for (i = 0; i < 12; ++i) x[i] = x_next[i];
     }}
     return 0;
@@ -189,32 +257,12 @@ int main(void) {{
 """
 
 
-def compile_library(source_dir: str | Path, library: str | Path) -> Path:
-    """Compile ``beaver.c`` in ``source_dir`` into a shared library with ``gcc -O2 -shared -fPIC``."""
-    compiler = shutil.which(os.environ.get("CC", "gcc"))
-    if compiler is None:
-        raise CodegenError("no C compiler: set CC or install gcc to build the compiled model")
-    library = Path(library)
-    cmd = [compiler, "-O2", "-shared", "-fPIC", str(Path(source_dir) / "beaver.c"), "-o", str(library), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise CodegenError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
-    return library
-
-
-def cache_dir() -> Path:
-    """Where compiled models are kept: ``$BEAVER_CAS_CACHE``, else ``$XDG_CACHE_HOME/beaver_cas`` or ``~/.cache/beaver_cas``."""
-    if "BEAVER_CAS_CACHE" in os.environ:
-        return Path(os.environ["BEAVER_CAS_CACHE"])
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "beaver_cas"
-
-
 @dataclasses.dataclass(frozen=True)
 class CompiledModel:
     """The exported functions, compiled and loaded with ``casadi.external``.
 
-    Attributes ``f``, ``outputs``, ``jac_f``, ``step`` have the signatures of `export`'s functions;
-    ``library`` is the shared library they come from.
+    Attributes ``f``, ``outputs``, ``jac_f``, ``step`` have the signatures of `export`'s functions
+    (C symbols ``beaver_f``, ...); ``library`` is the shared library they come from.
     """
 
     f: ca.Function
@@ -224,31 +272,12 @@ class CompiledModel:
     library: Path
 
 
-def build_library(functions: Sequence[ca.Function], stem: str) -> Path:
-    """Generate C for ``functions``, compile it once into the cache folder, return the library.
-
-    The library is keyed by a hash of the generated source and the CasADi version, so the same
-    graph is compiled once per machine; it is built in a temporary folder and moved into place
-    atomically, so a half-built library is never picked up.
-    """
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
-        cg = ca.CodeGenerator("beaver.c", {"with_header": True})
-        for fn in functions:
-            cg.add(fn)
-        cg.generate(tmp + os.sep)
-        source = (Path(tmp) / "beaver.c").read_bytes()
-        key = hashlib.sha256(source + ca.__version__.encode()).hexdigest()[:16]
-        library = folder / f"lib{stem}_{key}.so"
-        if not library.exists():
-            os.replace(compile_library(tmp, Path(tmp) / library.name), library)
-    return library
-
-
 def compiled_model(model: BeaverModel | None = None) -> CompiledModel:
-    """Build (once per model graph and CasADi version, cached on disk) and load the compiled model."""
-    fns = _functions(model or default_model())
-    library = build_library([fns[name] for name in FUNCTIONS], "beaver")
-    loaded = {name: ca.external(name, str(library)) for name in FUNCTIONS}
-    return CompiledModel(**loaded, library=library)
+    """Build (once per model graph and CasADi version, cached on disk) and load the compiled model.
+
+    A cached library that is damaged (truncated, overwritten) or fails to load is rebuilt.
+    """
+    fns = _functions(_check_model(model), DEFAULT_PREFIX)
+    symbols = [DEFAULT_PREFIX + name for name in FUNCTIONS]
+    loaded, library = load_external(symbols, [fns[name] for name in FUNCTIONS], "beaver")
+    return CompiledModel(*(loaded[symbol] for symbol in symbols), library=library)

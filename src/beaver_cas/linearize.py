@@ -9,8 +9,13 @@ held at their operating values; it is not a residualisation).
 
 from __future__ import annotations
 
+import io
 import json
+import struct
+import threading
 import weakref
+import zipfile
+import zlib
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,6 +24,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from ._build import write_atomically
 from ._fastcall import FastFunction
 from .model import BeaverModel, _name_list, default_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
@@ -57,12 +63,14 @@ class _Jacobians:
 
 
 _CACHE: weakref.WeakKeyDictionary[BeaverModel, _Jacobians] = weakref.WeakKeyDictionary()
+_CACHE_LOCK = threading.Lock()
 
 
 def _jacobians(model: BeaverModel) -> _Jacobians:
-    if model not in _CACHE:
-        _CACHE[model] = _Jacobians(model)
-    return _CACHE[model]
+    with _CACHE_LOCK:  # threads asking at once build the Functions once
+        if model not in _CACHE:
+            _CACHE[model] = _Jacobians(model)
+        return _CACHE[model]
 
 
 def jacobians(
@@ -70,7 +78,8 @@ def jacobians(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Full exact A (12×12) and B (12×12) at an operating point, as numpy arrays.
 
-    The fast path for loops (≈30 µs): no `control.StateSpace` is built. Not thread-safe.
+    The fast path for loops (≈30 µs): no `control.StateSpace` is built. Safe to call from
+    several threads at once.
     """
     model = model or default_model()
     x, u = operating_point(point, model)
@@ -167,31 +176,116 @@ def linearize(
     )  # fmt: skip
 
 
+_SCHEMA = "beaver_cas.linear"
+_SCHEMA_VERSION = 1
+_FILE_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, struct.error)
+"""What reading a damaged or foreign ``.npz`` can raise (numpy, zipfile and zlib)."""
+
+
 def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | None = None) -> None:
-    """Save a linear model (and optionally its operating point) to ``.npz``, like FDC's ``.lin``."""
+    """Save a linear model (and optionally its operating point) to ``.npz``, like FDC's ``.lin``.
+
+    The file is written atomically: readers see the old file or the new one, a failed save
+    leaves neither a part nor a temporary file. A symlink is written through to its target; an
+    existing file keeps its permissions.
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a `control.StateSpace` or ``point`` not a `TrimPoint`.
+    ValueError
+        A matrix of ``sys`` holds NaN or inf.
+    OSError
+        The folder is missing or not writable; the message names ``path``.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    if point is not None and not isinstance(point, TrimPoint):
+        raise TypeError(f"point must be a TrimPoint or None, got {type(point).__name__}")
+    matrices = {k: np.asarray(getattr(sys, k), dtype=float) for k in "ABCD"}
+    for k, m in matrices.items():
+        if not np.all(np.isfinite(m)):
+            raise ValueError(f"sys.{k} holds NaN or inf; only finite linear models can be saved")
     meta: dict[str, Any] = {
-        "schema": "beaver_cas.linear", "schema_version": 1,
+        "schema": _SCHEMA, "schema_version": _SCHEMA_VERSION,
         "states": list(sys.state_labels), "inputs": list(sys.input_labels), "outputs": list(sys.output_labels),
     }  # fmt: skip
     arrays: dict[str, np.ndarray] = {}
     if point is not None:
         meta["trim"] = point.to_dict()
         arrays.update(x=point.x, u=point.u)
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.npz")
-    np.savez(tmp, A=sys.A, B=sys.B, C=sys.C, D=sys.D, meta=np.array(json.dumps(meta)), **arrays)
-    tmp.replace(path)
+    buffer = io.BytesIO()
+    np.savez(buffer, **matrices, meta=np.array(json.dumps(meta)), **arrays)
+    write_atomically(path, buffer.getvalue(), "linear model file")
+
+
+def _read_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """Every array of an ``.npz`` file (no pickles); ValueError for anything unreadable."""
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError("a single .npy array, not an .npz archive")
+        with data:
+            return {k: data[k] for k in data.files}
+    except _FILE_ERRORS as exc:
+        raise ValueError(f"{path}: not a beaver_cas linear model: {exc}") from exc
+
+
+def _labels(meta: dict[str, Any], key: str, path: str | Path) -> list[str]:
+    names = meta.get(key)
+    valid = isinstance(names, list) and all(isinstance(n, str) for n in names) and len(set(names)) == len(names)
+    if not valid or not names:
+        raise ValueError(f"{path}: meta[{key!r}] = {names!r} must be a non-empty list of distinct names")
+    return names
 
 
 def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
-    """Load a model saved by `save_linear`: the system and its metadata (``meta['trim']``, if saved)."""
+    """Load a model saved by `save_linear`: the system and its metadata (``meta['trim']``, if saved).
+
+    Raises
+    ------
+    ValueError
+        The file is missing, unreadable, truncated or corrupted, not an ``.npz`` of this schema
+        (another archive, a text file, pickled objects), or inconsistent: arrays missing or
+        extra, matrices not finite real numbers or of shapes that do not fit the numbers of
+        state, input and output names, metadata that is not a JSON object.
+    """
+    arrays = _read_npz(path)
+    expected = {"A", "B", "C", "D", "meta"}
+    missing, extra = expected - set(arrays), set(arrays) - expected - {"x", "u"}
+    if missing or extra:
+        raise ValueError(f"{path}: not a beaver_cas linear model: arrays {sorted(arrays)}, "
+                         f"expected A, B, C, D, meta (and x, u)")  # fmt: skip
+    raw = arrays["meta"]
+    if raw.dtype.kind != "U" or raw.ndim != 0:
+        raise ValueError(f"{path}: meta must be one JSON string, got a {raw.dtype} array of shape {raw.shape}")
     try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            A, B, C, D = (np.array(data[k]) for k in "ABCD")
-    except (OSError, KeyError, ValueError) as exc:
-        raise ValueError(f"{path}: not a beaver_cas linear model: {exc}") from exc
-    if meta.get("schema") != "beaver_cas.linear" or meta.get("schema_version") != 1:
-        raise ValueError(f"{path}: not a beaver_cas linear model (schema {meta.get('schema')!r})")
-    sys = control.ss(A, B, C, D, states=meta["states"], inputs=meta["inputs"], outputs=meta["outputs"], name="beaver")
+        meta = json.loads(str(raw))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: meta is not valid JSON: {exc}") from exc
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: meta must be a JSON object, got {type(meta).__name__}")
+    if meta.get("schema") != _SCHEMA or meta.get("schema_version") != _SCHEMA_VERSION:
+        found = f"schema {meta.get('schema')!r}, version {meta.get('schema_version')!r}"
+        raise ValueError(f"{path}: not a beaver_cas linear model ({found}; expected {_SCHEMA!r}, {_SCHEMA_VERSION})")
+    states, inputs, outputs = (_labels(meta, key, path) for key in ("states", "inputs", "outputs"))
+    if "trim" in meta and not isinstance(meta["trim"], dict):
+        raise ValueError(f"{path}: meta['trim'] must be a JSON object, got {type(meta['trim']).__name__}")
+    n, m, p = len(states), len(inputs), len(outputs)
+    shapes = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+    if ("x" in arrays) != ("u" in arrays):
+        only = "x" if "x" in arrays else "u"
+        raise ValueError(f"{path}: the operating point needs both x and u, found only {only}")
+    shapes.update({k: (12,) for k in ("x", "u") if k in arrays})
+    for key, shape in shapes.items():
+        a = arrays[key]
+        if a.dtype.kind != "f":
+            raise ValueError(f"{path}: {key} must hold real floating-point numbers, got dtype {a.dtype}")
+        if a.shape != shape:
+            raise ValueError(f"{path}: {key} has shape {a.shape}; {n} states, {m} inputs and {p} outputs "
+                             f"need {shape}")  # fmt: skip
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{path}: {key} holds NaN or inf")
+    A, B, C, D = (arrays[k].astype(float) for k in "ABCD")
+    sys = control.ss(A, B, C, D, states=states, inputs=inputs, outputs=outputs, name="beaver")
     return sys, meta

@@ -132,7 +132,7 @@ def _name(lam: complex, part: dict[str, float]) -> str:
     return "roll subsidence" if g("p", 0.0) > g("phi", 0.0) else "spiral"
 
 
-def modes(sys: control.StateSpace, states: Sequence[str] | None = None, n_dominant: int = 3) -> Modes:
+def modes(sys: control.StateSpace, states: str | Sequence[str] | None = None, n_dominant: int = 3) -> Modes:
     """Modes of a linear model, named from their eigenvectors.
 
     Parameters
@@ -141,14 +141,33 @@ def modes(sys: control.StateSpace, states: Sequence[str] | None = None, n_domina
         A model from `linearize` (its ``state_labels`` name the states); or any A matrix with
         ``states`` given.
     states : state names, optional
-        Overrides ``sys.state_labels``.
+        Overrides ``sys.state_labels`` (a str is one name).
     n_dominant : int
-        How many dominant states to report per mode.
+        How many dominant states to report per mode (at least 1).
+
+    Raises
+    ------
+    TypeError
+        ``sys`` has no A matrix, or ``n_dominant`` is not an int.
+    ValueError
+        A is not a non-empty square matrix of finite numbers, the state names do not fit it, or
+        ``n_dominant`` < 1.
     """
+    if not hasattr(sys, "A"):
+        raise TypeError(f"sys must be a control.StateSpace (or have an A matrix), got {type(sys).__name__}")
     A = np.asarray(sys.A, dtype=float)
-    names = list(states if states is not None else sys.state_labels)
-    if len(names) != A.shape[0]:
-        raise ValueError(f"states has {len(names)} names for a {A.shape[0]}-state system")
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.size == 0:
+        raise ValueError(f"sys.A must be a non-empty square matrix, got shape {A.shape}")
+    if not np.all(np.isfinite(A)):
+        raise ValueError("sys.A holds NaN or inf; modes need a finite linear model")
+    if isinstance(n_dominant, bool) or not isinstance(n_dominant, (int, np.integer)):
+        raise TypeError(f"n_dominant = {n_dominant!r} must be an int >= 1")
+    if n_dominant < 1:
+        raise ValueError(f"n_dominant = {n_dominant!r} must be >= 1")
+    given = states if states is not None else sys.state_labels
+    names = [given] if isinstance(given, str) else list(given)
+    if len(names) != A.shape[0] or len(set(names)) != len(names):
+        raise ValueError(f"states = {names!r}: need {A.shape[0]} distinct names for a {A.shape[0]}-state system")
     lam, R = np.linalg.eig(A)
     try:
         L = np.linalg.inv(R)

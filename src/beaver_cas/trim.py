@@ -5,9 +5,11 @@ For each kind of condition one NLP is built (per model) and reused: the unknowns
 parameters; the equality constraints are ẋ₁…₆ = 0, with φ, θ, p, q, r given by the flight-path
 kinematics of Stevens & Lewis (coordinated-turn and rate-of-climb constraints) inside the graph.
 A solve that does not reach max |ẋ₁…₆| ≤ 1e-10 raises `TrimError`; nothing half-trimmed is
-returned.
+returned. Every function here may be called from several threads at once: each concurrent solve
+gets its own IPOPT instance (one instance cannot run two solves), and the results are those of
+serial calls.
 
-Departures from FDC (decision D6): γ is always in radians; a coordinated turn uses the local
+Departures from FDC: γ is always in radians; a coordinated turn uses the local
 g(H) in G = ψ̇V/g, so that the lateral load factor is exactly zero (FDC uses g₀); a turn radius
 is that of the horizontal projection, ψ̇ = V cos γ / R (FDC: V / R).
 """
@@ -18,8 +20,7 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
-import tempfile
+import threading
 import time
 import weakref
 from collections.abc import Iterable, Sequence
@@ -31,10 +32,11 @@ import numpy as np
 import pandas as pd
 from rich.progress import track
 
+from ._build import write_atomically
 from ._types import Scalar
 from .atmosphere import atmosphere
 from .conditions import CONDITION_TYPES, Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
-from .errors import TrimError, TrimFileError
+from .errors import BeaverError, TrimError, TrimFileError
 from .model import BeaverModel, default_model
 
 SCHEMA = "beaver_cas.trim"
@@ -49,6 +51,11 @@ PHI_MAX = math.radians(80.0)
 """Roll-angle bound when φ is an unknown (steady sideslip) [rad]."""
 GAMMA_MAX = math.radians(30.0)
 """Flight-path-angle bound when γ is an unknown [rad]."""
+
+
+class AircraftMismatchError(BeaverError, ValueError):
+    """A trimmed point is used with a model of other aircraft data than the one it was trimmed for."""
+
 
 _PARAMETERS = ("V", "H", "psi", "power", "turn_rate", "radius_inv", "theta_dot", "phi_dot", "df", "n", "phi", "beta")
 _IPOPT_OPTIONS: dict[str, Any] = {
@@ -144,7 +151,12 @@ def _flight_state(s: _Structure, V: ca.SX, P: ca.SX, w: ca.SX) -> tuple[ca.SX, c
 
 
 class _Problem:
-    """One NLP (trim or performance) for one model and structure, built once."""
+    """One NLP (trim or performance) for one model and structure, built once.
+
+    The IPOPT instances solving it are kept in a pool: a solve takes an idle one (or makes one
+    when every instance is busy in another thread) and returns it afterwards, so concurrent
+    solves never share an instance and a single thread always reuses the same one.
+    """
 
     def __init__(self, model: BeaverModel, s: _Structure, objective: str | None = None) -> None:
         self.structure = s
@@ -160,7 +172,9 @@ class _Problem:
         index = model.output_names.index
         cost = {None: 0.0, "power": y[index("P_kW")], "climb_rate": -y[index("Hdot")],
                 "climb_angle": -y[index("gamma")]}[objective]  # fmt: skip
-        self.solver = ca.nlpsol("trim", "ipopt", {"x": w, "p": P, "f": cost, "g": xdot[:6]}, _IPOPT_OPTIONS)
+        self._nlp = {"x": w, "p": P, "f": cost, "g": xdot[:6]}
+        self._idle = [ca.nlpsol("trim", "ipopt", self._nlp, _IPOPT_OPTIONS)]
+        self._idle_lock = threading.Lock()
         lim = model.aircraft.limits.input_bounds()
         bounds = {
             "V": (model.aircraft.V_min, model.aircraft.V_max),
@@ -182,10 +196,19 @@ class _Problem:
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         if V_range is not None:
             lbx[0], ubx[0] = V_range
-        start = time.perf_counter()
-        sol = self.solver(x0=np.clip(w0, lbx, ubx), p=P, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
-        elapsed = time.perf_counter() - start
-        return np.asarray(sol["x"]).ravel(), self.solver.stats(), elapsed
+        with self._idle_lock:
+            solver = self._idle.pop() if self._idle else None
+        if solver is None:
+            solver = ca.nlpsol("trim", "ipopt", self._nlp, _IPOPT_OPTIONS)
+        try:
+            start = time.perf_counter()
+            sol = solver(x0=np.clip(w0, lbx, ubx), p=P, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
+            elapsed = time.perf_counter() - start
+            stats = solver.stats()
+        finally:
+            with self._idle_lock:
+                self._idle.append(solver)
+        return np.asarray(sol["x"]).ravel(), stats, elapsed
 
     def active_bounds(self, w: np.ndarray, V_range: tuple[float, float] | None = None) -> tuple[str, ...]:
         out = []
@@ -204,14 +227,27 @@ class _Problem:
 _PROBLEMS: weakref.WeakKeyDictionary[BeaverModel, dict[tuple[_Structure, str | None], _Problem]] = (
     weakref.WeakKeyDictionary()
 )
+_PROBLEMS_LOCK = threading.Lock()
 
 
 def _problem(model: BeaverModel, s: _Structure, objective: str | None = None) -> _Problem:
-    cache = _PROBLEMS.setdefault(model, {})
-    key = (s, objective)
-    if key not in cache:
-        cache[key] = _Problem(model, s, objective)
-    return cache[key]
+    """The cached NLP of ``model`` and ``s``; threads asking at once build it once."""
+    with _PROBLEMS_LOCK:
+        cache = _PROBLEMS.setdefault(model, {})
+        key = (s, objective)
+        if key not in cache:
+            cache[key] = _Problem(model, s, objective)
+        return cache[key]
+
+
+def _model(model: BeaverModel | None) -> BeaverModel:
+    """``model``, or the bundled Beaver for None; a TypeError naming ``model`` for anything else."""
+    if model is None:
+        return default_model()
+    if not isinstance(model, BeaverModel):
+        raise TypeError(f"model = {model!r} must be a BeaverModel (or None for the bundled Beaver), "
+                        f"got {type(model).__name__}")  # fmt: skip
+    return model
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -280,29 +316,24 @@ class TrimPoint:
         }
 
     def save(self, path: str | Path) -> None:
-        """Write JSON with a SHA-256 checksum, atomically (a crash never leaves a half file)."""
+        """Write JSON with a SHA-256 checksum, atomically (a crash never leaves a half file).
+
+        A symlink is written through to its target; an existing file keeps its permissions, a
+        new one is an ordinary file (0666 less the umask).
+
+        Raises
+        ------
+        OSError
+            The folder is missing or not writable; the message names ``path``.
+        """
         payload = self.to_dict()
         payload["sha256"] = _checksum(payload)
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # an ordinary file, not mkstemp's private 0600
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(payload, fh, indent=2)
-                fh.write("\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_atomically(path, (json.dumps(payload, indent=2) + "\n").encode("utf-8"), "trim file")
 
     @classmethod
     def load(cls, path: str | Path, model: BeaverModel | None = None) -> TrimPoint:
         """Read a saved trim, refusing a corrupted file or one made for other aircraft data."""
-        model = model or default_model()
+        model = _model(model)
         try:
             data = json.loads(Path(path).read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -346,9 +377,26 @@ class TrimPoint:
         return "\n".join(lines)
 
 
-def operating_point(point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel) -> tuple[np.ndarray, np.ndarray]:
-    """(x, u) of a `TrimPoint` or an (x, u) pair, validated by the model, shape (12,) each."""
+def operating_point(
+    point: TrimPoint | tuple[np.ndarray, np.ndarray], model: BeaverModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """(x, u) of a `TrimPoint` or an (x, u) pair, validated by the model, shape (12,) each.
+
+    Raises
+    ------
+    AircraftMismatchError
+        ``point`` is a `TrimPoint` trimmed for other aircraft data than ``model``'s.
+    TypeError
+        ``model`` is not a `BeaverModel`, or ``point`` is neither a `TrimPoint` nor a pair.
+    """
+    if not isinstance(model, BeaverModel):
+        raise TypeError(f"model = {model!r} must be a BeaverModel, got {type(model).__name__}")
     if isinstance(point, TrimPoint):
+        if point.aircraft_fingerprint != model.aircraft.fingerprint:
+            raise AircraftMismatchError(
+                f"point was trimmed for aircraft data {point.aircraft_fingerprint[:12]}, but the model is of aircraft "
+                f"data {model.aircraft.fingerprint[:12]}: pass model=BeaverModel(<the aircraft it was trimmed for>)"
+            )
         x, u = point.x, point.u
     else:
         try:
@@ -406,10 +454,14 @@ def _finish(
                      model.aircraft.fingerprint, active)  # fmt: skip
 
 
-def _trim(cond: Condition, model: BeaverModel, w0: np.ndarray | None) -> tuple[TrimPoint, np.ndarray]:
+def _require_condition(cond: object) -> Condition:
     if not isinstance(cond, Condition):
         raise TypeError(f"condition = {cond!r} is not a flight condition (WingsLevel, SteadyTurn, ...)")
-    _check_settings(cond, model)
+    return cond
+
+
+def _trim(cond: Condition, model: BeaverModel, w0: np.ndarray | None) -> tuple[TrimPoint, np.ndarray]:
+    _check_settings(_require_condition(cond), model)
     problem = _problem(model, _structure(cond))
     P = _parameters(cond)
     w, stats, elapsed = problem.solve(P, problem.guess if w0 is None else w0)
@@ -438,8 +490,21 @@ def trim(condition: Condition, model: BeaverModel | None = None) -> TrimPoint:
         did not converge; the message gives IPOPT's status, each residual and the active bounds.
     ValueError
         A setting (δf, n, p_z) outside the aircraft's limits.
+    TypeError
+        ``condition`` is not a flight condition or ``model`` not a `BeaverModel`.
     """
-    return _trim(condition, model or default_model(), None)[0]
+    return _trim(condition, _model(model), None)[0]
+
+
+def _asked(cond: object) -> dict[str, Any]:
+    """The columns a sweep row keeps when its trim fails: kind, V, H, γ [rad] and ψ̇ [rad/s] as asked for."""
+    if not isinstance(cond, Condition):
+        return {"kind": None, "V": np.nan, "H": np.nan, "gamma": np.nan, "turn_rate": np.nan}
+    gamma = (cond.gamma or 0.0) if cond.power_given == "gamma" else np.nan
+    turn_rate = 0.0
+    if isinstance(cond, SteadyTurn):
+        turn_rate = cond.turn_rate if cond.turn_rate is not None else cond.V * math.cos(gamma) / cond.radius
+    return {"kind": cond.kind, "V": cond.V, "H": cond.H, "gamma": gamma, "turn_rate": turn_rate}
 
 
 def trim_sweep(
@@ -448,17 +513,22 @@ def trim_sweep(
     """Trim many conditions with warm starts; failures are rows, not exceptions.
 
     Each solve starts from the previous solution of the same kind (continuation) and, if that
-    fails, once more from the default guess. A progress bar is shown for sweeps of 50 or more
-    conditions unless ``progress`` is False.
+    fails, once more from the default guess. An element that is not a flight condition, or whose
+    settings are outside the aircraft's limits, is a failed row too. A progress bar is shown for
+    sweeps of 50 or more conditions unless ``progress`` is False.
 
     Returns
     -------
     pandas.DataFrame
         One row per condition: ``condition`` (the object), ``kind``, ``success``, ``message``,
-        ``residual``, ``iterations``, ``solve_time`` [s], the 12 states, ``de da dr df n pz`` and
-        the flight-path angle ``gamma`` [rad]; NaN where a trim failed.
+        ``outside_validity`` (V outside the aircraft's validity range of airspeed,
+        `Aircraft.V_min`–`Aircraft.V_max`), ``residual``, ``iterations``, ``solve_time`` [s], the
+        12 states, ``de da dr df n pz``, the flight-path angle ``gamma`` [rad] and the turn rate
+        ``turn_rate`` (ψ̇) [rad/s]. A failed row keeps the kind, V, H, γ (NaN if p_z was given
+        instead) and ψ̇ that were asked for (NaN for an element that is not a condition); its
+        other numbers are NaN.
     """
-    model = model or default_model()
+    model = _model(model)
     conditions = list(conditions)
     show = len(conditions) >= 50 if progress is None else progress
     items: Sequence[Condition] | Iterable[Condition] = (
@@ -468,10 +538,13 @@ def trim_sweep(
     rows = []
     names = model.state_names + model.input_names[:6]
     gamma_index = model.output_names.index("gamma")
+    V_min, V_max = model.aircraft.V_min, model.aircraft.V_max
     for cond in items:
-        row: dict[str, Any] = {"condition": cond, "kind": cond.kind}
+        asked = _asked(cond)
+        outside = isinstance(cond, Condition) and not V_min <= cond.V <= V_max
+        row: dict[str, Any] = {"condition": cond, "kind": asked["kind"], "outside_validity": outside}
         try:
-            s = _structure(cond)
+            s = _structure(_require_condition(cond))
             try:
                 point, w = _trim(cond, model, last.get(s))
             except TrimError:
@@ -481,10 +554,13 @@ def trim_sweep(
             last[s] = w
             gamma = float(model.outputs(point.x, point.u)[gamma_index])
             row.update(success=True, message="", residual=point.residual, iterations=point.iterations,
-                       solve_time=point.solve_time, **point.values(), gamma=gamma)  # fmt: skip
-        except (TrimError, ValueError) as exc:
+                       solve_time=point.solve_time, **point.values(), gamma=gamma,
+                       turn_rate=float(point.xdot[6]))  # fmt: skip
+        except (TrimError, TypeError, ValueError) as exc:
+            values = dict.fromkeys(names, np.nan)
+            values.update(V=asked["V"], H=asked["H"])
             row.update(success=False, message=str(exc), residual=np.nan, iterations=0, solve_time=np.nan,
-                       **dict.fromkeys(names, np.nan), gamma=np.nan)  # fmt: skip
+                       **values, gamma=asked["gamma"], turn_rate=asked["turn_rate"])  # fmt: skip
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -526,7 +602,7 @@ def min_power_speed(
     If the optimum lies on the edge of ``V_range``, ``active_bounds`` of the result says so
     (e.g. ``'V >= 35'``): the true optimum is beyond it.
     """
-    return _performance("power", WingsLevel(V=45.0, H=H, gamma=0.0, n=n, df=df), model or default_model(), V_range)
+    return _performance("power", WingsLevel(V=45.0, H=H, gamma=0.0, n=n, df=df), _model(model), V_range)
 
 
 def best_climb(
@@ -549,4 +625,4 @@ def best_climb(
     if objective not in ("rate", "angle"):
         raise ValueError(f"objective = {objective!r} must be 'rate' or 'angle'")
     cond = WingsLevel(V=45.0, H=H, pz=pz, n=n, df=df)
-    return _performance("climb_" + objective, cond, model or default_model(), V_range)
+    return _performance("climb_" + objective, cond, _model(model), V_range)
