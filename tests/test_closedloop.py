@@ -1,0 +1,542 @@
+"""Independent tests of the closed-loop simulator: python-control designs, limits, blocks, wind, threads.
+
+Expected values come from outside the code under test: python-control on the exact linear model,
+hand formulas (1 − cos gust, shear profile, first- and second-order step responses, delays of
+known signals), FDC's stored actuator matrices and statistics of seeded noise.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import casadi as ca
+import control
+import numpy as np
+import pytest
+
+import beaver_cas as bc
+from beaver_cas import actuators, blocks, sensors, signals
+from beaver_cas.wind import Gust
+
+from conftest import REFERENCE
+
+STATE = {name: i for i, name in enumerate(bc.default_model().state_names)}
+INPUT = {name: i for i, name in enumerate(bc.default_model().input_names)}
+
+# FDC's pitch-attitude-hold gains at 45 m/s (spec/autopilot.md §7.2): K_theta, K_q [s], K_i [1/s].
+K_THETA, K_Q, K_I = -0.5, -0.125, 0.5
+THETA_STEP = math.radians(0.5)
+
+
+@pytest.fixture(scope="module")
+def point() -> bc.TrimPoint:
+    return bc.trim(bc.WingsLevel(45.0, 1828.8))
+
+
+def pah_controller(name: str = "pah") -> control.StateSpace:
+    """de = K_theta (theta_ref - theta) - K_q q + integral of K_i K_theta (theta_ref - theta)."""
+    A = [[0.0]]
+    B = [[K_I * K_THETA, -K_I * K_THETA, 0.0]]
+    C = [[1.0]]
+    D = [[K_THETA, -K_THETA, -K_Q]]
+    return control.ss(A, B, C, D, inputs=["theta_ref", "theta", "q"], outputs=["de"], name=name)
+
+
+def sink(label: str) -> blocks.Controller:
+    """A block that reads ``label`` and writes nothing (zero flap deflection), so the label is read."""
+    return blocks.Controller(f"sink_{label}", [], [label], ["df"], None, lambda x, u: 0.0 * u[0])
+
+
+def step_response(sys: control.StateSpace, t: np.ndarray, amplitude: float, start: float) -> np.ndarray:
+    """Outputs (n_out, len(t)) of ``sys`` for a step of ``amplitude`` at ``start`` (exact for a step)."""
+    out = np.zeros((sys.noutputs, t.size))
+    after = t >= start - 1e-12
+    response = control.step_response(sys, T=t[after] - t[after][0])
+    out[:, after] = amplitude * np.asarray(response.outputs).reshape(sys.noutputs, -1)
+    return out
+
+
+# -- 1, 2: a python-control design on the exact linear model ---------------------------------------
+def test_pitch_attitude_hold_follows_the_linear_closed_loop(point: bc.TrimPoint) -> None:
+    """Nonlinear closed loop vs python-control's linear closed loop: within 2 % of the peak."""
+    pah = pah_controller()
+    plant = bc.linearize(point, inputs=["de"], outputs=["theta", "q"])
+    loop = control.interconnect([plant, pah], inputs=["theta_ref"], outputs=["theta", "q", "de"])
+    errors = []
+    for amplitude in (THETA_STEP, THETA_STEP / 2):
+        run = bc.simulate(point, 20.0, {"theta_ref": signals.step(amplitude, 1.0)}, controllers=[pah])
+        assert run.stopped is None
+        lin = step_response(loop, run.t, amplitude, 1.0)
+        nonlinear = [run["theta"] - point.x[STATE["theta"]], run["q"], run.signals["de"]]
+        errors.append([np.max(np.abs(a - b)) / np.max(np.abs(b)) for a, b in zip(nonlinear, lin)])
+        assert np.max(np.abs(run["de"] - point.u[INPUT["de"]] - run.signals["de"])) <= 1e-15
+        assert np.max(np.abs(lin[0])) > 0.8 * amplitude  # the loop tracks the step
+    full, half = errors
+    assert full[0] <= 0.02 and full[1] <= 0.02
+    # de drifts with the speed lost in the climb (0.75 m/s in 20 s): a quadratic effect of the amplitude,
+    # so it stays within 5 % and halves with the step (a wiring or sign error would not scale so)
+    assert full[2] <= 0.05
+    assert all(h <= 0.6 * f for h, f in zip(half, full))
+
+
+def test_discrete_pitch_attitude_hold_at_20_hz(point: bc.TrimPoint) -> None:
+    """The controller sampled at 20 Hz (python-control's dt) against the ZOH-sampled linear loop."""
+    Ts = 0.05
+    pah_d = control.sample_system(pah_controller(), Ts)
+    run = bc.simulate(point, 20.0, {"theta_ref": signals.step(THETA_STEP, 1.0)}, controllers=[pah_d])
+    assert run.stopped is None
+    plant_d = control.sample_system(bc.linearize(point, inputs=["de"], outputs=["theta", "q"]), Ts, method="zoh")
+    loop_d = control.interconnect([plant_d, pah_d], inputs=["theta_ref"], outputs=["theta", "q", "de"])
+    k = np.arange(round(20.0 / Ts) + 1)
+    lin = control.forced_response(loop_d, k * Ts, np.where(k * Ts >= 1.0 - 1e-12, THETA_STEP, 0.0)).outputs
+    at = np.searchsorted(run.t, k * Ts - 1e-9)
+    assert np.allclose(run.t[at], k * Ts, atol=1e-9)
+    theta = run["theta"][at] - point.x[STATE["theta"]]
+    assert np.max(np.abs(theta - lin[0])) <= 0.02 * np.max(np.abs(lin[0]))
+    assert np.max(np.abs(run["q"][at] - lin[1])) <= 0.02 * np.max(np.abs(lin[1]))
+    # the command is held between samples: piecewise constant on [k Ts, (k + 1) Ts)
+    de = run.signals["de"]
+    slot = np.floor(run.t / Ts + 1e-9).astype(int)
+    for j in (20, 21, 40, 100):
+        values = de[slot == j]
+        assert values.size == 5 and np.ptp(values) == 0.0
+    assert np.max(np.abs(de[at] - lin[2])) <= 0.05 * np.max(np.abs(lin[2]))
+
+
+# -- 3: limits --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("sign, t_final", [(1.0, 2.0), (-1.0, 3.0)], ids=["down", "up"])
+def test_elevator_command_beyond_the_limit_is_held_at_the_limit(point: bc.TrimPoint, sign: float,
+                                                                t_final: float) -> None:  # fmt: skip
+    de_max = bc.default_model().aircraft.limits.de_max
+    assert de_max == pytest.approx(math.radians(30.0))
+    step = sign * math.radians(40.0)
+    run = bc.simulate(point, t_final, {"de": signals.step(step, 1.0)})
+    assert run.stopped is None
+    after = run.t >= 1.0
+    assert np.all(run.u[after, 0] == pytest.approx(sign * de_max, abs=1e-12))
+    assert np.all(run.u[~after, 0] == pytest.approx(point.u[0], abs=1e-12))
+    assert run.saturation["de"] == pytest.approx(t_final - 1.0, abs=0.01 + 1e-9)
+    assert all(run.saturation[name] == 0.0 for name in ("da", "dr", "df", "n", "pz"))
+    free = bc.simulate(point, t_final, {"de": signals.step(step, 1.0)}, limits=False)
+    assert np.all(free.u[free.t >= 1.0, 0] == pytest.approx(point.u[0] + step, abs=1e-12))
+    assert all(v == 0.0 for v in free.saturation.values())
+
+
+def test_manifold_pressure_below_its_minimum_is_held_at_pz_min(point: bc.TrimPoint) -> None:
+    """A command to −7 "Hg (absolute) is held at pz_min = 10 "Hg."""
+    limits = bc.default_model().aircraft.limits
+    pz0 = point.u[INPUT["pz"]]
+    run = bc.simulate(point, 4.0, {"pz": signals.step(-7.0 - pz0, 1.0)})
+    after = run.t >= 1.0
+    assert np.all(run.u[after, INPUT["pz"]] == pytest.approx(limits.pz_min, abs=1e-12))
+    assert run.saturation["pz"] == pytest.approx(3.0, abs=0.01 + 1e-9)
+    assert np.all(run["pz"] >= limits.pz_min)
+    free = bc.simulate(point, 4.0, {"pz": signals.step(-7.0 - pz0, 1.0)}, limits=False)
+    assert np.all(free["pz"][free.t >= 1.0] == pytest.approx(-7.0, abs=1e-12))
+
+
+# -- 4: transport delays --------------------------------------------------------------------------
+def test_transport_delay_is_exact_on_the_sample_grid(point: bc.TrimPoint) -> None:
+    """Output at t = the (known) input at t − 0.03 s, to 1e-12, also between output times of 5 ms."""
+    amp, f = 0.02, 0.7
+    raw = signals.sine(amp, f) + signals.ramp(0.01, 0.5, 1.0)
+
+    def known(t: np.ndarray) -> np.ndarray:
+        s = np.where(t >= 0.0, amp * np.sin(2 * math.pi * f * t), 0.0)
+        return s + 0.01 * np.clip((t - 0.5) / 1.0, 0.0, 1.0)
+
+    delay = blocks.transport_delay("d", "de_raw", "de", 0.03)
+    run = bc.simulate(point, 3.0, {"de_raw": raw}, controllers=[delay], dt=0.005)
+    t = run.t
+    out = run.signals["de"]
+    on_grid = np.abs(t / 0.01 - np.round(t / 0.01)) < 1e-7
+    assert np.max(np.abs(out[on_grid] - known(t[on_grid] - 0.03))) <= 1e-12
+    assert np.max(np.abs(run.signals["de_raw"] - known(t))) <= 1e-12
+    # between samples: linear interpolation, error <= h^2/8 max|u''| (h = 0.01 s)
+    bound = 0.01**2 / 8 * amp * (2 * math.pi * f) ** 2
+    assert np.max(np.abs(out[~on_grid] - known(t[~on_grid] - 0.03))) <= bound + 1e-12
+    assert np.max(np.abs(run["de"] - point.u[0] - known(t - 0.03))) <= bound + 1e-12
+
+
+def test_sensor_delay_of_altitude(point: bc.TrimPoint) -> None:
+    """H_meas(t) = H(t − 0.4) − H0 at sample instants (an invariant of the run's own state history)."""
+    run = bc.simulate(point, 6.0, {"de": signals.doublet(math.radians(-3.0), 0.5, 2.0)},
+                      controllers=[sensors.delay("H", 0.4), sink("H_meas")])  # fmt: skip
+    H = run["H"] - point.x[STATE["H"]]
+    meas = run.signals["H_meas"]
+    assert np.ptp(H) > 1.0  # the altitude moves
+    assert np.allclose(run.t[40:] - run.t[:-40], 0.4, atol=1e-9)
+    assert np.max(np.abs(meas[40:] - H[:-40])) <= 1e-9
+    assert np.all(meas[:40] == 0.0)
+
+
+# -- 5: shear with H held ------------------------------------------------------------------------
+def _shear_rate(speed_ref: float, h: float) -> float:
+    """d/dh of the boundary-layer profile speed_ref (h^0.2545 − 0.4097)/1.3470 [1/s]."""
+    return speed_ref * 0.2545 * h ** (0.2545 - 1.0) / 1.3470
+
+
+def test_shear_with_altitude_held_gives_no_wind_force() -> None:
+    climb = bc.trim(bc.WingsLevel(40.0, 50.0, gamma=math.radians(3.0)))
+    shear = bc.BoundaryLayerWind(5.0)
+    held = bc.simulate(climb, 5.0, wind=shear, xfix=["H"])
+    assert held.stopped is None
+    assert np.all(held["H"] == climb.x[STATE["H"]])
+    for name in ("X_w", "Y_w", "Z_w"):
+        assert np.max(np.abs(held.y[name])) <= 1e-9
+    for name in ("V", "alpha", "beta", "p", "q", "r", "theta", "phi"):
+        assert np.max(np.abs(held[name] - climb.x[STATE[name]])) <= 1e-8
+    # free H: the wind force of the shear felt along Hdot, by hand at t = 0 (psi = phi = 0, q = 0):
+    # Earth wind (-V_w(H), 0, 0); body force -m C_bn dV_w/dt = m V_w'(H) Hdot (cos theta, 0, sin theta)
+    free = bc.simulate(climb, 5.0, wind=shear)
+    m = bc.default_model().aircraft.m
+    theta, H = climb.x[STATE["theta"]], climb.x[STATE["H"]]
+    Hdot = climb.x[STATE["V"]] * math.sin(math.radians(3.0))
+    force = m * _shear_rate(5.0, H) * Hdot
+    assert abs(force) > 100.0
+    assert free.y["X_w"][0] == pytest.approx(force * math.cos(theta), rel=1e-6)
+    assert free.y["Z_w"][0] == pytest.approx(force * math.sin(theta), rel=1e-6)
+    assert free.y["Y_w"][0] == pytest.approx(0.0, abs=1e-9)
+    assert np.min(np.abs(free.y["X_w"])) > 0.5 * abs(force)
+
+
+# -- 6: threads ----------------------------------------------------------------------------------
+def test_threads_give_the_serial_results(point: bc.TrimPoint) -> None:
+    kwargs = {"turbulence": bc.Dryden(1.0), "controllers": [pah_controller()],
+              "inputs": {"theta_ref": signals.step(THETA_STEP, 1.0)}}  # fmt: skip
+    seeds = [1, 2, 3, 1, 2, 3]
+    serial = {s: bc.simulate(point, 10.0, seed=s, **kwargs) for s in (1, 2, 3)}
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        runs = list(pool.map(lambda s: bc.simulate(point, 10.0, seed=s, **kwargs), seeds))
+    for s, run in zip(seeds, runs):
+        assert np.array_equal(run.x, serial[s].x)
+        assert np.array_equal(run.u, serial[s].u)
+        assert np.array_equal(run.signals["de"], serial[s].signals["de"])
+    assert not np.array_equal(serial[1].x, serial[2].x)
+
+
+# -- 7: the grid guard ---------------------------------------------------------------------------
+@pytest.mark.parametrize("extra", [{}, {"turbulence": bc.Dryden(1.0)}], ids=["calm", "turbulent"])
+def test_grid_guard_refuses_a_huge_horizon_at_once(point: bc.TrimPoint, extra: dict) -> None:
+    start = time.perf_counter()
+    with pytest.raises(ValueError, match="2000000") as info:
+        bc.simulate(point, 1e7, **extra)
+    assert "t_final" in str(info.value)
+    assert time.perf_counter() - start < 10.0
+
+
+# -- 8: the fast default against CVODES ----------------------------------------------------------
+def test_rk4_default_agrees_with_tight_cvodes_in_turbulence(point: bc.TrimPoint) -> None:
+    fast = bc.simulate(point, 60.0, turbulence=bc.Dryden(1.0), seed=3)
+    ref = bc.simulate(point, 60.0, turbulence=bc.Dryden(1.0), seed=3, method="cvodes", rtol=1e-10, atol=1e-10)
+    assert fast.stopped is None and ref.stopped is None
+    assert np.array_equal(fast.t, ref.t)
+    assert np.ptp(ref["V"]) > 0.1  # the turbulence moves the aircraft
+    assert np.max(np.abs(fast["V"] - ref["V"])) <= 1e-6
+    assert np.max(np.abs(fast["H"] - ref["H"])) <= 1e-4
+
+
+# -- 9: wiring errors ----------------------------------------------------------------------------
+def _gain(name: str, inp: str, out: str, k: float = 1.0) -> control.StateSpace:
+    return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[k]], inputs=[inp], outputs=[out],
+                      name=name)  # fmt: skip
+
+
+def test_unknown_input_label_is_named_with_the_available_ones(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="thetta") as info:
+        bc.simulate(point, 1.0, controllers=[_gain("k", "thetta", "de")])
+    message = str(info.value)
+    assert "available" in message and "theta" in message.replace("thetta", "")
+
+
+def test_output_label_nothing_reads(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="de_command") as info:
+        bc.simulate(point, 1.0, controllers=[_gain("k", "theta", "de_command")])
+    assert "read by nothing" in str(info.value)
+
+
+def test_static_gains_feeding_each_other_are_an_algebraic_loop(point: bc.TrimPoint) -> None:
+    loop = [_gain("a", "sig_b", "sig_a", 0.5), _gain("b", "sig_a", "sig_b", 0.5), _gain("c", "sig_a", "de")]
+    with pytest.raises(ValueError, match="algebraic loop"):
+        bc.simulate(point, 1.0, controllers=loop)
+
+
+def test_feedthrough_from_nz_to_de_is_an_algebraic_loop(point: bc.TrimPoint) -> None:
+    """nz depends on de directly (C_Z_de), so a static nz -> de gain closes an algebraic loop."""
+    with pytest.raises(ValueError, match="algebraic loop"):
+        bc.simulate(point, 1.0, controllers=[_gain("k", "nz", "de", -0.01)])
+    # an actuator in between breaks the loop
+    run = bc.simulate(point, 1.0, controllers=[_gain("k", "nz", "de_cmd", -0.01), actuators.first_order("de", 0.1)])
+    assert run.stopped is None
+
+
+def test_duplicate_block_names_are_refused(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="k"):
+        bc.simulate(point, 1.0, controllers=[_gain("k", "theta", "de"), _gain("k", "phi", "da")])
+
+
+def test_output_label_naming_a_state_is_refused(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="'theta'"):
+        bc.simulate(point, 1.0, {"x_in": 0.0}, controllers=[_gain("k", "x_in", "theta")])
+
+
+def test_input_signal_nothing_reads_is_refused(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="theta_rf"):
+        bc.simulate(point, 1.0, {"theta_rf": 0.0}, controllers=[pah_controller()])
+
+
+def test_a_wind_rate_given_as_a_signal_is_refused(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="ww_dot"):
+        bc.simulate(point, 1.0, {"ww_dot": 1.0})
+
+
+# -- 10: actuators -------------------------------------------------------------------------------
+def test_first_order_actuator_step_response(point: bc.TrimPoint) -> None:
+    tau, amp = 0.2, 0.01
+    run = bc.simulate(point, 3.0, {"de_cmd": signals.step(amp, 1.0)}, controllers=[actuators.first_order("de", tau)])
+    s = np.clip(run.t - 1.0, 0.0, None)
+    expected = amp * (1.0 - np.exp(-s / tau))
+    # RK4 at h = 0.01 s: global error about (t/tau) (h/tau)^4 / 120 = 8e-8 of the step
+    assert np.max(np.abs(run.signals["de"] - expected)) <= 1e-7 * amp
+    assert np.max(np.abs(run["de"] - point.u[0] - expected)) <= 1e-7 * amp
+
+
+def test_second_order_actuator_step_response(point: bc.TrimPoint) -> None:
+    omega, zeta, amp = 20.0, 0.6, 0.01
+    run = bc.simulate(point, 2.0, {"da_cmd": signals.step(amp, 0.5)},
+                      controllers=[actuators.second_order("da", omega, zeta)])  # fmt: skip
+    s = np.clip(run.t - 0.5, 0.0, None)
+    wd = omega * math.sqrt(1 - zeta**2)
+    expected = amp * (1 - np.exp(-zeta * omega * s) / math.sqrt(1 - zeta**2) * np.sin(wd * s + math.acos(zeta)))
+    assert np.max(np.abs(run.signals["da"] - expected)) <= 1e-5 * amp
+    assert np.max(run.signals["da"]) == pytest.approx(amp * (1 + math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))),
+                                                      rel=1e-3)  # fmt: skip
+
+
+def test_rate_limit_slope(point: bc.TrimPoint) -> None:
+    rate, amp = 0.1, 0.02
+    run = bc.simulate(point, 2.0, {"dr_cmd": signals.step(amp, 1.0)}, controllers=[actuators.rate_limit("dr", rate)])
+    expected = np.clip(rate * (run.t - 1.0), 0.0, amp)
+    assert np.max(np.abs(run.signals["dr"] - expected)) <= 1e-12
+    slope = np.diff(run.signals["dr"]) / np.diff(run.t)
+    assert np.max(slope) == pytest.approx(rate, rel=1e-9)
+
+
+def test_fdc_actuators_dc_gains(point: bc.TrimPoint) -> None:
+    """Aircraft held (all 12 states fixed, rate inputs zero): deflection/command -> FDC's DC gains."""
+    stored = REFERENCE["actuator_models"]["actmod45.dat"]
+    expected = {}
+    for sig, key, scale in (("de", "elv", 1.0), ("da", "ail", 2.0), ("dr", "rud", 1.0)):
+        A, B, C, D = (np.array(stored[f"{m}{key}"], dtype=float) for m in "ABCD")
+        expected[sig] = scale * float((D - C @ np.linalg.solve(A, B))[0, 0])
+    assert [round(expected[s], 3) for s in ("de", "da", "dr")] == [1.900, 1.429, 0.661]  # spec §7.5
+    cmd = 0.01
+    run = bc.simulate(point, 5.0, {f"{s}_cmd": signals.step(cmd, 0.0) for s in ("de", "da", "dr")},
+                      controllers=actuators.fdc(45), xfix=list(STATE))  # fmt: skip
+    assert np.max(np.abs(run.x - point.x)) == 0.0
+    for s in ("de", "da", "dr"):
+        assert run.signals[s][-1] / cmd == pytest.approx(expected[s], rel=1e-6)
+        assert (run[s][-1] - point.u[INPUT[s]]) / cmd == pytest.approx(expected[s], rel=1e-6)
+
+
+def test_fdc_actuator_poles_at_45() -> None:
+    """Poles of the blocks (Jacobian of their dynamics) against spec §7.5."""
+    spec = {"de": [-14.56, -8.29 + 23.15j, -8.29 - 23.15j], "da": [-10.43, -9.90 + 24.47j, -9.90 - 24.47j],
+            "dr": [-9.42, -25.07 + 12.76j, -25.07 - 12.76j]}  # fmt: skip
+    for block in actuators.fdc(45):
+        x, u = ca.SX.sym("x", len(block.states)), ca.SX.sym("u", len(block.inputs))
+        f, _ = block.function(x, u)
+        A = np.asarray(ca.evalf(ca.substitute(ca.jacobian(f, x), ca.vertcat(x, u), ca.DM.zeros(x.numel() + u.numel()))))
+        poles = np.sort_complex(np.linalg.eigvals(A))
+        assert np.allclose(poles, np.sort_complex(spec[block.outputs[0]]), atol=0.006)
+
+
+def test_fdc_actuators_refuse_other_speeds() -> None:
+    with pytest.raises(ValueError, match="40"):
+        actuators.fdc(40)
+
+
+# -- 11: sensors ---------------------------------------------------------------------------------
+def test_quantizer_steps(point: bc.TrimPoint) -> None:
+    step = 4 * 0.3048
+    run = bc.simulate(point, 10.0, {"h_raw": signals.ramp(10.0, 0.0, 10.0)},
+                      controllers=[sensors.quantizer("h_raw", step), sink("h_raw_meas")])  # fmt: skip
+    raw, out = run.signals["h_raw"], run.signals["h_raw_meas"]
+    levels = out / step
+    assert np.max(np.abs(levels - np.round(levels))) <= 1e-12
+    assert np.max(np.abs(out - raw)) <= step / 2 + 1e-12
+    assert np.all(np.diff(out) >= 0.0)
+    assert set(np.round(levels).astype(int)) == set(range(0, round(10.0 / step) + 1))
+
+
+def test_moving_average_of_a_ramp_lags_half_the_window(point: bc.TrimPoint) -> None:
+    n, Ts, slope = 5, 0.02, 0.3
+    run = bc.simulate(point, 2.0, {"ramp_in": signals.ramp(slope * 2.0, 0.0, 2.0)},
+                      controllers=[sensors.moving_average("ramp_in", n, Ts), sink("ramp_in_meas")])  # fmt: skip
+    t, out = run.t, run.signals["ramp_in_meas"]
+    samples = (np.abs(t / Ts - np.round(t / Ts)) < 1e-7) & (t >= (n - 1) * Ts - 1e-9)
+    assert np.max(np.abs(out[samples] - slope * (t[samples] - (n - 1) * Ts / 2))) <= 1e-12
+    # held between samples
+    between = t[~samples & (t > 0.1)]
+    before = np.floor(between / Ts + 1e-9) * Ts
+    assert np.max(np.abs(out[~samples & (t > 0.1)] - slope * (before - (n - 1) * Ts / 2))) <= 1e-12
+
+
+def test_noise_sensor_sigma_and_seed(point: bc.TrimPoint) -> None:
+    sigma, Ts = 0.5, 0.01
+    kwargs = {"inputs": {"zero": 0.0}, "controllers": [sensors.noise("zero", sigma, Ts), sink("zero_meas")]}
+    run = bc.simulate(point, 100.0, seed=7, **kwargs)
+    noise = run.signals["zero_meas"]
+    N = noise.size
+    assert np.std(noise) == pytest.approx(sigma, rel=4.0 / math.sqrt(2 * N))
+    assert abs(np.mean(noise)) <= 4.0 * sigma / math.sqrt(N)
+    # white: lag-1 correlation of the samples within 4/sqrt(N) of zero
+    assert abs(np.corrcoef(noise[:-1], noise[1:])[0, 1]) <= 4.0 / math.sqrt(N)
+    again = bc.simulate(point, 100.0, seed=7, **kwargs)
+    other = bc.simulate(point, 100.0, seed=8, **kwargs)
+    assert np.array_equal(again.signals["zero_meas"], noise)
+    assert not np.array_equal(other.signals["zero_meas"], noise)
+
+
+def test_fdc_sensor_preset() -> None:
+    preset = sensors.fdc()
+    delays = {b.outputs[0]: (b.inputs[0], len(b.states) * b.dt) for b in preset}
+    assert delays == {"H_meas": ("H", pytest.approx(0.4)), "Hdot_meas": ("Hdot", pytest.approx(0.8)),
+                      "V_meas": ("V", pytest.approx(0.4))}  # fmt: skip
+    for kind in ("quantizer", "moving_average"):
+        chain = sensors.fdc(altitude_filter=kind)
+        outs = {lab for b in chain for lab in b.outputs}
+        assert {"H_meas", "Hdot_meas", "V_meas"} <= outs
+        h = next(b for b in chain if b.outputs == ("H_meas",))
+        assert h.inputs == ("H_delayed",)
+    average = next(b for b in sensors.fdc(altitude_filter="moving_average") if b.outputs == ("H_meas",))
+    assert average.dt == pytest.approx(0.033) and len(average.states) == 9
+    with pytest.raises(ValueError, match="altitude_filter"):
+        sensors.fdc(altitude_filter="kalman")
+
+
+def test_fdc_sensor_preset_in_a_run(point: bc.TrimPoint) -> None:
+    """H_meas, Hdot_meas, V_meas are the signals delayed by 0.4, 0.8, 0.4 s (deviations)."""
+    sinks = [sink(lab) for lab in ("H_meas", "Hdot_meas", "V_meas")]
+    run = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
+                      controllers=[*sensors.fdc(), *sinks])  # fmt: skip
+    for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
+        value = run[name] - (point.x[STATE[name]] if name in STATE else run[name][0])
+        assert np.max(np.abs(run.signals[f"{name}_meas"][lag:] - value[:-lag])) <= 1e-9
+        assert np.ptp(value) > 1e-3
+
+
+# -- 12: gusts -----------------------------------------------------------------------------------
+def test_vertical_gust_follows_the_one_minus_cosine_shape(point: bc.TrimPoint) -> None:
+    amp, length, start = 3.0, 120.0, 5.0
+    V0 = point.x[STATE["V"]]
+    calm = bc.simulate(point, 12.0)
+    run = bc.simulate(point, 12.0, wind=Gust(amp, length, start, "w"))
+    assert np.array_equal(run.t, calm.t)
+    before = run.t <= start
+    assert np.max(np.abs(run.x[before] - calm.x[before])) <= 1e-12
+    assert np.max(np.abs(run.x[-1] - calm.x[-1])) > 0.1
+    dist = np.clip(V0 * (run.t - start), 0.0, length)
+    ww = amp / 2 * (1 - np.cos(math.pi * dist / length))
+    ww_dot = np.where((run.t >= start) & (dist < length),
+                      amp / 2 * math.pi * V0 / length * np.sin(math.pi * dist / length), 0.0)  # fmt: skip
+    assert np.max(np.abs(run.u[:, INPUT["ww"]] - ww)) <= 1e-12
+    assert np.max(np.abs(run.u[:, INPUT["ww_dot"]] - ww_dot)) <= 1e-9
+    assert np.max(np.abs(run.u[:, [INPUT["uw"], INPUT["vw"], INPUT["uw_dot"], INPUT["vw_dot"]]])) == 0.0
+
+
+def test_earth_frame_gust_is_rotated_with_the_attitude(point: bc.TrimPoint) -> None:
+    amp, length, start = 3.0, 120.0, 1.0
+    run = bc.simulate(point, 8.0, {"da": signals.pulse(math.radians(3.0), 1.0, 1.0)},
+                      wind=Gust(amp, length, start, "down"))  # fmt: skip
+    dist = np.clip(point.x[STATE["V"]] * (run.t - start), 0.0, length)
+    v = amp / 2 * (1 - np.cos(math.pi * dist / length))
+    theta, phi = run["theta"], run["phi"]
+    assert np.ptp(phi) > 0.01
+    assert np.max(np.abs(run["uw"] - (-np.sin(theta) * v))) <= 1e-12
+    assert np.max(np.abs(run["vw"] - np.sin(phi) * np.cos(theta) * v)) <= 1e-12
+    assert np.max(np.abs(run["ww"] - np.cos(phi) * np.cos(theta) * v)) <= 1e-12
+
+
+# -- 13: ILS noise -------------------------------------------------------------------------------
+def _noise_free(ils: bc.ILS, run: bc.SimResult, name: str) -> np.ndarray:
+    xe, ye, H = (ca.DM(run[n]) for n in ("xe", "ye", "H"))
+    return np.asarray(ils.signals(xe, ye, H)[name]).ravel()
+
+
+def test_ils_noise_sigma_and_seed(point: bc.TrimPoint) -> None:
+    """AGARD filters: sigma 15 uA on both currents, so eps_gs noise 15/S_gs and Gamma_loc noise 15/S_loc."""
+    ils = bc.ILS()
+    seeds = list(range(1, 9))
+    runs = bc.simulate_batch(point, 120.0, seeds=seeds, nav=ils, ils_noise=True, dt=0.1)
+    gs = np.concatenate([r.nav["eps_gs"] - _noise_free(ils, r, "eps_gs") for r in runs])
+    loc = np.concatenate([r.nav["Gamma_loc"] - _noise_free(ils, r, "Gamma_loc") for r in runs])
+    # correlation time L/V = 85/40 and 130/40 s: about 8 x 120 / (2 tau) independent samples of the variance
+    assert np.std(gs) * ils.S_gs == pytest.approx(15.0, rel=0.15)
+    assert np.std(loc) * ils.S_loc == pytest.approx(15.0, rel=0.18)
+    again = bc.simulate(point, 120.0, nav=ils, ils_noise=True, seed=1, dt=0.1)
+    assert np.array_equal(again.nav["eps_gs"], runs[0].nav["eps_gs"])
+    assert not np.array_equal(runs[1].nav["eps_gs"], runs[0].nav["eps_gs"])
+    calm = bc.simulate(point, 120.0, nav=ils, dt=0.1)
+    assert np.max(np.abs(calm.nav["eps_gs"] - _noise_free(ils, calm, "eps_gs"))) <= 1e-12
+
+
+def test_ils_noise_needs_an_ils(point: bc.TrimPoint) -> None:
+    with pytest.raises(ValueError, match="ILS"):
+        bc.simulate(point, 1.0, ils_noise=True)
+
+
+# -- 14: raw wind signals ------------------------------------------------------------------------
+def test_raw_wind_ramp_gets_its_rate(point: bc.TrimPoint) -> None:
+    run = bc.simulate(point, 5.0, {"ww": signals.ramp(2.0, 1.0, 2.0)})
+    t = run.t
+    assert np.max(np.abs(run["ww"] - np.clip(t - 1.0, 0.0, 2.0))) <= 1e-12
+    during = (t >= 1.0) & (t < 3.0)
+    assert np.max(np.abs(run["ww_dot"][during] - 1.0)) <= 1e-12
+    assert np.max(np.abs(run["ww_dot"][~during])) <= 1e-12
+    # the wind force of a body-axis ramp with q = r = 0 at t = 1: Z_w = -m ww_dot
+    m = bc.default_model().aircraft.m
+    assert run.y["Z_w"][np.searchsorted(t, 1.0)] == pytest.approx(-m, rel=1e-3)
+
+
+# -- labels that shadow each other ---------------------------------------------------------------
+def test_input_signal_named_like_a_state_is_not_silently_ignored(point: bc.TrimPoint) -> None:
+    """A block input 'r' reads the yaw-rate state; an input signal 'r' must then be refused, not dropped."""
+    with pytest.raises(ValueError, match="'r'"):
+        bc.simulate(point, 1.0, {"r": signals.step(1.0, 0.0)}, controllers=[sensors.delay("r", 0.1), sink("r_meas")])
+
+
+def test_input_signal_named_like_a_block_output_is_not_silently_ignored(point: bc.TrimPoint) -> None:
+    """An input signal 'de_cmd' while a block also writes 'de_cmd': refused, or added (as same labels add)."""
+    zero = _gain("k", "theta", "de_cmd", 0.0)
+    kwargs = {"inputs": {"de_cmd": signals.step(0.01, 0.0)}, "controllers": [zero, actuators.first_order("de", 0.1)]}
+    try:
+        run = bc.simulate(point, 2.0, **kwargs)
+    except ValueError as exc:
+        assert "de_cmd" in str(exc)
+    else:
+        assert run.signals["de"][-1] == pytest.approx(0.01, rel=1e-6)
+
+
+def test_transfer_function_controller_equals_its_state_space(point: bc.TrimPoint) -> None:
+    """A yaw damper as a TransferFunction and as its state space give the same run (any realisation)."""
+    washout = control.tf([-1.0, 0.0], [1.0, 1.0], inputs="r", outputs="dr", name="yd")
+    kwargs = {"inputs": {"da": signals.pulse(math.radians(3.0), 1.0, 1.0)}}
+    by_tf = bc.simulate(point, 6.0, controllers=[washout], **kwargs)
+    by_ss = bc.simulate(point, 6.0, controllers=[control.ss(washout)], **kwargs)
+    free = bc.simulate(point, 6.0, **kwargs)
+    assert np.max(np.abs(by_tf.x - by_ss.x)) <= 1e-10
+    assert np.max(np.abs(by_tf["r"] - free["r"])) > 1e-3
+
+
+def test_batch_runs_equal_single_runs(point: bc.TrimPoint) -> None:
+    """simulate_batch over seeds gives, run by run, what simulate gives for that seed."""
+    kwargs = {"turbulence": bc.Dryden(1.0), "controllers": [pah_controller()],
+              "inputs": {"theta_ref": signals.step(THETA_STEP, 1.0)}}  # fmt: skip
+    batch = bc.simulate_batch(point, 10.0, seeds=[4, 5], inputs=[kwargs["inputs"]] * 2,
+                              turbulence=kwargs["turbulence"], controllers=kwargs["controllers"])  # fmt: skip
+    for seed, run in zip((4, 5), batch):
+        single = bc.simulate(point, 10.0, seed=seed, **kwargs)
+        assert np.array_equal(run.x, single.x)
