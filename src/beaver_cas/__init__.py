@@ -5,7 +5,8 @@ from .aircraft import Aircraft, Limits
 from .blocks import Controller
 from .codegen import CodegenError, CompiledModel, compiled_model, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
-from .errors import AircraftDataError, BeaverError, ModelInputError, TrimError, TrimFileError, ValidityWarning
+from .errors import (AircraftDataError, AircraftMismatchError, BeaverError, LinearModelFileError, ModelInputError,
+                     TrimError, TrimFileError, ValidityWarning)
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
 from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
 from .model import DOMAIN, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
@@ -21,7 +22,9 @@ from .variables import INPUTS, STATES, SignalInfo
 __version__ = "0.1.0"
 
 __all__ = [
+    "AircraftMismatchError",
     "Controller",
+    "LinearModelFileError",
     "DOMAIN",
     "Environment",
     "Gust",

@@ -14,7 +14,6 @@ starts in equilibrium.
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -138,11 +137,12 @@ class Controller:
         what = f"{owner}"
         f = _column(self.dynamics(x, u), nx, f"{what} dynamics") if nx else ca.SX(0, 1)
         g = _column(self.output(x, u), len(self.outputs), f"{what} output")
-        funcs = [ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"])]
+        free = {"allow_free": True}
+        funcs = [ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"], free)]
         if self.hold is not None:
             y, s = ca.SX.sym("y", len(self.outputs)), ca.SX.sym("s")
             funcs.append(ca.Function(f"{self.name}_hold", [x, y, s], [_column(self.hold(x, y, s), len(self.outputs),
-                                                                                    f"{what} hold")]))  # fmt: skip
+                                                                                    f"{what} hold")], free))  # fmt: skip
         for fn in funcs:
             if fn.has_free():
                 raise ValueError(f"{owner}: the expressions use symbols other than x and u")

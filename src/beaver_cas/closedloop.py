@@ -369,6 +369,7 @@ def linear_loop(
     states: Sequence[str] | None,
     inputs: Sequence[str] | None,
     outputs: Sequence[str] | None,
+    env: Environment = Environment(),
     limits: bool = True,
 ) -> control.StateSpace:
     """The closed loop linearised at (x0, u0) by exact Jacobians of the loop's graph.
@@ -397,7 +398,9 @@ def linear_loop(
         if name not in free and name not in model.input_names[:9]:
             raise ValueError(f"inputs: {name!r} is neither an exogenous controller input ({', '.join(free) or 'none'}) "
                              f"nor a model input ({', '.join(model.input_names[:9])})")  # fmt: skip
-    cfg = LoopConfig(tuple(float(v) for v in xfix), Environment(), tuple(lin), navs, None, limits, channels, 0)
+    if env.turbulence is not None:
+        raise ValueError("turbulence is noise, not part of a linearisation; linearise without it")
+    cfg = LoopConfig(tuple(float(v) for v in xfix), env, tuple(lin), navs, None, limits, channels, 0)
     loop = Loop(model, cfg)
     z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))
     coef = [ca.vertcat(r[i], 0.0) for i in range(len(channels))]

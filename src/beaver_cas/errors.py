@@ -68,3 +68,11 @@ class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API pro
 
 class TrimFileError(BeaverError, ValueError):
     """A saved trim file is missing, corrupted, of another schema or of another aircraft."""
+
+
+class AircraftMismatchError(BeaverError, ValueError):
+    """A trimmed point is used with a model of other aircraft data than the one it was trimmed for."""
+
+
+class LinearModelFileError(BeaverError, ValueError):
+    """A saved linear model file is missing, corrupted, foreign or inconsistent."""

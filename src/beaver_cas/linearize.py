@@ -26,8 +26,14 @@ import numpy as np
 
 from ._build import write_atomically
 from ._fastcall import FastFunction
-from .model import BeaverModel, _name_list, default_model, xfix_vector
+from ._checks import names_in
+from .errors import LinearModelFileError
+from .model import BeaverModel, default_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
+from .blocks import as_controller
+from .closedloop import linear_loop
+from .environment import Environment
+from .wind import Wind
 from .trim import TrimPoint, operating_point
 
 SUBSYSTEMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -93,15 +99,15 @@ def _resolve(
     if isinstance(states, str) and states in SUBSYSTEMS:
         state_list, default_inputs = (list(v) for v in SUBSYSTEMS[states])
     else:
-        state_list = list(model.state_names) if states is None else _name_list(states, model.state_names, "states")
+        state_list = list(model.state_names) if states is None else names_in(states, model.state_names, "states")
         default_inputs = list(model.input_names)
-    input_list = default_inputs if inputs is None else _name_list(inputs, model.input_names, "inputs")
+    input_list = default_inputs if inputs is None else names_in(inputs, model.input_names, "inputs")
     if outputs is None:
         output_list = list(state_list)
     elif isinstance(outputs, str) and outputs == "fdc":
         output_list = list(FDC_OUTPUTS)
     else:
-        output_list = _name_list(outputs, model.state_names + model.output_names + nav_names, "outputs")
+        output_list = names_in(outputs, model.state_names + model.output_names + nav_names, "outputs")
     for kind, names in (("states", state_list), ("inputs", input_list), ("outputs", output_list)):
         if len(set(names)) != len(names) or not names:
             raise ValueError(f"{kind} = {names!r} must be non-empty and without repeats")
@@ -116,8 +122,12 @@ def linearize(
     model: BeaverModel | None = None,
     xfix: str | Iterable[str] | np.ndarray | None = None,
     nav: Navaid | Sequence[Navaid] | None = None,
+    *,
+    controllers: Sequence[Any] | None = None,
+    wind: Wind | Sequence[Wind] | None = None,
+    limits: bool = True,
 ) -> control.StateSpace:
-    """Linearise the model at an operating point into a named `control.StateSpace`.
+    """Linearise the model, or a closed loop around it, at an operating point into a named `control.StateSpace`.
 
     Parameters
     ----------
@@ -141,6 +151,17 @@ def linearize(
     nav : ILS, VOR or a sequence of them, optional
         Navaids whose signals (e.g. ``'eps_gs'``, ``'Gamma_loc'``, ``'Gamma_vor'``) may then be
         outputs.
+    controllers : sequence of Controller or python-control systems, optional
+        Close the loop as `beaver_cas.simulate.simulate` does and linearise it: the states are
+        the aircraft's (``states``) and the blocks' (``<block>_<state>``), transport delays enter
+        as Padé approximations, quantisers, rate limits and noise as pass-throughs; the inputs are
+        the references nothing drives (e.g. ``theta_ref``) unless ``inputs`` names them or model
+        inputs; the outputs may also be block labels.
+    wind : Wind or list of Wind, optional
+        Deterministic wind through the same environment path as `simulate` (its dependence on
+        attitude and altitude, and the wind force of a shear, enter A).
+    limits : bool
+        With ``controllers``: the aircraft's limits (inactive at a trim inside them).
 
     Returns
     -------
@@ -150,6 +171,15 @@ def linearize(
     """
     model = model or default_model()
     x, u = operating_point(point, model)
+    if controllers is not None or wind is not None:
+        if isinstance(states, str) and states in SUBSYSTEMS:
+            states = SUBSYSTEMS[states][0]
+        return linear_loop(model, x, u, _blocks(controllers), xfix=xfix_vector(xfix), navs=navaids(nav),
+                           states=None if states is None else names_in(states, model.state_names, "states"),
+                           inputs=None if inputs is None else names_in(inputs, (*model.input_names, *_free(controllers)),
+                                                                       "inputs"),
+                           outputs=None if outputs is None else ([outputs] if isinstance(outputs, str) else list(outputs)),
+                           env=Environment.of(wind, None), limits=limits)  # fmt: skip
     nav_fn, nav_names = nav_function(navaids(nav))
     state_list, input_list, output_list = _resolve(states, inputs, outputs, model, nav_names)
     A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))
@@ -180,6 +210,17 @@ _SCHEMA = "beaver_cas.linear"
 _SCHEMA_VERSION = 1
 _FILE_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, struct.error)
 """What reading a damaged or foreign ``.npz`` can raise (numpy, zipfile and zlib)."""
+
+
+def _blocks(controllers: Sequence[Any] | None) -> tuple[Any, ...]:
+    if controllers is None:
+        return ()
+    items = [controllers] if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Sequence) else controllers
+    return tuple(as_controller(c) for c in items)
+
+
+def _free(controllers: Sequence[Any] | None) -> tuple[str, ...]:
+    return tuple(lab for b in _blocks(controllers) for lab in b.inputs)
 
 
 def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | None = None) -> None:
@@ -228,14 +269,14 @@ def _read_npz(path: str | Path) -> dict[str, np.ndarray]:
         with data:
             return {k: data[k] for k in data.files}
     except _FILE_ERRORS as exc:
-        raise ValueError(f"{path}: not a beaver_cas linear model: {exc}") from exc
+        raise LinearModelFileError(f"{path}: not a beaver_cas linear model: {exc}") from exc
 
 
 def _labels(meta: dict[str, Any], key: str, path: str | Path) -> list[str]:
     names = meta.get(key)
     valid = isinstance(names, list) and all(isinstance(n, str) for n in names) and len(set(names)) == len(names)
     if not valid or not names:
-        raise ValueError(f"{path}: meta[{key!r}] = {names!r} must be a non-empty list of distinct names")
+        raise LinearModelFileError(f"{path}: meta[{key!r}] = {names!r} must be a non-empty list of distinct names")
     return names
 
 
@@ -254,38 +295,38 @@ def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
     expected = {"A", "B", "C", "D", "meta"}
     missing, extra = expected - set(arrays), set(arrays) - expected - {"x", "u"}
     if missing or extra:
-        raise ValueError(f"{path}: not a beaver_cas linear model: arrays {sorted(arrays)}, "
+        raise LinearModelFileError(f"{path}: not a beaver_cas linear model: arrays {sorted(arrays)}, "
                          f"expected A, B, C, D, meta (and x, u)")  # fmt: skip
     raw = arrays["meta"]
     if raw.dtype.kind != "U" or raw.ndim != 0:
-        raise ValueError(f"{path}: meta must be one JSON string, got a {raw.dtype} array of shape {raw.shape}")
+        raise LinearModelFileError(f"{path}: meta must be one JSON string, got a {raw.dtype} array of shape {raw.shape}")
     try:
         meta = json.loads(str(raw))
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: meta is not valid JSON: {exc}") from exc
+        raise LinearModelFileError(f"{path}: meta is not valid JSON: {exc}") from exc
     if not isinstance(meta, dict):
-        raise ValueError(f"{path}: meta must be a JSON object, got {type(meta).__name__}")
+        raise LinearModelFileError(f"{path}: meta must be a JSON object, got {type(meta).__name__}")
     if meta.get("schema") != _SCHEMA or meta.get("schema_version") != _SCHEMA_VERSION:
         found = f"schema {meta.get('schema')!r}, version {meta.get('schema_version')!r}"
-        raise ValueError(f"{path}: not a beaver_cas linear model ({found}; expected {_SCHEMA!r}, {_SCHEMA_VERSION})")
+        raise LinearModelFileError(f"{path}: not a beaver_cas linear model ({found}; expected {_SCHEMA!r}, {_SCHEMA_VERSION})")
     states, inputs, outputs = (_labels(meta, key, path) for key in ("states", "inputs", "outputs"))
     if "trim" in meta and not isinstance(meta["trim"], dict):
-        raise ValueError(f"{path}: meta['trim'] must be a JSON object, got {type(meta['trim']).__name__}")
+        raise LinearModelFileError(f"{path}: meta['trim'] must be a JSON object, got {type(meta['trim']).__name__}")
     n, m, p = len(states), len(inputs), len(outputs)
     shapes = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
     if ("x" in arrays) != ("u" in arrays):
         only = "x" if "x" in arrays else "u"
-        raise ValueError(f"{path}: the operating point needs both x and u, found only {only}")
+        raise LinearModelFileError(f"{path}: the operating point needs both x and u, found only {only}")
     shapes.update({k: (12,) for k in ("x", "u") if k in arrays})
     for key, shape in shapes.items():
         a = arrays[key]
         if a.dtype.kind != "f":
-            raise ValueError(f"{path}: {key} must hold real floating-point numbers, got dtype {a.dtype}")
+            raise LinearModelFileError(f"{path}: {key} must hold real floating-point numbers, got dtype {a.dtype}")
         if a.shape != shape:
-            raise ValueError(f"{path}: {key} has shape {a.shape}; {n} states, {m} inputs and {p} outputs "
+            raise LinearModelFileError(f"{path}: {key} has shape {a.shape}; {n} states, {m} inputs and {p} outputs "
                              f"need {shape}")  # fmt: skip
         if not np.all(np.isfinite(a)):
-            raise ValueError(f"{path}: {key} holds NaN or inf")
+            raise LinearModelFileError(f"{path}: {key} holds NaN or inf")
     A, B, C, D = (arrays[k].astype(float) for k in "ABCD")
     sys = control.ss(A, B, C, D, states=states, inputs=inputs, outputs=outputs, name="beaver")
     return sys, meta

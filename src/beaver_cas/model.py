@@ -27,7 +27,6 @@ import numpy as np
 
 from . import aerodynamics, atmosphere, eom, forces, kinematics, propulsion
 from ._checks import Interval, names_in
-from ._checks import names_in as _name_list  # noqa: F401  linearize.py's import, until it imports names_in itself
 from .aircraft import Aircraft
 from .errors import ModelInputError, ValidityWarning
 from .variables import INPUTS, N_U, N_X, STATES, X, SignalInfo

@@ -46,7 +46,7 @@ from ._checks import require_finite
 from ._fastcall import FastFunction
 from .blocks import Controller, as_controller
 from .closedloop import SIGNALS, Loop, LoopConfig
-from .codegen import build_library
+from ._build import load_external
 from .environment import Environment
 from .model import BeaverModel, default_model, domain_violation, xfix_vector
 from .nav import Navaid, navaids
@@ -59,6 +59,8 @@ MAX_INTERVALS = 2_000_000
 """Largest number of grid slots in one run."""
 CHUNK = 20
 """Slots per compiled call of the RK4 method (the horizon is a sequence of such chunks)."""
+EVALUATE_CHUNK = 1000
+"""Grid points per call when a result's inputs and outputs are evaluated."""
 MIN_T_FINAL = 1e-6
 """Shortest run [s]."""
 GROUND_TOLERANCE = 1e-9
@@ -94,7 +96,7 @@ class _Simulator:
             fn = _broadcast(self.loop.rk4_slot().mapaccum("chunk", CHUNK), "chunk", CHUNK)
             if not self.compiled:
                 return fn
-            return ca.external("chunk", str(build_library([fn], "beaver_loop")))
+            return load_external(["chunk"], [fn], "beaver_loop")[0]["chunk"]
 
         return self._cached(("chunk",), build)
 
@@ -113,9 +115,16 @@ class _Simulator:
 
         return self._cached(("run", method, n_slots, runs, rtol, atol), build)
 
-    def evaluator(self, n: int) -> FastFunction:
-        """The loop's signals mapped over n grid points."""
-        return self._cached(("signals", n), lambda: FastFunction(_broadcast(self.loop.signals.map(n), "signals", n)))
+    def evaluate(self, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
+        """The loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points (the last one padded)."""
+        fn = self._cached(("signals",), lambda: FastFunction(_broadcast(self.loop.signals.map(EVALUATE_CHUNK), "signals",
+                                                                        EVALUATE_CHUNK)))  # fmt: skip
+        n = z.shape[1]
+        parts = []
+        for start in range(0, n, EVALUATE_CHUNK):
+            idx = np.minimum(np.arange(start, start + EVALUATE_CHUNK), n - 1)
+            parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p))
+        return [np.hstack([part[k] for part in parts])[:, :n] for k in range(len(parts[0]))]
 
 
 def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
@@ -285,7 +294,7 @@ class _Derived:
         signals = self.loop.signals
         if n == 0:
             return {k: np.zeros((signals.size1_out(k), 0)) for k in SIGNALS}
-        return dict(zip(SIGNALS, self.sim.evaluator(n)(*self._args)))
+        return dict(zip(SIGNALS, self.sim.evaluate(*self._args)))
 
     def named(self, key: str, names: Sequence[str]) -> dict[str, np.ndarray]:
         values = self.values[key]
@@ -423,9 +432,19 @@ def _plan(
             raise TypeError(f"inputs = {inputs!r} must be a mapping of signal name -> Signal or number")
         signals_list.append({str(k): _signal(str(k), v) for k, v in (inputs or {}).items()})
     read = {lab for b in blocks for lab in b.inputs}
+    written = {lab: b.name for b in blocks for lab in b.outputs}
+    physical = (*model.state_names, *model.output_names, *(n for item in navaids(nav) for n in item.output_names))
     channels = sorted({k for s in signals_list for k in s})
     for ch in channels:
-        if ch not in model.input_names and ch not in read:
+        if ch in written:
+            raise ValueError(f"inputs: {ch!r} is an output of controller {written[ch]!r}; give the signal its own name "
+                             f"(e.g. {ch + '_ref'!r}) and add it in a controller")  # fmt: skip
+        if ch in model.input_names:
+            continue
+        if ch in physical:
+            raise ValueError(f"inputs: {ch!r} names a state, model output or nav signal, which controllers read from "
+                             f"the aircraft; name the reference signal differently (e.g. {ch + '_ref'!r})")  # fmt: skip
+        if ch not in read:
             raise ValueError(f"inputs: {ch!r} is neither a model input ({', '.join(model.input_names)}) nor an input "
                              f"label of a controller ({', '.join(sorted(read)) or 'none given'})")  # fmt: skip
     n_sines = max((len(s.piece(float(b)).sines) for sigs in signals_list for s in sigs.values()
@@ -613,7 +632,7 @@ def simulate(
         Navaids whose signals become columns (``result.nav``) and controller input labels.
     compiled : bool, optional
         Run the RK4 horizon as generated C (built once per configuration into the cache folder,
-        `beaver_cas.codegen.cache_dir`); by default whenever gcc is available.
+        `beaver_cas._build.cache_dir`); by default whenever gcc is available.
     controllers : sequence of Controller or python-control systems, optional
         Blocks wired by their labels (see `beaver_cas.closedloop`): controllers, actuators
         (`beaver_cas.actuators`), sensors (`beaver_cas.sensors`). A python-control system's

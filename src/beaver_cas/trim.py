@@ -36,7 +36,7 @@ from ._build import write_atomically
 from ._types import Scalar
 from .atmosphere import atmosphere
 from .conditions import CONDITION_TYPES, Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
-from .errors import BeaverError, TrimError, TrimFileError
+from .errors import AircraftMismatchError, TrimError, TrimFileError
 from .model import BeaverModel, default_model
 
 SCHEMA = "beaver_cas.trim"
@@ -51,10 +51,6 @@ PHI_MAX = math.radians(80.0)
 """Roll-angle bound when φ is an unknown (steady sideslip) [rad]."""
 GAMMA_MAX = math.radians(30.0)
 """Flight-path-angle bound when γ is an unknown [rad]."""
-
-
-class AircraftMismatchError(BeaverError, ValueError):
-    """A trimmed point is used with a model of other aircraft data than the one it was trimmed for."""
 
 
 _PARAMETERS = ("V", "H", "psi", "power", "turn_rate", "radius_inv", "theta_dot", "phi_dot", "df", "n", "phi", "beta")
