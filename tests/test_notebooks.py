@@ -1,7 +1,8 @@
-"""Every notebook in notebooks/ runs top to bottom without an error."""
+"""Every notebook in notebooks/ is stored without outputs and runs top to bottom, without an error, within a minute."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import nbformat
@@ -9,15 +10,30 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
+MAX_RUNTIME = 60.0
+"""Longest a notebook may take to execute [s]."""
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_is_stored_without_outputs(path: Path) -> None:
+    nb = nbformat.read(path, as_version=4)
+    dirty = [
+        i for i, cell in enumerate(nb.cells) if cell.cell_type == "code" and (cell.outputs or cell.execution_count)
+    ]
+    assert not dirty, f"{path.name}: code cells {dirty} keep outputs or execution counts; strip them before committing"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_runs(path: Path, tmp_path: Path) -> None:
     nb = nbformat.read(path, as_version=4)
+    start = time.perf_counter()
     NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
+    elapsed = time.perf_counter() - start
     errors = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs if o.output_type == "error"]
     assert not errors
+    assert elapsed < MAX_RUNTIME, f"{path.name} took {elapsed:.1f} s (limit {MAX_RUNTIME:.0f} s)"
 
 
-def test_there_is_a_notebook() -> None:
-    assert NOTEBOOKS
+def test_the_control_design_notebooks_are_there() -> None:
+    names = {p.name for p in NOTEBOOKS}
+    assert {"01_trim_and_linearise.ipynb", "02_pitch_attitude_hold.ipynb"} <= names

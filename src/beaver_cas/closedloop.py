@@ -33,7 +33,7 @@ import casadi as ca
 import control
 import numpy as np
 
-from .blocks import Controller
+from .blocks import Controller, as_controller
 from .environment import Environment
 from .model import BeaverModel
 from .nav import ILS, Navaid, ils_noise_filters, nav_function
@@ -310,8 +310,11 @@ class Loop:
         self.instant = ca.Function("instant", [z, d, w, p], [d_new], ["z", "d", "w", "p"], ["d_new"])
         outs = [ca.substitute(flow[k], t, w[0]) for k in SIGNALS]
         at = ca.Function("at", [z, d, w, p], outs)
-        self.signals = ca.Function("signals", [z, d, w, p], at(z, self.instant(z, d, w, p), w, p),
-                                   ["z", "d_prev", "w", "p"], list(SIGNALS))  # fmt: skip
+        values = at(z, self.instant(z, d, w, p), w, p)
+        self.signals = ca.Function("signals", [z, d, w, p], values, ["z", "d_prev", "w", "p"], list(SIGNALS))
+        self.signal = {k: ca.Function(f"signal_{k}", [z, d, w, p], [v], ["z", "d_prev", "w", "p"], [k])
+                       for k, v in zip(SIGNALS, values)}  # fmt: skip
+        """One Function per group of `SIGNALS`, so that a result evaluates only what is asked for."""
 
     def rk4_slot(self) -> ca.Function:
         """``slot(zd, w, p) -> zd⁺``: the instant update at the slot's start, then one RK4 step over h."""
@@ -382,7 +385,7 @@ def linear_loop(
     any state, model output, nav signal or label (the aircraft states by default).
     """
     lin = []
-    for b in blocks:
+    for b in map(as_controller, blocks):
         stand_in = b.linear or b
         if stand_in.discrete:
             raise ValueError(f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and has no continuous stand-in; "
@@ -414,7 +417,9 @@ def linear_loop(
     named.update({n: sig["y"][i] - y0[i] for i, n in enumerate(model.output_names)})
     named.update({n: sig["nav"][i] - nav0[i] for i, n in enumerate(loop.nav_names)})
     named.update({n: sig["labels"][i] for i, n in enumerate(loop.labels)})
-    named.update({f"{n}": sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
+    named.update({n: sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
+    z_names = loop.state_names()
+    named.update({n: z[i] for i, n in enumerate(z_names) if i >= 12})
     aircraft = list(model.state_names) if states is None else list(states)
     for n in aircraft:
         if n not in model.state_names:

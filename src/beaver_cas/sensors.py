@@ -77,8 +77,11 @@ FDC_DELAYS = {"H": 0.4, "Hdot": 0.8, "V": 0.4}
 
 
 def fdc(signals: Sequence[str] = ("H", "Hdot", "V"), altitude_filter: str | None = None,
-        sample_time: float = 0.01) -> list[Controller]:  # fmt: skip
+        sample_time: float = 0.05) -> list[Controller]:  # fmt: skip
     """FDC's sensor set: H delayed 0.4 s, Ḣ 0.8 s, V 0.4 s (all other signals are ideal).
+
+    The delays sample every ``sample_time`` [s] and interpolate linearly in between (exact at the
+    samples; between them the error is (h²/8)·|ü|, below 1 mm for H in any Beaver manoeuvre).
 
     ``signals`` picks which of them to measure (every block output must be read by something);
     outputs ``H_meas``, ``Hdot_meas``, ``V_meas``. ``altitude_filter`` adds, after the H delay,

@@ -45,7 +45,7 @@ from scipy.linalg import cholesky, solve_continuous_lyapunov
 from ._checks import require_finite
 from ._fastcall import FastFunction
 from .blocks import Controller, as_controller
-from .closedloop import SIGNALS, Loop, LoopConfig
+from .closedloop import Loop, LoopConfig
 from ._build import load_external
 from .environment import Environment
 from .model import BeaverModel, default_model, domain_violation, xfix_vector
@@ -115,16 +115,18 @@ class _Simulator:
 
         return self._cached(("run", method, n_slots, runs, rtol, atol), build)
 
-    def evaluate(self, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
-        """The loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points (the last one padded)."""
-        fn = self._cached(("signals",), lambda: FastFunction(_broadcast(self.loop.signals.map(EVALUATE_CHUNK), "signals",
-                                                                        EVALUATE_CHUNK)))  # fmt: skip
+    def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """One group of the loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points."""
+        fn = self._cached(("signal", key), lambda: FastFunction(_broadcast(self.loop.signal[key].map(EVALUATE_CHUNK),
+                                                                           key, EVALUATE_CHUNK)))  # fmt: skip
         n = z.shape[1]
+        if n == 0:
+            return np.zeros((self.loop.signal[key].size1_out(0), 0))
         parts = []
         for start in range(0, n, EVALUATE_CHUNK):
             idx = np.minimum(np.arange(start, start + EVALUATE_CHUNK), n - 1)
-            parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p))
-        return [np.hstack([part[k] for part in parts])[:, :n] for k in range(len(parts[0]))]
+            parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p)[0])
+        return np.hstack(parts)[:, :n]
 
 
 def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
@@ -186,7 +188,7 @@ class SimResult:
 
     @property
     def u(self) -> np.ndarray:
-        return self._derived.values["u"].T
+        return self._derived.value("u").T
 
     @property
     def y(self) -> dict[str, np.ndarray]:
@@ -282,27 +284,28 @@ class SimResult:
 
 
 class _Derived:
-    """Everything of a run beyond t and x, evaluated in one mapped call on first use."""
+    """Everything of a run beyond t and x, each group evaluated in mapped calls on first use."""
 
     def __init__(self, sim: _Simulator, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> None:
         self.sim, self.loop = sim, sim.loop
         self.z, self._args = z, (z, d_prev, W, p)
+        self._values: dict[str, np.ndarray] = {}
+        self._lock = threading.Lock()
 
-    @functools.cached_property
-    def values(self) -> dict[str, np.ndarray]:
-        n = self.z.shape[1]
-        signals = self.loop.signals
-        if n == 0:
-            return {k: np.zeros((signals.size1_out(k), 0)) for k in SIGNALS}
-        return dict(zip(SIGNALS, self.sim.evaluate(*self._args)))
+    def value(self, key: str) -> np.ndarray:
+        """The group ``key`` of `beaver_cas.closedloop.SIGNALS` at every point, evaluated once on first use."""
+        with self._lock:
+            if key not in self._values:
+                self._values[key] = self.sim.evaluate(key, *self._args)
+            return self._values[key]
 
     def named(self, key: str, names: Sequence[str]) -> dict[str, np.ndarray]:
-        values = self.values[key]
+        values = self.value(key)
         return {name: values[i] for i, name in enumerate(names)}
 
     def saturation(self, t: np.ndarray) -> dict[str, float]:
         model = self.loop.model
-        cmd = self.values["cmd"]
+        cmd = self.value("cmd")
         h = np.diff(t)
         out = {}
         for i, (name, (lo, hi)) in enumerate(model.aircraft.limits.input_bounds().items()):

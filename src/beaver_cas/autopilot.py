@@ -1,0 +1,533 @@
+"""The Beaver autopilot (FDC's APILOT1–3, design by P.N.H. Wever) built from closed-loop blocks.
+
+`Autopilot` returns `beaver_cas.blocks.Controller` blocks for `beaver_cas.simulate.simulate`:
+the control laws of the symmetric channel (pitch attitude hold PAH; altitude hold ALH, altitude
+select ALS, glideslope GS as outer loops) and the asymmetric channel (roll attitude hold RAH with
+the turn coordinator; heading hold HH, VOR navigation NAV, localiser LOC as outer loops), their
+gain schedules in the measured airspeed, their limits, the armed → coupled switching of GS, LOC
+and NAV as latching discrete logic, the 0.03 s command delays, FDC's actuator-and-cable models
+and FDC's sensor delays (H 0.4 s, Ḣ 0.8 s, V 0.4 s). Every signal is a deviation from the
+operating point, as in FDC; the laws read absolute values (V for the gains, φ, q, r, the ILS
+angles) by adding the operating point's value.
+
+Units: radians throughout (the glideslope sensitivity is per radian). FDC's GS gain
+K_εgs·π/180 multiplies ε_gs in degrees; with ε_gs in radians the same law reads
+(0.00575 V² − 0.63 V + 18.00625)/1000 · ε_gs · R̂_gs. The GS capture threshold |ε_gs| < 0.005
+is in FDC's degrees (8.7e-5 rad).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from . import actuators, sensors
+from .atmosphere import G0
+from .blocks import Controller
+from .model import BeaverModel
+from .nav import I_MAX, ILS, VOR
+from .signals import Signal
+from .simulate import SimResult, simulate
+from .trim import TrimPoint, trim
+from .conditions import WingsLevel
+from .wind import Dryden
+
+DEG = math.pi / 180.0
+SYMMETRIC_MODES = ("PAH", "ALH", "ALS", "GS")
+"""Symmetric modes: pitch attitude hold, altitude hold, altitude select (climb rate), glideslope (armed as ALH)."""
+ASYMMETRIC_MODES = ("RAH", "HH", "NAV", "LOC")
+"""Asymmetric modes: roll attitude hold, heading hold/select, VOR navigation and localiser (both armed as HH)."""
+REFERENCES = {"PAH": "theta_ref", "ALH": "H_ref", "ALS": "Hdot_ref", "RAH": "phi_ref", "HH": "psi_ref"}
+"""The reference label of each mode (a deviation from the operating point: rad, m, m/s)."""
+THETA_REF_RANGE = (-8.0 * DEG, 18.0 * DEG)
+"""Limits of the pitch-attitude reference [rad]."""
+PHI_REF_MAX = 30.0 * DEG
+"""Limit of the roll-attitude reference [rad]."""
+COMMAND_MAX = 10.0 * DEG
+"""Limit of the δe, δa, δr commands [rad]."""
+GS_CAPTURE = 0.005 * DEG
+"""GS armed → coupled when |ε_gs| is below this [rad]."""
+LOC_CAPTURE = 1e-4
+"""LOC armed → coupled when Γ_loc + 10 dΓ_loc/dt has crossed zero by this [rad]."""
+LOC_ON_SCALE = 0.9
+"""LOC couples only while the localiser current is on scale, below this fraction of full scale (150 µA).
+
+Not in FDC: with ILS noise and turbulence, FDC's lead condition alone fires far off the beam (the
+needle at its stop), and the LOC law then settles into a limit cycle at the bank limit."""
+NAV_CAPTURE = 1e-4
+"""NAV armed → coupled when |Γ_VOR| is below this [rad]."""
+LOGIC_SAMPLE_TIME = 0.01
+"""Sample time of the mode logic [s]."""
+AUTOTHROTTLE_GAINS = (2.2, 0.22)
+"""Autothrottle K_p ["Hg/(m/s)] and K_i ["Hg/m]: about an 8 s speed loop at 45 m/s (∂V̇/∂p_z = 0.057 m/s² per "Hg)."""
+
+
+def gains(V: Any) -> dict[str, Any]:
+    """FDC's gain schedules at true airspeed ``V`` [m/s] (floats or CasADi expressions), in SI units and radians.
+
+    K_theta [-], K_q [s], K_i_theta [1/s], K_d [1/s], K_H [rad/m], K_Hdot [rad/(m/s)],
+    K_gs [1/m] (on ε_gs in rad times R̂_gs in m), K_tc [rad/s], K_phi [-], K_i_phi [1/s], K_r [-],
+    d_ar [s], d_rr [s], K_psi [-], K_loc [1/m], K_vor [-].
+    """
+    return {
+        "K_theta": -1.375e-3 * V**2 + 0.1575 * V - 4.8031,
+        "K_q": -4.75e-4 * V**2 + 0.0540 * V - 1.5931,
+        "K_i_theta": 0.5,
+        "K_d": -2.5e-3 * V + 0.2875,
+        "K_H": (-1e-4 * V**2 + 0.015 * V - 0.5975) * DEG,
+        "K_Hdot": (-3.875e-4 * V**2 + 0.04025 * V - 1.1041) * DEG,
+        "K_gs": (0.00575 * V**2 - 0.63 * V + 18.00625) / 1000.0,
+        "K_tc": 5e-4 * V**2 - 0.03 * V + 0.9375,
+        "K_phi": 9.75e-4 * V**2 - 0.108 * V + 2.335625,
+        "K_i_phi": 0.25,
+        "K_r": -4.0,
+        "d_ar": 0.165,
+        "d_rr": -7.5e-5 * V**2 + 0.0095 * V - 0.4606,
+        "K_psi": 0.05 * V - 1.1,
+        "K_loc": (7.75e-3 * V**2 - 0.76 * V + 15.75625) / 1000.0,
+        "K_vor": 5.375e-2 * V**2 - 6.825 * V + 153.03125,
+    }
+
+
+def _sat(value: Any, lo: float, hi: float) -> Any:
+    return ca.fmin(ca.fmax(value, lo), hi)
+
+
+def _clamped_integrator(x: Any, rate: Any, limit: float) -> Any:
+    """ẋ of an integrator whose state stays within ±limit (it stops at the limit, FDC's limited integrator)."""
+    return ca.if_else(ca.logic_or(ca.logic_and(x >= limit, rate > 0), ca.logic_and(x <= -limit, rate < 0)), 0.0, rate)
+
+
+def _wrap(angle: Any) -> Any:
+    return ca.atan2(ca.sin(angle), ca.cos(angle))
+
+
+class _Signals:
+    """Named inputs of a block: ``s['theta']`` is the SX element of that input label."""
+
+    def __init__(self, names: Sequence[str], u: ca.SX) -> None:
+        self._index = {n: i for i, n in enumerate(names)}
+        self._u = u
+
+    def __getitem__(self, name: str) -> ca.SX:
+        return self._u[self._index[name]]
+
+
+@dataclasses.dataclass(frozen=True)
+class Autopilot:
+    """FDC's Beaver autopilot around an operating point, as blocks for `simulate`.
+
+    Parameters
+    ----------
+    point : TrimPoint
+        The operating point (signals are deviations from it; the gains are scheduled on the
+        measured airspeed).
+    modes : (symmetric, asymmetric)
+        One of `SYMMETRIC_MODES` and one of `ASYMMETRIC_MODES`, e.g. ``("ALH", "HH")``; ``"GS"``
+        flies ALH until the glideslope is captured, ``"LOC"`` and ``"NAV"`` fly HH until the beam
+        or radial is captured (armed → coupled, latched).
+    references : mapping, optional
+        Reference deviations of the modes by label (`REFERENCES`: ``theta_ref`` [rad], ``H_ref``
+        [m], ``Hdot_ref`` [m/s], ``phi_ref`` [rad], ``psi_ref`` [rad]), numbers or Signals; zero
+        by default.
+    ils : ILS, optional
+        The ILS of GS and LOC (`ILS()` by default).
+    vor : VOR, optional
+        The VOR of NAV (required for NAV); its ``course`` is the course datum.
+    altitude_filter : None, ``'quantizer'`` or ``'moving_average'``
+        After the H sensor delay (FDC's APILOT3 options).
+    actuator_speed : 35, 45 or 55
+        Which of FDC's stored actuator models to use (45 m/s by default).
+    autothrottle : bool
+        Hold the airspeed of the operating point with the manifold pressure (a PI law,
+        `AUTOTHROTTLE_GAINS`; not in FDC, whose approach flies at constant throttle and speeds up
+        beyond the model's validity on the glideslope).
+    """
+
+    point: TrimPoint
+    modes: tuple[str, str] = ("PAH", "RAH")
+    references: Mapping[str, Signal | float] = dataclasses.field(default_factory=dict)
+    ils: ILS | None = None
+    vor: VOR | None = None
+    altitude_filter: str | None = None
+    actuator_speed: int = 45
+    autothrottle: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.point, TrimPoint):
+            raise TypeError(f"point = {self.point!r} is not a TrimPoint")
+        if isinstance(self.modes, str) or len(self.modes) != 2:
+            raise ValueError(f"modes = {self.modes!r} must be (symmetric, asymmetric), e.g. ('ALH', 'HH')")
+        sym, asym = self.modes
+        if sym not in SYMMETRIC_MODES:
+            raise ValueError(f"modes[0] = {sym!r}; valid symmetric modes: {', '.join(SYMMETRIC_MODES)}")
+        if asym not in ASYMMETRIC_MODES:
+            raise ValueError(f"modes[1] = {asym!r}; valid asymmetric modes: {', '.join(ASYMMETRIC_MODES)}")
+        if self.ils is not None and not isinstance(self.ils, ILS):
+            raise TypeError(f"ils = {self.ils!r} is not an ILS")
+        if self.vor is not None and not isinstance(self.vor, VOR):
+            raise TypeError(f"vor = {self.vor!r} is not a VOR")
+        if asym == "NAV" and self.vor is None:
+            raise ValueError("modes: NAV needs a vor")
+        if (sym == "GS" or asym == "LOC") and self.ils is None:
+            object.__setattr__(self, "ils", ILS())
+        valid = set(self._reference_labels())
+        for name in self.references:
+            if name not in valid:
+                raise ValueError(f"references: {name!r} is not a reference of modes {self.modes}; valid: "
+                                 f"{', '.join(sorted(valid)) or 'none'}")  # fmt: skip
+
+    # -- public -------------------------------------------------------------------------------
+    @property
+    def nav(self) -> tuple[ILS | VOR, ...]:
+        """The navaids the laws read (pass them to `simulate` as ``nav``)."""
+        return tuple(n for n in (self.ils if self._uses_ils else None, self.vor if self.modes[1] == "NAV" else None)
+                     if n is not None)  # fmt: skip
+
+    @property
+    def inputs(self) -> dict[str, Signal | float]:
+        """The reference signals for `simulate`'s ``inputs`` (zero where not given)."""
+        return {label: self.references.get(label, 0.0) for label in self._reference_labels()}
+
+    def controllers(self) -> list[Controller]:
+        """Every block: sensors, rate filters, mode logic, the two channels' laws, delays, actuators."""
+        blocks: list[Controller] = [*self._sensors()]
+        if self._uses_ils:
+            blocks.append(self._rate_filters())
+        logic = self._logic()
+        if logic is not None:
+            blocks.append(logic)
+        blocks += [self._symmetric(), self._asymmetric()]
+        if self.autothrottle:
+            blocks.append(self._autothrottle())
+        blocks += actuators.fdc_delays()
+        blocks += actuators.fdc(self.actuator_speed)
+        return blocks
+
+    def simulate(self, t_final: float, **kwargs: Any) -> SimResult:
+        """`simulate` the point with this autopilot (``inputs``, ``controllers`` and ``nav`` filled in)."""
+        inputs = {**self.inputs, **kwargs.pop("inputs", {})}
+        return simulate(self.point, t_final, inputs, controllers=self.controllers(), nav=self.nav, **kwargs)
+
+    # -- structure ----------------------------------------------------------------------------
+    @property
+    def _uses_ils(self) -> bool:
+        return self.modes[0] == "GS" or self.modes[1] == "LOC"
+
+    def _reference_labels(self) -> list[str]:
+        sym, asym = self.modes
+        out = [REFERENCES[m] for m in (sym, asym) if m in REFERENCES]
+        if sym == "GS":
+            out.append("H_ref")
+        if asym in ("LOC", "NAV"):
+            out.append("psi_ref")
+        return out
+
+    def _trim_value(self, name: str) -> float:
+        return float(self.point.x[BeaverModel.state_names.index(name)])
+
+    def _nav_at_point(self) -> dict[str, float]:
+        x = self.point.x
+        out: dict[str, float] = {}
+        if self._uses_ils and self.ils is not None:
+            out.update({k: float(v) for k, v in self.ils.signals(x[9], x[10], x[11]).items()})
+        if self.modes[1] == "NAV" and self.vor is not None:
+            out.update({k: float(v) for k, v in self.vor.signals(x[9], x[10], x[11], x[6]).items()})
+        return out
+
+    def _sensors(self) -> list[Controller]:
+        sym = self.modes[0]
+        measured = ["V"] + (["H"] if sym in ("ALH", "GS") else []) + (["Hdot"] if sym == "ALS" else [])
+        return sensors.fdc(measured, altitude_filter=self.altitude_filter if "H" in measured else None)
+
+    def _rate_filters(self) -> Controller:
+        """Filtered derivatives s/(s + 1) of ε_gs and Γ_loc (absolute values)."""
+        names = [n for n, used in (("eps_gs", self.modes[0] == "GS"), ("Gamma_loc", self.modes[1] == "LOC")) if used]
+        at = self._nav_at_point()
+        absolute = [at[n] for n in names]
+        return Controller(
+            "ap_rate_filters", [f"{n}_lag" for n in names], names, [f"{n}_rate" for n in names],
+            dynamics=lambda x, u: ca.vertcat(*(u[i] + absolute[i] - x[i] for i in range(len(names)))),
+            output=lambda x, u: ca.vertcat(*(u[i] + absolute[i] - x[i] for i in range(len(names)))),
+            initial=absolute,
+        )  # fmt: skip
+
+    def _logic(self) -> Controller | None:
+        """Latching armed → coupled switches, sampled every `LOGIC_SAMPLE_TIME`."""
+        sym, asym = self.modes
+        at = self._nav_at_point()
+        flags, inputs = [], []
+        if sym == "GS":
+            flags.append("gs_coupled")
+            inputs.append("eps_gs")
+        if asym == "LOC":
+            flags.append("loc_coupled")
+            inputs += ["Gamma_loc", "Gamma_loc_rate", "i_loc"]
+        if asym == "NAV":
+            flags.append("nav_coupled")
+            inputs.append("Gamma_vor")
+        if not flags:
+            return None
+
+        def conditions(u: ca.SX) -> list[ca.SX]:
+            s = _Signals(inputs, u)
+            out = []
+            if sym == "GS":
+                out.append(ca.fabs(s["eps_gs"] + at["eps_gs"]) < GS_CAPTURE)
+            if asym == "LOC":
+                gamma = s["Gamma_loc"] + at["Gamma_loc"]
+                lead = gamma + 10.0 * s["Gamma_loc_rate"]
+                crossing = ca.logic_or(ca.logic_and(lead > LOC_CAPTURE, gamma < 0), ca.logic_and(lead < -LOC_CAPTURE, gamma > 0))
+                on_scale = ca.fabs(s["i_loc"] + at["i_loc"]) < LOC_ON_SCALE * I_MAX
+                out.append(ca.logic_and(crossing, on_scale))
+            if asym == "NAV":
+                out.append(ca.fabs(s["Gamma_vor"] + at["Gamma_vor"]) < NAV_CAPTURE)
+            return out
+
+        armed = Controller("ap_mode_linear", [], inputs, flags, None, lambda x, u: ca.SX.zeros(len(flags)))
+        return Controller(
+            "ap_mode", flags, inputs, flags,
+            dynamics=lambda x, u: ca.vertcat(*(ca.fmax(x[i], ca.if_else(c, 1.0, 0.0)) for i, c in enumerate(conditions(u)))),
+            output=lambda x, u: x, dt=LOGIC_SAMPLE_TIME, linear=armed,
+        )  # fmt: skip
+
+    def _autothrottle(self) -> Controller:
+        """Δp_z = −K_p ΔV_meas − K_i ∫ΔV_meas dt, the integral limited to ±15 "Hg."""
+        kp, ki = AUTOTHROTTLE_GAINS
+        return Controller("ap_autothrottle", ["speed_integral"], ["V_meas"], ["pz"],
+                          lambda x, u: _clamped_integrator(ki * x[0], -ki * u[0], 15.0) / ki,
+                          lambda x, u: -kp * u[0] + ki * x[0], units={"pz": '"Hg'})  # fmt: skip
+
+    def _symmetric(self) -> Controller:
+        """PAH with the outer loop of the symmetric mode; output the elevator command ``de_ref``."""
+        sym = self.modes[0]
+        at = self._nav_at_point()
+        V0, q0, r0, ph0 = (self._trim_value(n) for n in ("V", "q", "r", "phi"))
+        H0 = self._trim_value("H")
+        names = ["theta", "q", "r", "phi", "V_meas"]
+        states = ["pah_integral"]
+        if sym != "PAH":
+            states.append("washout_lag")
+            names += {"ALH": ["H_meas", "H_ref"], "ALS": ["Hdot_meas", "Hdot_ref"],
+                      "GS": ["H_meas", "H_ref", "eps_gs", "eps_gs_rate", "H", "gs_coupled"]}[sym]  # fmt: skip
+        else:
+            names.append("theta_ref")
+        if sym == "ALS":
+            states.append("als_lag")
+        ils = self.ils
+
+        def law(x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
+            s = _Signals(names, u)
+            k = gains(V0 + s["V_meas"])
+            dtheta = s["theta"]
+            derivs = [None]
+            if sym == "PAH":
+                theta_ref, feedback = s["theta_ref"], dtheta
+            else:
+                lag = x[1]
+                derivs.append(k["K_d"] * (dtheta - lag))
+                feedback = dtheta - _sat(lag, -20 * DEG, 20 * DEG)
+                if sym == "ALS":
+                    derivs.append(-0.15 * x[2] + s["Hdot_ref"] - s["Hdot_meas"])
+                    outer = k["K_Hdot"] * x[2]
+                else:
+                    outer = k["K_H"] * (s["H_ref"] - s["H_meas"])
+                if sym == "GS" and ils is not None:
+                    R = (s["H"] + H0 - ils.threshold[2]) / math.sin(abs(ils.gamma_gs)) + ils.gs_distance
+                    gs = k["K_gs"] * (s["eps_gs"] + at["eps_gs"] + s["eps_gs_rate"]) * R
+                    outer = (1 - s["gs_coupled"]) * outer + s["gs_coupled"] * gs
+                theta_ref = outer / k["K_theta"]
+            error = _sat(theta_ref, *THETA_REF_RANGE) - feedback
+            u1 = _sat(k["K_theta"] * error, -2 * DEG, 2 * DEG)
+            derivs[0] = _clamped_integrator(x[0], k["K_i_theta"] * u1, 10 * DEG)
+            phi, q, r = s["phi"] + ph0, s["q"] + q0, s["r"] + r0
+            q_tc = r * ca.tan(phi) + k["K_tc"] * (1 / ca.cos(phi) - 1)
+            de = u1 + x[0] - k["K_q"] * (q - q_tc)
+            return ca.vertcat(*derivs), _sat(de, -COMMAND_MAX, COMMAND_MAX)
+
+        return Controller("ap_symmetric", states, names, ["de_ref"], lambda x, u: law(x, u)[0],
+                          lambda x, u: law(x, u)[1], units={"de_ref": "rad"})  # fmt: skip
+
+    def _asymmetric(self) -> Controller:
+        """RAH with the turn coordinator and the outer loop of the asymmetric mode; outputs ``da_ref``, ``dr_ref``."""
+        asym = self.modes[1]
+        at = self._nav_at_point()
+        V0, r0, ph0, psi0, H0 = (self._trim_value(n) for n in ("V", "r", "phi", "psi", "H"))
+        names = ["phi", "r", "V_meas"]
+        states = ["rah_integral"]
+        if asym == "RAH":
+            names.append("phi_ref")
+        else:
+            names += ["psi", "psi_ref"]
+        if asym == "LOC":
+            names += ["Gamma_loc", "Gamma_loc_rate", "H", "loc_coupled"]
+        if asym == "NAV":
+            names += ["Gamma_vor", "cone_flag", "nav_coupled"]
+            states += ["nav_lag", "nav_washout"]
+        ils, vor = self.ils, self.vor
+
+        def law(x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
+            s = _Signals(names, u)
+            k = gains(V0 + s["V_meas"])
+            derivs = [None]
+            if asym == "RAH":
+                phi_ref = s["phi_ref"]
+            else:
+                phi_ref = k["K_psi"] * _wrap(s["psi_ref"] - s["psi"])
+                if asym == "LOC" and ils is not None:
+                    R = (s["H"] + H0 - ils.threshold[2]) / math.sin(abs(ils.gamma_gs)) + abs(ils.loc_distance)
+                    loc = k["K_loc"] * (s["Gamma_loc"] + at["Gamma_loc"] + 10.0 * s["Gamma_loc_rate"]) * R
+                    phi_ref = (1 - s["loc_coupled"]) * phi_ref + s["loc_coupled"] * loc
+                if asym == "NAV" and vor is not None:
+                    gamma = (s["Gamma_vor"] + at["Gamma_vor"]) * (1 - (s["cone_flag"] + at["cone_flag"]))
+                    heading = k["K_psi"] * _wrap(vor.course - psi0 - s["psi"])
+                    derivs += [-x[1] + k["K_vor"] * gamma, (heading - x[2]) / 15.0]
+                    nav = x[1] + heading - x[2]
+                    phi_ref = (1 - s["nav_coupled"]) * phi_ref + s["nav_coupled"] * nav
+            error = _sat(phi_ref, -PHI_REF_MAX, PHI_REF_MAX) - s["phi"]
+            u1 = _sat(k["K_phi"] * error, -3.75 * DEG, 3.75 * DEG)
+            derivs[0] = _clamped_integrator(x[0], k["K_i_phi"] * u1, 1 * DEG)
+            phi, r = s["phi"] + ph0, s["r"] + r0
+            da = u1 + x[0] + k["d_ar"] * r
+            dr = k["K_r"] * (G0 / (V0 + s["V_meas"])) * ca.sin(phi) + (k["d_rr"] - k["K_r"]) * r
+            return ca.vertcat(*derivs), ca.vertcat(_sat(da, -COMMAND_MAX, COMMAND_MAX), _sat(dr, -COMMAND_MAX, COMMAND_MAX))
+
+        return Controller("ap_asymmetric", states, names, ["da_ref", "dr_ref"], lambda x, u: law(x, u)[0],
+                          lambda x, u: law(x, u)[1], units={"da_ref": "rad", "dr_ref": "rad"})  # fmt: skip
+
+
+# -- scenarios ------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class ApproachResult:
+    """An automatic approach or VOR intercept.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Times [s] (N,). x : numpy.ndarray
+        Aircraft states (N, 12).
+    y : dict[str, numpy.ndarray]
+        Navigation signals (``hf``, ``yf``, ``d_gs``, ``eps_gs``, ``Gamma_loc``, ... for an ILS;
+        ``Gamma_vor``, ``qdr``, ... for a VOR); every model output is in ``run.y``.
+    modes : dict[str, numpy.ndarray]
+        The latched mode flags over time (``'GS coupled'``, ``'LOC coupled'``, ``'NAV coupled'``), 0 or 1.
+    events : list of (float, str)
+        Time [s] and name of each mode change, in order.
+    run : SimResult
+        The full simulation.
+    stopped : str or None
+        Why the run ended (``'15 m above the threshold'``, ``t_final``, or the simulator's reason).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: dict[str, np.ndarray]
+    modes: dict[str, np.ndarray]
+    events: list[tuple[float, str]]
+    run: SimResult
+    stopped: str | None
+
+    def at(self, hf: float) -> dict[str, float]:
+        """Every signal of ``y`` where the height above the threshold first comes down to ``hf`` [m] (interpolated)."""
+        h = self.y["hf"]
+        below = np.flatnonzero(h <= hf)
+        if below.size == 0 or below[0] == 0:
+            raise ValueError(f"hf = {hf!r} m is not crossed from above in this run (hf from {h[0]:.1f} to {h.min():.1f} m)")
+        i = int(below[0])
+        w = (h[i - 1] - hf) / (h[i - 1] - h[i])
+        return {k: float(v[i - 1] + w * (v[i] - v[i - 1])) for k, v in self.y.items()} | {
+            "t": float(self.t[i - 1] + w * (self.t[i] - self.t[i - 1]))}
+
+
+def _result(run: SimResult, flags: Mapping[str, str], stop_at_hf: float | None) -> ApproachResult:
+    n = run.t.size
+    stopped = run.stopped
+    if stop_at_hf is not None and "hf" in run.nav:
+        below = np.flatnonzero(run.nav["hf"] <= stop_at_hf)
+        if below.size:
+            n = int(below[0]) + 1
+            stopped = f"{stop_at_hf:g} m above the threshold"
+    y = {k: v[:n] for k, v in run.nav.items()}
+    modes = {name: run.signals[label][:n] for label, name in flags.items() if label in run.signals}
+    events = []
+    for name, values in modes.items():
+        on = np.flatnonzero(values > 0.5)
+        if on.size:
+            events.append((float(run.t[on[0]]), name))
+    return ApproachResult(run.t[:n], run.x[:n], y, modes, sorted(events), run, stopped)
+
+
+APPROACH_SPEED = 45.0
+"""Approach airspeed [m/s]."""
+
+
+def ils_approach(
+    intercept_heading_deg: float = 30.0,
+    turbulence: Dryden | None = None,
+    ils_noise: bool | str = False,
+    seed: int = 0,
+    ils: ILS | None = None,
+    point: TrimPoint | None = None,
+    t_final: float | None = None,
+) -> ApproachResult:
+    """An automatic ILS approach: LOC and GS armed, captured, tracked down to 15 m above the threshold.
+
+    The autothrottle holds 45 m/s (FDC's approach has none and leaves the model's validity range).
+    ``ils_noise=True`` is the NASA CR-2022 noise model (1.4 µA localiser, 5.6 µA glideslope
+    standard deviation); ``'agard'`` is AGARD R-632's 15 µA on both, against which FDC's LOC law,
+    with its 10 s lead on the noisy beam, commands bank angles at the ±30° limit.
+
+    The Beaver starts trimmed at 45 m/s, 8 km before the threshold along the runway, 400 m above
+    it (below the glideslope) and 800 m left of the centreline, flying ``intercept_heading_deg``
+    [deg] to the right of the runway heading. The asymmetric channel flies LOC (armed as heading
+    hold on the intercept heading), the symmetric one GS (armed as altitude hold). ``point``
+    replaces that start; ``t_final`` [s] ends the run earlier or later than the default
+    (enough to reach the threshold).
+    """
+    ils = ils or ILS()
+    if point is None:
+        heading = ils.runway_heading + math.radians(intercept_heading_deg)
+        c, s = math.cos(ils.runway_heading), math.sin(ils.runway_heading)
+        along, left = -8000.0, -800.0
+        x0, y0, h0 = ils.threshold
+        start = trim(WingsLevel(V=APPROACH_SPEED, H=h0 + 400.0, psi=heading))
+        xs = start.x.copy()
+        xs[9], xs[10] = x0 + along * c - left * s, y0 + along * s + left * c
+        point = dataclasses.replace(start, x=xs)
+    if t_final is None:
+        t_final = 8500.0 / APPROACH_SPEED + 60.0
+    ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True)
+    noise = "nasa" if ils_noise is True else ils_noise
+    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=noise, seed=seed)
+    return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"}, 15.0)
+
+
+def vor_intercept(
+    vor: VOR | None = None,
+    intercept_heading_deg: float = 30.0,
+    turbulence: Dryden | None = None,
+    seed: int = 0,
+    point: TrimPoint | None = None,
+    t_final: float = 400.0,
+) -> ApproachResult:
+    """NAV armed → coupled on a VOR radial, then tracking it through the cone of silence.
+
+    By default the VOR is at the origin with course 0 (north); the Beaver starts at 1000 m
+    above it, 6 km south and 1 km west, heading ``intercept_heading_deg`` east of the course.
+    """
+    vor = vor or VOR(0.0, 0.0, 0.0, 0.0)
+    if point is None:
+        start = trim(WingsLevel(V=APPROACH_SPEED, H=vor.H + 1000.0, psi=vor.course + math.radians(intercept_heading_deg)))
+        xs = start.x.copy()
+        c, s = math.cos(vor.course), math.sin(vor.course)
+        xs[9], xs[10] = vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c
+        point = dataclasses.replace(start, x=xs)
+    ap = Autopilot(point, ("ALH", "NAV"), vor=vor, autothrottle=True)
+    run = ap.simulate(t_final, turbulence=turbulence, seed=seed)
+    return _result(run, {"nav_coupled": "NAV coupled"}, None)
+
