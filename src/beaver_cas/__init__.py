@@ -1,6 +1,6 @@
 """beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
 
-from . import actuators, sensors
+from . import actuators, autopilot, optimize, sensors
 from .aircraft import Aircraft, Limits
 from .blocks import Controller
 from .codegen import CodegenError, CompiledModel, compiled_model, export
@@ -11,6 +11,7 @@ from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linea
 from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
 from .model import DOMAIN, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
 from .modes import Mode, Modes, modes
+from .optimize import OptimizationError, Trajectory, TrajectoryProblem
 from . import signals
 from .signals import Signal
 from .environment import Environment
@@ -28,7 +29,12 @@ __all__ = [
     "DOMAIN",
     "Environment",
     "Gust",
+    "OptimizationError",
+    "Trajectory",
+    "TrajectoryProblem",
     "actuators",
+    "autopilot",
+    "optimize",
     "domain_violation",
     "sensors",
     "CodegenError",

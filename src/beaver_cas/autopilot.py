@@ -54,6 +54,12 @@ GS_CAPTURE = 0.005 * DEG
 """GS armed → coupled when |ε_gs| is below this [rad]."""
 LOC_CAPTURE = 1e-4
 """LOC armed → coupled when Γ_loc + 10 dΓ_loc/dt has crossed zero by this [rad]."""
+NAV_RANGE = 20000.0
+"""Range [m] beyond which FDC's NAV gain applies as is; closer in it shrinks in proportion.
+
+Not in FDC, whose constant K_ΓVOR on the angular deviation raises the loop gain as 1/range and
+makes the Beaver circle at the bank limit within a few kilometres of the station; scaling with
+range makes the law act on the cross-track distance there, as LOC's R̂_loc does."""
 LOC_ON_SCALE = 0.9
 """LOC couples only while the localiser current is on scale, below this fraction of full scale (150 µA).
 
@@ -105,6 +111,19 @@ def _clamped_integrator(x: Any, rate: Any, limit: float) -> Any:
 
 def _wrap(angle: Any) -> Any:
     return ca.atan2(ca.sin(angle), ca.cos(angle))
+
+
+def course_deviation(qdr: Any, course: float) -> Any:
+    """Course deviation [rad] a VOR receiver shows for the selected ``course``, TO or FROM, saturated ±10°.
+
+    Positive when the aircraft is right of the course line (fly left), as FDC's Γ_VOR on an
+    inbound course and as Γ_loc: FROM the station (the aircraft ahead of it along the course) it
+    is QDR − course, TO the station course + π − QDR. FDC's CD − atan(Δy/Δx) has that sign
+    inbound only (atan folds the bearing) and the opposite one outbound.
+    """
+    from_ = _wrap(qdr - course)
+    to = _wrap(course + math.pi - qdr)
+    return _sat(ca.if_else(ca.fabs(from_) <= 0.5 * math.pi, from_, to), -VOR.GAMMA_MAX, VOR.GAMMA_MAX)
 
 
 class _Signals:
@@ -270,7 +289,7 @@ class Autopilot:
             inputs += ["Gamma_loc", "Gamma_loc_rate", "i_loc"]
         if asym == "NAV":
             flags.append("nav_coupled")
-            inputs.append("Gamma_vor")
+            inputs.append("qdr")
         if not flags:
             return None
 
@@ -285,8 +304,8 @@ class Autopilot:
                 crossing = ca.logic_or(ca.logic_and(lead > LOC_CAPTURE, gamma < 0), ca.logic_and(lead < -LOC_CAPTURE, gamma > 0))
                 on_scale = ca.fabs(s["i_loc"] + at["i_loc"]) < LOC_ON_SCALE * I_MAX
                 out.append(ca.logic_and(crossing, on_scale))
-            if asym == "NAV":
-                out.append(ca.fabs(s["Gamma_vor"] + at["Gamma_vor"]) < NAV_CAPTURE)
+            if asym == "NAV" and self.vor is not None:
+                out.append(ca.fabs(course_deviation(s["qdr"] + at["qdr"], self.vor.course)) < NAV_CAPTURE)
             return out
 
         armed = Controller("ap_mode_linear", [], inputs, flags, None, lambda x, u: ca.SX.zeros(len(flags)))
@@ -367,7 +386,7 @@ class Autopilot:
         if asym == "LOC":
             names += ["Gamma_loc", "Gamma_loc_rate", "H", "loc_coupled"]
         if asym == "NAV":
-            names += ["Gamma_vor", "cone_flag", "nav_coupled"]
+            names += ["qdr", "R_vor", "cone_flag", "nav_coupled"]
             states += ["nav_lag", "nav_washout"]
         ils, vor = self.ils, self.vor
 
@@ -384,7 +403,9 @@ class Autopilot:
                     loc = k["K_loc"] * (s["Gamma_loc"] + at["Gamma_loc"] + 10.0 * s["Gamma_loc_rate"]) * R
                     phi_ref = (1 - s["loc_coupled"]) * phi_ref + s["loc_coupled"] * loc
                 if asym == "NAV" and vor is not None:
-                    gamma = (s["Gamma_vor"] + at["Gamma_vor"]) * (1 - (s["cone_flag"] + at["cone_flag"]))
+                    in_cone = s["cone_flag"] + at["cone_flag"]
+                    scale = ca.fmin(s["R_vor"] + at["R_vor"], NAV_RANGE) / NAV_RANGE
+                    gamma = course_deviation(s["qdr"] + at["qdr"], vor.course) * scale * (1 - in_cone)
                     heading = k["K_psi"] * _wrap(vor.course - psi0 - s["psi"])
                     derivs += [-x[1] + k["K_vor"] * gamma, (heading - x[2]) / 15.0]
                     nav = x[1] + heading - x[2]
@@ -528,6 +549,8 @@ def vor_intercept(
         xs[9], xs[10] = vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c
         point = dataclasses.replace(start, x=xs)
     ap = Autopilot(point, ("ALH", "NAV"), vor=vor, autothrottle=True)
+    if not 0.0 < intercept_heading_deg < 90.0:
+        raise ValueError(f"intercept_heading_deg = {intercept_heading_deg!r} is outside the valid range (0, 90) deg")
     run = ap.simulate(t_final, turbulence=turbulence, seed=seed)
     return _result(run, {"nav_coupled": "NAV coupled"}, None)
 

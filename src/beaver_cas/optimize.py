@@ -40,6 +40,7 @@ from .environment import Environment
 from .errors import BeaverError
 from .model import BeaverModel, default_model
 from .signals import Piecewise
+from .simulate import SimResult, simulate
 from .trim import TrimPoint, operating_point
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X
 from .wind import BoundaryLayerWind, ConstantWind, Wind
@@ -69,7 +70,7 @@ VIOLATION_TOL = 1e-6
 _CONTROLS = ("de", "da", "dr", "df", "n", "pz")
 _STATE_SCALE = {"V": 10.0, "alpha": 0.1, "beta": 0.1, "p": 0.5, "q": 0.2, "r": 0.2, "psi": 1.0, "theta": 0.1,
                 "phi": 0.5, "xe": 1000.0, "ye": 1000.0, "H": 100.0}  # fmt: skip
-_STEADY_STATES = ("V", "alpha", "beta", "p", "q", "r")
+_STEADY_STATES = ("V", "alpha", "beta", "p", "q", "r", "theta", "phi")
 _OBJECTIVES = ("time", "effort")
 _IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0,
@@ -167,7 +168,7 @@ class Trajectory:
             data[f"{name} [{unit}]" if units and unit else name] = self[name]
         return pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
 
-    def replay(self, dt: float = 0.05, rtol: float = 1e-8, atol: float = 1e-8) -> Any:
+    def replay(self, dt: float = 0.05, rtol: float = 1e-8, atol: float = 1e-8) -> SimResult:
         """Fly the optimal controls open loop through `beaver_cas.simulate` with CVODES.
 
         Parameters
@@ -182,8 +183,6 @@ class Trajectory:
         SimResult
             The simulated run from the problem's start, with its wind, for ``t_final`` seconds.
         """
-        from .simulate import simulate
-
         prob = self._problem
         u0 = prob.start.u
         inputs = {}
@@ -394,11 +393,12 @@ class TrajectoryProblem:
         self._nlp = None
         return self
 
-    def steady_end(self, tol: float = 1e-4) -> TrajectoryProblem:
-        """Require a steady end: |ẋ| of V, α, β, p, q, r at the end ≤ ``tol`` (SI units per second).
+    def steady_end(self, tol: float = 1e-6) -> TrajectoryProblem:
+        """Require a steady end: |ẋ| of V, α, β, p, q, r, θ, φ at the end ≤ ``tol`` (SI units per second).
 
-        The end's ẋ is taken with the last interval's control, so that control trims the end state.
-        Returns the problem, for chaining.
+        That is a trim of straight or turning flight (ψ̇ stays free), and the end's ẋ is taken with
+        the last interval's control, so that control trims the end state. Returns the problem, for
+        chaining.
         """
         self._steady = require_finite("tol", tol, positive=True)
         self._nlp = None
@@ -648,8 +648,6 @@ class TrajectoryProblem:
 
     def _guess(self, n_xc: int, free_time: bool) -> np.ndarray:
         """Initial guess: a simulation of the start with its own controls, sampled on the grid."""
-        from .simulate import simulate
-
         sym, N = self._symbols, self.n_intervals
         T = self.t_guess
         run = simulate(self.start, T, dt=min(0.05, T / (4 * N)), model=self.model, wind=self.wind, compiled=False)
@@ -889,13 +887,13 @@ def glide_path_capture(
 ) -> Trajectory:
     """Minimum-effort capture of a glide path: flight-path angle ``gamma`` [rad] and a steady end after ``t_final`` [s].
 
-    The end is steady (`TrajectoryProblem.steady_end`), wings level without sideslip, at the
-    start's heading and airspeed. ``n_intervals``, ``method``, ``wind``, ``model`` as for
-    `TrajectoryProblem`.
+    The end is steady (`TrajectoryProblem.steady_end`), straight and wings level (φ = r = 0), at
+    the start's heading and airspeed: the trim of that descent. ``n_intervals``, ``method``,
+    ``wind``, ``model`` as for `TrajectoryProblem`.
     """
     gamma = require_finite("gamma", gamma)
     if not -math.pi / 6 <= gamma <= math.pi / 6:
         raise ValueError(f"gamma = {gamma!r} rad is outside the valid range [-pi/6, pi/6]")
     prob = TrajectoryProblem(point, t_final, n_intervals, method=method, wind=wind, model=model)
-    prob.final(gamma=gamma, V=float(point.x[0]), psi=float(point.x[6]), phi=0.0, beta=0.0).steady_end()
+    prob.final(gamma=gamma, V=float(point.x[0]), psi=float(point.x[6]), phi=0.0, r=0.0).steady_end()
     return prob.minimize("effort").solve()
