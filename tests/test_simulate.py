@@ -247,8 +247,7 @@ def test_batch_matches_single_runs(cruise: bc.TrimPoint) -> None:
     inputs = [{"de": sig.pulse(a * DEG, 1.0, 0.5)} for a in (1.0, -1.0)]
     pair = bc.simulate_batch(cruise, 5.0, inputs=inputs, dt=0.05)
     assert pair[0].x[-1, 4] == pytest.approx(-(pair[1].x[-1, 4]), rel=0.05)
-    with pytest.raises(ValueError, match="equal lengths"):
-        bc.simulate_batch(cruise, 5.0, inputs=inputs, seeds=[1, 2, 3])
+    assert len(bc.simulate_batch(cruise, 5.0, inputs=inputs, seeds=[1, 2, 3], dt=0.05, progress=False)) == 6
 
 
 def test_result_frame_and_plot(tmp_path: Path, cruise: bc.TrimPoint) -> None:

@@ -15,7 +15,8 @@ from .optimize import OptimizationError, Trajectory, TrajectoryProblem
 from . import signals
 from .signals import Signal
 from .environment import Environment
-from .simulate import SimResult, simulate, simulate_batch
+from .batch import BatchResult, simulate_batch
+from .simulate import SimResult, simulate
 from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
 from .variables import INPUTS, STATES, SignalInfo
@@ -24,6 +25,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AircraftMismatchError",
+    "BatchResult",
     "Controller",
     "LinearModelFileError",
     "DOMAIN",

@@ -22,6 +22,7 @@ from rich.table import Table
 
 from ._checks import require_finite
 from .aircraft import Aircraft
+from .batch import CHUNK, simulate_batch
 from .codegen import FUNCTIONS, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import BeaverError
@@ -33,8 +34,8 @@ from .nav import ILS
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, trim
-from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, SignalInfo
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 
 TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
 """The tour's flight condition: FDC's cruise case cr4520 (45 m/s, 2000 ft, wings level, γ = 0,
@@ -551,6 +552,87 @@ def simulate_command(
     for path in written:
         console.print(f"wrote {path}")
     _refuse_stopped(result, written)
+
+
+@main.command(name="batch")
+@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="Initial trim (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
+@click.option("--t-final", type=float, default=60.0, show_default=True, help="End time of every run [s].")
+@click.option("--dt", type=float, default=0.1, show_default=True, help="Output spacing [s].")
+@click.option("--turbulence", type=float, default=None, help="Dryden turbulence with this sigma [m/s] (L = 150 m).")
+@click.option("--wind", "wind_spec", default=None, metavar="SPEED@FROM_DEG", help="Constant wind, e.g. 10@270.")
+@click.option("--input", "input_specs", multiple=True, metavar="NAME=KIND:AMP[deg]:START[:DURATION]",
+              help="Input deviation of every run, e.g. de=doublet:2deg:1:2. Repeatable.")
+@click.option("--runs", type=click.IntRange(min=1), default=100, show_default=True,
+              help="Number of runs, seeded --first-seed, --first-seed + 1, ...")
+@click.option("--first-seed", type=click.IntRange(min=0), default=1, show_default=True, help="Seed of the first run.")
+@click.option("--signals", "signal_list", default=None,
+              help="Comma-separated signals to keep (default: every state, input and output).")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run on this Dask scheduler, e.g. tcp://host:8786.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Run on a local Dask cluster of this many worker processes.")
+@click.option("--chunk", type=click.IntRange(min=1), default=CHUNK, show_default=True, help="Runs per task.")
+@click.option("--out", type=_OutputPath(), required=True, help="Save the runs (Parquet, one long table).")
+@_trim_options
+@_aircraft_option
+def batch_command(
+    aircraft_path: Path | None, trim_file: Path | None, t_final: float, dt: float, turbulence: float | None,
+    wind_spec: str | None, input_specs: tuple[str, ...], runs: int, first_seed: int, signal_list: str | None,
+    scheduler: str | None, workers: int | None, chunk: int, out: Path, **options: object,
+) -> None:  # fmt: skip
+    """Monte Carlo: many seeded runs from one trim, here or on a Dask cluster, saved as Parquet.
+
+    Runs that stop early are rows of the file with their reason; the summary counts them.
+    """
+    if scheduler is not None and workers is not None:
+        raise click.UsageError("--scheduler and --workers both given: use a running cluster or start a local one")
+    _check_grid(t_final, dt)
+    signals: dict[str, Signal] = {}
+    with _user_value("input_specs"):
+        for spec in input_specs:
+            name, sig = parse(spec)
+            signals[name] = signals[name] + sig if name in signals else sig
+    winds = None
+    if wind_spec is not None:
+        with _user_value("wind_spec"):
+            winds = _wind(wind_spec, ConstantWind)
+    with _user_value("turbulence"):
+        turb = Dryden(sigma=turbulence) if turbulence is not None else None
+    keep = _names(signal_list) if signal_list is not None else None
+    m = _model(aircraft_path)
+    point = _point(m, trim_file, options)
+    console = Console()
+    with _cluster(scheduler, workers) as client:
+        result = simulate_batch(point, t_final, seeds=list(range(first_seed, first_seed + runs)), inputs=[signals],
+                                dt=dt, wind=winds, turbulence=turb, model=m, signals=keep, client=client, chunk=chunk,
+                                progress=True)  # fmt: skip
+    result.to_parquet(out)
+    console.print(f"Initial trim: {point.condition}")
+    table = Table()
+    for col in ("status", "cause", "runs"):
+        table.add_column(col, justify="right" if col == "runs" else "left")
+    for row in result.summary().itertuples(index=False):
+        table.add_row(row.status, row.cause, str(row.runs))
+    console.print(table)
+    click.echo(f"wrote {out} ({len(result)} runs)")
+
+
+@contextmanager
+def _cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    """A Dask client of the scheduler at ``scheduler``, of a local cluster of ``workers`` processes, or None."""
+    if scheduler is None and workers is None:
+        yield None
+        return
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        with _user_value("scheduler"), Client(scheduler, timeout="10s") as client:
+            yield client
+        return
+    with (LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
+          Client(cluster) as client):  # fmt: skip
+        yield client
 
 
 def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:

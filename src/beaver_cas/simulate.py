@@ -39,7 +39,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import pandas as pd
-from rich.progress import Progress
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
 from ._checks import require_finite
@@ -677,59 +676,3 @@ def _seed(seed: Any) -> int | None:
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed = {seed!r} must be None or an int >= 0")
     return int(seed)
-
-
-def simulate_batch(
-    point: TrimPoint | tuple[np.ndarray, np.ndarray],
-    t_final: float,
-    inputs: Sequence[Mapping[str, Signal | float] | None] | None = None,
-    seeds: Sequence[int | None] | None = None,
-    dt: float = 0.01,
-    wind: Wind | Sequence[Wind] | None = None,
-    turbulence: Dryden | None = None,
-    xfix: str | Sequence[str] | np.ndarray | None = None,
-    rtol: float = 1e-8,
-    atol: float = 1e-8,
-    model: BeaverModel | None = None,
-    progress: bool | None = None,
-    chunk: int = 16,
-    nav: Navaid | Sequence[Navaid] | None = None,
-    compiled: bool | None = None,
-    *,
-    controllers: Sequence[Any] | None = None,
-    limits: bool = True,
-    method: str = "rk4",
-    max_step: float = 0.01,
-    ils_noise: bool | str = False,
-) -> list[SimResult]:
-    """Many runs (Monte Carlo over seeds and/or input sets) through mapped integrators.
-
-    Give ``seeds`` (one run each), ``inputs`` (a list of input dicts, one run each), or both of
-    equal length. All runs share one grid; ``chunk`` runs at a time go through CasADi ``map``
-    on two threads, with a progress bar for more than one chunk unless ``progress`` is False.
-    Other parameters as for `simulate`.
-    """
-    model = _model(model)
-    lengths = {len(v) for v in (inputs, seeds) if v is not None}
-    if not lengths:
-        raise ValueError("simulate_batch needs seeds or inputs (one run per element)")
-    if len(lengths) > 1:
-        raise ValueError(f"inputs and seeds must have equal lengths, got {len(inputs or [])} and {len(seeds or [])}")
-    n_runs = lengths.pop()
-    if n_runs < 1:
-        raise ValueError("simulate_batch needs at least one run")
-    inputs_list = list(inputs) if inputs is not None else [None] * n_runs
-    seed_list = [_seed(s) for s in seeds] if seeds is not None else [None] * n_runs
-    plan = _plan(model, point, t_final, inputs_list, seed_list, dt=dt, max_step=max_step, wind=wind,
-                 turbulence=turbulence, xfix=xfix, controllers=controllers, nav=nav, ils_noise=ils_noise,
-                 limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled)  # fmt: skip
-    chunk = max(1, min(int(chunk), n_runs))
-    results: list[SimResult] = []
-    show = n_runs > chunk if progress is None else progress
-    with Progress(transient=True, disable=not show) as bar:
-        task = bar.add_task("simulating", total=n_runs)
-        for start in range(0, n_runs, chunk):
-            runs = list(range(start, min(start + chunk, n_runs)))
-            results += _run(plan, runs, model)
-            bar.advance(task, len(runs))
-    return results
