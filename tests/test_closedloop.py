@@ -421,11 +421,19 @@ def test_fdc_sensor_preset_in_a_run(point: bc.TrimPoint) -> None:
     """H_meas, Hdot_meas, V_meas are the signals delayed by 0.4, 0.8, 0.4 s (deviations)."""
     sinks = [sink(lab) for lab in ("H_meas", "Hdot_meas", "V_meas")]
     run = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
-                      controllers=[*sensors.fdc(), *sinks])  # fmt: skip
+                      controllers=[*sensors.fdc(sample_time=0.01), *sinks])  # fmt: skip
     for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
         value = run[name] - (point.x[STATE[name]] if name in STATE else run[name][0])
         assert np.max(np.abs(run.signals[f"{name}_meas"][lag:] - value[:-lag])) <= 1e-9
         assert np.ptp(value) > 1e-3
+    # The default samples every 0.05 s: exact at those instants, interpolated in between.
+    coarse = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
+                         controllers=[*sensors.fdc(), *sinks])  # fmt: skip
+    at_samples = np.flatnonzero(np.abs(coarse.t / 0.05 - np.round(coarse.t / 0.05)) < 1e-9)
+    for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
+        value = coarse[name] - (point.x[STATE[name]] if name in STATE else coarse[name][0])
+        k = at_samples[at_samples >= lag]
+        assert np.max(np.abs(coarse.signals[f"{name}_meas"][k] - value[k - lag])) <= 1e-9
 
 
 # -- 12: gusts -----------------------------------------------------------------------------------

@@ -36,11 +36,14 @@ import numpy as np
 import pandas as pd
 from rich.progress import Progress
 
+from ._checks import require_finite, require_seed
 from .aircraft import Aircraft, Limits
+from .autopilot import ApproachResult, ils_approach
 from .conditions import Condition
 from .errors import TrimError
 from .model import BeaverModel, default_model
-from .simulate import SimResult, _model, _plan, _run, _seed
+from .nav import ILS
+from .simulate import SimResult, _model, _plan, _run
 from .trim import TrimPoint
 from .trim import trim as _trim_point
 from .trim import trim_sweep as _trim_sweep
@@ -50,13 +53,22 @@ if TYPE_CHECKING:
     import xarray as xr
     from distributed import Client
 
+    from .wind import Dryden
+
 CHUNK = 16
 """Runs per chunk by default (one task on a cluster; side by side through CasADi's threaded map)."""
 TRIM_CHUNK = 500
 """Conditions per chunk of `trim_sweep` by default."""
 STATUSES = ("ok", "stopped", "trim refused")
-"""Status of a run: complete, stopped early (left the model's domain or the integrator failed), or its
-operating point could not be trimmed (no data)."""
+"""Status of a run: complete, stopped early (left the model's domain or the integrator failed; an
+approach also when it ended before coming down to the threshold), or its operating point could not
+be trimmed (no data)."""
+GATE_HEIGHT = 60.0
+"""Height above the runway threshold [m] at which an approach's deviations are taken."""
+_COORDINATES = ("aircraft", "aircraft_name", "point", "condition", "inputs", "seed")
+"""Columns of a run table that label a run (the others are its outcome)."""
+_APPROACH_FLAGS = ("gs_coupled", "loc_coupled")
+"""Labels of the approach autopilot's latched mode flags (0 armed, 1 coupled)."""
 _PARQUET_KEY = b"beaver_cas.batch"
 """Key of the batch's metadata (runs, units, groups) in a Parquet file's schema metadata."""
 _PARQUET_VERSION = 1
@@ -113,12 +125,13 @@ def _model_of(data: dict[str, Any]) -> BeaverModel:
 
 @dataclasses.dataclass(frozen=True)
 class _Record:
-    """One run as computed: output times, the kept signals, status and reason."""
+    """One run as computed: output times, the kept signals, status, reason and outcome columns of the run table."""
 
     t: np.ndarray
     values: dict[str, np.ndarray]
     status: str
     reason: str
+    metrics: dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -342,7 +355,7 @@ def simulate_batch(
         local = tuple(_model_of(ac.to_dict()) for ac in variants)
     else:
         local = (_model(model),)
-    seed_list = [None] if seeds is None else [_seed(s) for s in _sequence("seeds", seeds)]
+    seed_list = [None] if seeds is None else [require_seed(s) for s in _sequence("seeds", seeds)]
     if seeds is not None and None in seed_list:
         raise ValueError(f"seeds = {list(seeds or [])!r}: every seed must be an int >= 0 (a run without a seed "
                          "is not reproducible)")  # fmt: skip

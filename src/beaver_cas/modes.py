@@ -23,6 +23,8 @@ import pandas as pd
 SYMMETRIC = frozenset({"V", "alpha", "q", "theta", "xe", "H"})
 ASYMMETRIC = frozenset({"beta", "p", "r", "phi", "psi", "ye"})
 _ZERO_TOL = 1e-9
+SLOW = 0.5
+"""Natural frequency [rad/s] below which `Modes.plot(slow=True)` counts a mode as slow."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +71,19 @@ class Mode:
 
 
 class Modes(list[Mode]):
-    """The modes of a system, with a printable table (`to_frame`, ``str``) and `plot`."""
+    """The modes of a system, with a printable table (`to_frame`, ``str``) and `plot`.
+
+    Indexed by position or by mode name: ``modes(sys)["short period"]`` (the first mode of that
+    name; a `KeyError` lists the names present).
+    """
+
+    def __getitem__(self, key):  # type: ignore[no-untyped-def, override]
+        if isinstance(key, str):
+            for mode in self:
+                if mode.name == key:
+                    return mode
+            raise KeyError(f"no mode named {key!r}; modes: {', '.join(dict.fromkeys(m.name for m in self))}")
+        return super().__getitem__(key)
 
     def to_frame(self) -> pd.DataFrame:
         """One row per mode: name, eigenvalue, ωn [rad/s], ζ, period [s], t½ / t2 [s], dominant states."""
@@ -91,8 +105,12 @@ class Modes(list[Mode]):
         with pd.option_context("display.width", 160, "display.max_columns", 20, "display.precision", 4):
             return self.to_frame().to_string(index=False)
 
-    def plot(self, ax=None):  # type: ignore[no-untyped-def]
-        """Plot the poles in the complex plane, labelled by mode; returns the matplotlib Axes."""
+    def plot(self, ax=None, slow: bool = False):  # type: ignore[no-untyped-def]
+        """Plot the poles in the complex plane, labelled by mode; returns the matplotlib Axes.
+
+        ``slow=True`` zooms on the slow modes (phugoid, spiral, altitude, heading, position):
+        the axes span 1.5 times the largest |Re λ| and |Im λ| among the modes slower than 0.5 rad/s.
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -105,9 +123,15 @@ class Modes(list[Mode]):
         ax.axvline(0.0, color="0.6", lw=0.8)
         ax.set_xlabel("Re λ [1/s]")
         ax.set_ylabel("Im λ [rad/s]")
-        ax.set_title("Poles")
+        ax.set_title("Poles (slow modes)" if slow else "Poles")
         ax.grid(True, alpha=0.3)
         ax.legend()
+        if slow:
+            lam = np.array([m.eigenvalue for m in self if m.natural_frequency < SLOW])
+            re = 1.5 * max(float(np.max(np.abs(lam.real))) if lam.size else 0.0, 1e-3)
+            im = 1.5 * max(float(np.max(np.abs(lam.imag))) if lam.size else 0.0, 1e-3)
+            ax.set_xlim(-re, re)
+            ax.set_ylim(-im, im)
         return ax
 
 

@@ -41,13 +41,13 @@ import numpy as np
 import pandas as pd
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
-from ._checks import require_finite
+from ._checks import require_finite, require_seed
 from ._fastcall import FastFunction
 from .blocks import Controller, as_controller
 from .closedloop import Loop, LoopConfig
 from ._build import load_external
 from .environment import Environment
-from .model import BeaverModel, default_model, domain_violation, xfix_vector
+from .model import DOMAIN, BeaverModel, default_model, domain_violation, xfix_vector
 from .nav import Navaid, navaids
 from .signals import Piecewise, Signal
 from .trim import TrimPoint, operating_point
@@ -531,8 +531,26 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
             why = f"{reason} at t = {plan.T[keep][index]:.4g} s"
             keep = keep[:index]
         derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
+        if not loop.cfg.limits:  # without the aircraft's limits, stop where a command leaves the model's domain
+            hit = _control_violation(derived.value("cmd"), model)
+            if hit is not None:
+                index, reason = hit
+                why = f"{reason} at t = {plan.T[keep][index]:.4g} s (limits=False)"
+                keep = keep[:index]
+                derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
         results.append(SimResult(plan.T[keep], z[:12, keep].T.copy(), why, derived))
     return results
+
+
+def _control_violation(cmd: np.ndarray, model: BeaverModel) -> tuple[int, str] | None:
+    """First point where a control command (6, N) leaves `DOMAIN`, with the reason."""
+    names = model.input_names[:6]
+    bad = np.column_stack([~DOMAIN[n].contains(cmd[i]) for i, n in enumerate(names)]) if cmd.size else np.zeros((0, 6))
+    if not bad.any():
+        return None
+    row, col = np.argwhere(bad)[0]
+    name = names[col]
+    return int(row), f"{name} = {cmd[col, row]:.4g} {model.signal(name).unit} is outside {DOMAIN[name]}"
 
 
 def _slot_by_slot(plan: _Plan, run: int) -> tuple[np.ndarray, int, str]:
@@ -656,7 +674,7 @@ def simulate(
         (`beaver_cas.model.DOMAIN`: the ground, |α|, |β| or |θ| ≥ 90°, ...) or the integrator failed.
     """
     model = _model(model)
-    plan = _plan(model, point, t_final, [inputs], [_seed(seed)], dt=dt, max_step=max_step, wind=wind,
+    plan = _plan(model, point, t_final, [inputs], [require_seed(seed)], dt=dt, max_step=max_step, wind=wind,
                  turbulence=turbulence, xfix=xfix, controllers=controllers, nav=nav, ils_noise=ils_noise,
                  limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled)  # fmt: skip
     return _run(plan, [0], model)[0]
@@ -668,11 +686,3 @@ def _model(model: Any) -> BeaverModel:
     if not isinstance(model, BeaverModel):
         raise TypeError(f"model = {model!r} is not a BeaverModel")
     return model
-
-
-def _seed(seed: Any) -> int | None:
-    if seed is None:
-        return None
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed = {seed!r} must be None or an int >= 0")
-    return int(seed)

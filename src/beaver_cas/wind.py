@@ -22,11 +22,6 @@ from ._checks import require_finite
 from ._types import Scalar
 
 
-def _finite(owner: str, **values: float) -> None:
-    for name, v in values.items():
-        require_finite(f"{owner}.{name}", v)
-
-
 class Wind:
     """Base class of deterministic wind fields (a `Gust` gives `Gust.velocity` instead)."""
 
@@ -53,14 +48,18 @@ class ConstantWind(Wind):
     down: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("ConstantWind", speed=self.speed, from_deg=self.from_deg, down=self.down)
+        object.__setattr__(self, "speed", require_finite("ConstantWind.speed", self.speed))
+        object.__setattr__(self, "from_deg", require_finite("ConstantWind.from_deg", self.from_deg))
+        object.__setattr__(self, "down", require_finite("ConstantWind.down", self.down))
         if self.speed < 0.0:
             raise ValueError(f"ConstantWind.speed = {self.speed!r} must be >= 0 m/s")
 
     @classmethod
     def from_components(cls, north: float, east: float, down: float = 0.0) -> ConstantWind:
         """Wind whose air mass moves with velocity (north, east, down) [m/s]."""
-        _finite("ConstantWind", north=north, east=east, down=down)
+        north = require_finite("ConstantWind.north", north)
+        east = require_finite("ConstantWind.east", east)
+        down = require_finite("ConstantWind.down", down)
         speed = math.hypot(north, east)
         from_deg = math.degrees(math.atan2(-east, -north)) % 360.0 if speed > 0 else 0.0
         return cls(speed, from_deg, down)
@@ -90,7 +89,9 @@ class BoundaryLayerWind(Wind):
     ground: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("BoundaryLayerWind", speed_ref=self.speed_ref, from_deg=self.from_deg, ground=self.ground)
+        object.__setattr__(self, "speed_ref", require_finite("BoundaryLayerWind.speed_ref", self.speed_ref))
+        object.__setattr__(self, "from_deg", require_finite("BoundaryLayerWind.from_deg", self.from_deg))
+        object.__setattr__(self, "ground", require_finite("BoundaryLayerWind.ground", self.ground))
         if self.speed_ref < 0.0:
             raise ValueError(f"BoundaryLayerWind.speed_ref = {self.speed_ref!r} must be >= 0 m/s")
 
@@ -133,7 +134,9 @@ class Gust(Wind):
     direction: str | tuple[float, float, float] = "w"
 
     def __post_init__(self) -> None:
-        _finite("Gust", amplitude=self.amplitude, length=self.length, start=self.start)
+        object.__setattr__(self, "amplitude", require_finite("Gust.amplitude", self.amplitude))
+        object.__setattr__(self, "length", require_finite("Gust.length", self.length))
+        object.__setattr__(self, "start", require_finite("Gust.start", self.start))
         if self.length <= 0.0:
             raise ValueError(f"Gust.length = {self.length!r} must be > 0 m")
         if self.start < 0.0:
@@ -165,8 +168,7 @@ def _triple(owner: str, name: str, value: float | Sequence[float]) -> tuple[floa
     values = (value,) * 3 if isinstance(value, (int, float)) else tuple(value)
     if len(values) != 3:
         raise ValueError(f"{owner}.{name} = {value!r} must be one number or three (u, v, w)")
-    _finite(owner, **{f"{name}[{i}]": v for i, v in enumerate(values)})
-    return tuple(float(v) for v in values)  # type: ignore[return-value]
+    return tuple(require_finite(f"{owner}.{name}[{i}]", v) for i, v in enumerate(values))  # type: ignore[return-value]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,7 +199,7 @@ class Dryden:
             raise ValueError(f"Dryden.sigma = {self.sigma!r} must be >= 0 m/s")
         if min(self.L) <= 0.0:  # type: ignore[arg-type]
             raise ValueError(f"Dryden.L = {self.L!r} must be > 0 m")
-        _finite("Dryden", sample_time=self.sample_time)
+        object.__setattr__(self, "sample_time", require_finite("Dryden.sample_time", self.sample_time))
         if self.sample_time <= 0.0:
             raise ValueError(f"Dryden.sample_time = {self.sample_time!r} must be > 0 s")
 
@@ -208,7 +210,8 @@ class Dryden:
         L_w = h, L_u = L_v = h/(0.177 + 0.000823 h)^1.2 (h in ft), σ_w = 0.1 W20,
         σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4.
         """
-        _finite("Dryden", h=h, W20=W20)
+        h = require_finite("Dryden.h", h)
+        W20 = require_finite("Dryden.W20", W20)
         if not 10.0 <= h <= 300.0:
             raise ValueError(f"h = {h!r} is outside the low-altitude model's range [10, 300] m")
         if W20 < 0.0:
