@@ -63,3 +63,21 @@ def test_bad_input_is_refused(sys: object, kwargs: dict, error: type, message: s
 def test_one_state_name_as_a_string() -> None:
     (mode,) = bc.modes(_OnlyA(np.array([[-2.0]])), states="p")  # type: ignore[arg-type]
     assert mode.name == "roll subsidence" and mode.eigenvalue == -2.0 and mode.damping == 1.0
+
+
+def test_modes_by_name_and_the_slow_pole_plot() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    point = bc.trim(bc.WingsLevel(45.0, 1828.8))
+    found = bc.modes(bc.linearize(point))
+    sp = found["short period"]
+    assert sp.name == "short period" and sp is next(m for m in found if m.name == "short period")
+    assert found[0] is list.__getitem__(found, 0)
+    with pytest.raises(KeyError, match="no mode named 'dutch'.*short period"):
+        found["dutch"]
+    ax = found.plot(slow=True)
+    slow = [m for m in found if m.natural_frequency < 0.5]
+    lo, hi = ax.get_xlim()
+    assert hi == pytest.approx(1.5 * max(abs(m.eigenvalue.real) for m in slow))
+    assert hi < abs(sp.eigenvalue.real)  # the short period lies outside the zoomed view
