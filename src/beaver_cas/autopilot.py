@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -71,6 +72,10 @@ LOGIC_SAMPLE_TIME = 0.01
 """Sample time of the mode logic [s]."""
 AUTOTHROTTLE_GAINS = (2.2, 0.22)
 """Autothrottle K_p ["Hg/(m/s)] and K_i ["Hg/m]: about an 8 s speed loop at 45 m/s (∂V̇/∂p_z = 0.057 m/s² per "Hg)."""
+
+
+_BLOCKS: dict[tuple[Any, ...], tuple[Controller, ...]] = {}
+_BLOCKS_LOCK = threading.Lock()
 
 
 def gains(V: Any) -> dict[str, Any]:
@@ -214,7 +219,21 @@ class Autopilot:
         return {label: self.references.get(label, 0.0) for label in self._reference_labels()}
 
     def controllers(self) -> list[Controller]:
-        """Every block: sensors, rate filters, mode logic, the two channels' laws, delays, actuators."""
+        """Every block: sensors, rate filters, mode logic, the two channels' laws, delays, actuators.
+
+        Built once per operating point and configuration (the references are inputs, not part of
+        the blocks) and shared; building them costs about 20 ms.
+        """
+        key = (self.point.x.tobytes(), self.point.u.tobytes(), self.modes, self.ils, self.vor, self.altitude_filter,
+               self.actuator_speed, self.autothrottle)  # fmt: skip
+        with _BLOCKS_LOCK:
+            if key not in _BLOCKS:
+                if len(_BLOCKS) >= 64:
+                    _BLOCKS.pop(next(iter(_BLOCKS)))
+                _BLOCKS[key] = tuple(self._build())
+            return list(_BLOCKS[key])
+
+    def _build(self) -> list[Controller]:
         blocks: list[Controller] = [*self._sensors()]
         if self._uses_ils:
             blocks.append(self._rate_filters())
@@ -474,7 +493,8 @@ def _result(run: SimResult, flags: Mapping[str, str], stop_at_hf: float | None) 
             n = int(below[0]) + 1
             stopped = f"{stop_at_hf:g} m above the threshold"
     y = {k: v[:n] for k, v in run.nav.items()}
-    modes = {name: run.signals[label][:n] for label, name in flags.items() if label in run.signals}
+    states = run.states
+    modes = {name: states[f"ap_mode_{flag}"][:n] for flag, name in flags.items() if f"ap_mode_{flag}" in states}
     events = []
     for name, values in modes.items():
         on = np.flatnonzero(values > 0.5)

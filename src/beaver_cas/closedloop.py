@@ -352,6 +352,15 @@ class Loop:
         parts = [np.asarray(b.initial) for b in self.continuous]
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    def discrete_state_index(self) -> dict[str, int]:
+        """Row of d of each discrete block state, by ``<block>_<state>`` (held outputs and times excluded)."""
+        out, k = {}, 0
+        for b in self.discrete:
+            for i, name in enumerate(b.states):
+                out[f"{b.name}_{name}"] = k + i
+            k += len(b.states) + len(b.outputs) + 1
+        return out
+
     def state_names(self) -> list[str]:
         """Names of z: the aircraft states, ``turbulence_i``, ``ils_noise_i``, ``<block>_<state>``."""
         names = list(self.model.state_names)

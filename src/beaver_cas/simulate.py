@@ -56,7 +56,7 @@ from .wind import Dryden, Gust, Wind
 
 MAX_INTERVALS = 2_000_000
 """Largest number of grid slots in one run."""
-CHUNK = 20
+CHUNK = 100
 """Slots per compiled call of the RK4 method (the horizon is a sequence of such chunks)."""
 EVALUATE_CHUNK = 1000
 """Grid points per call when a result's inputs and outputs are evaluated."""
@@ -174,7 +174,8 @@ class SimResult:
         Every block output label (controller commands, actuator positions, measured signals) and
         every exogenous input signal, by name.
     states : dict[str, numpy.ndarray]
-        Environment and block states by name (``turbulence_0``, ``<block>_<state>``).
+        Environment and block states by name (``turbulence_0``, ``<block>_<state>``); a discrete
+        block's state is the one its output holds at each time (before that instant's update).
     saturation : dict[str, float]
         Per control input, the time [s] its command lay outside the aircraft's limits (the
         limit was active); all zeros with ``limits=False``.
@@ -205,7 +206,9 @@ class SimResult:
     @property
     def states(self) -> dict[str, np.ndarray]:
         d = self._derived
-        return {n: d.z[12 + i] for i, n in enumerate(d.loop.state_names()[12:])}
+        continuous = {n: d.z[12 + i] for i, n in enumerate(d.loop.state_names()[12:])}
+        d_prev = d.d_prev
+        return {**continuous, **{n: d_prev[i] for n, i in d.loop.discrete_state_index().items()}}
 
     @property
     def saturation(self) -> dict[str, float]:
@@ -287,7 +290,7 @@ class _Derived:
 
     def __init__(self, sim: _Simulator, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> None:
         self.sim, self.loop = sim, sim.loop
-        self.z, self._args = z, (z, d_prev, W, p)
+        self.z, self.d_prev, self._args = z, d_prev, (z, d_prev, W, p)
         self._values: dict[str, np.ndarray] = {}
         self._lock = threading.Lock()
 
