@@ -2,7 +2,7 @@
 
 Polynomials in α, β, the dimensionless rates and the control deflections, valid from 35 to
 55 m/s TAS with attached flow.  The β̇ side-force term CYbdot is not part of CY here: FDC feeds it
-through the β̇ equation (`eom.beta_dot_correction`, decision D1).
+through the β̇ equation (`eom.beta_dot_correction`), as in FDC 1.3.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ class Coefficients(NamedTuple):
 
 
 class Rates(NamedTuple):
-    """Dimensionless body rates; qc̄/V uses the full chord (decision D3)."""
+    """Dimensionless body rates; qc̄/V uses the full chord, as the coefficients are defined."""
 
     pb2V: Scalar
     """p·b/(2V) [-]."""

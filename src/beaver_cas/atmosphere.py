@@ -1,7 +1,7 @@
 """Atmosphere and air data (FDC blocks Atmosph, Airdata1–3).
 
 International standard troposphere with altitude-dependent gravity, exactly as FDC 1.3 computes
-it (the pressure exponent uses the local g(H), decision D2).  Every function works on floats and
+it (the pressure exponent uses the local g(H), so that ẋ matches FDC).  Every function works on floats and
 on CasADi expressions alike.
 
 Only the pressure law keeps FDC's rounded constant (`LAMBDA_R`), because the state derivative
@@ -18,7 +18,7 @@ import casadi as ca
 from ._types import Scalar
 
 G0 = 9.80665
-"""Standard gravity [m/s²]; also the unit of FDC's accelerations (decision D5)."""
+"""Standard gravity [m/s²]; also the unit of FDC's accelerations (FDC's help says m/s², they are in g₀)."""
 R_AIR = 287.053
 """Gas constant of air [J/(kg·K)]."""
 KAPPA = 1.4

@@ -1,4 +1,4 @@
-"""Equations of motion in (V, α, β, p, q, r) form with FDC's β̇ correction (decision D1)."""
+"""Equations of motion in (V, α, β, p, q, r) form with FDC's β̇ correction β̇ = β̇ᵤ/(1 − k)."""
 
 from __future__ import annotations
 

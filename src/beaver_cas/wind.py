@@ -1,4 +1,4 @@
-"""Wind and turbulence (FDC's WINDLIB, with decisions D8–D10).
+"""Wind and turbulence (FDC's WINDLIB, with its frame and noise defects fixed).
 
 Wind is the velocity of the air mass over the ground in the Earth frame: north, east, down
 components [m/s]. The simulator rotates it into the body axes with ψ, θ, φ and feeds the
@@ -71,7 +71,7 @@ class ConstantWind(Wind):
 
 @dataclasses.dataclass(frozen=True)
 class BoundaryLayerWind(Wind):
-    """Boundary-layer wind shear (AGARD R-632, FDC's BLwind), clipped at zero (decision D9).
+    """Boundary-layer wind shear (AGARD R-632, FDC's BLwind), clipped at zero (FDC's profile turns negative below 0.03 m).
 
     V_w(h) = speed_ref · (h^0.2545 − 0.4097)/1.3470 with h the height above ``ground`` [m]
     held within [0, 300] m: 1.0 × speed_ref at 9.14 m (30 ft), 2.866 × at 300 m and above,
@@ -173,7 +173,7 @@ def _triple(owner: str, name: str, value: float | Sequence[float]) -> tuple[floa
 
 @dataclasses.dataclass(frozen=True)
 class Dryden:
-    """Dryden turbulence along the body axes, output standard deviation ``sigma`` (decision D10).
+    """Dryden turbulence along the body axes, output standard deviation ``sigma`` (normalised filters, seeded band-limited white noise).
 
     Filters (unit two-sided white noise in): H_u = σ_u √(2L_u/V)/(1 + (L_u/V)s),
     H_v = σ_v √(L_v/V)(1 + √3 (L_v/V)s)/(1 + (L_v/V)s)², H_w like H_v. Their coefficients follow
