@@ -211,28 +211,18 @@ class Loop:
             nav["i_gs"] = ca.fmin(ca.fmax(nav["i_gs"] + i_gs, -150.0), 150.0)
         nav_vec = ca.vertcat(*(nav[n] for n in self.nav_names)) if self.nav_names else ca.SX(0, 1)
 
-        def source(label: str) -> ca.SX:
-            if label in L:
-                return L[label]
-            if label in m.state_names:
-                i = m.state_names.index(label)
-                return x[i] - x0[i]
-            if label in m.input_names:
-                i = m.input_names.index(label)
-                return U[i] - u0[i]
-            if label in m.output_names:
-                i = m.output_names.index(label)
-                return y_model[i] - y0[i]
-            if label in self.nav_names:
-                i = self.nav_names.index(label)
-                return nav_vec[i] - nav0[i]
-            return exo[label]
+        deviation = {}  # what a block input label reads: deviations from the operating point
+        for names, value, trim_value in ((m.state_names, x, x0), (m.input_names, U, u0), (m.output_names, y_model, y0),
+                                         (self.nav_names, nav_vec, nav0)):  # fmt: skip
+            deviation.update({n: value[i] - trim_value[i] for i, n in enumerate(names) if n not in deviation})
+        deviation.update({n: v for n, v in exo.items() if n not in deviation})
+        deviation.update(L)
 
         label_expr = {lab: ca.SX(0.0) for lab in self.labels}
         block_dot, d_new = [], []
         kd = 0
         for b in self.cfg.blocks:
-            ub = ca.vertcat(*(source(lab) for lab in b.inputs), noise.get(b.name, ca.SX(0, 1)))
+            ub = ca.vertcat(*(deviation[lab] for lab in b.inputs), noise.get(b.name, ca.SX(0, 1)))
             nx = len(b.states)
             if b.discrete:
                 xd = d[kd : kd + nx]
