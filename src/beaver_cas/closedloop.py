@@ -37,6 +37,7 @@ from .blocks import Controller, as_controller
 from .environment import Environment
 from .model import BeaverModel
 from .nav import ILS, Navaid, ils_noise_filters, nav_function
+from .variables import N_U, N_X, U
 
 SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo")
 """Outputs of `Loop.signals`: model input, model outputs, nav signals, labels, control commands, input signals."""
@@ -108,7 +109,7 @@ class Loop:
         self.labels = tuple(dict.fromkeys(lab for b in blocks for lab in b.outputs))
         self._check_wiring()
         n_ils = sum(f.nstates for f in self.noise_filters) if self.noise_filters else 0
-        self.sizes = {"x": 12, "env": cfg.env.n_states, "ils": n_ils,
+        self.sizes = {"x": N_X, "env": cfg.env.n_states, "ils": n_ils,
                       **{f"block:{b.name}": len(b.states) for b in self.continuous}}  # fmt: skip
         self.nz = sum(self.sizes.values())
         self.nd = sum(len(b.states) + len(b.outputs) + 1 for b in self.discrete)
@@ -116,7 +117,7 @@ class Loop:
         self.n_coef = 2 + 3 * cfg.n_sines
         self.nw = 2 + len(self.rates) + self.n_noise + len(cfg.channels) * self.n_coef
         self.ny = len(model.output_names)
-        self.np = 24 + self.ny + len(self.nav_names) + 1
+        self.np = N_U + N_X + self.ny + len(self.nav_names) + 1
         self._build()
 
     # -- wiring -------------------------------------------------------------------------------
@@ -150,7 +151,7 @@ class Loop:
             for lab in b.outputs:
                 if lab not in read and lab not in m.input_names:
                     raise ValueError(f"controller {b.name!r}: output label {lab!r} is read by nothing; outputs drive "
-                                     f"a model input ({', '.join(m.input_names[:6])}) or a block input; block "
+                                     f"a model input ({', '.join(U.names[U.slice('controls')])}) or a block input; block "
                                      f"inputs: {', '.join(sorted(read)) or 'none'}")  # fmt: skip
         for ch in self.cfg.channels:
             if ch.endswith("_dot") and ch in m.input_names:
@@ -171,15 +172,15 @@ class Loop:
     def _network(self, z: ca.SX, d: ca.SX, t: ca.SX, w: ca.SX, p: ca.SX, instant: bool) -> dict[str, ca.SX]:
         m, cfg = self.model, self.cfg
         xfix = ca.DM(cfg.xfix)
-        x = z[:12]
-        k = 12
+        x = z[:N_X]
+        k = N_X
         xt = z[k : k + self.sizes["env"]]
         k += self.sizes["env"]
         xi = z[k : k + self.sizes["ils"]]
         k += self.sizes["ils"]
-        u0, x0 = p[:12], p[12:24]
-        y0 = p[24 : 24 + self.ny]
-        nav0 = p[24 + self.ny : 24 + self.ny + len(self.nav_names)]
+        u0, x0 = p[:N_U], p[N_U : N_U + N_X]
+        y0 = p[N_U + N_X : N_U + N_X + self.ny]
+        nav0 = p[N_U + N_X + self.ny : N_U + N_X + self.ny + len(self.nav_names)]
         V_ref = p[self.np - 1]
         flags = dict(zip(self.rates, ca.vertsplit(w[2 : 2 + len(self.rates)])))
         noise_all = w[2 + len(self.rates) : 2 + len(self.rates) + self.n_noise]
@@ -189,8 +190,8 @@ class Loop:
             j += src.count
         exo = self._exogenous(w, t)
         L = {lab: ca.SX.sym(f"label_{lab}") for lab in self.labels}
-        U = ca.SX.sym("u", 12)
-        y_model = m.outputs_fixed(x, U, xfix)
+        u_in = ca.SX.sym("u", N_U)
+        y_model = m.outputs_fixed(x, u_in, xfix)
         nav = {}
         for item in cfg.navs:
             nav.update(item.expressions(x))
@@ -212,7 +213,7 @@ class Loop:
         nav_vec = ca.vertcat(*(nav[n] for n in self.nav_names)) if self.nav_names else ca.SX(0, 1)
 
         deviation = {}  # what a block input label reads: deviations from the operating point
-        for names, value, trim_value in ((m.state_names, x, x0), (m.input_names, U, u0), (m.output_names, y_model, y0),
+        for names, value, trim_value in ((m.state_names, x, x0), (m.input_names, u_in, u0), (m.output_names, y_model, y0),
                                          (self.nav_names, nav_vec, nav0)):  # fmt: skip
             deviation.update({n: value[i] - trim_value[i] for i, n in enumerate(names) if n not in deviation})
         deviation.update({n: v for n, v in exo.items() if n not in deviation})
@@ -249,18 +250,19 @@ class Loop:
                 label_expr[lab] = label_expr[lab] + out[i]
 
         du = [label_expr.get(n, 0.0) + exo.get(n, 0.0) for n in m.input_names]
-        cmd = u0[:6] + ca.vertcat(*du[:6])
+        part, wind, rates = U.slice("controls"), U.slice("wind"), U.slice("wind_rates")
+        cmd = u0[part] + ca.vertcat(*du[part])
         controls = cmd
         if cfg.limits:
             bounds = m.aircraft.limits.input_bounds()
-            lo = ca.DM([bounds[n][0] for n in m.input_names[:6]])
-            hi = ca.DM([bounds[n][1] for n in m.input_names[:6]])
+            lo = ca.DM([bounds[n][0] for n in m.input_names[part]])
+            hi = ca.DM([bounds[n][1] for n in m.input_names[part]])
             controls = ca.fmin(ca.fmax(cmd, lo), hi)
-        raw_wind = u0[6:9] + ca.vertcat(*du[6:9])
+        raw_wind = u0[wind] + ca.vertcat(*du[wind])
         u_env, xt_dot = cfg.env.model_inputs(m, x, controls, raw_wind, t, xt, noise.get("turbulence", ca.SX(0, 1)),
                                              xfix, V_ref)  # fmt: skip
-        u_full = ca.vertcat(u_env[:9], u_env[9:12] + u0[9:12])
-        syms = [*L.values(), U]
+        u_full = ca.vertcat(u_env[: rates.start], u_env[rates] + u0[rates])
+        syms = [*L.values(), u_in]
         vals = [*(label_expr[lab] for lab in self.labels), u_full]
         sym_vec = ca.vertcat(*syms)
         for _ in range(len(syms) + 1):
@@ -275,11 +277,11 @@ class Loop:
         if ca.depends_on(ca.vertcat(*vals), sym_vec):
             looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
             raise ValueError(f"controllers: algebraic loop through the labels {', '.join(looped) or 'u'}")
-        xdot = m.f_fixed(x, U, xfix)
+        xdot = m.f_fixed(x, u_in, xfix)
         exprs = {
             "zdot": ca.vertcat(xdot, xt_dot, ils_dot, *block_dot),
             "d_new": ca.vertcat(*d_new) if d_new else ca.SX(0, 1),
-            "u": U,
+            "u": u_in,
             "y": y_model,
             "nav": nav_vec,
             "labels": ca.vertcat(*L.values()) if L else ca.SX(0, 1),
@@ -418,7 +420,7 @@ def linear_loop(
     named.update({n: sig["labels"][i] for i, n in enumerate(loop.labels)})
     named.update({n: sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
     z_names = loop.state_names()
-    named.update({n: z[i] for i, n in enumerate(z_names) if i >= 12})
+    named.update({n: z[i] for i, n in enumerate(z_names) if i >= N_X})
     aircraft = list(model.state_names) if states is None else list(states)
     for n in aircraft:
         if n not in model.state_names:
@@ -427,7 +429,7 @@ def linear_loop(
     for n in output_list:
         if n not in named:
             raise ValueError(f"outputs: unknown signal {n!r}; valid: {', '.join(named)}")
-    keep = [model.state_names.index(n) for n in aircraft] + list(range(12 + loop.sizes["env"] + loop.sizes["ils"],
+    keep = [model.state_names.index(n) for n in aircraft] + list(range(N_X + loop.sizes["env"] + loop.sizes["ils"],
                                                                        loop.nz))  # fmt: skip
     index = [channels.index(n) for n in input_list]
     y = ca.vertcat(*(named[n] for n in output_list))
@@ -435,6 +437,6 @@ def linear_loop(
                                                           ca.jacobian(y, z), ca.jacobian(y, r)])  # fmt: skip
     z0 = np.r_[x0, loop.initial_blocks()]
     A, B, C, D = (np.asarray(m) for m in jac(z0, np.zeros(len(channels))))
-    names = [*aircraft, *loop.state_names()[12:]]
+    names = [*aircraft, *loop.state_names()[N_X:]]
     return control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
                       inputs=input_list, outputs=output_list, name="closed_loop")  # fmt: skip

@@ -23,6 +23,7 @@ import casadi as ca
 
 from . import kinematics
 from .model import BeaverModel
+from .variables import X
 from .wind import Dryden, Gust, Wind
 
 
@@ -84,7 +85,7 @@ class Environment:
         t : time [s], a symbol. xt : turbulence filter states. noise : its three white noises.
         xfix : FIXSTATE mask (12). V_ref : airspeed that converts gust lengths to times [m/s].
         """
-        psi, theta, phi, H = x[6], x[7], x[8], x[11]
+        psi, theta, phi, H = (x[X.index(n)] for n in ("psi", "theta", "phi", "H"))
         earth = ca.SX.zeros(3)
         body = ca.vertcat(raw_wind)
         for w in self.winds:
@@ -98,7 +99,7 @@ class Environment:
         mean_b = ca.vertcat(*kinematics.earth_to_body(earth[0], earth[1], earth[2], psi, theta, phi)) + body
         turb_dot, turb_b, turb_b_dot = ca.SX(0, 1), ca.SX.zeros(3), ca.SX.zeros(3)
         if self.turbulence is not None:
-            turb_dot, turb_b, turb_b_dot = self.turbulence.dynamics(xt, noise, x[0])
+            turb_dot, turb_b, turb_b_dot = self.turbulence.dynamics(xt, noise, x[X.index("V")])
         wind_b = mean_b + turb_b
         # The rate along the model's own state-fixed xdot: Euler rates and Hdot do not depend on
         # the wind rates, so evaluating f with them at zero gives the exact direction.

@@ -51,7 +51,7 @@ from .model import DOMAIN, BeaverModel, default_model, domain_violation, xfix_ve
 from .nav import Navaid, navaids
 from .signals import Piecewise, Signal
 from .trim import TrimPoint, operating_point
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_X, U, X
 from .wind import Dryden, Gust, Wind
 
 MAX_INTERVALS = 2_000_000
@@ -206,7 +206,7 @@ class SimResult:
     @property
     def states(self) -> dict[str, np.ndarray]:
         d = self._derived
-        continuous = {n: d.z[12 + i] for i, n in enumerate(d.loop.state_names()[12:])}
+        continuous = {n: d.z[N_X + i] for i, n in enumerate(d.loop.state_names()[N_X:])}
         d_prev = d.d_prev
         return {**continuous, **{n: d_prev[i] for n, i in d.loop.discrete_state_index().items()}}
 
@@ -472,14 +472,15 @@ def _plan(
     n = T.size
     y0 = np.asarray(model.outputs(x0, u0)).ravel()
     nav0 = np.asarray(loop.nav_function(x0)[0]).ravel() if loop.nav_names else np.zeros(0)
-    p = np.r_[u0, x0, y0, nav0, x0[0]]
+    V0 = float(x0[X.index("V")])
+    p = np.r_[u0, x0, y0, nav0, V0]
     W_list, zd0 = [], []
     fixed = np.vstack([T, np.r_[np.diff(T), 0.0], *[_multiple(T, r) for r in loop.rates]])
     for sigs, seed in zip(signals_list, seeds):
         rng = np.random.default_rng(seed)
         z_env: list[np.ndarray] = []
         if env.turbulence is not None:
-            factor = _turbulence_factor(env.turbulence, float(x0[0]))
+            factor = _turbulence_factor(env.turbulence, V0)
             z_env.append(factor @ rng.standard_normal(factor.shape[0]))
         z_env += [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop)]
         noise_rows = []
@@ -525,8 +526,9 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
         z, d = zd[: loop.nz], zd[loop.nz :]
         d_prev = np.hstack([plan.zd0[r][loop.nz :, None], d[:, 1:]])
         keep = np.flatnonzero(plan.out[: valid[k] + 1])
-        x = z[:12, keep].T.copy()
-        x[:, 11] = np.where((x[:, 11] < 0.0) & (x[:, 11] >= -GROUND_TOLERANCE), 0.0, x[:, 11])
+        x = z[:N_X, keep].T.copy()
+        h = X.index("H")
+        x[:, h] = np.where((x[:, h] < 0.0) & (x[:, h] >= -GROUND_TOLERANCE), 0.0, x[:, h])
         cut = domain_violation(x)
         why = stopped[k]
         if cut is not None:
@@ -541,13 +543,13 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
                 why = f"{reason} at t = {plan.T[keep][index]:.4g} s (limits=False)"
                 keep = keep[:index]
                 derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
-        results.append(SimResult(plan.T[keep], z[:12, keep].T.copy(), why, derived))
+        results.append(SimResult(plan.T[keep], z[:N_X, keep].T.copy(), why, derived))
     return results
 
 
 def _control_violation(cmd: np.ndarray, model: BeaverModel) -> tuple[int, str] | None:
     """First point where a control command (6, N) leaves `DOMAIN`, with the reason."""
-    names = model.input_names[:6]
+    names = model.input_names[U.slice("controls")]
     bad = np.column_stack([~DOMAIN[n].contains(cmd[i]) for i, n in enumerate(names)]) if cmd.size else np.zeros((0, 6))
     if not bad.any():
         return None
