@@ -265,18 +265,17 @@ class Loop:
         syms = [*L.values(), u_in]
         vals = [*(label_expr[lab] for lab in self.labels), u_full]
         sym_vec = ca.vertcat(*syms)
+        # Substitute the labels' and the model input's expressions into each other: a chain of
+        # direct feedthrough is resolved in at most len(syms) rounds, a loop never is.
         for _ in range(len(syms) + 1):
             if not ca.depends_on(ca.vertcat(*vals), sym_vec):
                 break
             vals = ca.substitute(vals, syms, vals)
-        else:
+        if ca.depends_on(ca.vertcat(*vals), sym_vec):
             looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
             raise ValueError(f"controllers: algebraic loop through the labels {', '.join(looped) or 'u'}: a chain of "
                              "direct feedthrough (D != 0) returns to its start; add dynamics (e.g. an actuator or a "
                              "sensor delay) or remove the feedthrough")  # fmt: skip
-        if ca.depends_on(ca.vertcat(*vals), sym_vec):
-            looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
-            raise ValueError(f"controllers: algebraic loop through the labels {', '.join(looped) or 'u'}")
         xdot = m.f_fixed(x, u_in, xfix)
         exprs = {
             "zdot": ca.vertcat(xdot, xt_dot, ils_dot, *block_dot),
