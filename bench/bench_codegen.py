@@ -27,12 +27,12 @@ int main(void) {
     static const casadi_real x0[12] = {45, 0.126, -0.0137, 0, 0, 0, 0, 0.126, 0, 0, 0, 609.6};
     static const casadi_real u0[12] = {-0.029, 0.0093, -0.0442, 0, 1800, 22.66, 0, 0, 0, 0, 0, 0};
     casadi_real x[12], xdot[12], acc = 0;
-    const casadi_real* arg[F_SZ_ARG]; casadi_real* res[F_SZ_RES]; casadi_int iw[F_SZ_IW]; casadi_real w[F_SZ_W];
+    const casadi_real* arg[BEAVER_F_SZ_ARG]; casadi_real* res[BEAVER_F_SZ_RES]; casadi_int iw[BEAVER_F_SZ_IW]; casadi_real w[BEAVER_F_SZ_W];
     long n = 2000000, k; int i; struct timespec a, b;
     for (i = 0; i < 12; ++i) x[i] = x0[i];
     arg[0] = x; arg[1] = u0; res[0] = xdot;
     clock_gettime(CLOCK_MONOTONIC, &a);
-    for (k = 0; k < n; ++k) { x[1] = 0.126 + 1e-9 * (k & 1023); f(arg, res, iw, w, 0); acc += xdot[0]; }
+    for (k = 0; k < n; ++k) { x[1] = 0.126 + 1e-9 * (k & 1023); beaver_f(arg, res, iw, w, 0); acc += xdot[0]; }
     clock_gettime(CLOCK_MONOTONIC, &b);
     printf("%.3f %g\n", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n, acc);
     return 0;
@@ -54,7 +54,7 @@ def main() -> None:
         c_ns = statistics.median(float(subprocess.run([str(out / "loop")], capture_output=True, text=True,
                                                       check=True).stdout.split()[0]) for _ in range(5))  # fmt: skip
         lib = compile_library(out, out / "libbeaver.so")
-        ext = ca.external("f", str(lib))
+        ext = ca.external("beaver_f", str(lib))
         x0 = np.array([45.0, 0.126, -0.0137, 0, 0, 0, 0, 0.126, 0, 0, 0, 609.6])
         u0 = np.array([-0.029, 0.0093, -0.0442, 0, 1800.0, 22.66, 0, 0, 0, 0, 0, 0])
         N = 100_000
