@@ -425,9 +425,18 @@ def domain_violation(x: np.ndarray) -> tuple[int, str] | None:
     return row, f"{info.name} = {value:.4g} {info.unit} is outside {DOMAIN[info.name]}"
 
 
+@functools.lru_cache(maxsize=4)
+def _bounds(infos: tuple[SignalInfo, ...]) -> tuple[np.ndarray, ...]:
+    """`DOMAIN` of ``infos`` as arrays: lower and upper ends and whether each is open."""
+    ranges = [DOMAIN[info.name] for info in infos]
+    return tuple(np.array([getattr(r, k) for r in ranges]) for k in ("lo", "hi", "open_lo", "open_hi"))
+
+
 def _first_outside(arr: np.ndarray, infos: tuple[SignalInfo, ...]) -> tuple[int, int] | None:
     """(row, column) of the first value of ``arr`` (N, len(infos)) outside its `DOMAIN` range, NaN included."""
-    bad = np.column_stack([~DOMAIN[info.name].contains(arr[:, j]) for j, info in enumerate(infos)])
+    lo, hi, open_lo, open_hi = _bounds(infos)
+    inside = np.where(open_lo, arr > lo, arr >= lo) & np.where(open_hi, arr < hi, arr <= hi)
+    bad = ~inside
     if not bad.any():
         return None
     row, column = np.argwhere(bad)[0]
