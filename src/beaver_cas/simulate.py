@@ -51,7 +51,7 @@ from .model import DOMAIN, BeaverModel, default_model, domain_violation, xfix_ve
 from .nav import Navaid, navaids
 from .signals import Piecewise, Signal
 from .trim import TrimPoint, operating_point
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_X, U, X
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X, U, X
 from .wind import Dryden, Gust, Wind
 
 MAX_INTERVALS = 2_000_000
@@ -114,6 +114,14 @@ class _Simulator:
 
         return self._cached(("run", method, n_slots, runs, rtol, atol), build)
 
+    def at_point(self, x0: np.ndarray, u0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The model outputs and nav signals at the operating point (the trim values of deviations)."""
+        fn = self._cached(("at_point",), lambda: FastFunction(ca.Function(
+            "at_point", [xs := ca.SX.sym("x", N_X), us := ca.SX.sym("u", N_U)],
+            [self.loop.model.outputs(xs, us), self.loop.nav_function(xs)[0]])))  # fmt: skip
+        y0, nav0 = fn(x0, u0)
+        return y0.ravel(), nav0.ravel()
+
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
         """One group of the loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points."""
         fn = self._cached(("signal", key), lambda: FastFunction(_broadcast(self.loop.signal[key].map(EVALUATE_CHUNK),
@@ -126,6 +134,12 @@ class _Simulator:
             idx = np.minimum(np.arange(start, start + EVALUATE_CHUNK), n - 1)
             parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p)[0])
         return np.hstack(parts)[:, :n]
+
+
+@functools.lru_cache(maxsize=1)
+def _have_compiler() -> bool:
+    """Whether a C compiler is there for the generated code ($CC or gcc)."""
+    return shutil.which(os.environ.get("CC", "gcc")) is not None
 
 
 def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
@@ -427,7 +441,7 @@ def _plan(
     if noise_kind == "?":
         raise ValueError(f"ils_noise = {ils_noise!r} must be False, True, 'agard' or 'nasa'")
     if compiled is None:
-        compiled = method == "rk4" and shutil.which("gcc") is not None
+        compiled = method == "rk4" and _have_compiler()
     x0, u0 = operating_point(point, model)
     env = Environment.of(wind, turbulence)
     blocks = _blocks(controllers)
@@ -470,8 +484,7 @@ def _plan(
     events.append(np.array([w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final]))
     T, out = _grid(t_final, dt, max_step, np.concatenate(events) if events else np.zeros(0))
     n = T.size
-    y0 = np.asarray(model.outputs(x0, u0)).ravel()
-    nav0 = np.asarray(loop.nav_function(x0)[0]).ravel() if loop.nav_names else np.zeros(0)
+    y0, nav0 = sim.at_point(x0, u0)
     V0 = float(x0[X.index("V")])
     p = np.r_[u0, x0, y0, nav0, V0]
     W_list, zd0 = [], []
