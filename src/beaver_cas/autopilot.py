@@ -29,6 +29,7 @@ import numpy as np
 
 from . import actuators, sensors
 from .atmosphere import G0
+from ._checks import require_range
 from .blocks import Controller
 from .model import BeaverModel
 from .nav import I_MAX, ILS, VOR
@@ -61,7 +62,7 @@ NAV_RANGE = 20000.0
 Not in FDC, whose constant K_ΓVOR on the angular deviation raises the loop gain as 1/range and
 makes the Beaver circle at the bank limit within a few kilometres of the station; scaling with
 range makes the law act on the cross-track distance there, as LOC's R̂_loc does."""
-LOC_ON_SCALE = 0.9
+LOC_ON_SCALE = 0.5
 """LOC couples only while the localiser current is on scale, below this fraction of full scale (150 µA).
 
 Not in FDC: with ILS noise and turbulence, FDC's lead condition alone fires far off the beam (the
@@ -198,6 +199,13 @@ class Autopilot:
             raise TypeError(f"vor = {self.vor!r} is not a VOR")
         if asym == "NAV" and self.vor is None:
             raise ValueError("modes: NAV needs a vor")
+        if self.actuator_speed not in actuators.FDC_SPEEDS:
+            raise ValueError(f"actuator_speed = {self.actuator_speed!r} must be one of {actuators.FDC_SPEEDS} m/s "
+                             "(FDC's stored actuator models)")  # fmt: skip
+        if self.altitude_filter not in (None, "quantizer", "moving_average"):
+            raise ValueError(f"altitude_filter = {self.altitude_filter!r} must be None, 'quantizer' or 'moving_average'")
+        if not isinstance(self.autothrottle, bool):
+            raise TypeError(f"autothrottle = {self.autothrottle!r} must be True or False")
         if (sym == "GS" or asym == "LOC") and self.ils is None:
             object.__setattr__(self, "ils", ILS())
         valid = set(self._reference_labels())
@@ -449,7 +457,8 @@ class ApproachResult:
     Attributes
     ----------
     t : numpy.ndarray
-        Times [s] (N,). x : numpy.ndarray
+        Times [s] (N,).
+    x : numpy.ndarray
         Aircraft states (N, 12).
     y : dict[str, numpy.ndarray]
         Navigation signals (``hf``, ``yf``, ``d_gs``, ``eps_gs``, ``Gamma_loc``, ... for an ILS;
@@ -503,6 +512,10 @@ def _result(run: SimResult, flags: Mapping[str, str], stop_at_hf: float | None) 
     return ApproachResult(run.t[:n], run.x[:n], y, modes, sorted(events), run, stopped)
 
 
+def _check_intercept(heading_deg: float) -> None:
+    require_range("intercept_heading_deg", heading_deg, 0.0, 90.0, "deg", open_lo=True, open_hi=True)
+
+
 APPROACH_SPEED = 45.0
 """Approach airspeed [m/s]."""
 
@@ -530,6 +543,7 @@ def ils_approach(
     replaces that start; ``t_final`` [s] ends the run earlier or later than the default
     (enough to reach the threshold).
     """
+    _check_intercept(intercept_heading_deg)
     ils = ils or ILS()
     if point is None:
         heading = ils.runway_heading + math.radians(intercept_heading_deg)
@@ -561,6 +575,7 @@ def vor_intercept(
     By default the VOR is at the origin with course 0 (north); the Beaver starts at 1000 m
     above it, 6 km south and 1 km west, heading ``intercept_heading_deg`` east of the course.
     """
+    _check_intercept(intercept_heading_deg)
     vor = vor or VOR(0.0, 0.0, 0.0, 0.0)
     if point is None:
         start = trim(WingsLevel(V=APPROACH_SPEED, H=vor.H + 1000.0, psi=vor.course + math.radians(intercept_heading_deg)))
@@ -569,8 +584,6 @@ def vor_intercept(
         xs[9], xs[10] = vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c
         point = dataclasses.replace(start, x=xs)
     ap = Autopilot(point, ("ALH", "NAV"), vor=vor, autothrottle=True)
-    if not 0.0 < intercept_heading_deg < 90.0:
-        raise ValueError(f"intercept_heading_deg = {intercept_heading_deg!r} is outside the valid range (0, 90) deg")
     run = ap.simulate(t_final, turbulence=turbulence, seed=seed)
     return _result(run, {"nav_coupled": "NAV coupled"}, None)
 
