@@ -1,8 +1,14 @@
-"""Benchmark of trim: single solves and a 500-point envelope sweep, against a baseline.
+"""Benchmark of trim: Newton on the graph against IPOPT on the same graph, side by side with JSBSim.
 
-Run: ``python bench/bench_trim.py``.  Baseline, measured in the same run on the same conditions:
-``scipy.optimize.least_squares`` (trust-region reflective, 2-point finite differences, same
-bounds and initial guess) on the same ``model.f`` and the same flight-path kinematics.
+Run: ``python bench/bench_trim.py``. Measured in the same run, medians:
+
+- a single wings-level trim (V 45 m/s, H 1828.8 m) by ``bc.trim`` (Newton first, the default)
+  and by ``bc.trim(..., method='ipopt')``;
+- the 500-point envelope sweep (V 35–55 m/s, H 0–3000 m, γ ±5°, ψ̇ 0…±6°/s) by ``bc.trim_sweep``
+  (mapped Newton, IPOPT where Newton does not settle) and by IPOPT alone (``method='ipopt'``,
+  point by point, cold), with the check that both succeed on the same conditions and agree;
+- JSBSim's ``do_simple_trim`` of its Cessna 172 (c172p, 100 kt, 4000 ft; optional ``bench``
+  extra), a full longitudinal trim of another aircraft, for scale.
 """
 
 from __future__ import annotations
@@ -10,17 +16,25 @@ from __future__ import annotations
 import itertools
 import math
 import statistics
+import sys
 import time
 import warnings
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
 
 import beaver_cas as bc
-from beaver_cas.trim import _parameters, _problem, _structure
+
+sys.path.insert(0, str(Path(__file__).parent))
+import jsbsim_peer
 
 DEG = math.pi / 180.0
-N_BASELINE = 60
+SINGLE = bc.WingsLevel(45.0, 1828.8)
+REPEAT_SINGLE = 2000
+REPEAT_SWEEP = 7
+TARGET_SINGLE = 0.15e-3
+TARGET_SWEEP = 0.15
 
 
 def envelope() -> list[bc.SteadyTurn]:
@@ -29,58 +43,68 @@ def envelope() -> list[bc.SteadyTurn]:
     return [bc.SteadyTurn(V, H, turn_rate=r * DEG, gamma=g * DEG) for V, H, g, r in grid]
 
 
-def baseline(model: bc.BeaverModel, cond: bc.SteadyTurn) -> tuple[float, float]:
-    """Solve time [s] and final max |xdot_1..6| of least_squares with finite differences."""
-    problem = _problem(model, _structure(cond))
-    P = _parameters(cond)
+def median_time(fn: Callable[[], object], repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
-    def residual(w: np.ndarray) -> np.ndarray:
-        x, u = problem.point(w, P)
-        return np.asarray(model.f(x, u)).ravel()[:6]
 
-    start = time.perf_counter()
-    sol = least_squares(residual, problem.guess, bounds=(problem.lbx, problem.ubx), xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    return time.perf_counter() - start, float(np.max(np.abs(sol.fun)))
+def ipopt_alone(conditions: list[bc.SteadyTurn], model: bc.BeaverModel) -> list[bc.TrimPoint | None]:
+    out: list[bc.TrimPoint | None] = []
+    for cond in conditions:
+        try:
+            out.append(bc.trim(cond, model, method="ipopt"))
+        except bc.TrimError:
+            out.append(None)
+    return out
 
 
 def main() -> None:
     warnings.simplefilter("ignore", bc.ValidityWarning)
     model = bc.default_model()
     conditions = envelope()
-    bc.trim(conditions[0], model)  # build the solver once
+    bc.trim(SINGLE, model)
+    bc.trim(SINGLE, model, method="ipopt")
+    bc.trim_sweep(conditions, model, progress=False)  # build the problems and mapped calls once
 
-    single = []
-    for cond in conditions:
-        start = time.perf_counter()
-        try:
-            bc.trim(cond, model)
-        except bc.TrimError:
-            continue
-        single.append(time.perf_counter() - start)
+    t_newton = median_time(lambda: bc.trim(SINGLE, model), REPEAT_SINGLE)
+    t_ipopt = median_time(lambda: bc.trim(SINGLE, model, method="ipopt"), REPEAT_SINGLE // 10)
+    point = bc.trim(SINGLE, model)
+    print(f"single wings-level trim {SINGLE}")
+    print(f"  Newton (default): median {t_newton * 1e3:.3f} ms, residual {point.residual:.1e}  "
+          f"[target <= {TARGET_SINGLE * 1e3:.2f} ms: {'met' if t_newton <= TARGET_SINGLE else 'NOT met'}]")
+    print(f"  IPOPT alone:      median {t_ipopt * 1e3:.3f} ms   ratio IPOPT / Newton {t_ipopt / t_newton:.1f}x")
 
-    start = time.perf_counter()
+    t_sweep = median_time(lambda: bc.trim_sweep(conditions, model, progress=False), REPEAT_SWEEP)
     table = bc.trim_sweep(conditions, model, progress=False)
-    sweep_time = time.perf_counter() - start
-    ok = table["success"]
+    start = time.perf_counter()
+    alone = ipopt_alone(conditions, model)
+    t_alone = time.perf_counter() - start
+    ok = table["success"].to_numpy()
+    same = bool(np.array_equal(ok, [p is not None for p in alone]))
+    cols = ["alpha", "beta", "de", "da", "dr", "pz"]
+    ipopt_w = np.array([[p.x[1], p.x[2], *p.u[:3], p.u[5]] for p in alone if p is not None])
+    worst = float(np.max(np.abs(table.loc[ok, cols].to_numpy() - ipopt_w))) if ok.any() else math.nan
+    status = table.loc[ok, "iterations"].eq(0).sum()
+    print(f"sweep of {len(conditions)} (V 35-55 m/s, H 0-3000 m, gamma +-5 deg, turn rate 0..+-6 deg/s)")
+    print(f"  trim_sweep (mapped Newton, IPOPT fallback): median {t_sweep * 1e3:.1f} ms, {int(ok.sum())} converged,"
+          f" {int((~ok).sum())} refused, {status} by Newton alone  "
+          f"[target <= {TARGET_SWEEP:.2f} s: {'met' if t_sweep <= TARGET_SWEEP else 'NOT met'}]")
+    print(f"  IPOPT alone, point by point: {t_alone * 1e3:.0f} ms   ratio IPOPT / sweep {t_alone / t_sweep:.1f}x")
+    print(f"  same success set as IPOPT alone: {same}; largest difference of the unknowns {worst:.1e}")
+    for message, count in table.loc[~ok, "message"].str.extract(r"(active bounds: .*)")[0].value_counts().items():
+        print(f"  refused: {count} x {message}")
 
-    rng = np.random.default_rng(1)
-    sample = [conditions[i] for i in rng.choice(len(conditions), N_BASELINE, replace=False)]
-    base = [baseline(model, c) for c in sample]
-    base_times = [t for t, _ in base]
-    base_ok = sum(r <= 1e-10 for _, r in base)
-
-    t_single = statistics.median(single)
-    t_base = statistics.median(base_times)
-    print(f"single trim (IPOPT, exact derivatives, cold start): median {t_single * 1e3:.2f} ms over {len(single)}")
-    print(f"sweep of {len(conditions)} (warm starts): {sweep_time:.2f} s, {sweep_time / len(conditions) * 1e3:.2f} ms/point,"
-          f" {int(ok.sum())} converged to <= 1e-10, {int((~ok).sum())} refused")
-    print(f"  median IPOPT time per sweep point: {table.loc[ok, 'solve_time'].median() * 1e3:.2f} ms,"
-          f" median iterations {table.loc[ok, 'iterations'].median():.0f}, worst residual {table.loc[ok, 'residual'].max():.1e}")
-    for message in table.loc[~ok, "message"].str.extract(r"(active bounds: .*)")[0].value_counts().items():
-        print(f"  refused: {message[1]} x {message[0]}")
-    print(f"baseline least_squares (2-point FD), {N_BASELINE} random points: median {t_base * 1e3:.2f} ms,"
-          f" {base_ok}/{N_BASELINE} reached <= 1e-10")
-    print(f"ratio baseline / IPOPT (median single trim): {t_base / t_single:.1f}x")
+    if not jsbsim_peer.available():
+        print("JSBSim: not installed (pip install -e '.[bench]'); no side-by-side figures")
+        return
+    t_jsb = statistics.median(jsbsim_peer.trim_seconds() for _ in range(9))
+    print(f"JSBSim do_simple_trim (c172p, {jsbsim_peer.SPEED_KT:g} kt, {jsbsim_peer.ALTITUDE_FT:g} ft): median "
+          f"{t_jsb * 1e3:.2f} ms")
+    print(f"  ratio beaver_cas Newton / JSBSim {t_newton / t_jsb:.3f}; IPOPT / JSBSim {t_ipopt / t_jsb:.2f}")
 
 
 if __name__ == "__main__":

@@ -189,3 +189,40 @@ def test_earth_to_body_is_the_transpose_rotation(ned, psi: float, theta: float, 
     got = kinematics.earth_to_body(*ned, psi, theta, phi)
     expected = rotation_body_to_earth(psi, theta, phi).T @ np.array(ned)
     assert tuple(got) == pytest.approx(tuple(expected), abs=1e-9)
+
+
+@given(rates=st.tuples(rate, rate, rate), theta=angle, phi=st.floats(-3.1, 3.1))
+def test_body_rates_and_euler_rates_are_inverses(rates, theta: float, phi: float) -> None:  # type: ignore[no-untyped-def]
+    pqr = kinematics.body_rates(*rates, theta, phi)
+    assert tuple(map(float, kinematics.euler_rates(*pqr, theta, phi))) == pytest.approx(rates, abs=1e-9)
+    back = kinematics.body_rates(*kinematics.euler_rates(*rates, theta, phi), theta, phi)
+    assert tuple(map(float, back)) == pytest.approx(rates, abs=1e-9)
+
+
+incidence = st.floats(-0.15, 0.35)
+sideslip = st.floats(-0.3, 0.3)
+path_angle = st.floats(-0.3, 0.3)
+
+
+@given(alpha=incidence, beta=sideslip, phi=st.floats(-1.2, 1.2), gamma=path_angle, psi=st.floats(-3.1, 3.1))
+def test_pitch_for_climb_inverts_the_flight_path_angle(alpha: float, beta: float, phi: float, gamma: float,
+                                                       psi: float) -> None:  # fmt: skip
+    theta = float(kinematics.pitch_for_climb(alpha, beta, phi, gamma))
+    assert abs(theta) < math.pi / 2
+    # forward: the air-relative velocity rotated to north, east, up with the elementary rotations
+    ned = rotation_body_to_earth(psi, theta, phi) @ np.array(kinematics.body_velocity(1.0, alpha, beta), dtype=float)
+    assert math.atan2(-ned[2], math.hypot(ned[0], ned[1])) == pytest.approx(gamma, abs=1e-12)
+
+
+@given(alpha=incidence, beta=st.floats(-0.2, 0.2), G=st.floats(-0.9, 0.9), gamma=st.floats(-0.2, 0.2))
+def test_coordinated_bank_zeroes_the_side_force_of_the_turn(alpha: float, beta: float, G: float, gamma: float) -> None:
+    V, g = 45.0, 9.80665
+    psi_dot = G * g / V
+    phi = float(kinematics.coordinated_bank(alpha, beta, G, gamma))
+    theta = float(kinematics.pitch_for_climb(alpha, beta, phi, gamma))
+    p, _, r = map(float, kinematics.body_rates(psi_dot, 0.0, 0.0, theta, phi))
+    u, _, w = map(float, kinematics.body_velocity(V, alpha, beta))
+    # Steady turn, no side force: the body-y equation m (v_dot + r u - p w) = Y + m g cos(theta) sin(phi)
+    # with v_dot = 0 and Y = 0 leaves r u - p w = g cos(theta) sin(phi).
+    assert r * u - p * w == pytest.approx(g * math.cos(theta) * math.sin(phi), abs=1e-9)
+    assert math.copysign(1.0, phi) == math.copysign(1.0, G) or G == 0.0  # banked into the turn

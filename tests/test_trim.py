@@ -40,7 +40,7 @@ def trimmed(request: pytest.FixtureRequest) -> bc.TrimPoint:
 def test_residual_of_every_kind(trimmed: bc.TrimPoint, model: bc.BeaverModel) -> None:
     xdot = np.asarray(model.f(trimmed.x, trimmed.u)).ravel()
     assert np.max(np.abs(xdot[:6])) <= 1e-10
-    assert trimmed.residual <= 1e-10 and trimmed.status == "Solve_Succeeded"
+    assert trimmed.residual <= 1e-10 and trimmed.status == "Newton_Converged" and trimmed.iterations == 0
     np.testing.assert_array_equal(trimmed.xdot, xdot)
     assert np.all(trimmed.u[6:] == 0.0) and trimmed.x[9] == trimmed.x[10] == 0.0
 
@@ -86,6 +86,30 @@ def test_requested_quantities_hold_at_the_trim(trimmed: bc.TrimPoint, model: bc.
             assert x[8] == pytest.approx(0.0, abs=1e-15)
 
 
+def _fdc_conditions() -> list[bc.WingsLevel]:
+    """FDC's stored wings-level trims (pz given) and the operating point of cr4520.lin (gamma = 0)."""
+    out = [bc.WingsLevel(t["xinco"][0], t["xinco"][11], pz=t["uprop0"][1], n=t["uprop0"][0], df=t["uaero0"][3])
+           for t in REFERENCE["tri"].values()]  # fmt: skip
+    return [*out, bc.WingsLevel(45.0, 609.6, gamma=0.0, n=1800.0)]
+
+
+@pytest.mark.parametrize("condition", _fdc_conditions() + CONDITIONS, ids=str)
+def test_newton_and_ipopt_reach_the_same_trim(condition: bc.Condition, model: bc.BeaverModel) -> None:
+    by_newton = bc.trim(condition, method="newton")
+    by_ipopt = bc.trim(condition, method="ipopt")
+    assert by_newton.status == "Newton_Converged" and by_ipopt.status == "Solve_Succeeded"
+    assert by_ipopt.iterations > 0
+    np.testing.assert_allclose(by_newton.x, by_ipopt.x, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(by_newton.u, by_ipopt.u, rtol=0.0, atol=1e-12)
+    for point in (by_newton, by_ipopt):
+        assert np.max(np.abs(np.asarray(model.f(point.x, point.u)).ravel()[:6])) <= 1e-10
+
+
+def test_unknown_method_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"method = 'scipy' must be 'auto', 'newton' or 'ipopt'"):
+        bc.trim(bc.WingsLevel(45.0, 1000.0), method="scipy")  # type: ignore[arg-type]
+
+
 def test_reproduces_fdc_cr4520_operating_point() -> None:
     lin = REFERENCE["lin"]["cr4520.lin"]
     point = bc.trim(bc.WingsLevel(45.0, 609.6, gamma=0.0, n=1800.0))
@@ -128,11 +152,26 @@ def test_infeasible_requests_raise_trim_error(condition: bc.Condition, active: s
     with pytest.raises(bc.TrimError) as info:
         bc.trim(condition)
     err = info.value
-    assert err.condition is condition and err.status != "Solve_Succeeded"
+    assert err.condition is condition and err.status not in ("Solve_Succeeded", "Newton_Converged")
     assert set(err.residuals) == {"V", "alpha", "beta", "p", "q", "r"}
     assert max(abs(v) for v in err.residuals.values()) > 1e-10
     if active:
         assert active in err.active_bounds and active in str(err)
+    with pytest.raises(bc.TrimError):  # IPOPT alone refuses it too
+        bc.trim(condition, method="ipopt")
+
+
+def test_a_root_beyond_the_limits_is_refused_with_the_limit_it_needs() -> None:
+    # A 10 deg climb at 40 m/s needs more than 36 "Hg; Newton finds that root, trim refuses it.
+    cond = bc.WingsLevel(40.0, 1000.0, gamma=10 * DEG)
+    with pytest.raises(bc.TrimError) as info:
+        bc.trim(cond)
+    assert info.value.status == "Root_Outside_Bounds" and info.value.active_bounds == ("pz <= 36",)
+    assert max(abs(v) for v in info.value.residuals.values()) > 1e-10  # at the root moved onto the bound
+    with pytest.raises(bc.TrimError, match="pz <= 36"):
+        bc.trim(cond, method="ipopt")
+    with pytest.raises(bc.TrimError, match="Newton_Failed|Root_Outside_Bounds"):
+        bc.trim(bc.SteadyTurn(45.0, 1000.0, turn_rate=60 * DEG), method="newton")
 
 
 def test_settings_outside_the_aircraft_limits_are_refused() -> None:
@@ -237,6 +276,31 @@ def test_sweep_marks_failures_and_continues() -> None:
     np.testing.assert_allclose(ok["gamma"], [c.gamma for c in ok["condition"]], atol=1e-12)
     single = bc.trim(conditions[5])
     assert table.loc[5, "alpha"] == pytest.approx(single.x[1], abs=1e-12)
+
+
+def _envelope() -> list[bc.SteadyTurn]:
+    """The 500-point envelope of bench/bench_trim.py: V 35-55 m/s, H 0-3000 m, gamma +-5 deg, turn rate 0..+-6 deg/s."""
+    return [bc.SteadyTurn(V, H, turn_rate=r * DEG, gamma=g * DEG)
+            for V in (35.0, 40.0, 45.0, 50.0, 55.0) for H in (0.0, 1000.0, 2000.0, 3000.0)
+            for g in (-5.0, -2.5, 0.0, 2.5, 5.0) for r in (-6.0, -3.0, 0.0, 3.0, 6.0)]  # fmt: skip
+
+
+def test_sweep_succeeds_exactly_where_ipopt_alone_does() -> None:
+    conditions = _envelope()
+    table = bc.trim_sweep(conditions, progress=False)
+    alone = []
+    for cond in conditions:
+        try:
+            alone.append(bc.trim(cond, method="ipopt"))
+        except bc.TrimError:
+            alone.append(None)
+    assert list(table["success"]) == [p is not None for p in alone]
+    assert 0 < table["success"].sum() < len(conditions)  # both outcomes occur in the envelope
+    ok = table[table["success"]]
+    ipopt = np.array([[*p.x[:3], *p.x[7:9], *p.u[:3], p.u[5]] for p in alone if p is not None])
+    np.testing.assert_allclose(ok[["V", "alpha", "beta", "theta", "phi", "de", "da", "dr", "pz"]].to_numpy(), ipopt,
+                               rtol=0.0, atol=1e-9)  # fmt: skip
+    assert (ok["residual"] <= 1e-10).all()
 
 
 def test_min_power_speed_is_a_minimum() -> None:
@@ -457,3 +521,71 @@ def test_threads_build_a_problem_once(monkeypatch: pytest.MonkeyPatch) -> None:
         results = list(pool.map(work, range(4)))
     assert len(built) == 1 and len(set(results)) == 1
     assert results[0] == _signature(bc.trim(cond, model))
+
+
+def _forge(path: Path, edit) -> None:  # type: ignore[no-untyped-def]
+    """Edit a saved trim and recompute its checksum, as anyone can."""
+    import hashlib
+
+    data = json.loads(path.read_text())
+    del data["sha256"]
+    edit(data)
+    data["sha256"] = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+    path.write_text(json.dumps(data))
+
+
+def _set(data: dict, where: str, index: int, value: float) -> None:  # type: ignore[type-arg]
+    data[where][index] = value
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        # The issue's forgery: V = 80 m/s and pz = 99 "Hg, residual left at 8e-16.
+        (lambda d: (_set(d, "x", 0, 80.0), _set(d, "u", 5, 99.0), d["condition"].__setitem__("V", 80.0)),
+         r'does not trim: pz = 99\.0 is invalid: outside the valid range'),
+        (lambda d: _set(d, "u", 5, 40.0), r'pz = 40\.0 is outside the trim bounds \[10, 36\] of this aircraft'),
+        # Inside every limit, and the state is the condition's, but the elevator does not trim it.
+        (lambda d: _set(d, "u", 0, d["u"][0] + 0.01),
+         r"the model gives \w+_dot = .* a trim has max \|xdot_1\.\.6\| <= 1e-10"),
+        # The stored state is not the flight state of the stored condition (another airspeed).
+        (lambda d: d["condition"].__setitem__("V", 46.0), r"V = 45\.0 is not the flight state of WingsLevel\(V=46"),
+        # A pitch angle that is not the one of the flight-path angle asked for.
+        (lambda d: _set(d, "x", 7, d["x"][7] + 0.01), r"theta = .* is not the flight state"),
+        (lambda d: _set(d, "x", 1, 1.0), r"alpha = 1\.0 is outside the trim bounds \[-10 deg, 30 deg\]"),
+        (lambda d: _set(d, "x", 0, float("nan")), r"does not trim: V = nan is invalid: must be finite"),
+    ],
+)
+def test_a_forged_trim_file_is_refused(tmp_path: Path, edit, message: str) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "t.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(path)
+    _forge(path, edit)
+    with pytest.raises(bc.TrimFileError, match=message):
+        bc.TrimPoint.load(path)
+
+
+def test_a_loaded_trim_carries_the_models_residual_not_the_files(tmp_path: Path, model: bc.BeaverModel) -> None:
+    path = tmp_path / "t.json"
+    point = bc.trim(bc.SteadyTurn(45.0, 1000.0, turn_rate=3 * DEG, pz=22.0))
+    point.save(path)
+    _forge(path, lambda d: (d.__setitem__("residual", 0.0), d.__setitem__("xdot", [0.0] * 12)))
+    back = bc.TrimPoint.load(path)
+    xdot = np.asarray(model.f(point.x, point.u)).ravel()
+    np.testing.assert_array_equal(back.xdot, xdot)
+    assert back.residual == float(np.max(np.abs(xdot[:6]))) and back.xdot[6] == pytest.approx(3 * DEG, abs=1e-12)
+
+
+def test_a_foreign_aircraft_trim_is_refused(tmp_path: Path) -> None:
+    import dataclasses
+
+    from beaver_cas.trim import operating_point
+
+    heavy = bc.BeaverModel(dataclasses.replace(bc.Aircraft.beaver(), m=2500.0))
+    heavy_point = bc.trim(bc.WingsLevel(45.0, 1000.0), heavy)
+    with pytest.raises(bc.AircraftMismatchError, match="trimmed for aircraft data"):
+        operating_point(heavy_point, bc.default_model())
+    path = tmp_path / "heavy.json"
+    heavy_point.save(path)
+    with pytest.raises(bc.TrimFileError, match="trimmed for aircraft data"):
+        bc.TrimPoint.load(path)
+    assert bc.TrimPoint.load(path, model=heavy).condition == heavy_point.condition

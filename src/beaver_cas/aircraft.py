@@ -9,9 +9,10 @@ The ranges are generous enough for any light aircraft variant, from a 10 kg mode
 transport: geometry cbar 0.05–20 m, b 0.2–100 m, S 0.01–1000 m²; mass 10–100 000 kg; moments of
 inertia 0.01–1e8 kg·m², products of inertia within ±1e8 kg·m²; airspeed envelope 1–300 m/s;
 control limits 0.1–90° (|de|, |da|, |dr|), flaps −90…90°, engine speed 10–30 000 RPM, manifold
-pressure 1–100 "Hg; aerodynamic and engine coefficients within ±1e4 (the Beaver's largest is
-|C2| = 191); engine power constants as listed in `VALID_RANGES` (e.g. ρ_ref 0.01–2 kg/m³, and
-P_pn > 0 so that power rises with manifold pressure and engine speed).
+pressure 1–100 "Hg; validity range of α within ±90° and of |β| 0.1–90°; aerodynamic and engine
+coefficients within ±1e4 (the Beaver's largest is |C2| = 191); engine power constants as listed in
+`VALID_RANGES` (e.g. ρ_ref 0.01–2 kg/m³, and P_pn > 0 so that power rises with manifold pressure and
+engine speed).
 """
 
 from __future__ import annotations
@@ -54,6 +55,19 @@ PROP_COEFFICIENTS: tuple[str, ...] = (
 POWER_CONSTANTS: tuple[str, ...] = ("kW_per_hp", "P0", "Ppn", "pz0", "n0", "Pr0", "Prn", "rho_ref")
 """Names of the constants of the engine power formula (see `propulsion.engine_power`)."""
 
+VALIDITY_FIELDS: tuple[str, ...] = ("alpha_min", "alpha_max", "beta_max")
+"""`Aircraft` fields of the α and β range the aerodynamic model is valid in (section ``[validity]``, in degrees)."""
+
+DEFAULT_VALIDITY: Mapping[str, float] = MappingProxyType({
+    "alpha_min": math.radians(-5.0), "alpha_max": math.radians(20.0), "beta_max": math.radians(15.0),
+})  # fmt: skip
+"""Validity range of a data file without ``[validity]`` [rad]: α −5…+20°, |β| ≤ 15°.
+
+Neither LR-556 nor FDC states an α or β range for the Tjee & Mulder polynomials (only
+35–55 m/s TAS, attached flow); these bounds are beaver_cas's choice (issue 12) of the attached-flow,
+small-sideslip region of the flight tests, where the polynomials are fitted.
+"""
+
 COEFFICIENT_MAX = 1e4
 """Largest magnitude accepted for an aerodynamic or engine coefficient."""
 
@@ -83,6 +97,9 @@ VALID_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
     "propulsion.power.rho_ref": (0.01, 2.0, "kg/m^3"),
     "envelope.V_min": (1.0, 300.0, "m/s"),
     "envelope.V_max": (1.0, 300.0, "m/s"),
+    "validity.alpha_min": (-math.pi / 2, math.pi / 2, "rad"),
+    "validity.alpha_max": (-math.pi / 2, math.pi / 2, "rad"),
+    "validity.beta_max": (math.radians(0.1), math.pi / 2, "rad"),
     **{f"limits.{k}": (math.radians(0.1), math.pi / 2, "rad") for k in ("de_max", "da_max", "dr_max")},
     **{f"limits.{k}": (-math.pi / 2, math.pi / 2, "rad") for k in ("df_min", "df_max")},
     **{f"limits.{k}": (10.0, 30_000.0, "RPM") for k in ("n_min", "n_max")},
@@ -217,8 +234,12 @@ class Aircraft:
         True airspeed range in which the data are valid [m/s].
     limits : Limits
         Control and engine limits.
+    alpha_min, alpha_max, beta_max : float
+        Range of α and largest |β| in which the aerodynamic data are valid [rad] (`DEFAULT_VALIDITY`
+        unless given; trajectory optimisation keeps to them).
 
-    Every number must lie in its `VALID_RANGES` entry, V_min below V_max, and the inertia tensor must
+    Every number must lie in its `VALID_RANGES` entry, V_min below V_max, alpha_min below alpha_max,
+    and the inertia tensor must
     be positive definite with principal moments that satisfy the triangle inequality.
     """
 
@@ -239,6 +260,9 @@ class Aircraft:
     V_min: float
     V_max: float
     limits: Limits
+    alpha_min: float = DEFAULT_VALIDITY["alpha_min"]
+    alpha_max: float = DEFAULT_VALIDITY["alpha_max"]
+    beta_max: float = DEFAULT_VALIDITY["beta_max"]
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -252,6 +276,12 @@ class Aircraft:
         set_(self, "power", _coefficients("propulsion.power", self.power, POWER_CONSTANTS))
         if self.V_min >= self.V_max:
             raise AircraftDataError(f"envelope.V_min = {self.V_min!r} must be below envelope.V_max = {self.V_max!r}")
+        for key in VALIDITY_FIELDS:
+            set_(self, key, _checked(f"validity.{key}", getattr(self, key)))
+        if self.alpha_min >= self.alpha_max:
+            raise AircraftDataError(
+                f"validity.alpha_min = {self.alpha_min!r} rad must be below validity.alpha_max = {self.alpha_max!r} rad"
+            )
         if not isinstance(self.limits, Limits):
             raise AircraftDataError(f"limits = {self.limits!r} is not a Limits instance")
         self._check_inertia()
@@ -267,6 +297,11 @@ class Aircraft:
                 f"mass: inertia tensor {fields} is non-physical: principal moments {principal.tolist()} "
                 "violate the triangle inequality I1 + I2 >= I3"
             )
+
+    @property
+    def alpha_range(self) -> tuple[float, float]:
+        """(alpha_min, alpha_max): the angles of attack the aerodynamic data are valid for [rad]."""
+        return (self.alpha_min, self.alpha_max)
 
     @property
     def inertia_tensor(self) -> np.ndarray:
@@ -320,12 +355,16 @@ class Aircraft:
 
     @functools.cached_property
     def fingerprint(self) -> str:
-        """SHA-256 of the numerical data (not the name), to tie saved results to their aircraft.
+        """SHA-256 of the numerical data, to tie saved results to their aircraft.
 
-        Computed on first use and kept: the instance is frozen (`dataclasses.replace` builds a new one).
+        Not of the name, nor of the validity range (``alpha_min``, ``alpha_max``, ``beta_max``): these
+        change neither the model's equations nor its trims, so files saved before the data gained
+        them stay valid. Computed on first use and kept: the instance is frozen
+        (`dataclasses.replace` builds a new one).
         """
         data = self.to_dict()
-        del data["name"]
+        for key in ("name", *VALIDITY_FIELDS):
+            del data[key]
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     @classmethod
@@ -373,7 +412,7 @@ class Aircraft:
                 f"schema_version = {version!r} is not supported; the supported version is {SCHEMA_VERSION}"
             )
         sections = (*_SCALAR_SECTIONS, "aerodynamics", "propulsion", "limits")
-        valid = ("schema_version", "name", *sections)
+        valid = ("schema_version", "name", *sections, "validity")
         unknown = [str(k) for k in data if k not in valid]
         if unknown:
             raise AircraftDataError(f"unknown top-level key(s) {', '.join(unknown)}; valid keys: {', '.join(valid)}")
@@ -405,9 +444,14 @@ class Aircraft:
             field: math.radians(_checked(f"limits.{key}", lim[key])) if key.endswith("_deg") else lim[key]
             for field, key in file_keys.items()
         })  # fmt: skip
+        validity = {}
+        if "validity" in data:
+            table_ = table("validity", tuple(f"{k}_deg" for k in VALIDITY_FIELDS))
+            validity = {k: math.radians(_checked(f"validity.{k}_deg", table_[f"{k}_deg"])) for k in VALIDITY_FIELDS}
         return cls(
             name=name,
             **scalars,
+            **validity,
             aero=table("aerodynamics", AERO_COEFFICIENTS),
             prop=prop,
             power=table("propulsion.power", POWER_CONSTANTS),

@@ -1,131 +1,266 @@
 """Flight conditions to trim for (FDC's ACTRIM menu, plus a steady sideslip).
 
-Every condition is a frozen dataclass in SI units and radians, validated at construction.
-The power setting is given either as the flight-path angle ``gamma`` (the manifold pressure is
-solved for) or as the manifold pressure ``pz`` (γ is solved for); giving neither means γ = 0.
+Every condition is a frozen dataclass in SI units and radians, validated at construction. The
+common fields come from `Condition`: the airspeed ``V`` and altitude ``H`` (positional), then,
+keyword-only, the power setting, flaps, engine speed and heading. The power setting is given
+either as the flight-path angle ``gamma`` (the manifold pressure is solved for) or as the manifold
+pressure ``pz`` (γ is solved for); giving neither means γ = 0.
+
+Each condition declares what trim needs of it, so a new condition is one new class:
+
+- its own fields, each with its unit (and valid range) in the field's metadata;
+- `Condition.trim_parameters`: the names of its numbers that enter the trim equations, and
+  `Condition.own_values` their values;
+- `Condition.lateral_unknown`: the lateral unknown of its trim (β, or φ when β is given);
+- `Condition.motion`: the constraints it adds, as the sideslip, attitude and body rates of the
+  trimmed state in terms of the trim's unknowns (using the inverse kinematics of
+  `beaver_cas.kinematics`);
+- `Condition.trim_key`: what shapes its trim equations besides its numbers.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, ClassVar, Literal
+import threading
+from collections.abc import Mapping
+from typing import Any, ClassVar, Literal, NamedTuple
 
+import casadi as ca
+
+from . import kinematics
 from ._checks import require_finite, require_range
-from .atmosphere import H_MAX
+from ._types import Scalar
+from .atmosphere import H_MAX, atmosphere
 
 _HALF_PI = 0.5 * math.pi
-_RANGES: dict[str, tuple[float, float, str, bool]] = {
-    "V": (0.0, math.inf, "m/s", True),
-    "H": (0.0, H_MAX, "m", False),
-    "n": (0.0, math.inf, "RPM", True),
-    "pz": (0.0, math.inf, '"Hg', True),
-    "gamma": (-_HALF_PI, _HALF_PI, "rad", True),
-    "phi": (-_HALF_PI, _HALF_PI, "rad", True),
-    "beta": (-_HALF_PI, _HALF_PI, "rad", True),
-}
-"""Valid range of the numeric fields that have one: (lo, hi, unit, whether both ends are open)."""
-_NOT_NUMERIC = frozenset({"coordinated", "axis"})
+_OPEN_HALF_TURN = (-_HALF_PI, _HALF_PI, True)
+
+CONDITION_TYPES: dict[str, type[Condition]] = {}
+"""Condition classes by class name (used to read saved trims); every subclass adds itself."""
+
+_STATE_FUNCTIONS: dict[tuple[Any, ...], ca.Function] = {}
+_STATE_LOCK = threading.Lock()
+
+COMMON_PARAMETERS: tuple[str, ...] = ("V", "H", "psi", "df", "n", "power")
+"""Names of the numbers every condition gives the trim equations (``power`` is γ [rad] or p_z ["Hg])."""
 
 
+def _number(unit: str, default: Any = None, valid: tuple[float, float, bool] | None = None) -> Any:
+    """A numeric dataclass field in ``unit``, optionally with a valid range (lo, hi, both ends open)."""
+    return dataclasses.field(default=default, metadata={"unit": unit, "valid": valid})
+
+
+class TrimVariables(NamedTuple):
+    """Symbols of the trim equations that a condition's `Condition.motion` may use.
+
+    ``V`` [m/s], ``alpha`` and ``gamma`` [rad] (γ is a parameter or an unknown, depending on the
+    power setting), the local gravity ``g`` [m/s²], ``lateral`` (the unknown named by
+    `Condition.lateral_unknown`) and ``own``: the condition's own parameters by the names of
+    `Condition.trim_parameters`.
+    """
+
+    V: Scalar
+    alpha: Scalar
+    gamma: Scalar
+    g: Scalar
+    lateral: Scalar
+    own: Mapping[str, Scalar]
+
+
+class Motion(NamedTuple):
+    """Sideslip, attitude and body rates of a trimmed state (rad, rad/s)."""
+
+    beta: Scalar
+    theta: Scalar
+    phi: Scalar
+    rates: kinematics.BodyRates
+
+
+def steady_motion(v: TrimVariables, beta: Scalar, phi: Scalar, psi_dot: Scalar = 0.0, theta_dot: Scalar = 0.0,
+                  phi_dot: Scalar = 0.0) -> Motion:  # fmt: skip
+    """The motion at flight-path angle γ with the given sideslip, roll angle and Euler rates [rad, rad/s]."""
+    theta = kinematics.pitch_for_climb(v.alpha, beta, phi, v.gamma)
+    return Motion(beta, theta, phi, kinematics.body_rates(psi_dot, theta_dot, phi_dot, theta, phi))
+
+
+@dataclasses.dataclass(frozen=True)
 class Condition:
-    """Common behaviour of the flight conditions (not instantiated itself)."""
+    """Common fields and behaviour of the flight conditions (not instantiated itself).
+
+    Parameters
+    ----------
+    V : true airspeed [m/s].
+    H : altitude [m].
+    gamma : flight-path angle [rad], keyword-only; or give ``pz``. Neither means γ = 0.
+    pz : manifold pressure ["Hg], keyword-only; γ is then solved for.
+    df : flap deflection [rad], keyword-only.
+    n : engine speed [RPM], keyword-only.
+    psi : heading [rad], keyword-only.
+    """
 
     kind: ClassVar[str]
-    V: float
-    H: float
-    gamma: float | None
-    pz: float | None
-    df: float
-    n: float
-    psi: float
+    trim_parameters: ClassVar[tuple[str, ...]] = ()
+    lateral_unknown: ClassVar[Literal["beta", "phi"]] = "beta"
+
+    V: float = _number("m/s", dataclasses.MISSING, (0.0, math.inf, True))
+    H: float = _number("m", dataclasses.MISSING, (0.0, H_MAX, False))
+    _: dataclasses.KW_ONLY
+    gamma: float | None = _number("rad", None, _OPEN_HALF_TURN)
+    pz: float | None = _number('"Hg', None, (0.0, math.inf, True))
+    df: float = _number("rad", 0.0)
+    n: float = _number("RPM", 1800.0, (0.0, math.inf, True))
+    psi: float = _number("rad", 0.0)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        CONDITION_TYPES[cls.__name__] = cls
 
     def __post_init__(self) -> None:
         """Store every numeric field as a float, finite and within its range; check γ and p_z."""
         cls = type(self).__name__
-        for field in dataclasses.fields(self):  # type: ignore[arg-type]
+        if type(self) is Condition:
+            raise TypeError("Condition is the base of the flight conditions: use WingsLevel, SteadyTurn, ...")
+        for field in dataclasses.fields(self):
+            if "unit" not in field.metadata:
+                continue
             value = getattr(self, field.name)
-            if field.name in _NOT_NUMERIC or (value is None and field.default is None):
+            if value is None and field.default is None:
                 continue
             label = f"{cls}.{field.name}"
-            if field.name in _RANGES:
-                lo, hi, unit, open_ = _RANGES[field.name]
-                number = require_range(label, value, lo, hi, unit, open_lo=open_, open_hi=open_)
-            else:
+            valid = field.metadata["valid"]
+            if valid is None:
                 number = require_finite(label, value)
+            else:
+                lo, hi, open_ = valid
+                number = require_range(label, value, lo, hi, field.metadata["unit"], open_lo=open_, open_hi=open_)
             object.__setattr__(self, field.name, number)
         if self.gamma is not None and self.pz is not None:
             raise ValueError(
                 f"{cls}: give gamma = {self.gamma!r} or pz = {self.pz!r}, not both (the other one is solved for)"
             )
 
+    @classmethod
+    def own_fields(cls) -> tuple[dataclasses.Field[Any], ...]:
+        """The fields of this kind of condition beyond the common ones of `Condition`."""
+        common = {f.name for f in dataclasses.fields(Condition)}
+        return tuple(f for f in dataclasses.fields(cls) if f.name not in common)
+
     @property
     def power_given(self) -> Literal["gamma", "pz"]:
         """Which of γ and p_z the condition fixes (the other is solved for)."""
         return "pz" if self.pz is not None else "gamma"
 
+    def trim_key(self) -> tuple[Any, ...]:
+        """What shapes the trim equations besides the numbers: the kind, the power setting, and options."""
+        return (type(self), self.power_given)
+
+    def unknowns(self) -> tuple[str, ...]:
+        """Names of the trim unknowns: α, the lateral unknown, δe, δa, δr and p_z (or γ)."""
+        return ("alpha", self.lateral_unknown, "de", "da", "dr", "pz" if self.power_given == "gamma" else "gamma")
+
+    def parameter_values(self) -> tuple[float, ...]:
+        """The numbers of `COMMON_PARAMETERS` followed by those of `trim_parameters` (SI units, radians)."""
+        power = self.pz if self.pz is not None else (self.gamma or 0.0)
+        return (self.V, self.H, self.psi, self.df, self.n, power, *self.own_values())
+
+    def own_values(self) -> tuple[float, ...]:
+        """Values of `trim_parameters`, in that order."""
+        return ()
+
+    def motion(self, v: TrimVariables) -> Motion:
+        """Sideslip, attitude and body rates of the trimmed state in terms of the trim's symbols."""
+        raise NotImplementedError(f"{type(self).__name__} does not define its motion")
+
+    def turn_rate_at(self, gamma: float) -> float:
+        """The turn rate ψ̇ [rad/s] asked for, at flight-path angle ``gamma`` [rad]."""
+        return 0.0
+
+    def flight_state(self, V: ca.SX, P: ca.SX, w: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """State and input (12 each) of this kind of condition as expressions of its trim unknowns.
+
+        Parameters
+        ----------
+        V : the airspeed [m/s] (a parameter, or an unknown of a performance optimum).
+        P : the parameters, ordered as `COMMON_PARAMETERS` then `trim_parameters`.
+        w : the unknowns, ordered as `unknowns`.
+        """
+        par = dict(zip(COMMON_PARAMETERS + self.trim_parameters, ca.vertsplit(P), strict=True))
+        unknown = dict(zip(self.unknowns(), ca.vertsplit(w), strict=True))
+        gamma = unknown["gamma"] if self.power_given == "pz" else par["power"]
+        pz = unknown["pz"] if self.power_given == "gamma" else par["power"]
+        own = {k: par[k] for k in self.trim_parameters}
+        alpha = unknown["alpha"]
+        g = atmosphere(par["H"]).g
+        m = self.motion(TrimVariables(V, alpha, gamma, g, unknown[self.lateral_unknown], own))
+        x = ca.vertcat(V, alpha, m.beta, *m.rates, par["psi"], m.theta, m.phi, 0.0, 0.0, par["H"])
+        u = ca.vertcat(unknown["de"], unknown["da"], unknown["dr"], par["df"], par["n"], pz, ca.DM.zeros(6))
+        return x, u
+
+    def state_function(self) -> ca.Function:
+        """``(w, P) -> (x, u)`` of `flight_state` at the given airspeed ``P[0]``, built once per `trim_key`."""
+        key = self.trim_key()
+        with _STATE_LOCK:
+            function = _STATE_FUNCTIONS.get(key)
+            if function is None:
+                P = ca.SX.sym("P", len(COMMON_PARAMETERS) + len(self.trim_parameters))
+                w = ca.SX.sym("w", len(self.unknowns()))
+                x, u = self.flight_state(P[0], P, w)
+                function = ca.Function("trim_point", [w, P], [x, u], ["w", "P"], ["x", "u"])
+                _STATE_FUNCTIONS[key] = function
+            return function
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form, with the condition's kind."""
-        return {"kind": type(self).__name__, **dataclasses.asdict(self)}  # type: ignore[call-overload]
+        return {"kind": type(self).__name__, **dataclasses.asdict(self)}
 
     def __str__(self) -> str:
-        values = dataclasses.asdict(self).items()  # type: ignore[call-overload]
+        values = dataclasses.asdict(self).items()
         fields = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v!r}" for k, v in values if v is not None)
         return f"{type(self).__name__}({fields})"
 
 
-@dataclasses.dataclass(frozen=True, eq=True, repr=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class WingsLevel(Condition):
     """Steady straight wings-level flight, climbing or descending at γ.
 
     Parameters
     ----------
-    V : true airspeed [m/s].
-    H : altitude [m].
-    gamma : flight-path angle [rad]; or give ``pz``. Neither means γ = 0.
-    pz : manifold pressure ["Hg]; γ is then solved for.
-    df : flap deflection [rad].
-    n : engine speed [RPM].
-    psi : heading [rad].
+    V, H, gamma, pz, df, n, psi : as for `Condition` (V and H positional, the rest keyword-only).
     """
 
     kind: ClassVar[str] = "wings level"
-    V: float
-    H: float
-    gamma: float | None = None
-    pz: float | None = None
-    df: float = 0.0
-    n: float = 1800.0
-    psi: float = 0.0
+
+    def motion(self, v: TrimVariables) -> Motion:
+        """β solved for, φ = 0, no rotation."""
+        return steady_motion(v, v.lateral, 0.0)
 
 
-@dataclasses.dataclass(frozen=True, eq=True, repr=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class SteadyTurn(Condition):
     """Steady turn at constant ψ̇, coordinated (no lateral load factor) or at a given bank.
 
     Parameters
     ----------
-    V, H, gamma, pz, df, n, psi : as for `WingsLevel`.
+    V, H, gamma, pz, df, n, psi : as for `Condition`.
     turn_rate : ψ̇ [rad/s], positive to the right; or give ``radius``.
     radius : radius of the flight path's horizontal projection [m], positive for a right turn;
         ψ̇ = V cos γ / radius (FDC uses V / radius).
     coordinated : True for a coordinated turn (φ solved for, lateral load factor zero);
         False for an uncoordinated turn at the bank angle ``phi`` (β solved for).
     phi : roll angle [rad] of an uncoordinated turn.
+
+    A coordinated turn uses the local g(H) in G = ψ̇V/g, so that the lateral load factor is
+    exactly zero (FDC uses g₀).
     """
 
     kind: ClassVar[str] = "steady turn"
-    V: float
-    H: float
-    turn_rate: float | None = None
-    radius: float | None = None
-    gamma: float | None = None
-    pz: float | None = None
+    trim_parameters: ClassVar[tuple[str, ...]] = ("turn_rate", "radius_inv", "phi")
+
+    turn_rate: float | None = _number("rad/s")
+    radius: float | None = _number("m")
     coordinated: bool = True
-    phi: float | None = None
-    df: float = 0.0
-    n: float = 1800.0
-    psi: float = 0.0
+    phi: float | None = _number("rad", None, _OPEN_HALF_TURN)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -145,71 +280,107 @@ class SteadyTurn(Condition):
         if not self.coordinated and self.phi is None:
             raise ValueError("SteadyTurn.phi is required when coordinated=False (the roll angle of the turn, rad)")
 
+    def trim_key(self) -> tuple[Any, ...]:
+        """Kind, power setting and whether the turn is coordinated."""
+        return (*super().trim_key(), self.coordinated)
 
-@dataclasses.dataclass(frozen=True, eq=True, repr=True)
+    def own_values(self) -> tuple[float, ...]:
+        """ψ̇ (0 when a radius is given), 1/radius (0 when a rate is given) and φ (0 when coordinated)."""
+        return (self.turn_rate or 0.0, 0.0 if self.radius is None else 1.0 / self.radius, self.phi or 0.0)
+
+    def motion(self, v: TrimVariables) -> Motion:
+        """ψ̇ = turn_rate + V cos γ / radius; φ from the turn coordination, or given with β solved for."""
+        psi_dot = v.own["turn_rate"] + v.V * ca.cos(v.gamma) * v.own["radius_inv"]
+        beta = v.lateral
+        if self.coordinated:
+            phi = kinematics.coordinated_bank(v.alpha, beta, psi_dot * v.V / v.g, v.gamma)
+        else:
+            phi = v.own["phi"]
+        return steady_motion(v, beta, phi, psi_dot=psi_dot)
+
+    def turn_rate_at(self, gamma: float) -> float:
+        """``turn_rate``, or V cos γ / radius."""
+        if self.turn_rate is not None:
+            return self.turn_rate
+        return self.V * math.cos(gamma) / self.radius  # type: ignore[operator]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class PullUp(Condition):
     """Steady pull-up: wings level at the instant θ̇ = ``pitch_rate`` [rad/s].
 
-    Only ẋ₁…₆ = 0 holds, at that instant. Other parameters as for `WingsLevel`.
+    Only ẋ₁…₆ = 0 holds, at that instant. Other parameters as for `Condition`.
     """
 
     kind: ClassVar[str] = "pull-up"
-    V: float
-    H: float
-    pitch_rate: float = 0.0
-    gamma: float | None = None
-    pz: float | None = None
-    df: float = 0.0
-    n: float = 1800.0
-    psi: float = 0.0
+    trim_parameters: ClassVar[tuple[str, ...]] = ("pitch_rate",)
+
+    pitch_rate: float = _number("rad/s", 0.0)
+
+    def own_values(self) -> tuple[float, ...]:
+        """θ̇."""
+        return (self.pitch_rate,)
+
+    def motion(self, v: TrimVariables) -> Motion:
+        """β solved for, φ = 0, θ̇ = pitch_rate."""
+        return steady_motion(v, v.lateral, 0.0, theta_dot=v.own["pitch_rate"])
 
 
-@dataclasses.dataclass(frozen=True, eq=True, repr=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class SteadyRoll(Condition):
     """Steady roll at ``roll_rate`` [rad/s] about the stability or the body x axis.
 
     For ``axis='stability'`` (FDC's default) the rate is about the stability x axis
     (p = φ̇ cos α, r = φ̇ sin α); for ``'body'`` p = φ̇. Only ẋ₁…₆ = 0 holds, at that instant.
-    Other parameters as for `WingsLevel`.
+    Other parameters as for `Condition`.
     """
 
     kind: ClassVar[str] = "steady roll"
-    V: float
-    H: float
-    roll_rate: float = 0.0
+    trim_parameters: ClassVar[tuple[str, ...]] = ("roll_rate",)
+
+    roll_rate: float = _number("rad/s", 0.0)
     axis: Literal["stability", "body"] = "stability"
-    gamma: float | None = None
-    pz: float | None = None
-    df: float = 0.0
-    n: float = 1800.0
-    psi: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.axis not in ("stability", "body"):
             raise ValueError(f"SteadyRoll.axis = {self.axis!r} must be 'stability' or 'body'")
 
+    def trim_key(self) -> tuple[Any, ...]:
+        """Kind, power setting and roll axis."""
+        return (*super().trim_key(), self.axis)
 
-@dataclasses.dataclass(frozen=True, eq=True, repr=True)
+    def own_values(self) -> tuple[float, ...]:
+        """The roll rate."""
+        return (self.roll_rate,)
+
+    def motion(self, v: TrimVariables) -> Motion:
+        """β solved for, φ = 0, rolling about the chosen axis."""
+        rate = v.own["roll_rate"]
+        if self.axis == "body":
+            return steady_motion(v, v.lateral, 0.0, phi_dot=rate)
+        level = steady_motion(v, v.lateral, 0.0)
+        return level._replace(rates=kinematics.BodyRates(rate * ca.cos(v.alpha), 0.0, rate * ca.sin(v.alpha)))
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class SteadySideslip(Condition):
     """Steady straight flight at a given sideslip ``beta`` [rad] (e.g. a crosswind approach).
 
     The roll angle, aileron and rudder are solved for; not in FDC. Other parameters as for
-    `WingsLevel`.
+    `Condition`.
     """
 
     kind: ClassVar[str] = "steady sideslip"
-    V: float
-    H: float
-    beta: float = 0.0
-    gamma: float | None = None
-    pz: float | None = None
-    df: float = 0.0
-    n: float = 1800.0
-    psi: float = 0.0
+    trim_parameters: ClassVar[tuple[str, ...]] = ("beta",)
+    lateral_unknown: ClassVar[Literal["beta", "phi"]] = "phi"
 
+    beta: float = _number("rad", 0.0, _OPEN_HALF_TURN)
 
-CONDITION_TYPES: dict[str, type[Condition]] = {
-    cls.__name__: cls for cls in (WingsLevel, SteadyTurn, PullUp, SteadyRoll, SteadySideslip)
-}
-"""Condition classes by class name (used to read saved trims)."""
+    def own_values(self) -> tuple[float, ...]:
+        """β."""
+        return (self.beta,)
+
+    def motion(self, v: TrimVariables) -> Motion:
+        """β given, φ solved for, no rotation."""
+        return steady_motion(v, v.own["beta"], v.lateral)

@@ -1,4 +1,11 @@
-"""Kinematics: Euler angles, navigation over a flat non-rotating Earth, body velocities, flight path."""
+"""Kinematics: Euler angles, navigation over a flat non-rotating Earth, body velocities, flight path.
+
+Each forward relation used by the model (body rates to Euler rates, body velocity to ground
+velocity and flight path) has its inverse here, used by trim: `body_rates` inverts `euler_rates`,
+`pitch_for_climb` gives the pitch angle of a flight-path angle, and `coordinated_bank` the roll
+angle of a coordinated turn (Stevens & Lewis, "Aircraft Control and Simulation", the
+rate-of-climb and turn-coordination constraints).
+"""
 
 from __future__ import annotations
 
@@ -15,6 +22,14 @@ class EulerRates(NamedTuple):
     psi_dot: Scalar
     theta_dot: Scalar
     phi_dot: Scalar
+
+
+class BodyRates(NamedTuple):
+    """Angular velocity along the body axes [rad/s]."""
+
+    p: Scalar
+    q: Scalar
+    r: Scalar
 
 
 class GroundVelocity(NamedTuple):
@@ -39,6 +54,46 @@ def euler_rates(p: Scalar, q: Scalar, r: Scalar, theta: Scalar, phi: Scalar) -> 
     theta_dot = q * ca.cos(phi) - r * ca.sin(phi)
     phi_dot = p + psi_dot * ca.sin(theta)
     return EulerRates(psi_dot, theta_dot, phi_dot)
+
+
+def body_rates(psi_dot: Scalar, theta_dot: Scalar, phi_dot: Scalar, theta: Scalar, phi: Scalar) -> BodyRates:
+    """p, q, r [rad/s] from the Euler rates ``psi_dot, theta_dot, phi_dot`` [rad/s] and ``theta, phi`` [rad].
+
+    The inverse of `euler_rates` (for |θ| < 90°).
+    """
+    return BodyRates(
+        phi_dot - psi_dot * ca.sin(theta),
+        theta_dot * ca.cos(phi) + psi_dot * ca.sin(phi) * ca.cos(theta),
+        -theta_dot * ca.sin(phi) + psi_dot * ca.cos(phi) * ca.cos(theta),
+    )
+
+
+def pitch_for_climb(alpha: Scalar, beta: Scalar, phi: Scalar, gamma: Scalar) -> Scalar:
+    """Pitch angle θ [rad] at which the air-relative velocity has flight-path angle ``gamma`` [rad].
+
+    The rate-of-climb constraint: the inverse, in θ, of the flight-path angle of
+    `ground_velocity` (`body_velocity` (V, α, β), ψ, θ, φ) without wind; the root with |θ| < 90°.
+    """
+    a = ca.cos(alpha) * ca.cos(beta)
+    b = ca.sin(phi) * ca.sin(beta) + ca.cos(phi) * ca.sin(alpha) * ca.cos(beta)
+    sg = ca.sin(gamma)
+    return ca.atan((a * b + sg * ca.sqrt(a**2 - sg**2 + b**2)) / (a**2 - sg**2))
+
+
+def coordinated_bank(alpha: Scalar, beta: Scalar, G: Scalar, gamma: Scalar) -> Scalar:
+    """Roll angle φ [rad] of a coordinated turn, with G = ψ̇V/g [-] and flight-path angle ``gamma`` [rad].
+
+    The turn-coordination constraint: at this φ, with θ = `pitch_for_climb` (α, β, φ, γ) and the
+    body rates of the turn (`body_rates` (ψ̇, 0, 0, θ, φ)), the centripetal acceleration along the
+    body y axis, r·u − p·w, equals the lateral component of gravity g cos θ sin φ, so the side
+    force is zero.
+    """
+    a = 1.0 - G * ca.tan(alpha) * ca.sin(beta)
+    b = ca.sin(gamma) / ca.cos(beta)
+    c = 1.0 + G**2 * ca.cos(beta) ** 2
+    num = G * ca.cos(beta) * ((a - b**2) + b * ca.tan(alpha) * ca.sqrt(c * (1.0 - b**2) + G**2 * ca.sin(beta) ** 2))
+    den = ca.cos(alpha) * (a**2 - b**2 * (1.0 + c * ca.tan(alpha) ** 2))
+    return ca.atan(num / den)
 
 
 def body_velocity(V: Scalar, alpha: Scalar, beta: Scalar) -> BodyVelocity:
@@ -71,7 +126,7 @@ def earth_to_body(north: Scalar, east: Scalar, down: Scalar, psi: Scalar, theta:
 
 
 def flight_path(velocity: GroundVelocity) -> tuple[Scalar, Scalar]:
-    """Exact flight-path angle and track [rad] of a velocity (decision D15).
+    """Exact flight-path angle and track [rad] of a velocity.
 
     Returns (γ, χ) with γ = atan2(Ḣ, √(ẋ_e² + ẏ_e²)) and χ = atan2(ẏ_e, ẋ_e) (0 = north,
     positive towards east).  For the ground velocity this is the ground-referenced flight path.

@@ -14,10 +14,10 @@ linearises and simulates), so IPOPT gets exact first and second derivatives. Two
 The controls are piecewise constant per interval, so that `Trajectory.replay` flies exactly the
 optimal inputs through `beaver_cas.simulate` (CVODES). By default every trajectory stays inside
 the model's validity: V within the aircraft's envelope (``V_min``–``V_max``), α and β within the
-aircraft's ``alpha_range`` and ``beta_max`` when its data carry them, else `ALPHA_RANGE` and
-`BETA_MAX` (the polynomials of Tjee & Mulder are fitted for the cruise and approach region;
-without a better source these are the ranges of beaver_cas issue 12: α −5…+20°, |β| ≤ 15°). An
-unconstrained optimiser otherwise "turns" 90° in under 3 s at α ≈ 50°, β ≈ −42°.
+aircraft's validity range (`Aircraft.alpha_range`, `Aircraft.beta_max`: section ``[validity]`` of
+its data file; for the Beaver, without a better source, α −5…+20° and |β| ≤ 15°, see
+`beaver_cas.aircraft.DEFAULT_VALIDITY`). An unconstrained optimiser otherwise "turns" 90° in under 3 s at
+α ≈ 50°, β ≈ −42°.
 
 `heading_change`, `climb` and `glide_path_capture` are the three shipped examples (they back the
 command line's ``beaver-cas optimize``).
@@ -45,10 +45,6 @@ from .trim import TrimPoint, operating_point
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X
 from .wind import BoundaryLayerWind, ConstantWind, Wind
 
-ALPHA_RANGE = (math.radians(-5.0), math.radians(20.0))
-"""Angle-of-attack range [rad] of the model's validity when the aircraft data do not give one."""
-BETA_MAX = math.radians(15.0)
-"""Largest |sideslip| [rad] of the model's validity when the aircraft data do not give one."""
 METHODS = ("collocation", "multiple_shooting")
 """Transcriptions of `TrajectoryProblem`."""
 DEGREE = 3
@@ -340,8 +336,8 @@ class TrajectoryProblem:
         self.max_iter = _count("max_iter", max_iter, 1, 100_000)
 
         ac = self.model.aircraft
-        alpha_range = tuple(getattr(ac, "alpha_range", ALPHA_RANGE))
-        beta_max = float(getattr(ac, "beta_max", BETA_MAX))
+        alpha_range = ac.alpha_range
+        beta_max = ac.beta_max
         self._limits = {k: v for k, v in ac.limits.input_bounds().items() if k in self.controls}
         self._bounds: dict[str, tuple[float, float]] = {
             "V": (ac.V_min, ac.V_max), "alpha": alpha_range, "beta": (-beta_max, beta_max), **self._limits,

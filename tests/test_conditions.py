@@ -1,0 +1,101 @@
+"""Flight conditions: common keyword-only fields, declarations, and a new condition added as one class."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import pytest
+
+import beaver_cas as bc
+from beaver_cas.conditions import CONDITION_TYPES, Condition, Motion, TrimVariables, steady_motion
+
+DEG = math.pi / 180.0
+KINDS = (bc.WingsLevel, bc.SteadyTurn, bc.PullUp, bc.SteadyRoll, bc.SteadySideslip)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class BankedStraight(Condition):
+    """Straight flight at a given roll angle ``phi`` [rad], the sideslip solved for (a test-only kind)."""
+
+    kind: ClassVar[str] = "banked straight"
+    trim_parameters: ClassVar[tuple[str, ...]] = ("phi",)
+
+    phi: float = dataclasses.field(default=0.0, metadata={"unit": "rad", "valid": (-math.pi / 2, math.pi / 2, True)})
+
+    def own_values(self) -> tuple[float, ...]:
+        return (self.phi,)
+
+    def motion(self, v: TrimVariables) -> Motion:
+        return steady_motion(v, v.lateral, v.own["phi"])
+
+
+@pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.__name__)
+def test_only_V_and_H_are_positional(kind: type[Condition]) -> None:
+    extra: dict[str, Any] = {"turn_rate": 0.05} if kind is bc.SteadyTurn else {}
+    cond = kind(45.0, 1000.0, **extra)
+    common = (cond.V, cond.H, cond.gamma, cond.pz, cond.df, cond.n, cond.psi)
+    assert common == (45.0, 1000.0, None, None, 0.0, 1800.0, 0.0)
+    with pytest.raises(TypeError, match="positional"):
+        kind(45.0, 1000.0, 0.05)  # type: ignore[misc]
+    assert [f.name for f in dataclasses.fields(kind)][:7] == ["V", "H", "gamma", "pz", "df", "n", "psi"]
+
+
+def test_the_base_is_not_a_condition_itself() -> None:
+    with pytest.raises(TypeError, match="use WingsLevel, SteadyTurn"):
+        Condition(45.0, 1000.0)
+
+
+def test_every_kind_registers_itself_for_saved_files() -> None:
+    assert {k.__name__ for k in KINDS} <= set(CONDITION_TYPES)
+    assert CONDITION_TYPES["BankedStraight"] is BankedStraight
+
+
+def test_conditions_declare_their_unknowns_and_parameters() -> None:
+    assert bc.WingsLevel(45.0, 0.0).unknowns() == ("alpha", "beta", "de", "da", "dr", "pz")
+    assert bc.WingsLevel(45.0, 0.0, pz=20.0).unknowns() == ("alpha", "beta", "de", "da", "dr", "gamma")
+    assert bc.SteadySideslip(45.0, 0.0, beta=0.1).unknowns()[1] == "phi"
+    turn = bc.SteadyTurn(45.0, 100.0, radius=-500.0, gamma=0.02, psi=1.0)
+    assert turn.parameter_values() == (45.0, 100.0, 1.0, 0.0, 1800.0, 0.02, 0.0, -1.0 / 500.0, 0.0)
+    assert turn.turn_rate_at(0.02) == pytest.approx(45.0 * math.cos(0.02) / -500.0, rel=1e-15)
+    assert bc.WingsLevel(45.0, 0.0).turn_rate_at(0.1) == 0.0
+    # what shapes the equations: kind, power setting, and the kind's options
+    assert bc.SteadyTurn(40.0, 0.0, turn_rate=0.1).trim_key() == bc.SteadyTurn(50.0, 9.0, radius=300.0).trim_key()
+    turn = bc.SteadyTurn(40.0, 0.0, turn_rate=0.1)
+    assert turn.trim_key() != bc.SteadyTurn(40.0, 0.0, turn_rate=0.1, pz=20.0).trim_key()
+    assert (bc.SteadyTurn(40.0, 0.0, turn_rate=0.1).trim_key()
+            != bc.SteadyTurn(40.0, 0.0, turn_rate=0.1, coordinated=False, phi=0.1).trim_key())  # fmt: skip
+    assert bc.SteadyRoll(45.0, 0.0, axis="body").trim_key() != bc.SteadyRoll(45.0, 0.0).trim_key()
+    assert [f.name for f in bc.SteadyTurn.own_fields()] == ["turn_rate", "radius", "coordinated", "phi"]
+    assert bc.PullUp.own_fields()[0].metadata["unit"] == "rad/s"
+
+
+def test_a_new_condition_is_one_class(tmp_path: Path, model: bc.BeaverModel) -> None:
+    cond = BankedStraight(45.0, 1000.0, phi=5 * DEG, gamma=1 * DEG)
+    point = bc.trim(cond)
+    y = model.evaluate(point.x, point.u)
+    assert point.residual <= 1e-10 and point.x[8] == 5 * DEG
+    assert np.all(point.x[3:6] == 0.0) and tuple(y["xdot"][6:9]) == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+    assert y["gamma"] == pytest.approx(1 * DEG, abs=1e-12)
+    assert abs(point.x[2]) > 1e-3  # a banked straight flight needs sideslip
+    np.testing.assert_allclose(bc.trim(cond, method="ipopt").x, point.x, rtol=0.0, atol=1e-12)
+    path = tmp_path / "banked.json"
+    point.save(path)
+    assert bc.TrimPoint.load(path).condition == cond
+    table = bc.trim_sweep([cond, dataclasses.replace(cond, phi=-5 * DEG)], progress=False)
+    assert table["success"].all() and table.loc[1, "phi"] == -5 * DEG
+    assert (table["residual"] <= 1e-10).all() and table.loc[0, "beta"] == pytest.approx(point.x[2], abs=1e-12)
+    with pytest.raises(ValueError, match=r"BankedStraight\.phi = 2\.0 is outside the valid range"):
+        BankedStraight(45.0, 1000.0, phi=2.0)
+
+
+def test_str_and_dict_name_the_kind_and_the_fields() -> None:
+    turn = bc.SteadyTurn(45.0, 1828.8, turn_rate=3 * DEG)
+    assert str(turn).startswith("SteadyTurn(V=45, H=1828.8, df=0")
+    data = turn.to_dict()
+    assert data["kind"] == "SteadyTurn" and data["turn_rate"] == 3 * DEG and data["radius"] is None
+    fields = dict(data)
+    assert CONDITION_TYPES[fields.pop("kind")](**fields) == turn
