@@ -208,5 +208,98 @@ def test_dask_equals_serial_and_survives_a_killed_worker(cruise: bc.TrimPoint) -
         assert list(survived.runs["seed"]) == seeds and list(survived.runs["status"]) == ["ok"] * len(seeds)
         assert all(_same(survived.values(n), serial.values(n)) for n in serial.units)
         sweep = batch.trim_sweep(conditions, client=client, chunk=2, progress=False)
+        approaches = batch.approach_batch([5, 6], turbulence=TURB, ils_noise=True, chunk=1, client=client,
+                                          signals=["hf", "yf"], progress=False)  # fmt: skip
     assert list(sweep["success"]) == [True] * 3
+    local = batch.approach_batch([5, 6], turbulence=TURB, ils_noise=True, signals=["hf", "yf"], progress=False)
+    assert approaches.runs.equals(local.runs) and _same(approaches.values("yf"), local.values("yf"))
     assert np.allclose(sweep["V"], [40.0, 45.0, 50.0], rtol=0, atol=1e-12) and sweep["residual"].max() <= 1e-10
+
+
+# -- approach batches ------------------------------------------------------------------------------
+def _flags_latch_at_their_events(run: batch.BatchRun, row: dict) -> None:
+    """Each mode flag is 0 until the time of its event, then 1 for good (latching logic)."""
+    for flag in ("gs_coupled", "loc_coupled"):
+        on = run[flag] > 0.5
+        assert on.any() and np.all(on[np.argmax(on) :]) and not on[: np.argmax(on)].any()
+        assert run.t[np.argmax(on)] == row[f"t_{flag}"]
+
+
+def test_approach_batch_equals_single_approaches_bit_for_bit() -> None:
+    turb = bc.Dryden(sigma=1.0)
+    b = batch.approach_batch([2, 1], turbulence=turb, ils_noise=True, chunk=1, progress=False)
+    assert list(b.runs["seed"]) == [2, 1] and list(b.runs["status"]) == ["ok", "ok"] and b.coords == ("seed",)
+    for k, seed in enumerate([2, 1]):
+        single = bc.autopilot.ils_approach(turbulence=turb, ils_noise=True, seed=seed)
+        run, row = b[k], b.runs.iloc[k]
+        assert np.array_equal(run.t, single.t) and np.array_equal(run.x, single.x)
+        assert all(np.array_equal(run[n], single.y[n]) for n in ("hf", "yf", "d_gs", "eps_gs", "Gamma_loc"))
+        gate = single.at(60.0)
+        assert (row["t_60"], row["yf_60"], row["d_gs_60"]) == (gate["t"], gate["yf"], gate["d_gs"])
+        assert [row["t_gs_coupled"], row["t_loc_coupled"]] == [t for t, _ in sorted(single.events, key=lambda e: e[1])]
+        assert run.labels == {"seed": seed}
+        # physics and requirements: both modes couple before the 60 m gate, within the disturbed-air limits
+        assert row["completed"] and max(row["t_gs_coupled"], row["t_loc_coupled"]) < row["t_60"] < row["t_end"]
+        assert abs(row["yf_60"]) <= 20.0 and abs(row["d_gs_60"]) <= 10.0
+        assert 14.0 < run["hf"][-1] <= 15.0 < run["hf"][-2]  # cut at the first sample 15 m above the threshold
+        _flags_latch_at_their_events(run, row)
+    assert not np.array_equal(b.values("yf")[0], b.values("yf")[1])  # other seed, other turbulence and noise
+
+
+def test_calm_approaches_do_not_depend_on_the_seed_and_meet_the_calm_limits() -> None:
+    b = batch.approach_batch([3, 4], signals=["hf", "yf", "d_gs", "gs_coupled", "loc_coupled"], progress=False)
+    assert set(b.units) == {"hf", "yf", "d_gs", "gs_coupled", "loc_coupled"} and b.units["d_gs"] == "m"
+    assert _same(b.values("yf")[0], b.values("yf")[1]) and b.runs["yf_60"][0] == b.runs["yf_60"][1]
+    assert np.all(np.abs(b.runs["yf_60"]) <= 10.0) and np.all(np.abs(b.runs["d_gs_60"]) <= 5.0)
+    # the scenario's start: 400 m above the threshold, 800 m left of the centreline
+    assert b.values("hf")[0, 0] == pytest.approx(400.0, abs=1e-9) and b.values("yf")[0, 0] == pytest.approx(-800.0)
+    _flags_latch_at_their_events(b[0], b.runs.iloc[0])
+
+
+def test_an_approach_cut_short_is_stopped_and_round_trips(tmp_path: Path) -> None:
+    b = batch.approach_batch([1, 2], t_final=60.0, signals=["hf"], progress=False)
+    assert list(b.runs["status"]) == ["stopped", "stopped"] and not b.runs["completed"].any()
+    assert b.runs["reason"][0].startswith("t_final = 60 s came before the end of the approach")
+    assert np.all(b.runs["t_end"] == 60.0) and b.runs["t_60"].isna().all() and b.runs["yf_60"].isna().all()
+    # in 60 s at 45 m/s the Beaver covers 2.7 km of the 8 km: still far above 60 m (glide path about 3 deg)
+    assert np.all(b.values("hf")[:, -1] > 200.0)
+    assert b.summary()["runs"].tolist() == [2]
+    b.to_parquet(tmp_path / "approaches.parquet")
+    back = batch.BatchResult.load(tmp_path / "approaches.parquet")
+    assert back.runs.equals(b.runs) and back.runs["t_60"].dtype == float and back.runs["completed"].dtype == bool
+
+
+def test_an_approach_start_that_cannot_be_trimmed_is_a_row(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refused(*args: object, **kwargs: object) -> None:
+        raise bc.TrimError(bc.WingsLevel(V=45.0, H=400.0), "Infeasible_Problem_Detected", {"V": 0.1}, ())
+
+    monkeypatch.setattr(batch, "ils_approach", refused)
+    b = batch.approach_batch([1, 2], progress=False)
+    assert list(b.runs["status"]) == ["trim refused"] * 2 and b.runs["reason"][0].startswith("cannot trim WingsLevel")
+    assert not b.runs["completed"][0] and math.isnan(b.runs["yf_60"][0]) and b[0].t.size == 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"seeds": []}, TypeError, r"seeds = \[\] must be a non-empty list"),
+        ({"seeds": [1, None]}, ValueError, "every seed must be an int"),
+        ({"seeds": [-2]}, ValueError, "seeds = -2 must be None or an int >= 0"),
+        ({"turbulence": 1.0}, TypeError, "turbulence = 1.0 must be a Dryden"),
+        ({"ils_noise": "loud"}, ValueError, "ils_noise = 'loud' must be False, True"),
+        ({"ils": "ILS"}, TypeError, "ils = 'ILS' must be an ILS"),
+        ({"point": (1, 2)}, TypeError, r"point = \(1, 2\) must be a TrimPoint"),
+        ({"intercept_heading_deg": math.nan}, ValueError, "intercept_heading_deg = nan"),
+        ({"t_final": 0.0}, ValueError, "t_final = 0.0"),
+        ({"chunk": 0}, ValueError, "chunk = 0 must be an int >= 1"),
+        ({"signals": [3]}, TypeError, "3 is not a signal name"),
+    ],
+)
+def test_bad_approach_arguments_raise_clear_errors(kwargs: dict, error: type, message: str,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    def must_not_run(*args: object, **kw: object) -> None:
+        raise AssertionError("an approach ran before the arguments were checked")
+
+    monkeypatch.setattr(batch, "ils_approach", must_not_run)
+    with pytest.raises(error, match=message):
+        batch.approach_batch(**{"seeds": [1], **kwargs}, progress=False)

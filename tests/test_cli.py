@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import subprocess
@@ -163,12 +164,14 @@ def test_a_bad_aircraft_file_is_a_usage_error_naming_aircraft(tmp_path: Path, co
 @pytest.mark.parametrize(
     ("command", "option"),
     [("trim", "--out"), ("linearize", "--out"), ("linearize", "--plot"), ("simulate", "--plot"),
-     ("simulate", "--csv"), ("tour", "--plot")],  # fmt: skip
+     ("simulate", "--csv"), ("tour", "--plot"), ("approach", "--plot"), ("approach", "--csv"), ("optimize", "--plot"),
+     ("optimize", "--csv")],  # fmt: skip
 )
 @pytest.mark.parametrize("where", ["missing folder", "under a file"])
 def test_output_paths_are_checked_before_the_computation(command: str, option: str, where: str, tmp_path: Path,
                                                          monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
     monkeypatch.setattr(cli, "trim", _must_not_run)
+    monkeypatch.setattr(cli, "ils_approach", _must_not_run)
     (tmp_path / "a_file").write_text("")
     folder = tmp_path / ("no_such_folder" if where == "missing folder" else "a_file")
     path = folder / "out.png"
@@ -215,11 +218,13 @@ def test_a_trim_file_alone_is_accepted(trim_file: Path) -> None:
     ("args", "option", "needed"),
     [(["trim", "--roll-axis", "body"], "--roll-axis", "--roll-rate-deg"),
      (["trim", "--roll-axis", "stability"], "--roll-axis", "--roll-rate-deg"),  # the default, given explicitly
-     (["simulate", "--seed", "3"], "--seed", "--turbulence")],  # fmt: skip
+     (["simulate", "--seed", "3"], "--seed", "--turbulence"),
+     (["approach", "--seed", "3"], "--seed", "--turbulence or --ils-noise")],  # fmt: skip
 )
 def test_an_option_without_the_one_it_needs_is_refused(args: list[str], option: str, needed: str,
                                                        monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
     monkeypatch.setattr(cli, "trim", _must_not_run)
+    monkeypatch.setattr(cli, "ils_approach", _must_not_run)
     line = error_line(invoke(*args), 2)
     assert line.startswith("Error:") and f"{option} only acts together with {needed}" in line
 
@@ -298,3 +303,150 @@ def test_a_real_process_prints_no_traceback(tmp_path: Path, args: list[str], opt
                          timeout=120)  # fmt: skip
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert out.stderr.splitlines()[-1].startswith(f"Error: Invalid value for '{option}':")
+
+
+# -- approach, optimize, codegen ---------------------------------------------------------------------
+def _deviations(output: str) -> dict[str, float]:
+    """The deviations 60 m above the threshold that `approach` prints, by name."""
+    return {name: float(value) for name, value in re.findall(r"(yf|d_gs), \w[^│]*│\s*([-+0-9.]+)", output)}
+
+
+@pytest.fixture(scope="module")
+def calm_approach() -> bc.autopilot.ApproachResult:
+    return bc.autopilot.ils_approach()
+
+
+def test_approach_prints_events_and_deviations_within_the_calm_limits(tmp_path: Path) -> None:
+    png, csv = tmp_path / "approach.png", tmp_path / "approach.csv"
+    result = invoke("approach", "--plot", png, "--csv", csv)
+    assert result.exit_code == 0, result.output
+    assert "GS coupled" in result.output and "LOC coupled" in result.output
+    assert "15 m above the threshold" in result.output
+    found = _deviations(result.output)
+    assert set(found) == {"yf", "d_gs"} and abs(found["yf"]) <= 10.0 and abs(found["d_gs"]) <= 5.0
+    assert "±10" in result.output and "±5" in result.output and "OUTSIDE" not in result.output
+    assert png.stat().st_size > 20_000
+    frame = pd.read_csv(csv, index_col=0)
+    # the scenario: trimmed at 45 m/s, 400 m above the threshold (at H = 0), 800 m left of the centreline
+    assert frame["V [m/s]"].iloc[0] == pytest.approx(45.0, abs=1e-9) and frame["hf [m]"].iloc[0] == pytest.approx(400.0)
+    assert frame["yf [m]"].iloc[0] == pytest.approx(-800.0)
+    assert 14.0 < frame["hf [m]"].iloc[-1] <= 15.0 < frame["hf [m]"].iloc[-2]  # the file ends where the approach does
+    assert set(frame["gs_coupled"].unique()) == {0.0, 1.0} and frame["gs_coupled"].is_monotonic_increasing
+
+
+def test_approach_passes_its_options_and_uses_the_disturbed_limits(
+    calm_approach: bc.autopilot.ApproachResult, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[dict] = []
+
+    def recorder(**kwargs: object) -> bc.autopilot.ApproachResult:
+        calls.append(kwargs)
+        return calm_approach
+
+    monkeypatch.setattr(cli, "ils_approach", recorder)
+    result = invoke("approach", "--intercept-deg", "45", "--turbulence", "1.5", "--ils-noise", "--seed", "7")
+    assert result.exit_code == 0, result.output
+    (call,) = calls
+    assert call == {"intercept_heading_deg": 45.0, "turbulence": bc.Dryden(sigma=1.5), "ils_noise": True, "seed": 7}
+    assert "±20" in result.output and "±10" in result.output
+    calls.clear()
+    assert invoke("approach").exit_code == 0
+    assert calls == [{"intercept_heading_deg": 30.0, "turbulence": None, "ils_noise": False, "seed": 0}]
+
+
+def test_an_approach_that_does_not_reach_the_threshold_exits_1(tmp_path: Path,
+                                                               monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    real = bc.autopilot.ils_approach
+    monkeypatch.setattr(cli, "ils_approach", lambda **kwargs: real(**kwargs, t_final=60.0))
+    csv = tmp_path / "short.csv"
+    line = error_line(invoke("approach", "--csv", csv), 1)
+    assert line.startswith("Error: the approach did not come down to the threshold") and str(csv) in line
+    # 60 s at 45 m/s: 2.7 km of the 8 km, far above the 60 m gate
+    frame = pd.read_csv(csv, index_col=0)
+    assert frame.index[-1] == pytest.approx(60.0) and frame["hf [m]"].iloc[-1] > 200.0
+
+
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [(["--turbulence", "-1"], "--turbulence"), (["--intercept-deg", "nan"], "--intercept-deg"),
+     (["--seed", "-1", "--turbulence", "1"], "--seed"), (["--plot", "out.txt"], "--plot")],
+)
+def test_bad_approach_values_name_the_option(args: list[str], option: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cli, "ils_approach", _must_not_run)
+    line = error_line(invoke("approach", *args), 2)
+    assert line.startswith(f"Error: Invalid value for '{option}':"), line
+
+
+def test_optimize_passes_radians_and_its_options(trim_file: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    calls: list[tuple] = []
+
+    def refused(point: bc.TrimPoint, turn: float, bank_max: float, **kwargs: object) -> None:
+        calls.append((point, turn, bank_max, kwargs))
+        raise bc.OptimizationError("Infeasible_Problem_Detected", 12, ("final psi off by 0.3 rad",))
+
+    monkeypatch.setattr(cli, "heading_change", refused)
+    line = error_line(invoke("optimize", "--trim", trim_file, "--turn-deg", "-90", "--bank-max-deg", "30",
+                             "--dh-max", "5", "--nz-max", "1.5", "--n-intervals", "12", "--method",
+                             "multiple_shooting"), 1)  # fmt: skip
+    assert line.startswith("Error: OptimizationError: trajectory optimisation failed: IPOPT status "
+                           "Infeasible_Problem_Detected after 12 iterations") and "final psi off by 0.3 rad" in line
+    ((point, turn, bank_max, kwargs),) = calls
+    assert point.condition == bc.WingsLevel(V=45.0, H=1000.0)
+    assert turn == pytest.approx(-math.pi / 2, rel=1e-15) and bank_max == pytest.approx(math.pi / 6, rel=1e-15)
+    assert {k: kwargs[k] for k in ("dH_max", "nz_max", "n_intervals", "method")} == {
+        "dH_max": 5.0, "nz_max": 1.5, "n_intervals": 12, "method": "multiple_shooting"}
+
+
+def test_optimize_solves_a_heading_change_within_its_bounds(trim_file: Path, tmp_path: Path) -> None:
+    png, csv = tmp_path / "turn.png", tmp_path / "turn.csv"
+    result = invoke("optimize", "--trim", trim_file, "--n-intervals", "8", "--plot", png, "--csv", csv)
+    assert result.exit_code == 0, result.output
+    assert "Solve_Succeeded" in result.output and png.stat().st_size > 20_000
+    t_final = float(re.search(r"t_final\s*│\s*([0-9.]+)", result.output)[1])  # type: ignore[index]
+    # a coordinated level turn at the 45 deg bank limit turns at g tan(45 deg) / 45 m/s = 0.218 rad/s: 90 deg in
+    # 7.2 s plus the roll in and out; the minimum time can only be shorter
+    assert 0.0 < t_final < 7.2 + 2.0
+    frame = pd.read_csv(csv, index_col=0)
+    assert frame.index[-1] == pytest.approx(t_final, rel=1e-5)
+    assert np.degrees(frame["psi [rad]"].iloc[-1] - frame["psi [rad]"].iloc[0]) == pytest.approx(90.0, abs=1e-4)
+    assert np.degrees(frame["phi [rad]"].abs().max()) <= 45.0 + 1e-4 and frame["nz [g]"].max() <= 2.0 + 1e-6
+    assert (frame["H [m]"] - 1000.0).abs().max() <= 10.0 + 1e-6 and frame["H [m]"].iloc[-1] == pytest.approx(1000.0)
+
+
+@pytest.mark.parametrize(("turn", "option"), [(["--turn-deg", "0"], "--turn-deg"),
+                                              (["--bank-max-deg", "95"], "--bank-max-deg"),
+                                              (["--n-intervals", "1"], "--n-intervals")])  # fmt: skip
+def test_bad_optimize_values_name_the_option(trim_file: Path, turn: list[str], option: str) -> None:
+    line = error_line(invoke("optimize", "--trim", trim_file, *turn), 2)
+    assert line.startswith(f"Error: Invalid value for '{option}':") and turn[1] in line, line
+
+
+def test_codegen_prefix_and_the_example_start(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    points: list[object] = []
+    real = cli.export
+
+    def recorder(*args: object, **kwargs: object) -> dict[str, Path]:
+        points.append(kwargs["point"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(cli, "export", recorder)
+    result = invoke("codegen", "--out", tmp_path / "c", "--prefix", "ac_")
+    assert result.exit_code == 0, result.output
+    header = (tmp_path / "c" / "beaver.h").read_text()
+    assert "ac_step" in header and "ac_jac_f" in header and "beaver_step" not in header
+    assert "ac_step(" in (tmp_path / "c" / "main.c").read_text() and "./beaver" in result.output
+    # the example starts from the trim at 45 m/s, 609.6 m (2000 ft), wings level
+    (point,) = points
+    assert isinstance(point, bc.TrimPoint) and point.condition == bc.WingsLevel(V=45.0, H=609.6)
+    assert point.x[0] == 45.0 and point.x[11] == 609.6
+    points.clear()
+    only_f = invoke("codegen", "--out", tmp_path / "f", "--functions", "f", "--prefix", "")
+    assert only_f.exit_code == 0, only_f.output
+    assert points == [None] and "-shared" in only_f.output and not (tmp_path / "f" / "main.c").exists()
+    assert " f(" in (tmp_path / "f" / "beaver.h").read_text()
+
+
+def test_a_bad_codegen_prefix_names_the_option(tmp_path: Path) -> None:
+    line = error_line(invoke("codegen", "--out", tmp_path / "c", "--prefix", "9x"), 2)
+    assert line.startswith("Error: Invalid value for '--prefix':") and "'9x'" in line and "C identifier" in line
+    assert not (tmp_path / "c").exists()

@@ -14,6 +14,10 @@ chunk is a task on that cluster. A worker builds each model and compiled loop on
 Tasks are pure: a task lost with its worker is computed again elsewhere and every run is
 gathered exactly once, in order.
 
+An approach batch (`approach_batch`) is a Monte Carlo of `beaver_cas.autopilot.ils_approach`
+over seeds, one approach after the other in each chunk, with the outcome of every approach (mode
+capture times, deviations 60 m above the threshold) as columns of the run table.
+
 A run that stops early (it left the model's domain, the integrator failed) or whose operating
 point cannot be trimmed is a row of the result with its status and reason: nothing is dropped.
 """
@@ -47,13 +51,12 @@ from .simulate import SimResult, _model, _plan, _run
 from .trim import TrimPoint
 from .trim import trim as _trim_point
 from .trim import trim_sweep as _trim_sweep
+from .wind import Dryden
 
 if TYPE_CHECKING:
     import matplotlib.figure
     import xarray as xr
     from distributed import Client
-
-    from .wind import Dryden
 
 CHUNK = 16
 """Runs per chunk by default (one task on a cluster; side by side through CasADi's threaded map)."""
@@ -374,9 +377,9 @@ def simulate_batch(
     remote = job if client is None else job.remote()
     results = _execute(_simulate_chunk, [(remote, runs) for runs in groups], [len(r) for r in groups], client,
                        progress, "simulating")  # fmt: skip
-    return _assemble(job, [r for c in results for r in c.records], results,
-                     {"seed": seeds is not None, "inputs": inputs is not None, "point": points is not None,
-                      "aircraft": aircraft is not None})  # fmt: skip
+    return _assemble([r for c in results for r in c.records], results, _labels(job, {
+        "seed": seeds is not None, "inputs": inputs is not None, "point": points is not None,
+        "aircraft": aircraft is not None}))  # fmt: skip
 
 
 def _dry_plan(job: _Job) -> None:
@@ -392,24 +395,10 @@ def _dry_plan(job: _Job) -> None:
         return
 
 
-def _assemble(job: _Job, records: list[_Record], chunks: list[_Chunk], axes: dict[str, bool]) -> BatchResult:
-    """The batch's records on one time axis (the union of the runs' output times), labelled."""
-    units: dict[str, str] = {}
-    groups: dict[str, tuple[str, ...]] = {}
-    for c in chunks:
-        units.update(c.units)
-        groups.update(c.groups)
-    tol = 1e-9 * max(1.0, job.t_final)
-    t = _union([r.t for r in records], tol)
-    present = np.zeros((len(records), t.size), bool)
-    data = {name: np.full((len(records), t.size), np.nan) for name in units}
-    for k, rec in enumerate(records):
-        index = np.searchsorted(t, rec.t - tol)
-        present[k, index] = True
-        for name, values in rec.values.items():
-            data[name][k, index] = values
+def _labels(job: _Job, axes: dict[str, bool]) -> list[dict[str, Any]]:
+    """The coordinates of every run of ``job`` along the axes the batch was given."""
     rows = []
-    for k, rec in enumerate(records):
+    for k in range(job.size):
         a, p, i, seed = job.run(k)
         row: dict[str, Any] = {}
         if axes["aircraft"]:
@@ -422,8 +411,28 @@ def _assemble(job: _Job, records: list[_Record], chunks: list[_Chunk], axes: dic
             row["inputs"] = i
         if axes["seed"]:
             row["seed"] = seed
-        row.update(status=rec.status, reason=rec.reason, t_end=float(rec.t[-1]) if rec.t.size else math.nan)
         rows.append(row)
+    return rows
+
+
+def _assemble(records: list[_Record], chunks: list[_Chunk], labels: list[dict[str, Any]]) -> BatchResult:
+    """The records on one time axis (the union of the runs' output times), with their labels and outcomes."""
+    units: dict[str, str] = {}
+    groups: dict[str, tuple[str, ...]] = {}
+    for c in chunks:
+        units.update(c.units)
+        groups.update(c.groups)
+    tol = 1e-9 * max([1.0, *(float(r.t[-1]) for r in records if r.t.size)])
+    t = _union([r.t for r in records], tol)
+    present = np.zeros((len(records), t.size), bool)
+    data = {name: np.full((len(records), t.size), np.nan) for name in units}
+    for k, rec in enumerate(records):
+        index = np.searchsorted(t, rec.t - tol)
+        present[k, index] = True
+        for name, values in rec.values.items():
+            data[name][k, index] = values
+    rows = [{**label, "status": rec.status, "reason": rec.reason, "t_end": float(rec.t[-1]) if rec.t.size else math.nan,
+             **rec.metrics} for label, rec in zip(labels, records)]  # fmt: skip
     runs = pd.DataFrame(rows, index=pd.RangeIndex(len(records), name="run"))
     return BatchResult(t, data, present, units, groups, runs)
 
@@ -432,6 +441,134 @@ def _union(times: list[np.ndarray], tol: float) -> np.ndarray:
     """Sorted union of ``times``, values closer than ``tol`` merged into the first."""
     every = np.unique(np.concatenate(times)) if times else np.zeros(0)
     return every[np.r_[True, np.diff(every) > tol]] if every.size else every
+
+
+# -- approach batches ------------------------------------------------------------------------------
+def approach_metrics(result: ApproachResult) -> dict[str, Any]:
+    """The outcome of an ILS approach, as the columns it adds to a run table.
+
+    ``completed``: the run came down to the end of the approach (15 m above the threshold);
+    ``t_gs_coupled``, ``t_loc_coupled``: when each mode coupled [s] (NaN if it never did); ``t_60``,
+    ``yf_60``, ``d_gs_60``: where the height above the threshold first comes down to `GATE_HEIGHT`,
+    the time [s], the distance right of the centreline [m] and the distance above the glide path
+    [m] (NaN if the run never came down to it).
+    """
+    events = {name.lower().replace(" ", "_"): t for t, name in result.events}
+    row: dict[str, Any] = {"completed": result.stopped is not None and result.stopped != result.run.stopped}
+    row.update({f"t_{flag}": events.get(flag, math.nan) for flag in _APPROACH_FLAGS})
+    try:
+        gate = result.at(GATE_HEIGHT)
+    except ValueError:  # never came down to the gate
+        gate = {}
+    row.update(t_60=gate.get("t", math.nan), yf_60=gate.get("yf", math.nan), d_gs_60=gate.get("d_gs", math.nan))
+    return row
+
+
+@dataclasses.dataclass(frozen=True)
+class _ApproachJob:
+    """The arguments of `beaver_cas.autopilot.ils_approach` but the seed, and the signals to keep (picklable)."""
+
+    options: dict[str, Any]
+    signals: tuple[str, ...] | None
+
+
+def _approach_chunk(job: _ApproachJob, seeds: Sequence[int]) -> _Chunk:
+    """``ils_approach(seed=seed, **job.options)`` for every seed, each up to the end of its approach."""
+    records: list[_Record] = []
+    units: dict[str, str] = {}
+    groups: dict[str, tuple[str, ...]] = {}
+    for seed in seeds:
+        try:
+            res = ils_approach(seed=seed, **job.options)
+        except TrimError as exc:
+            empty = {"completed": False, **{f"t_{flag}": math.nan for flag in _APPROACH_FLAGS},
+                     "t_60": math.nan, "yf_60": math.nan, "d_gs_60": math.nan}  # fmt: skip
+            records.append(_Record(np.zeros(0), {}, "trim refused", _one_line(exc), empty))
+            continue
+        default = (*BeaverModel.state_names, *res.y, *_APPROACH_FLAGS)
+        units, groups = _names(res.run, job.signals if job.signals is not None else default)
+        n = res.t.size
+        values = {name: np.asarray(res.run[name][:n], dtype=float) for name in units}
+        metrics = approach_metrics(res)
+        if metrics["completed"]:
+            status, reason = "ok", ""
+        elif res.run.stopped:
+            status, reason = "stopped", res.run.stopped
+        else:
+            status, reason = "stopped", (f"t_final = {res.t[-1]:.6g} s came before the end of the approach "
+                                         f"({res.y['hf'][-1]:.1f} m above the threshold)")  # fmt: skip
+        records.append(_Record(res.t, values, status, reason, metrics))
+    return _Chunk(records, units, groups)
+
+
+def approach_batch(
+    seeds: Sequence[int],
+    *,
+    intercept_heading_deg: float = 30.0,
+    turbulence: Dryden | None = None,
+    ils_noise: bool | str = False,
+    ils: ILS | None = None,
+    point: TrimPoint | None = None,
+    t_final: float | None = None,
+    signals: Sequence[str] | None = None,
+    client: Client | None = None,
+    chunk: int = CHUNK,
+    progress: Progress_ = None,
+) -> BatchResult:
+    """A Monte Carlo of automatic ILS approaches: one `beaver_cas.autopilot.ils_approach` per seed.
+
+    Run k is exactly ``ils_approach(intercept_heading_deg, turbulence, ils_noise, seeds[k], ils,
+    point, t_final)`` up to the end of its approach (15 m above the threshold), bit for bit,
+    whatever the chunking or the worker.
+
+    Parameters
+    ----------
+    seeds : list of int >= 0
+        One approach per seed (the seed of the turbulence and the ILS noise).
+    intercept_heading_deg, turbulence, ils_noise, ils, point, t_final
+        As for `beaver_cas.autopilot.ils_approach`, the same for every run.
+    signals : list of str, optional
+        The signals to keep (any signal of the approach's `SimResult`); by default the states,
+        the ILS signals and the mode flags ``gs_coupled``, ``loc_coupled``. Memory: runs × about
+        18 000 output times (0.01 s over about 180 s) × signals × 8 bytes.
+    client, chunk, progress
+        As for `simulate_batch`.
+
+    Returns
+    -------
+    BatchResult
+        One row per seed. The run table holds, besides ``seed``, ``status`` (``'stopped'`` also for
+        an approach that did not come down to the threshold), ``reason`` and ``t_end``, the
+        columns of `approach_metrics`: ``completed``, ``t_gs_coupled``, ``t_loc_coupled`` [s] and
+        the deviations at `GATE_HEIGHT` ``t_60`` [s], ``yf_60``, ``d_gs_60`` [m].
+    """
+    client = _check_client(client)
+    chunk = _check_chunk(chunk)
+    seed_list = [require_seed(s, "seeds") for s in _sequence("seeds", seeds)]
+    if None in seed_list:
+        raise ValueError(f"seeds = {list(seeds)!r}: every seed must be an int >= 0 (a run without a seed is not "
+                         "reproducible)")  # fmt: skip
+    require_finite("intercept_heading_deg", intercept_heading_deg)
+    if t_final is not None:
+        require_finite("t_final", t_final, positive=True)
+    for name, value, kind, what in (("turbulence", turbulence, Dryden, "a Dryden"), ("ils", ils, ILS, "an ILS"),
+                                    ("point", point, TrimPoint, "a TrimPoint")):  # fmt: skip
+        if value is not None and not isinstance(value, kind):
+            raise TypeError(f"{name} = {value!r} must be {what} or None")
+    if not isinstance(ils_noise, bool) and ils_noise not in ("nasa", "agard"):
+        raise ValueError(f"ils_noise = {ils_noise!r} must be False, True (NASA), 'nasa' or 'agard'")
+    keep = None
+    if signals is not None:
+        keep = tuple(_sequence("signals", signals))
+        bad = [s for s in keep if not isinstance(s, str)]
+        if bad:
+            raise TypeError(f"signals = {list(keep)!r}: {bad[0]!r} is not a signal name")
+    job = _ApproachJob({"intercept_heading_deg": intercept_heading_deg, "turbulence": turbulence,
+                        "ils_noise": ils_noise, "ils": ils, "point": point, "t_final": t_final}, keep)  # fmt: skip
+    parts = [seed_list[s : s + chunk] for s in range(0, len(seed_list), chunk)]
+    results = _execute(_approach_chunk, [(job, part) for part in parts], [len(p) for p in parts], client, progress,
+                       "approaches")  # fmt: skip
+    return _assemble([r for c in results for r in c.records], results, [{"seed": s} for s in seed_list])
 
 
 # -- results ----------------------------------------------------------------------------------------
@@ -518,7 +655,8 @@ class BatchResult:
     runs : pandas.DataFrame
         One row per run (index ``run``): its coordinates (``seed``, ``inputs`` (index of the input
         set), ``point`` and ``condition``, ``aircraft`` and ``aircraft_name``, for the axes the
-        batch had), ``status``, ``reason`` ('' when ok) and ``t_end`` [s] (NaN without data).
+        batch had), ``status``, ``reason`` ('' when ok), ``t_end`` [s] (NaN without data) and, for
+        an approach batch, the columns of `approach_metrics`.
     units : dict[str, str]
         Unit of every kept signal.
     """
@@ -531,7 +669,7 @@ class BatchResult:
     @property
     def coords(self) -> tuple[str, ...]:
         """The run table's coordinate columns (seed, inputs, point, condition, aircraft, aircraft_name)."""
-        return tuple(c for c in self.runs.columns if c not in ("status", "reason", "t_end"))
+        return tuple(c for c in self.runs.columns if c in _COORDINATES)
 
     def __len__(self) -> int:
         return len(self.runs)
@@ -583,8 +721,11 @@ class BatchResult:
         run, index = np.nonzero(self._present)
         columns = {"run": run.astype(np.int64), "t": self.t[index]}
         columns.update({n: v[run, index] for n, v in self._data.items()})
-        meta = {"version": _PARQUET_VERSION, "runs": json.loads(self.runs.reset_index().to_json(orient="split")),
-                "units": self.units, "groups": self._groups}  # fmt: skip
+        runs = self.runs.reset_index()
+        rows = [list(row) for row in zip(*(runs[c].tolist() for c in runs.columns))]  # Python floats: exact in JSON
+        meta = {"version": _PARQUET_VERSION, "runs": {"columns": list(runs.columns), "data": rows},
+                "dtypes": {c: str(d) for c, d in self.runs.dtypes.items()}, "units": self.units,
+                "groups": self._groups}  # fmt: skip
         table = pa.table(columns).replace_schema_metadata({_PARQUET_KEY: json.dumps(meta).encode()})
         pq.write_table(table, str(path))
 
@@ -604,6 +745,7 @@ class BatchResult:
         spec = meta["runs"]
         runs = pd.DataFrame(spec["data"], columns=spec["columns"]).set_index("run")
         runs["reason"] = runs["reason"].fillna("")
+        runs = runs.astype({c: d for c, d in meta.get("dtypes", {}).items() if c in runs.columns})
         frame = {name: table.column(name).to_numpy() for name in table.column_names}
         t = np.unique(frame["t"])
         index = np.searchsorted(t, frame["t"])

@@ -18,12 +18,14 @@ import click
 import numpy as np
 from click.core import ParameterSource
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ._checks import require_finite
 from .aircraft import Aircraft
-from .batch import CHUNK, simulate_batch
-from .codegen import FUNCTIONS, export
+from .autopilot import ApproachResult, ils_approach
+from .batch import CHUNK, GATE_HEIGHT, approach_metrics, simulate_batch
+from .codegen import DEFAULT_PREFIX, EXAMPLE_CONDITION, FUNCTIONS, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .errors import BeaverError
 from .linearize import linearize as linearize_model
@@ -31,6 +33,7 @@ from .linearize import save_linear
 from .model import BeaverModel
 from .modes import modes
 from .nav import ILS
+from .optimize import METHODS, heading_change
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, trim
@@ -42,6 +45,10 @@ TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
 flaps up, 1800 RPM)."""
 TOUR_DOUBLET = doublet(math.radians(2.0), 1.0, 2.0)
 """The tour's input: an elevator doublet of ±2° over 2 s starting at t = 1 s."""
+CALM_LIMITS = (10.0, 5.0)
+"""Largest |yf| (off the centreline) and |d_gs| (off the glide path) [m] 60 m above the threshold, calm air."""
+DISTURBED_LIMITS = (20.0, 10.0)
+"""Largest |yf| and |d_gs| [m] 60 m above the threshold with turbulence or ILS noise."""
 
 _aircraft_option = click.option(
     "--aircraft",
@@ -167,8 +174,9 @@ _NAMED = re.compile(r"(?:\w+\.)?(\w+)(?:\[[^\]]*\])?(?: =|:) ")
 """The parameter an error message starts with: ``WingsLevel.df = ...``, ``t_final = ...``, ``xfix: ...``."""
 _FIELD_OPTIONS = {"df": "flaps_deg", "gamma": "gamma_deg", "psi": "psi_deg", "turn_rate": "turn_rate_deg",
                   "phi": "phi_deg", "pitch_rate": "pull_up_rate_deg", "roll_rate": "roll_rate_deg",
-                  "beta": "sideslip_deg", "axis": "roll_axis", "inputs": "input_specs"}  # fmt: skip
-"""Option (Python name) of each flight-condition field and `simulate` argument whose name differs."""
+                  "beta": "sideslip_deg", "axis": "roll_axis", "inputs": "input_specs", "turn": "turn_deg",
+                  "bank_max": "bank_max_deg"}  # fmt: skip
+"""Option (Python name) of each flight-condition field and library argument whose name differs."""
 _NEEDS = (("roll_axis", ("roll_rate_deg",)), ("seed", ("turbulence", "ils_noise")))
 """(option, the options of which at least one must be given, or it would be ignored)."""
 
@@ -647,14 +655,180 @@ def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:
 @click.option("--out", type=_OutputPath(folder=True), required=True, help="Folder to write.")
 @click.option("--functions", default=",".join(FUNCTIONS), show_default=True,
               help=f"Comma-separated functions to export ({', '.join(FUNCTIONS)}).")
+@click.option("--prefix", default=DEFAULT_PREFIX, show_default=True,
+              help="Start of every generated C symbol (letters, digits, _; '' for the bare names).")
 @_aircraft_option
-def codegen_command(out: Path, functions: str, aircraft_path: Path | None) -> None:
-    """Export the model as dependency-free C99 (CasADi CodeGenerator) with an example and README."""
+def codegen_command(out: Path, functions: str, prefix: str, aircraft_path: Path | None) -> None:
+    """Export the model as dependency-free C99 (CasADi CodeGenerator) with an example and README.
+
+    With ``step``, the example main.c starts from the trim of 45 m/s, 609.6 m (2000 ft), wings level.
+    """
     m = _model(aircraft_path)
-    paths = export(out, m, [f.strip() for f in functions.split(",") if f.strip()])
+    names = [f.strip() for f in functions.split(",") if f.strip()]
+    point = trim(EXAMPLE_CONDITION, m) if "step" in names else None
+    paths = export(out, m, names, prefix=prefix, point=point)
     for role, path in paths.items():
         click.echo(f"wrote {path} ({role})")
-    click.echo(f"build: cd {out} && gcc -O2 *.c -lm -o beaver && ./beaver")
+    if "example" in paths:
+        click.echo(f"build: cd {out} && gcc -O2 *.c -lm -o beaver && ./beaver")
+    else:
+        click.echo(f"build: cd {out} && gcc -O2 -shared -fPIC beaver.c -lm -o libbeaver.so")
+
+
+def _approach_plot(res: ApproachResult, ils: ILS, limits: tuple[float, float], t_gate: float, path: Path) -> None:
+    """Ground track, vertical profile with the glide path, and the deviations, against the distance along the runway."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    xf, yf, hf, d_gs = (res.y[n] for n in ("xf", "yf", "hf", "d_gs"))
+    fig, (track, profile, deviation) = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    track.plot(xf, yf, lw=1.3, label="aircraft")
+    track.axhline(0.0, color="k", lw=0.8, ls="--", label="runway centreline")
+    for t, name in res.events:
+        at = (np.interp(t, res.t, xf), np.interp(t, res.t, yf))
+        track.plot(*at, "o", ms=5, label=f"{name} at {t:.0f} s")
+    track.set_ylabel("yf, right of the centreline [m]")
+    track.set_title("Ground track", fontsize=10)
+    gs_line = np.array([xf.min(), ils.gs_distance])
+    profile.plot(xf, hf, lw=1.3, label="aircraft")
+    profile.plot(gs_line, (ils.gs_distance - gs_line) * math.tan(abs(ils.gamma_gs)), "k--", lw=0.8,
+                 label=f"glide path ({math.degrees(abs(ils.gamma_gs)):.3g}°, from the GS antenna)")  # fmt: skip
+    profile.axhline(GATE_HEIGHT, color="tab:red", lw=0.8, ls=":", label=f"{GATE_HEIGHT:g} m gate")
+    profile.set_ylabel("hf, above the threshold [m]")
+    profile.set_title("Vertical profile", fontsize=10)
+    deviation.plot(xf, yf, lw=1.3, label="yf, right of the centreline")
+    deviation.plot(xf, d_gs, lw=1.3, label="d_gs, above the glide path")
+    for limit, color in zip(limits, ("tab:blue", "tab:orange")):
+        deviation.axhspan(-limit, limit, color=color, alpha=0.08)
+    if math.isfinite(t_gate):
+        deviation.axvline(np.interp(t_gate, res.t, xf), color="tab:red", lw=0.8, ls=":",
+                          label=f"{GATE_HEIGHT:g} m gate")  # fmt: skip
+    deviation.set_ylim(-3 * max(limits), 3 * max(limits))
+    deviation.set_ylabel("deviation [m]")
+    deviation.set_xlabel("xf, along the runway from the threshold [m]")
+    deviation.set_title(f"Deviations (bands: the limits ±{limits[0]:g} m, ±{limits[1]:g} m at the gate)", fontsize=10)
+    for ax in (track, profile, deviation):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    fig.savefig(str(path), dpi=110)
+    plt.close(fig)
+
+
+@main.command(name="approach")
+@click.option("--intercept-deg", type=float, default=30.0, show_default=True,
+              help="Intercept heading, right of the runway heading [deg].")
+@click.option("--turbulence", type=float, default=None, help="Dryden turbulence with this sigma [m/s] (L = 150 m).")
+@click.option("--ils-noise", is_flag=True, help="ILS noise on the localiser and glideslope (NASA CR-2022).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the turbulence and ILS noise.")
+@click.option("--plot", type=_OutputPath(plot=True), default=None,
+              help="Save the ground track, vertical profile and deviations (PNG).")
+@click.option("--csv", "csv_path", type=_OutputPath(), default=None,
+              help="Save the time histories of the approach (CSV, columns with units).")
+def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: bool, seed: int, plot: Path | None,
+                     csv_path: Path | None) -> None:  # fmt: skip
+    """The automatic ILS approach: LOC and GS armed, captured and tracked down to 15 m above the threshold.
+
+    The Beaver starts trimmed at 45 m/s, 8 km before the threshold, 400 m above it and 800 m left of
+    the centreline. Prints the mode changes and the deviations 60 m above the threshold against the
+    limits (10 m off the centreline, 5 m off the glide path; 20 m and 10 m with turbulence or ILS
+    noise). Exits 1, after writing the requested files, if the approach did not come down to the threshold.
+    """
+    with _user_value("intercept_deg"):
+        require_finite("intercept_deg", intercept_deg)
+    with _user_value("turbulence"):
+        turb = Dryden(sigma=turbulence) if turbulence is not None else None
+    res = ils_approach(intercept_heading_deg=intercept_deg, turbulence=turb, ils_noise=ils_noise, seed=seed)
+    metrics = approach_metrics(res)
+    limits = DISTURBED_LIMITS if turb is not None or ils_noise else CALM_LIMITS
+    console = Console()
+    events = Table(title="Mode changes", title_justify="left")
+    events.add_column(escape("t [s]"), justify="right")
+    events.add_column("event")
+    for t, name in res.events:
+        events.add_row(f"{t:.2f}", name)
+    events.add_row(f"{res.t[-1]:.2f}", f"end: {res.stopped or 'the end of the run'}")
+    console.print(events)
+    if math.isnan(metrics["t_60"]):
+        console.print(f"did not come down to {GATE_HEIGHT:g} m above the threshold")
+    else:
+        gate = Table(title=f"At {GATE_HEIGHT:g} m above the threshold (t = {metrics['t_60']:.2f} s)",
+                     title_justify="left")  # fmt: skip
+        for col in ("deviation", "value [m]", "limit [m]", "verdict"):
+            gate.add_column(escape(col), justify="left" if col in ("deviation", "verdict") else "right")
+        for label, key, limit in (("yf, right of the centreline", "yf_60", limits[0]),
+                                  ("d_gs, above the glide path", "d_gs_60", limits[1])):  # fmt: skip
+            value = metrics[key]
+            gate.add_row(label, f"{value:+.2f}", f"±{limit:g}", "within" if abs(value) <= limit else "OUTSIDE")
+        console.print(gate)
+    written: list[Path] = []
+    if plot is not None:
+        _approach_plot(res, ILS(), limits, metrics["t_60"], plot)
+        written.append(plot)
+    if csv_path is not None:
+        res.run.to_frame().iloc[: res.t.size].to_csv(csv_path)
+        written.append(csv_path)
+    for path in written:
+        console.print(f"wrote {path}")
+    if not metrics["completed"]:
+        files = ", ".join(map(str, written))
+        kept = f"; {files} {'holds' if len(written) == 1 else 'hold'} the run up to there" if written else ""
+        raise click.ClickException(f"the approach did not come down to the threshold: "
+                                   f"{res.run.stopped or 'the run ended first'}{kept}")  # fmt: skip
+
+
+@main.command(name="optimize")
+@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="Start (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
+@click.option("--turn-deg", type=float, default=90.0, show_default=True, help="Heading change [deg], + right.")
+@click.option("--bank-max-deg", type=float, default=45.0, show_default=True, help="Largest |phi| on the way [deg].")
+@click.option("--dh-max", "dH_max", type=float, default=10.0, show_default=True,
+              help="Largest altitude excursion [m]; the end is at the start's altitude.")
+@click.option("--nz-max", type=float, default=2.0, show_default=True, help="Largest load factor n_z [g].")
+@click.option("--n-intervals", type=int, default=30, show_default=True, help="Grid intervals.")
+@click.option("--method", type=click.Choice(METHODS), default="collocation", show_default=True,
+              help="Transcription: direct collocation or multiple shooting (RK4).")
+@click.option("--plot", type=_OutputPath(plot=True), default=None, help="Save the trajectory's panels (PNG).")
+@click.option("--csv", "csv_path", type=_OutputPath(), default=None,
+              help="Save the trajectory on its grid (CSV, columns with units).")
+@_trim_options
+@_aircraft_option
+def optimize_command(
+    aircraft_path: Path | None, trim_file: Path | None, turn_deg: float, bank_max_deg: float, dH_max: float,
+    nz_max: float, n_intervals: int, method: str, plot: Path | None, csv_path: Path | None, **options: object,
+) -> None:  # fmt: skip
+    """Minimum-time heading change at constant altitude from a trim (IPOPT on the model graph).
+
+    Exits 1 with IPOPT's status and the violated constraints when no optimum is found.
+    """
+    m = _model(aircraft_path)
+    point = _point(m, trim_file, options)
+    traj = heading_change(point, math.radians(turn_deg), math.radians(bank_max_deg), dH_max=dH_max, nz_max=nz_max,
+                          n_intervals=n_intervals, method=method, model=m)  # fmt: skip
+    console = Console()
+    console.print(f"Start: {point.condition}")
+    table = Table(title=f"Minimum-time heading change of {turn_deg:g} deg ({method}, {n_intervals} intervals)",
+                  title_justify="left")  # fmt: skip
+    for col in ("quantity", "value", "unit"):
+        table.add_column(col, justify="right" if col == "value" else "left")
+    H = traj["H"]
+    for name, value, unit in (("t_final", f"{traj.t_final:.6g}", "s"), ("cost", f"{traj.cost:.6g}", ""),
+                              ("iterations", str(traj.iterations), ""), ("solve_time", f"{traj.solve_time:.3g}", "s"),
+                              ("status", traj.status, ""),
+                              ("max |phi|", f"{math.degrees(np.abs(traj['phi']).max()):.4g}", "deg"),
+                              ("max nz", f"{traj['nz'].max():.4g}", "g"),
+                              ("max |H - H0|", f"{np.abs(H - H[0]).max():.4g}", "m")):  # fmt: skip
+        table.add_row(name, value, unit)
+    console.print(table)
+    if plot is not None:
+        traj.plot(str(plot), signals=("nz",))
+        console.print(f"wrote {plot}")
+    if csv_path is not None:
+        traj.to_frame().to_csv(csv_path)
+        console.print(f"wrote {csv_path}")
 
 
 @main.command()
