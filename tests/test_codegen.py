@@ -13,6 +13,7 @@ from click.testing import CliRunner
 
 import beaver_cas as bc
 from beaver_cas.cli import main
+from beaver_cas.codegen import EXAMPLE_CONDITION
 from beaver_cas._build import build_library, compile_library, load_external
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
@@ -21,7 +22,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("export")
-    bc.export(out)
+    bc.export(out, point=bc.trim(EXAMPLE_CONDITION))
     return out
 
 
@@ -176,6 +177,8 @@ def test_export_arguments_are_validated(tmp_path: Path) -> None:
     heavy = bc.BeaverModel(dataclasses.replace(bc.Aircraft.beaver(), m=2600.0))
     with pytest.raises(AircraftMismatchError):
         bc.export(out, heavy, point=point)
+    with pytest.raises(ValueError, match="point is required with 'step'"):
+        bc.export(out)
     assert not out.exists()  # nothing written by a refused export
 
 

@@ -434,7 +434,7 @@ def test_sweep_keeps_bad_elements_as_failed_rows() -> None:
     assert list(table["kind"][[0, 2, 3, 5]]) == ["wings level", "wings level", "steady turn", "wings level"]
     assert pd.isna(table.loc[1, "kind"]) and "is not a flight condition" in table.loc[1, "message"]
     assert "n = 2500.0 is outside the aircraft's limits" in table.loc[2, "message"]
-    assert "IPOPT status" in table.loc[3, "message"]
+    assert "cannot trim" in table.loc[3, "message"] and "status " in table.loc[3, "message"]
     for i in (2, 3, 4):
         c = conditions[i]
         assert (table.loc[i, "V"], table.loc[i, "H"]) == (c.V, c.H)  # type: ignore[union-attr]

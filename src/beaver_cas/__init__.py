@@ -15,7 +15,7 @@ from .optimize import OptimizationError, Trajectory, TrajectoryProblem
 from . import signals
 from .signals import Signal
 from .environment import Environment
-from .batch import BatchResult, simulate_batch
+from .batch import BatchResult, approach_batch, simulate_batch
 from .simulate import SimResult, simulate
 from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
@@ -35,6 +35,7 @@ __all__ = [
     "Trajectory",
     "TrajectoryProblem",
     "actuators",
+    "approach_batch",
     "autopilot",
     "optimize",
     "domain_violation",

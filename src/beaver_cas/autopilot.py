@@ -481,6 +481,11 @@ class ApproachResult:
     run: SimResult
     stopped: str | None
 
+    @property
+    def completed(self) -> bool:
+        """Whether the approach came down to `STOP_HEIGHT` above the threshold."""
+        return self.stopped == _STOPPED_AT_THRESHOLD
+
     def at(self, hf: float) -> dict[str, float]:
         """Every signal of ``y`` where the height above the threshold first comes down to ``hf`` [m] (interpolated)."""
         h = self.y["hf"]
@@ -500,7 +505,7 @@ def _result(run: SimResult, flags: Mapping[str, str], stop_at_hf: float | None) 
         below = np.flatnonzero(run.nav["hf"] <= stop_at_hf)
         if below.size:
             n = int(below[0]) + 1
-            stopped = f"{stop_at_hf:g} m above the threshold"
+            stopped = _STOPPED_AT_THRESHOLD
     y = {k: v[:n] for k, v in run.nav.items()}
     states = run.states
     modes = {name: states[f"ap_mode_{flag}"][:n] for flag, name in flags.items() if f"ap_mode_{flag}" in states}
@@ -517,6 +522,9 @@ def _check_intercept(heading_deg: float) -> None:
 
 
 APPROACH_SPEED = 45.0
+STOP_HEIGHT = 15.0
+"""Height above the threshold [m] where `ils_approach` ends."""
+_STOPPED_AT_THRESHOLD = f"{STOP_HEIGHT:g} m above the threshold"
 """Approach airspeed [m/s]."""
 
 
@@ -559,7 +567,7 @@ def ils_approach(
     ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True)
     noise = "nasa" if ils_noise is True else ils_noise
     run = ap.simulate(t_final, turbulence=turbulence, ils_noise=noise, seed=seed)
-    return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"}, 15.0)
+    return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"}, STOP_HEIGHT)
 
 
 def vor_intercept(

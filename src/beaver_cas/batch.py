@@ -454,7 +454,7 @@ def approach_metrics(result: ApproachResult) -> dict[str, Any]:
     [m] (NaN if the run never came down to it).
     """
     events = {name.lower().replace(" ", "_"): t for t, name in result.events}
-    row: dict[str, Any] = {"completed": result.stopped is not None and result.stopped != result.run.stopped}
+    row: dict[str, Any] = {"completed": result.completed}
     row.update({f"t_{flag}": events.get(flag, math.nan) for flag in _APPROACH_FLAGS})
     try:
         gate = result.at(GATE_HEIGHT)

@@ -36,7 +36,7 @@ from .nav import ILS
 from .optimize import METHODS, heading_change
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
-from .trim import TrimPoint, trim
+from .trim import NEWTON, TrimPoint, trim
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, SignalInfo
 from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 
@@ -312,8 +312,8 @@ def _print_trim(console: Console, point: TrimPoint, model: BeaverModel) -> None:
         scale, unit = _display(name)
         table.add_row(name, f"{value * scale + 0.0:.8g}", unit)
     console.print(table)
-    console.print(f"max |xdot_1..6| = {point.residual:.1e}, {point.iterations} IPOPT iterations, "
-                  f"{point.solve_time * 1e3:.2f} ms, {point.status}")  # fmt: skip
+    solver = "Newton on the graph" if point.status == NEWTON else f"IPOPT, {point.iterations} iterations"
+    console.print(f"max |xdot_1..6| = {point.residual:.1e}, {solver}, {point.solve_time * 1e3:.2f} ms, {point.status}")
     if point.active_bounds:
         console.print(f"on bounds: {', '.join(point.active_bounds)}")
 

@@ -17,7 +17,6 @@ import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -25,9 +24,8 @@ import numpy as np
 from ._build import CodegenError, build_library, cache_dir, compile_library, load_external
 from .conditions import WingsLevel
 from .model import BeaverModel, default_model
+from .trimpoint import TrimPoint, operating_point
 
-if TYPE_CHECKING:
-    from .trim import TrimPoint
 
 __all__ = ["EXAMPLE_CONDITION", "FUNCTIONS", "CodegenError", "CompiledModel", "build_library", "cache_dir",
            "compile_library", "compiled_model", "export"]  # fmt: skip
@@ -107,12 +105,12 @@ def _c_array(values: Sequence[float]) -> str:
 def _example(
     model: BeaverModel, point: TrimPoint | tuple[np.ndarray, np.ndarray] | None
 ) -> tuple[np.ndarray, np.ndarray, str]:
-    """The example's start x, u and its description; the trim of `EXAMPLE_CONDITION` by default."""
-    from .trim import TrimPoint, operating_point, trim  # only the example needs a trimmed state
-
-    start = trim(EXAMPLE_CONDITION, model) if point is None else point
-    x0, u0 = operating_point(start, model)
-    return x0, u0, f"the trim {start.condition}" if isinstance(start, TrimPoint) else "the given state and input"
+    """The example's start x, u and its description."""
+    if point is None:
+        raise ValueError("point is required with 'step': the example main.c starts from it; pass a TrimPoint, "
+                         "e.g. bc.trim(beaver_cas.codegen.EXAMPLE_CONDITION), or (x, u)")  # fmt: skip
+    x0, u0 = operating_point(point, model)
+    return x0, u0, f"the trim {point.condition}" if isinstance(point, TrimPoint) else "the given state and input"
 
 
 def export(
@@ -133,8 +131,8 @@ def export(
     prefix : start of every generated C symbol and size macro (``beaver_step``, ``BEAVER_STEP_SZ_W``),
         CasADi's helper symbols included; letters, digits and ``_``, or ``''`` for the bare names.
     point : TrimPoint or (x, u), optional
-        The state and input the example ``main.c`` starts from (SI units, radians); the trim of
-        `EXAMPLE_CONDITION` by default. Only with ``step``.
+        The state and input the example ``main.c`` starts from (SI units, radians); required
+        with ``step`` (the command line passes the trim of `EXAMPLE_CONDITION`).
 
     Returns
     -------

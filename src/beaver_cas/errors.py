@@ -47,7 +47,8 @@ class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API pro
     condition : object
         The flight condition that was asked for.
     status : str
-        IPOPT's return status.
+        The solver's status: IPOPT's return status, or ``'Root_Outside_Bounds'`` when Newton's
+        root lies beyond the bounds (the condition cannot be flown within the limits).
     residuals : dict[str, float]
         Remaining ẋ of each trim equation, by state name (SI units per second).
     active_bounds : tuple[str, ...]
@@ -63,7 +64,7 @@ class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API pro
         self.active_bounds = active_bounds
         res = ", ".join(f"{k}_dot={v:.3g}" for k, v in residuals.items())
         bounds = ", ".join(active_bounds) if active_bounds else "none"
-        super().__init__(f"cannot trim {condition}: IPOPT status {status}; residuals {res}; active bounds: {bounds}")
+        super().__init__(f"cannot trim {condition}: status {status}; residuals {res}; active bounds: {bounds}")
 
 
 class TrimFileError(BeaverError, ValueError):

@@ -830,7 +830,7 @@ def heading_change(
     guess = min(max(1.5 * abs(turn) / rate, 2 * T_RANGE[0]), T_RANGE[1])
     prob = TrajectoryProblem(point, None, n_intervals, method=method, wind=wind, model=model, t_guess=guess)
     prob.final(psi=psi0 + turn, H=H0)
-    prob.bound("phi", -bank_max, bank_max).bound("H", H0 - dH_max, H0 + dH_max).bound("nz", -math.inf, nz_max)
+    prob.bound("phi", -bank_max, bank_max).bound("H", max(H0 - dH_max, 0.0), H0 + dH_max).bound("nz", -math.inf, nz_max)
     return prob.minimize("time").solve()
 
 
