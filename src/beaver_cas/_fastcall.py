@@ -2,7 +2,8 @@
 
 Converting numpy arrays to and from ``casadi.DM`` costs ~15 µs per argument in Python, more
 than evaluating the model. `FastFunction` binds preallocated numpy arrays to the Function's
-argument and result buffers; a call copies the inputs in, evaluates, and copies results out.
+argument buffers and fresh result arrays to its result buffers; a call copies the inputs in,
+evaluates, and returns the results without copying them.
 Each thread gets its own buffers (made on its first call), so one instance may be shared by
 threads: the cost is one thread-local look-up per call (about 0.1 µs).
 """
@@ -25,12 +26,8 @@ class _Buffers:
             arr = np.zeros(function.sparsity_in(i).numel())
             self.buffer.set_arg(i, memoryview(arr))
             self.args.append(arr)
-        self.res = []
-        for i in range(function.n_out()):
-            sp = function.sparsity_out(i)
-            arr = np.zeros((sp.size2(), sp.size1()))  # CasADi is column-major
-            self.buffer.set_res(i, memoryview(arr))
-            self.res.append(arr)
+        self.shapes = [(function.sparsity_out(i).size2(), function.sparsity_out(i).size1())  # CasADi is column-major
+                       for i in range(function.n_out())]  # fmt: skip
 
 
 class FastFunction:
@@ -51,5 +48,8 @@ class FastFunction:
             bufs = self._local.buffers = _Buffers(self.function)
         for buf, value in zip(bufs.args, args, strict=True):
             buf[:] = np.ravel(value, order="F")
+        results = [np.empty(shape) for shape in bufs.shapes]  # fresh arrays: returned without a copy
+        for i, arr in enumerate(results):
+            bufs.buffer.set_res(i, memoryview(arr))
         bufs.evaluate()
-        return [r.T.copy() for r in bufs.res]
+        return [r.T for r in results]

@@ -534,29 +534,31 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
             traj[:, k * width : k * width + valid[k]] = block
     results = []
     for k, r in enumerate(runs):
-        block = traj[:, k * width : k * width + valid[k]]
-        zd = np.hstack([plan.zd0[r][:, None], block])
-        z, d = zd[: loop.nz], zd[loop.nz :]
-        d_prev = np.hstack([plan.zd0[r][loop.nz :, None], d[:, 1:]])
-        keep = np.flatnonzero(plan.out[: valid[k] + 1])
-        x = z[:N_X, keep].T.copy()
+        block = traj[:, k * width : k * width + valid[k]]  # the state after each slot
+        keep = np.flatnonzero(plan.out[: valid[k] + 1])  # output points; point j follows slot j - 1
+        cols = block[:, np.maximum(keep - 1, 0)]
+        if keep.size and keep[0] == 0:
+            cols[:, 0] = plan.zd0[r]
+        z, d_prev = cols[: loop.nz], cols[loop.nz :]
+        x = z[:N_X].T.copy()
         h = X.index("H")
         x[:, h] = np.where((x[:, h] < 0.0) & (x[:, h] >= -GROUND_TOLERANCE), 0.0, x[:, h])
         cut = domain_violation(x)
         why = stopped[k]
         if cut is not None:
-            index, reason = cut
-            why = f"{reason} at t = {plan.T[keep][index]:.4g} s"
-            keep = keep[:index]
-        derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
+            n, reason = cut
+            why = f"{reason} at t = {plan.T[keep][n]:.4g} s"
+            keep = keep[:n]
+        n = keep.size
+        derived = _Derived(plan.sim, z[:, :n], d_prev[:, :n], plan.W[r][:, keep], plan.p[r])
         if not loop.cfg.limits:  # without the aircraft's limits, stop where a command leaves the model's domain
             hit = _control_violation(derived.value("cmd"), model)
             if hit is not None:
-                index, reason = hit
-                why = f"{reason} at t = {plan.T[keep][index]:.4g} s (limits=False)"
-                keep = keep[:index]
-                derived = _Derived(plan.sim, z[:, keep], d_prev[:, keep], plan.W[r][:, keep], plan.p[r])
-        results.append(SimResult(plan.T[keep], z[:N_X, keep].T.copy(), why, derived))
+                n, reason = hit
+                why = f"{reason} at t = {plan.T[keep][n]:.4g} s (limits=False)"
+                keep = keep[:n]
+                derived = _Derived(plan.sim, z[:, :n], d_prev[:, :n], plan.W[r][:, keep], plan.p[r])
+        results.append(SimResult(plan.T[keep], z[:N_X, :n].T.copy(), why, derived))
     return results
 
 
