@@ -9,27 +9,19 @@ workers, and a TRIMS-point trim sweep in this process and on 2 workers.
 
 from __future__ import annotations
 
-import statistics
 import sys
-import time
-from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
 import beaver_cas as bc
 from beaver_cas import batch
 
+sys.path.insert(0, str(Path(__file__).parent))
+from timing import median_time  # noqa: E402
+
 REPEAT = 3
 T_FINAL = 60.0
-
-
-def median_time(fn: Callable[[], object]) -> float:
-    times = []
-    for _ in range(REPEAT):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -47,9 +39,9 @@ def main() -> None:
                                     client=client, progress=False)  # fmt: skip
 
     in_process()  # build or load the compiled loop
-    serial = median_time(lambda: [bc.simulate(point, T_FINAL, turbulence=turb, seed=s) for s in seeds])
-    threads = median_time(in_process)
-    threads_all = median_time(lambda: in_process(None, 0.1))
+    serial = median_time(lambda: [bc.simulate(point, T_FINAL, turbulence=turb, seed=s) for s in seeds], REPEAT)
+    threads = median_time(in_process, REPEAT)
+    threads_all = median_time(lambda: in_process(None, 0.1), REPEAT)
     print(f"{runs} turbulent {T_FINAL:g} s runs, medians of {REPEAT}:")
     print(f"  serial simulate() loop        {runs / serial:7.1f} runs/s")
     print(f"  in-process batch (2 threads)  {runs / threads:7.1f} runs/s  (states, dt = 0.01 s)")
@@ -61,17 +53,17 @@ def main() -> None:
         with (LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
               Client(cluster) as client):  # fmt: skip
             in_process(client=client)  # every worker loads the compiled loop
-            rates[workers] = runs / median_time(lambda: in_process(client=client))
+            rates[workers] = runs / median_time(lambda: in_process(client=client), REPEAT)
             if workers == 2:
-                dask_all = runs / median_time(lambda: in_process(None, 0.1, client))
-                sweep_dask = median_time(lambda: batch.trim_sweep(conditions, client=client, progress=False))
+                dask_all = runs / median_time(lambda: in_process(None, 0.1, client), REPEAT)
+                sweep_dask = median_time(lambda: batch.trim_sweep(conditions, client=client, progress=False), REPEAT)
     overhead = (1.0 / rates[2] - threads / runs) * 1e3
     print(f"  Dask, 1 worker                {rates[1]:7.1f} runs/s")
     print(f"  Dask, 2 workers               {rates[2]:7.1f} runs/s  ({100 * rates[2] * threads / runs:.0f} % of "
           f"in-process; orchestration {overhead:+.2f} ms per run)")  # fmt: skip
     print(f"  Dask, 2 workers, all signals  {dask_all:7.1f} runs/s  (dt = 0.1 s)")
     print(f"  scaling 1 -> 2 workers        {rates[2] / rates[1]:7.2f} x")
-    sweep = median_time(lambda: batch.trim_sweep(conditions, progress=False))
+    sweep = median_time(lambda: batch.trim_sweep(conditions, progress=False), REPEAT)
     print(f"{trims}-point trim sweep: {sweep:.2f} s in process, {sweep_dask:.2f} s on 2 Dask workers (target 2 s)")
 
 

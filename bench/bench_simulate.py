@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import control
@@ -31,17 +30,9 @@ from beaver_cas import actuators, sensors, signals
 
 sys.path.insert(0, str(Path(__file__).parent))
 import jsbsim_peer  # noqa: E402
+from timing import median_time  # noqa: E402
 
 REPEAT = 9
-
-
-def median_time(fn, repeat: int = REPEAT) -> float:  # type: ignore[no-untyped-def]
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def baseline_pulse(model: bc.BeaverModel, point: bc.TrimPoint, amplitude: float) -> np.ndarray:
@@ -88,7 +79,7 @@ def main() -> None:
     fast = rough()
     err_V = float(np.max(np.abs(fast.x[:, 0] - reference.x[:, 0])))
     err_H = float(np.max(np.abs(fast.x[:, 11] - reference.x[:, 11])))
-    t_calm, t_rough, t_loop = (median_time(fn) for fn in (calm, rough, loop))
+    t_calm, t_rough, t_loop = (median_time(fn, REPEAT) for fn in (calm, rough, loop))
     t_base = median_time(lambda: baseline_pulse(model, point, math.radians(-2.0)), 3)
     print(f"60 s elevator pulse, calm        : {t_calm * 1e3:7.2f} ms  ({60.0 / t_calm:,.0f}x real time)")
     print(f"60 s Dryden sigma = 1 m/s        : {t_rough * 1e3:7.2f} ms  ({60.0 / t_rough:,.0f}x real time; "

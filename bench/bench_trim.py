@@ -19,7 +19,6 @@ import statistics
 import sys
 import time
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +26,8 @@ import numpy as np
 import beaver_cas as bc
 
 sys.path.insert(0, str(Path(__file__).parent))
-import jsbsim_peer
+import jsbsim_peer  # noqa: E402
+from timing import median_time  # noqa: E402
 
 DEG = math.pi / 180.0
 SINGLE = bc.WingsLevel(45.0, 1828.8)
@@ -41,15 +41,6 @@ def envelope() -> list[bc.SteadyTurn]:
     grid = itertools.product((35.0, 40.0, 45.0, 50.0, 55.0), (0.0, 1000.0, 2000.0, 3000.0),
                              (-5.0, -2.5, 0.0, 2.5, 5.0), (-6.0, -3.0, 0.0, 3.0, 6.0))  # fmt: skip
     return [bc.SteadyTurn(V, H, turn_rate=r * DEG, gamma=g * DEG) for V, H, g, r in grid]
-
-
-def median_time(fn: Callable[[], object], repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def ipopt_alone(conditions: list[bc.SteadyTurn], model: bc.BeaverModel) -> list[bc.TrimPoint | None]:

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
 import math
+import pickle
 import re
 import tomllib
 from importlib import resources
@@ -19,6 +21,7 @@ from hypothesis import strategies as st
 
 import beaver_cas as bc
 
+DEG = math.pi / 180.0
 BUNDLED = resources.files("beaver_cas").joinpath("data/beaver.toml").read_text(encoding="utf-8")
 
 # model.md §2.13 inertia-parameter table (rows p, q, r; columns L M N p² pq pr q² qr r²).
@@ -319,3 +322,142 @@ def test_replace_gives_a_new_correct_fingerprint() -> None:
     narrow = dataclasses.replace(ac, limits=dataclasses.replace(ac.limits, pz_max=30.0))
     assert narrow.fingerprint == _expected_fingerprint(_set("pz_max", "30.0")) != original
     assert ac.fingerprint == original
+
+
+# -- the [validity] section: the alpha and beta range of the aerodynamic data ----------------------
+def _validity(alpha_min: str, alpha_max: str, beta_max: str) -> str:
+    """The bundled file with the three [validity] values replaced (degrees, as TOML text)."""
+    text = _edit(r"^alpha_min_deg = .*$", f"alpha_min_deg = {alpha_min}")
+    text = re.sub(r"^alpha_max_deg = .*$", f"alpha_max_deg = {alpha_max}", text, count=1, flags=re.MULTILINE)
+    return re.sub(r"^beta_max_deg = .*$", f"beta_max_deg = {beta_max}", text, count=1, flags=re.MULTILINE)
+
+
+def test_validity_is_read_in_degrees_and_stored_in_radians(tmp_path: Path) -> None:
+    bundled = bc.Aircraft.beaver()
+    assert (bundled.alpha_min, bundled.alpha_max, bundled.beta_max) == pytest.approx((-5 * DEG, 20 * DEG, 15 * DEG))
+    ac = _load(tmp_path, _validity("-4.5", "18", "12.0"))  # an integer is a number too
+    assert (ac.alpha_min, ac.alpha_max, ac.beta_max) == pytest.approx((-4.5 * DEG, 18 * DEG, 12 * DEG), rel=1e-15)
+    assert ac.alpha_range == (ac.alpha_min, ac.alpha_max)
+    assert all(type(getattr(ac, k)) is float for k in ("alpha_min", "alpha_max", "beta_max"))
+
+
+def test_a_file_without_validity_gets_minus_5_to_20_deg_and_15_deg(tmp_path: Path) -> None:
+    without = _edit(r"^\[validity\]\n(?:.*_deg = .*\n){3}", "")
+    assert "validity" not in tomllib.loads(without)
+    ac = _load(tmp_path, without)
+    assert (ac.alpha_min, ac.alpha_max, ac.beta_max) == pytest.approx((-5 * DEG, 20 * DEG, 15 * DEG), rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("alpha_min_deg", "-95.0", r"validity\.alpha_min_deg = -95\.0 is outside the valid range \[-90, 90\] deg$"),
+        ("alpha_max_deg", "90.5", r"validity\.alpha_max_deg = 90\.5 is outside the valid range \[-90, 90\] deg$"),
+        ("beta_max_deg", "0.0", r"validity\.beta_max_deg = 0\.0 is outside the valid range \[0\.1, 90\] deg$"),
+        ("beta_max_deg", "-15.0", r"validity\.beta_max_deg = -15\.0 is outside the valid range \[0\.1, 90\] deg$"),
+        ("beta_max_deg", "100.0", r"validity\.beta_max_deg = 100\.0 is outside the valid range \[0\.1, 90\] deg$"),
+        ("alpha_min_deg", "nan", r"validity\.alpha_min_deg = nan is not finite; expected a number in the valid "),
+        ("alpha_max_deg", '"20"', r"validity\.alpha_max_deg = '20' is not a number; expected one in the valid range"),
+        ("beta_max_deg", "true", r"validity\.beta_max_deg = True is not a number"),
+    ],
+)
+def test_validity_values_outside_their_range_are_refused_in_degrees(
+    tmp_path: Path, key: str, value: str, message: str
+) -> None:
+    with pytest.raises(bc.AircraftDataError, match=message) as info:
+        _load(tmp_path, _set(key, value))
+    assert str(info.value).startswith(f"{tmp_path / 'variant.toml'}: ")
+
+
+@pytest.mark.parametrize(("alpha_min", "alpha_max"), [("20.0", "20.0"), ("10.0", "-5.0"), ("90", "-90")])
+def test_alpha_min_at_or_above_alpha_max_is_refused(tmp_path: Path, alpha_min: str, alpha_max: str) -> None:
+    lo, hi = math.radians(float(alpha_min)), math.radians(float(alpha_max))
+    expected = (rf"validity\.alpha_min = {re.escape(repr(lo))} rad must be below "
+                rf"validity\.alpha_max = {re.escape(repr(hi))} rad$")  # fmt: skip
+    with pytest.raises(bc.AircraftDataError, match=expected):
+        _load(tmp_path, _validity(alpha_min, alpha_max, "15.0"))
+    with pytest.raises(bc.AircraftDataError, match=expected):
+        dataclasses.replace(AC, alpha_min=lo, alpha_max=hi)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (_edit(r"^beta_max_deg = .*$", "\\g<0>\nbeta_min_deg = -15.0"),
+         r"\[validity\]: unknown key\(s\) beta_min_deg; valid keys: alpha_min_deg, alpha_max_deg, beta_max_deg$"),
+        (_edit(r"^alpha_min_deg = .*$", "alpha_min = -0.0873"),  # radians under the name of the field
+         r"\[validity\]: unknown key\(s\) alpha_min; missing key\(s\) alpha_min_deg; valid keys: alpha_min_deg"),
+        (_edit(r"^alpha_max_deg = .*\n", ""), r"\[validity\]: missing key\(s\) alpha_max_deg; valid keys: "),
+        (_edit(r"^\[validity\]\n(?:.*_deg = .*\n){3}", "").replace("\nname = ", "\nvalidity = 15.0\nname = "),
+         r"\[validity\] is not a table$"),
+    ],
+)
+def test_unknown_missing_or_misplaced_validity_keys_are_refused(tmp_path: Path, text: str, message: str) -> None:
+    with pytest.raises(bc.AircraftDataError, match=message):
+        _load(tmp_path, text)
+
+
+def test_the_validity_range_does_not_change_the_fingerprint(tmp_path: Path) -> None:
+    # the hash is of the numbers of the model's equations and trims, computed here without [validity]
+    narrow = _load(tmp_path, _validity("-2.0", "12.0", "5.0"))
+    without = _load(tmp_path, _edit(r"^\[validity\]\n(?:.*_deg = .*\n){3}", ""))
+    assert narrow.alpha_max != without.alpha_max
+    assert narrow.fingerprint == without.fingerprint == AC.fingerprint == _expected_fingerprint(BUNDLED)
+
+
+@given(
+    st.floats(-math.pi, math.pi, allow_nan=False),
+    st.floats(-math.pi, math.pi, allow_nan=False),
+    st.floats(-0.1, math.pi, allow_nan=False),
+)
+def test_any_validity_range_within_90_deg_is_accepted_with_the_same_fingerprint(
+    alpha_min: float, alpha_max: float, beta_max: float
+) -> None:
+    half = math.pi / 2
+    valid = -half <= alpha_min < alpha_max <= half and math.radians(0.1) <= beta_max <= half
+    if valid:
+        ac = dataclasses.replace(AC, alpha_min=alpha_min, alpha_max=alpha_max, beta_max=beta_max)
+        assert (ac.alpha_min, ac.alpha_max, ac.beta_max) == (alpha_min, alpha_max, beta_max)
+        assert ac.fingerprint == AC.fingerprint
+    else:
+        with pytest.raises(bc.AircraftDataError, match=r"^validity\.(alpha_min|alpha_max|beta_max) = "):
+            dataclasses.replace(AC, alpha_min=alpha_min, alpha_max=alpha_max, beta_max=beta_max)
+
+
+# -- pickling (Dask sends aircraft data to its workers) and the to_dict form ----------------------
+VARIANT = dataclasses.replace(
+    AC, name="heavy Beaver", m=2600.0, Iy=7100.0, alpha_max=math.radians(18.0),
+    aero={**AC.aero, "Cmq": -16.0}, limits=dataclasses.replace(AC.limits, pz_max=30.0),
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
+def test_an_aircraft_survives_pickling_with_every_field_and_its_fingerprint(protocol: int) -> None:
+    copy_ = pickle.loads(pickle.dumps(VARIANT, protocol=protocol))
+    assert copy_ == VARIANT and copy_ is not VARIANT
+    assert copy_.to_dict() == VARIANT.to_dict()
+    assert (copy_.name, copy_.m, copy_.aero["Cmq"], copy_.limits.pz_max, copy_.alpha_max) == (
+        "heavy Beaver", 2600.0, -16.0, 30.0, math.radians(18.0))  # fmt: skip
+    assert copy_.fingerprint == VARIANT.fingerprint == _expected_fingerprint(
+        _set("m", "2600.0").replace("Iy = 6928.93", "Iy = 7100.0").replace("Cmq = -15.56", "Cmq = -16.0")
+        .replace("pz_max = 36.0", "pz_max = 30.0"))  # fmt: skip
+    with pytest.raises(TypeError):
+        copy_.aero["Cmq"] = 0.0  # type: ignore[index]  # the tables stay read-only
+
+
+def test_copy_and_deepcopy_give_an_equal_aircraft() -> None:
+    for copied in (copy.copy(VARIANT), copy.deepcopy(VARIANT)):
+        assert copied == VARIANT and copied.fingerprint == VARIANT.fingerprint
+
+
+def test_from_dict_inverts_to_dict_and_revalidates() -> None:
+    data = VARIANT.to_dict()
+    assert json.loads(json.dumps(data)) == data  # plain data
+    assert bc.Aircraft.from_dict(data) == VARIANT
+    assert bc.Aircraft.from_dict({**data, "limits": VARIANT.limits}) == VARIANT
+    with pytest.raises(bc.AircraftDataError, match=r"^mass\.m = 5\.0 is outside the valid range \[10, 100000\] kg$"):
+        bc.Aircraft.from_dict({**data, "m": 5.0})
+    with pytest.raises(bc.AircraftDataError, match=r"^limits\.n_min = 2400\.0 must be below limits\.n_max = 2300"):
+        bc.Aircraft.from_dict({**data, "limits": {**data["limits"], "n_min": 2400.0}})
+    with pytest.raises(TypeError, match="wingspan"):
+        bc.Aircraft.from_dict({**data, "wingspan": 14.63})

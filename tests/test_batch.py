@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from pathlib import Path
@@ -70,6 +71,14 @@ def test_aircraft_variants_heavier_flies_at_higher_alpha() -> None:
     assert b.values("qdyn")[0, 0] == pytest.approx(b.values("qdyn")[1, 0], rel=1e-12)
     with pytest.raises(ValueError, match="model and aircraft"):
         batch.simulate_batch(bc.WingsLevel(V=45.0, H=1000.0), 1.0, aircraft=[base], model=bc.default_model())
+
+
+def test_aircraft_variants_are_labelled_with_their_own_names() -> None:
+    base = bc.Aircraft.beaver()
+    renamed = dataclasses.replace(base, name="PH-VTH after overhaul")  # the same numbers: the same model
+    b = batch.simulate_batch(bc.WingsLevel(V=45.0, H=1000.0), 0.5, aircraft=[base, renamed], dt=0.5, signals=["V"],
+                             progress=False)  # fmt: skip
+    assert list(b.runs["aircraft_name"]) == ["DHC-2 Beaver PH-VTH", "PH-VTH after overhaul"]
 
 
 def test_failed_runs_are_rows_with_their_reason() -> None:

@@ -64,7 +64,7 @@ DEFAULT_VALIDITY: Mapping[str, float] = MappingProxyType({
 """Validity range of a data file without ``[validity]`` [rad]: α −5…+20°, |β| ≤ 15°.
 
 Neither LR-556 nor FDC states an α or β range for the Tjee & Mulder polynomials (only
-35–55 m/s TAS, attached flow); these bounds are beaver_cas's choice (issue 12) of the attached-flow,
+35–55 m/s TAS, attached flow); these bounds are beaver_cas's own choice of the attached-flow,
 small-sideslip region of the flight tests, where the polynomials are fitted.
 """
 
@@ -346,12 +346,27 @@ class Aircraft:
         return np.array([row(I1, I2, I3), row(I2, I4, I5), row(I3, I5, I6)]) / det
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form of every field (limits in SI units)."""
+        """Plain-data form of every field (limits in SI units); `Aircraft.from_dict` is its inverse."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         for key in ("aero", "prop", "power"):
             out[key] = dict(out[key])
         out["limits"] = dataclasses.asdict(self.limits)
         return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Aircraft:
+        """The `Aircraft` of a `to_dict` form (limits as a mapping of `Limits` fields), validated.
+
+        Raises `AircraftDataError` for a value outside `VALID_RANGES`, `TypeError` for missing or unknown fields.
+        """
+        fields = dict(data)
+        if isinstance(fields.get("limits"), Mapping):
+            fields["limits"] = Limits(**fields["limits"])
+        return cls(**fields)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy as the `to_dict` form (pickle refuses the read-only mappings of the coefficients)."""
+        return (type(self).from_dict, (self.to_dict(),))
 
     @functools.cached_property
     def fingerprint(self) -> str:
@@ -457,3 +472,4 @@ class Aircraft:
             power=table("propulsion.power", POWER_CONSTANTS),
             limits=limits,
         )
+

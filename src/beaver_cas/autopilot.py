@@ -28,15 +28,15 @@ import casadi as ca
 import numpy as np
 
 from . import actuators, sensors
-from .atmosphere import G0
 from ._checks import require_range
+from .atmosphere import G0
 from .blocks import Controller
-from .model import BeaverModel
+from .conditions import WingsLevel
 from .nav import I_MAX, ILS, VOR
 from .signals import Signal
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, trim
-from .conditions import WingsLevel
+from .variables import X
 from .wind import Dryden
 
 DEG = math.pi / 180.0
@@ -275,15 +275,14 @@ class Autopilot:
         return out
 
     def _trim_value(self, name: str) -> float:
-        return float(self.point.x[BeaverModel.state_names.index(name)])
+        return self.point.values()[name]
 
     def _nav_at_point(self) -> dict[str, float]:
-        x = self.point.x
         out: dict[str, float] = {}
         if self._uses_ils and self.ils is not None:
-            out.update({k: float(v) for k, v in self.ils.signals(x[9], x[10], x[11]).items()})
+            out.update(self.ils.expressions(self.point.x))
         if self.modes[1] == "NAV" and self.vor is not None:
-            out.update({k: float(v) for k, v in self.vor.signals(x[9], x[10], x[11], x[6]).items()})
+            out.update(self.vor.expressions(self.point.x))
         return out
 
     def _sensors(self) -> list[Controller]:
@@ -521,11 +520,20 @@ def _check_intercept(heading_deg: float) -> None:
     require_range("intercept_heading_deg", heading_deg, 0.0, 90.0, "deg", open_lo=True, open_hi=True)
 
 
+def _start(condition: WingsLevel, xe: float, ye: float) -> TrimPoint:
+    """The trim of ``condition`` at the position (x_e, y_e) [m] (a trim does not depend on x_e, y_e)."""
+    start = trim(condition)
+    x = start.x.copy()
+    x[X.index("xe")], x[X.index("ye")] = xe, ye
+    return dataclasses.replace(start, x=x)
+
+
 APPROACH_SPEED = 45.0
+"""Approach airspeed [m/s]."""
 STOP_HEIGHT = 15.0
 """Height above the threshold [m] where `ils_approach` ends."""
 _STOPPED_AT_THRESHOLD = f"{STOP_HEIGHT:g} m above the threshold"
-"""Approach airspeed [m/s]."""
+"""The reason of an approach run stopped at `STOP_HEIGHT`."""
 
 
 def ils_approach(
@@ -558,10 +566,8 @@ def ils_approach(
         c, s = math.cos(ils.runway_heading), math.sin(ils.runway_heading)
         along, left = -8000.0, -800.0
         x0, y0, h0 = ils.threshold
-        start = trim(WingsLevel(V=APPROACH_SPEED, H=h0 + 400.0, psi=heading))
-        xs = start.x.copy()
-        xs[9], xs[10] = x0 + along * c - left * s, y0 + along * s + left * c
-        point = dataclasses.replace(start, x=xs)
+        point = _start(WingsLevel(V=APPROACH_SPEED, H=h0 + 400.0, psi=heading), x0 + along * c - left * s,
+                       y0 + along * s + left * c)  # fmt: skip
     if t_final is None:
         t_final = 8500.0 / APPROACH_SPEED + 60.0
     ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True)
@@ -586,11 +592,9 @@ def vor_intercept(
     _check_intercept(intercept_heading_deg)
     vor = vor or VOR(0.0, 0.0, 0.0, 0.0)
     if point is None:
-        start = trim(WingsLevel(V=APPROACH_SPEED, H=vor.H + 1000.0, psi=vor.course + math.radians(intercept_heading_deg)))
-        xs = start.x.copy()
         c, s = math.cos(vor.course), math.sin(vor.course)
-        xs[9], xs[10] = vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c
-        point = dataclasses.replace(start, x=xs)
+        condition = WingsLevel(V=APPROACH_SPEED, H=vor.H + 1000.0, psi=vor.course + math.radians(intercept_heading_deg))
+        point = _start(condition, vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c)
     ap = Autopilot(point, ("ALH", "NAV"), vor=vor, autothrottle=True)
     run = ap.simulate(t_final, turbulence=turbulence, seed=seed)
     return _result(run, {"nav_coupled": "NAV coupled"}, None)

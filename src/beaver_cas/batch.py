@@ -41,7 +41,7 @@ import pandas as pd
 from rich.progress import Progress
 
 from ._checks import require_finite, require_seed
-from .aircraft import Aircraft, Limits
+from .aircraft import Aircraft
 from .autopilot import ApproachResult, ils_approach
 from .conditions import Condition
 from .errors import TrimError
@@ -51,6 +51,7 @@ from .simulate import SimResult, _model, _plan, _run
 from .trim import TrimPoint
 from .trim import trim as _trim_point
 from .trim import trim_sweep as _trim_sweep
+from .variables import U, X
 from .wind import Dryden
 
 if TYPE_CHECKING:
@@ -87,7 +88,7 @@ class _Job:
 
     t_final: float
     options: dict[str, Any]
-    aircraft: tuple[dict[str, Any], ...]
+    aircraft: tuple[Aircraft, ...]
     points: tuple[Any, ...]
     inputs: tuple[Mapping[str, Any] | None, ...]
     seeds: tuple[int | None, ...]
@@ -115,9 +116,8 @@ _MODELS: dict[str, BeaverModel] = {}
 _MODELS_LOCK = threading.Lock()
 
 
-def _model_of(data: dict[str, Any]) -> BeaverModel:
-    """The model of the aircraft data ``data`` (`Aircraft.to_dict`), built once per process."""
-    aircraft = Aircraft(**{**data, "limits": Limits(**data["limits"])})
+def _model_of(aircraft: Aircraft) -> BeaverModel:
+    """The model of ``aircraft``'s data, built once per process."""
     if aircraft.fingerprint == default_model().aircraft.fingerprint:
         return default_model()
     with _MODELS_LOCK:
@@ -266,6 +266,17 @@ def _sequence(name: str, value: Any) -> list[Any]:
     return list(value)
 
 
+def _signal_names(signals: Sequence[str] | None) -> tuple[str, ...] | None:
+    """The ``signals`` argument as a tuple of names (None: keep every signal); a TypeError for a non-name."""
+    if signals is None:
+        return None
+    names = tuple(_sequence("signals", signals))
+    bad = [s for s in names if not isinstance(s, str)]
+    if bad:
+        raise TypeError(f"signals = {list(names)!r}: {bad[0]!r} is not a signal name")
+    return names
+
+
 # -- simulation batches ----------------------------------------------------------------------------
 def simulate_batch(
     point: TrimPoint | tuple[np.ndarray, np.ndarray] | Condition | None,
@@ -337,11 +348,7 @@ def simulate_batch(
     """
     client = _check_client(client)
     chunk = _check_chunk(chunk)
-    if signals is not None:
-        signals = tuple(_sequence("signals", signals))
-        bad = [s for s in signals if not isinstance(s, str)]
-        if bad:
-            raise TypeError(f"signals = {list(signals)!r}: {bad[0]!r} is not a signal name")
+    signals = _signal_names(signals)
     if points is not None and point is not None:
         raise ValueError("point and points are both given: give point for one operating point or points for several")
     point_list = _sequence("points", points) if points is not None else [point]
@@ -355,9 +362,10 @@ def simulate_batch(
         for k, ac in enumerate(variants):
             if not isinstance(ac, Aircraft):
                 raise TypeError(f"aircraft[{k}] = {ac!r} must be an Aircraft")
-        local = tuple(_model_of(ac.to_dict()) for ac in variants)
+        local = tuple(_model_of(ac) for ac in variants)
     else:
         local = (_model(model),)
+        variants = [local[0].aircraft]
     seed_list = [None] if seeds is None else [require_seed(s) for s in _sequence("seeds", seeds)]
     if seeds is not None and None in seed_list:
         raise ValueError(f"seeds = {list(seeds or [])!r}: every seed must be an int >= 0 (a run without a seed "
@@ -369,8 +377,8 @@ def simulate_batch(
     options = {"dt": dt, "max_step": max_step, "wind": wind, "turbulence": turbulence, "xfix": xfix,
                "controllers": controllers, "nav": nav, "ils_noise": ils_noise, "limits": limits, "method": method,
                "rtol": rtol, "atol": atol, "compiled": compiled}  # fmt: skip
-    job = _Job(float(t_final), options, tuple(m.aircraft.to_dict() for m in local), tuple(point_list),
-               tuple(input_list), tuple(seed_list), signals, local)  # fmt: skip
+    job = _Job(float(t_final), options, tuple(variants), tuple(point_list), tuple(input_list), tuple(seed_list),
+               signals, local)  # fmt: skip
     if client is not None:
         _dry_plan(job)
     groups = _chunks(job, chunk)
@@ -402,7 +410,7 @@ def _labels(job: _Job, axes: dict[str, bool]) -> list[dict[str, Any]]:
         a, p, i, seed = job.run(k)
         row: dict[str, Any] = {}
         if axes["aircraft"]:
-            row.update(aircraft=a, aircraft_name=job.local[a].aircraft.name if job.local else "")
+            row.update(aircraft=a, aircraft_name=job.aircraft[a].name)
         if axes["point"]:
             pt = job.points[p]
             row.update(point=p, condition=str(pt.condition if isinstance(pt, TrimPoint) else
@@ -557,14 +565,9 @@ def approach_batch(
             raise TypeError(f"{name} = {value!r} must be {what} or None")
     if not isinstance(ils_noise, bool) and ils_noise not in ("nasa", "agard"):
         raise ValueError(f"ils_noise = {ils_noise!r} must be False, True (NASA), 'nasa' or 'agard'")
-    keep = None
-    if signals is not None:
-        keep = tuple(_sequence("signals", signals))
-        bad = [s for s in keep if not isinstance(s, str)]
-        if bad:
-            raise TypeError(f"signals = {list(keep)!r}: {bad[0]!r} is not a signal name")
     job = _ApproachJob({"intercept_heading_deg": intercept_heading_deg, "turbulence": turbulence,
-                        "ils_noise": ils_noise, "ils": ils, "point": point, "t_final": t_final}, keep)  # fmt: skip
+                        "ils_noise": ils_noise, "ils": ils, "point": point, "t_final": t_final},
+                       _signal_names(signals))  # fmt: skip
     parts = [seed_list[s : s + chunk] for s in range(0, len(seed_list), chunk)]
     results = _execute(_approach_chunk, [(job, part) for part in parts], [len(p) for p in parts], client, progress,
                        "approaches")  # fmt: skip
@@ -605,15 +608,18 @@ class BatchRun:
     def _group(self, key: str) -> dict[str, np.ndarray]:
         return {n: self._values[n] for n in self._groups.get(key, ()) if n in self._values}
 
+    def _columns(self, names: tuple[str, ...]) -> np.ndarray:
+        return np.column_stack([self[n] for n in names]) if self.t.size else np.zeros((0, len(names)))
+
     @property
     def x(self) -> np.ndarray:
         """Aircraft states (N, 12), SI units and radians."""
-        return np.column_stack([self[n] for n in BeaverModel.state_names]) if self.t.size else np.zeros((0, 12))
+        return self._columns(X.names)
 
     @property
     def u(self) -> np.ndarray:
         """Inputs the model saw (N, 12)."""
-        return np.column_stack([self[n] for n in BeaverModel.input_names]) if self.t.size else np.zeros((0, 12))
+        return self._columns(U.names)
 
     @property
     def y(self) -> dict[str, np.ndarray]:
@@ -867,8 +873,9 @@ class Envelope:
 
 
 # -- trim sweeps -----------------------------------------------------------------------------------
-def _trim_chunk(aircraft: dict[str, Any] | None, model: BeaverModel | None, conditions: list[Any]) -> pd.DataFrame:
-    return _trim_sweep(conditions, model if model is not None else _model_of(aircraft), progress=False)
+def _trim_chunk(model: BeaverModel | Aircraft, conditions: list[Any]) -> pd.DataFrame:
+    """`trim_sweep` of ``conditions`` with ``model``, or on a worker with the model of that aircraft (`_model_of`)."""
+    return _trim_sweep(conditions, model if isinstance(model, BeaverModel) else _model_of(model), progress=False)
 
 
 def trim_sweep(conditions: Sequence[Any], model: BeaverModel | None = None, client: Client | None = None,
@@ -885,7 +892,7 @@ def trim_sweep(conditions: Sequence[Any], model: BeaverModel | None = None, clie
         raise ValueError("conditions is empty: give at least one flight condition")
     model = _model(model)
     parts = [items[s : s + chunk] for s in range(0, len(items), chunk)]
-    args = [(None, model, p) if client is None else (model.aircraft.to_dict(), None, p) for p in parts]
-    frames = _execute(_trim_chunk, args, [len(p) for p in parts], client, progress, "trimming")
+    sent = model if client is None else model.aircraft
+    frames = _execute(_trim_chunk, [(sent, p) for p in parts], [len(p) for p in parts], client, progress, "trimming")
     return pd.concat(frames, ignore_index=True)
 

@@ -37,7 +37,7 @@ from .optimize import METHODS, heading_change
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
 from .trim import NEWTON, TrimPoint, trim
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, SignalInfo
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_X, SignalInfo
 from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 
 TOUR_CONDITION = WingsLevel(V=45.0, H=609.6)
@@ -404,7 +404,7 @@ _SUBSYSTEM_NAMES = ("symmetric", "symmetric+H", "asymmetric", "asymmetric+psi")
               help="Operating point: a trim file from `beaver-cas trim --out`. Otherwise the trim options below "
                    "define a condition that is trimmed first.")
 @click.option("--states", default=None, help="Comma-separated states, or symmetric, symmetric+H, asymmetric, "
-              "asymmetric+psi. Default: all 12.")
+              f"asymmetric+psi. Default: all {N_X}.")
 @click.option("--inputs", default=None, help="Comma-separated inputs. Default: all (or the subsystem's).")
 @click.option("--outputs", default=None, help="Comma-separated outputs (states or model outputs), or fdc.")
 @click.option("--out", type=_OutputPath(), default=None, help="Save the model (.npz).")
@@ -436,6 +436,16 @@ def linearize_command(
         matplotlib.use("Agg")
         found.plot().figure.savefig(plot, dpi=120)
         console.print(f"wrote {plot}")
+
+
+def _inputs(input_specs: tuple[str, ...]) -> dict[str, Signal]:
+    """The input signals of the ``--input`` option values by name; two values for one input add up."""
+    signals: dict[str, Signal] = {}
+    with _user_value("input_specs"):
+        for spec in input_specs:
+            name, sig = parse(spec)
+            signals[name] = signals[name] + sig if name in signals else sig
+    return signals
 
 
 def _wind(text: str, kind: type[Wind]) -> Wind:
@@ -527,11 +537,7 @@ def simulate_command(
     Exits 1, after writing the requested files, if the run stops early (diverged or left the model's range).
     """
     _check_grid(t_final, dt)
-    signals: dict[str, Signal] = {}
-    with _user_value("input_specs"):
-        for spec in input_specs:
-            name, sig = parse(spec)
-            signals[name] = signals[name] + sig if name in signals else sig
+    signals = _inputs(input_specs)
     winds: list[Wind] = []
     for option, spec, kind in (("wind_spec", wind_spec, ConstantWind), ("shear_spec", shear_spec, BoundaryLayerWind)):
         if spec is not None:
@@ -596,11 +602,7 @@ def batch_command(
     if scheduler is not None and workers is not None:
         raise click.UsageError("--scheduler and --workers both given: use a running cluster or start a local one")
     _check_grid(t_final, dt)
-    signals: dict[str, Signal] = {}
-    with _user_value("input_specs"):
-        for spec in input_specs:
-            name, sig = parse(spec)
-            signals[name] = signals[name] + sig if name in signals else sig
+    signals = _inputs(input_specs)
     winds = None
     if wind_spec is not None:
         with _user_value("wind_spec"):
@@ -848,7 +850,7 @@ def tour(aircraft_path: Path | None, plot: Path) -> None:
     at_trim = m.evaluate(point.x, point.u)
     y = np.array([at_trim[name] for name in m.output_names])
     console.print(_signal_table("Outputs at the trim (SI units, radians)", m.output_signals, y))
-    console.print("Modes of the exact linear model (all 12 states):")
+    console.print(f"Modes of the exact linear model (all {N_X} states):")
     console.print(str(modes(linearize_model(point, model=m))), soft_wrap=True, markup=False, highlight=False)
     console.print("Elevator doublet, 2 deg for 1 s each way from t = 1 s, 60 s (CVODES):")
     run = simulate(point, 60.0, {"de": TOUR_DOUBLET}, model=m)

@@ -23,9 +23,9 @@ import numpy as np
 
 from ._build import CodegenError, build_library, cache_dir, compile_library, load_external
 from .conditions import WingsLevel
-from .model import BeaverModel, default_model
-from .trimpoint import TrimPoint, operating_point
-
+from .model import BeaverModel
+from .trimpoint import TrimPoint, operating_point, resolve_model
+from .variables import N_U, N_X, U, X
 
 __all__ = ["EXAMPLE_CONDITION", "FUNCTIONS", "CodegenError", "CompiledModel", "build_library", "cache_dir",
            "compile_library", "compiled_model", "export"]  # fmt: skip
@@ -40,7 +40,7 @@ _C_PREFIX = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def _functions(model: BeaverModel, prefix: str) -> dict[str, ca.Function]:
-    x, u, dt = ca.SX.sym("x", 12), ca.SX.sym("u", 12), ca.SX.sym("dt")
+    x, u, dt = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U), ca.SX.sym("dt")
     f = model.f
     k1 = f(x, u)
     k2 = f(x + dt / 2 * k1, u)
@@ -50,10 +50,10 @@ def _functions(model: BeaverModel, prefix: str) -> dict[str, ca.Function]:
         "f": ca.Function(prefix + "f", [x, u], [k1], ["x", "u"], ["xdot"]),
         "outputs": ca.Function(prefix + "outputs", [x, u], [model.outputs(x, u)], ["x", "u"], ["y"]),
         "jac_f": ca.Function(prefix + "jac_f", [x, u], [ca.densify(ca.jacobian(k1, x)), ca.densify(ca.jacobian(k1, u))],
-                             ["x", "u"], ["A", "B"]),  # fmt: skip
+                             ["x", "u"], ["A", "B"]),
         "step": ca.Function(prefix + "step", [x, u, dt], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
-                            ["x", "u", "dt"], ["x_next"]),  # fmt: skip
-    }
+                            ["x", "u", "dt"], ["x_next"]),
+    }  # fmt: skip
 
 
 def _select(functions: str | Sequence[str] | None) -> list[str]:
@@ -84,14 +84,6 @@ def _check_prefix(prefix: str) -> str:
         raise ValueError(f"prefix = {prefix!r} is not the start of a C identifier: use ASCII letters, digits and "
                          "'_', not starting with a digit (or '' for none)")  # fmt: skip
     return prefix
-
-
-def _check_model(model: BeaverModel | None) -> BeaverModel:
-    if model is None:
-        return default_model()
-    if not isinstance(model, BeaverModel):
-        raise TypeError(f"model = {model!r} must be a BeaverModel (or None for the bundled Beaver)")
-    return model
 
 
 def _sizes(fn: ca.Function) -> dict[str, int]:
@@ -140,7 +132,7 @@ def export(
         Paths of the written files by role: ``source``, ``header``, ``sizes``, ``readme`` and,
         with ``step``, ``example``.
     """
-    model = _check_model(model)
+    model = resolve_model(model)
     names = _select(functions)
     prefix = _check_prefix(prefix)
     if point is not None and "step" not in names:
@@ -166,21 +158,22 @@ def export(
     start = None
     if example is not None:
         x0, u0, start = example
-        (out / "main.c").write_text(_MAIN.format(start=start, x0=_c_array(x0), u0=_c_array(u0), step=prefix + "step",
-                                                 STEP=(prefix + "step").upper()))  # fmt: skip
+        (out / "main.c").write_text(_MAIN.format(start=start, nx=N_X, nu=N_U, x0=_c_array(x0), u0=_c_array(u0),
+                                                 step=prefix + "step", STEP=(prefix + "step").upper()))  # fmt: skip
         paths["example"] = out / "main.c"
     (out / "README.md").write_text(_readme(model, names, sizes, prefix, start))
     paths["readme"] = out / "README.md"
     return paths
 
 
+_XU = f"x[{N_X}], u[{N_U}]"
 _SIGNATURES = {
-    "f": ("x[12], u[12]", "xdot[12]", "state derivative; x = [V alpha beta p q r psi theta phi xe ye H], "
-          "u = [de da dr df n pz uw vw ww uw_dot vw_dot ww_dot]"),
-    "outputs": ("x[12], u[12]", "y[{ny}]", "every model output, in the order of beaver_cas.OUTPUTS"),
-    "jac_f": ("x[12], u[12]", "A[12x12], B[12x12]", "exact Jacobians of f, column-major (CasADi)"),
-    "step": ("x[12], u[12], dt[1]", "x_next[12]", "one classic RK4 step of f over dt [s], u held"),
-}  # fmt: skip
+    "f": (_XU, f"xdot[{N_X}]", f"state derivative; x = [{' '.join(X.names)}], u = [{' '.join(U.names)}]"),
+    "outputs": (_XU, "y[{ny}]", "every model output, in the order of beaver_cas.OUTPUTS"),
+    "jac_f": (_XU, f"A[{N_X}x{N_X}], B[{N_X}x{N_U}]", "exact Jacobians of f, column-major (CasADi)"),
+    "step": (f"{_XU}, dt[1]", f"x_next[{N_X}]", "one classic RK4 step of f over dt [s], u held"),
+}
+"""Arguments, results and meaning of each function, for the README (``{ny}``: the number of outputs)."""
 
 
 def _readme(model: BeaverModel, names: list[str], sizes: dict[str, dict[str, int]], prefix: str,
@@ -228,27 +221,27 @@ _MAIN = """/* Example: step the exported Beaver model from a trimmed state (gene
 #include "beaver.h"
 #include "beaver_sizes.h"
 
-static const casadi_real x0[12] = {{{x0}}};
-static const casadi_real u0[12] = {{{u0}}};
+static const casadi_real x0[{nx}] = {{{x0}}};
+static const casadi_real u0[{nu}] = {{{u0}}};
 
 int main(void) {{
-    casadi_real x[12], x_next[12], dt = 0.01;
+    casadi_real x[{nx}], x_next[{nx}], dt = 0.01;
     const casadi_real* arg[{STEP}_SZ_ARG];
     casadi_real* res[{STEP}_SZ_RES];
     casadi_int iw[{STEP}_SZ_IW];
     casadi_real w[{STEP}_SZ_W];
     int i, k;
-    for (i = 0; i < 12; ++i) x[i] = x0[i];
+    for (i = 0; i < {nx}; ++i) x[i] = x0[i];
     for (k = 0; k <= 500; ++k) {{
         if (k % 100 == 0) {{
             printf("t=%.2f", k * dt);
-            for (i = 0; i < 12; ++i) printf(" %.17g", x[i]);
+            for (i = 0; i < {nx}; ++i) printf(" %.17g", x[i]);
             printf("\\n");
         }}
         arg[0] = x; arg[1] = u0; arg[2] = &dt;
         res[0] = x_next;
         if ({step}(arg, res, iw, w, 0) != 0) return 1;
-        for (i = 0; i < 12; ++i) x[i] = x_next[i];
+        for (i = 0; i < {nx}; ++i) x[i] = x_next[i];
     }}
     return 0;
 }}
@@ -275,7 +268,7 @@ def compiled_model(model: BeaverModel | None = None) -> CompiledModel:
 
     A cached library that is damaged (truncated, overwritten) or fails to load is rebuilt.
     """
-    fns = _functions(_check_model(model), DEFAULT_PREFIX)
+    fns = _functions(resolve_model(model), DEFAULT_PREFIX)
     symbols = [DEFAULT_PREFIX + name for name in FUNCTIONS]
     loaded, library = load_external(symbols, [fns[name] for name in FUNCTIONS], "beaver")
     return CompiledModel(*(loaded[symbol] for symbol in symbols), library=library)

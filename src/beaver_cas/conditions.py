@@ -32,6 +32,7 @@ from . import kinematics
 from ._checks import require_finite, require_range
 from ._types import Scalar
 from .atmosphere import H_MAX, atmosphere
+from .variables import U, X
 
 _HALF_PI = 0.5 * math.pi
 _OPEN_HALF_TURN = (-_HALF_PI, _HALF_PI, True)
@@ -179,6 +180,8 @@ class Condition:
     def flight_state(self, V: ca.SX, P: ca.SX, w: ca.SX) -> tuple[ca.SX, ca.SX]:
         """State and input (12 each) of this kind of condition as expressions of its trim unknowns.
 
+        The trimmed state is at the origin (x_e = y_e = 0), in still air (the wind inputs zero).
+
         Parameters
         ----------
         V : the airspeed [m/s] (a parameter, or an unknown of a performance optimum).
@@ -193,9 +196,12 @@ class Condition:
         alpha = unknown["alpha"]
         g = atmosphere(par["H"]).g
         m = self.motion(TrimVariables(V, alpha, gamma, g, unknown[self.lateral_unknown], own))
-        x = ca.vertcat(V, alpha, m.beta, *m.rates, par["psi"], m.theta, m.phi, 0.0, 0.0, par["H"])
-        u = ca.vertcat(unknown["de"], unknown["da"], unknown["dr"], par["df"], par["n"], pz, ca.DM.zeros(6))
-        return x, u
+        state = {"V": V, "alpha": alpha, "beta": m.beta, **m.rates._asdict(), "psi": par["psi"], "theta": m.theta,
+                 "phi": m.phi, "xe": 0.0, "ye": 0.0, "H": par["H"]}  # fmt: skip
+        still_air = dict.fromkeys(U.names[U.slice("wind")] + U.names[U.slice("wind_rates")], 0.0)
+        inputs = {"de": unknown["de"], "da": unknown["da"], "dr": unknown["dr"], "df": par["df"], "n": par["n"],
+                  "pz": pz, **still_air}  # fmt: skip
+        return ca.vertcat(*(state[name] for name in X.names)), ca.vertcat(*(inputs[name] for name in U.names))
 
     def state_function(self) -> ca.Function:
         """``(w, P) -> (x, u)`` of `flight_state` at the given airspeed ``P[0]``, built once per `trim_key`."""

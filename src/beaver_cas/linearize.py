@@ -25,16 +25,17 @@ import control
 import numpy as np
 
 from ._build import write_atomically
-from ._fastcall import FastFunction
 from ._checks import names_in
-from .errors import LinearModelFileError
-from .model import BeaverModel, default_model, xfix_vector
-from .nav import Navaid, nav_function, navaids
+from ._fastcall import FastFunction
 from .blocks import as_controller
 from .closedloop import linear_loop
 from .environment import Environment
+from .errors import LinearModelFileError
+from .model import BeaverModel, xfix_vector
+from .nav import Navaid, nav_function, navaids
+from .trimpoint import TrimPoint, operating_point, resolve_model
+from .variables import N_U, N_X
 from .wind import Wind
-from .trim import TrimPoint, operating_point
 
 SUBSYSTEMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "symmetric": (("V", "alpha", "q", "theta"), ("de", "df", "n", "pz")),
@@ -53,7 +54,7 @@ class _Jacobians:
     """Exact Jacobian Functions of one model, built once."""
 
     def __init__(self, model: BeaverModel) -> None:
-        x, u, xfix = ca.SX.sym("x", 12), ca.SX.sym("u", 12), ca.SX.sym("xfix", 12)
+        x, u, xfix = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U), ca.SX.sym("xfix", N_X)
         xdot = model.f_fixed(x, u, xfix)
         y = model.outputs_fixed(x, u, xfix)
         self.all = ca.Function(
@@ -87,7 +88,7 @@ def jacobians(
     The fast path for loops (≈30 µs): no `control.StateSpace` is built. Safe to call from
     several threads at once.
     """
-    model = model or default_model()
+    model = resolve_model(model)
     x, u = operating_point(point, model)
     A, B = _jacobians(model).AB_fast(x, u, xfix_vector(xfix))
     return A, B
@@ -169,7 +170,7 @@ def linearize(
         With ``state_labels``, ``input_labels`` and ``output_labels`` set to the names; units
         as in `BeaverModel.signal`.
     """
-    model = model or default_model()
+    model = resolve_model(model)
     x, u = operating_point(point, model)
     if controllers is not None or wind is not None:
         if isinstance(states, str) and states in SUBSYSTEMS:
@@ -183,18 +184,18 @@ def linearize(
     nav_fn, nav_names = nav_function(navaids(nav))
     state_list, input_list, output_list = _resolve(states, inputs, outputs, model, nav_names)
     A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))
-    C_nav = np.asarray(nav_fn(x)[1]).reshape(len(nav_names), 12)
+    C_nav = np.asarray(nav_fn(x)[1]).reshape(len(nav_names), N_X)
     si = [model.state_names.index(n) for n in state_list]
     ii = [model.input_names.index(n) for n in input_list]
-    eye = np.eye(12)
+    eye = np.eye(N_X)
     C_rows, D_rows = [], []
     for name in output_list:
         if name in model.state_names:
             C_rows.append(eye[model.state_names.index(name)])
-            D_rows.append(np.zeros(12))
+            D_rows.append(np.zeros(N_U))
         elif name in nav_names:
             C_rows.append(C_nav[nav_names.index(name)])
-            D_rows.append(np.zeros(12))
+            D_rows.append(np.zeros(N_U))
         else:
             k = model.output_names.index(name)
             C_rows.append(C_out[k])
@@ -317,7 +318,7 @@ def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
     if ("x" in arrays) != ("u" in arrays):
         only = "x" if "x" in arrays else "u"
         raise LinearModelFileError(f"{path}: the operating point needs both x and u, found only {only}")
-    shapes.update({k: (12,) for k in ("x", "u") if k in arrays})
+    shapes.update({k: (n,) for k, n in (("x", N_X), ("u", N_U)) if k in arrays})
     for key, shape in shapes.items():
         a = arrays[key]
         if a.dtype.kind != "f":

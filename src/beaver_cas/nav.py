@@ -28,6 +28,7 @@ from scipy.signal import cont2discrete, lfilter
 
 from ._checks import require_finite, require_range
 from ._types import Scalar
+from .variables import N_X, X
 
 M_PER_NM = 1852.0
 """Metres per nautical mile."""
@@ -219,9 +220,9 @@ class ILS:
         }  # fmt: skip
         return out if given is None else {k: float(v) for k, v in out.items()}
 
-    def expressions(self, x: ca.SX) -> dict[str, ca.SX]:
-        """The signals as expressions of the aircraft state x (12)."""
-        return self.signals(x[9], x[10], x[11])
+    def expressions(self, x: ca.SX | np.ndarray) -> dict[str, Scalar]:
+        """The signals at the aircraft state x (12): expressions of a CasADi x, floats for numbers."""
+        return self.signals(*(x[X.index(name)] for name in ("xe", "ye", "H")))
 
     @staticmethod
     def rate_filter() -> control.TransferFunction:
@@ -292,9 +293,9 @@ class VOR:
         }
         return out if given is None else {k: float(v) for k, v in out.items()}
 
-    def expressions(self, x: ca.SX) -> dict[str, ca.SX]:
-        """The signals as expressions of the aircraft state x (12)."""
-        return self.signals(x[9], x[10], x[11], x[6])
+    def expressions(self, x: ca.SX | np.ndarray) -> dict[str, Scalar]:
+        """The signals at the aircraft state x (12): expressions of a CasADi x, floats for numbers."""
+        return self.signals(*(x[X.index(name)] for name in ("xe", "ye", "H", "psi")))
 
 
 def ils_noise_filters(
@@ -377,7 +378,7 @@ def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
 @functools.lru_cache(maxsize=32)
 def nav_function(items: tuple[Navaid, ...]) -> tuple[ca.Function, tuple[str, ...]]:
     """Function x (12) → (signals, their exact Jacobian), and the names; built once per set of navaids."""
-    x = ca.SX.sym("x", 12)
+    x = ca.SX.sym("x", N_X)
     exprs: dict[str, ca.SX] = {}
     for item in items:
         exprs.update(item.expressions(x))

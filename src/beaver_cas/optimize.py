@@ -38,11 +38,12 @@ import pandas as pd
 from ._checks import require_finite
 from .environment import Environment
 from .errors import BeaverError
-from .model import BeaverModel, default_model
+from .model import BeaverModel
 from .signals import Piecewise
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, operating_point
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X
+from .trimpoint import resolve_model
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X, U, X
 from .wind import BoundaryLayerWind, ConstantWind, Wind
 
 METHODS = ("collocation", "multiple_shooting")
@@ -63,7 +64,7 @@ MAX_INTERVALS = 2000
 VIOLATION_TOL = 1e-6
 """Largest constraint violation accepted at a solution (scaled units: rad, m/s, per 1000 m, ...)."""
 
-_CONTROLS = ("de", "da", "dr", "df", "n", "pz")
+_CONTROLS = U.names[U.slice("controls")]
 _STATE_SCALE = {"V": 10.0, "alpha": 0.1, "beta": 0.1, "p": 0.5, "q": 0.2, "r": 0.2, "psi": 1.0, "theta": 0.1,
                 "phi": 0.5, "xe": 1000.0, "ye": 1000.0, "H": 100.0}  # fmt: skip
 _STEADY_STATES = ("V", "alpha", "beta", "p", "q", "r", "theta", "phi")
@@ -304,9 +305,7 @@ class TrajectoryProblem:
         smoothing: float = 1e-3,
         max_iter: int = 1000,
     ) -> None:
-        if model is not None and not isinstance(model, BeaverModel):
-            raise TypeError(f"model = {model!r} must be a BeaverModel or None for the bundled Beaver")
-        self.model = model if model is not None else default_model()
+        self.model = resolve_model(model)
         if not isinstance(start, TrimPoint):
             raise TypeError(f"start = {start!r} must be a TrimPoint (from beaver_cas.trim)")
         operating_point(start, self.model)
@@ -669,16 +668,16 @@ class _Symbols:
         self.model = model
         self.x = ca.SX.sym("x", N_X)
         self.c = ca.SX.sym("c", len(controls))
-        idx = [model.input_names.index(c) for c in controls]
-        controls6 = ca.SX(start.u[:6])
-        for k, i in enumerate(idx):
-            controls6[i] = self.c[k]
+        held = ca.SX(start.u[U.slice("controls")])  # δe … p_z: the start's, but for the free controls
+        for k, name in enumerate(controls):
+            held[_CONTROLS.index(name)] = self.c[k]
         if wind is None:
-            u = ca.vertcat(controls6, ca.SX.zeros(N_U - 6))
+            u = ca.vertcat(held, ca.SX.zeros(N_U - held.numel()))
         else:
             t = ca.SX.sym("t")
-            u, _ = Environment((wind,), None).model_inputs(model, self.x, controls6, ca.SX.zeros(3), t, ca.SX(0, 1),
-                                                          ca.SX(0, 1), ca.DM.ones(N_X), self.x[0])  # fmt: skip
+            wind_body = ca.SX.zeros(len(U.names[U.slice("wind")]))
+            u, _ = Environment((wind,), None).model_inputs(model, self.x, held, wind_body, t, ca.SX(0, 1), ca.SX(0, 1),
+                                                          ca.DM.ones(N_X), self.x[X.index("V")])  # fmt: skip
         self.u = u
         self.xdot_expr = model.f(self.x, u)
         y = model.outputs(self.x, u)
@@ -692,7 +691,7 @@ class _Symbols:
         self.x_ref = np.asarray(start.x, dtype=float)
         self.x_scale = np.array([_STATE_SCALE[n] for n in model.state_names])
         limits = model.aircraft.limits.input_bounds()
-        self.c_ref = np.asarray(start.u, dtype=float)[idx]
+        self.c_ref = np.asarray(start.u, dtype=float)[[U.index(c) for c in controls]]
         self.c_scale = np.array([(limits[c][1] - limits[c][0]) / 2.0 for c in controls])
 
     def expression(self, name: str) -> ca.SX:
@@ -825,7 +824,8 @@ def heading_change(
         raise ValueError(f"bank_max = {bank_max!r} rad is outside the valid range (0, pi/2)")
     dH_max = require_finite("dH_max", dH_max, positive=True)
     nz_max = require_finite("nz_max", nz_max, positive=True)
-    psi0, H0, V0 = (float(point.x[i]) for i in (6, 11, 0))
+    start = point.values()
+    psi0, H0, V0 = start["psi"], start["H"], start["V"]
     rate = 9.80665 * math.tan(bank_max) / V0
     guess = min(max(1.5 * abs(turn) / rate, 2 * T_RANGE[0]), T_RANGE[1])
     prob = TrajectoryProblem(point, None, n_intervals, method=method, wind=wind, model=model, t_guess=guess)
@@ -863,7 +863,7 @@ def climb(
     dH = require_finite("dH", dH, positive=True)
     bank_max = require_finite("bank_max", bank_max, positive=True)
     sideslip_max = require_finite("sideslip_max", sideslip_max, positive=True)
-    psi0, H0 = float(point.x[6]), float(point.x[11])
+    psi0, H0 = (point.values()[name] for name in ("psi", "H"))
     guess = min(max(dH / 5.0, 2 * T_RANGE[0]), T_RANGE[1])
     prob = TrajectoryProblem(point, None, n_intervals, method=method, wind=wind, model=model, t_guess=guess)
     prob.final(H=H0 + dH, psi=psi0, phi=0.0)
@@ -891,5 +891,6 @@ def glide_path_capture(
     if not -math.pi / 6 <= gamma <= math.pi / 6:
         raise ValueError(f"gamma = {gamma!r} rad is outside the valid range [-pi/6, pi/6]")
     prob = TrajectoryProblem(point, t_final, n_intervals, method=method, wind=wind, model=model)
-    prob.final(gamma=gamma, V=float(point.x[0]), psi=float(point.x[6]), phi=0.0, r=0.0).steady_end()
+    start = point.values()
+    prob.final(gamma=gamma, V=start["V"], psi=start["psi"], phi=0.0, r=0.0).steady_end()
     return prob.minimize("effort").solve()

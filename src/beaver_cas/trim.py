@@ -54,12 +54,16 @@ from .trimpoint import (
     RESIDUAL_TOL,
     SCHEMA,
     SCHEMA_VERSION,
+    TRIM_EQUATIONS,
+    VALUE_NAMES,
     TrimPoint,
     operating_point,
     resolve_model,
     shown_bound,
     trim_bounds,
+    trim_residual,
 )
+from .variables import X
 
 __all__ = [
     "ALPHA_RANGE", "BETA_MAX", "GAMMA_MAX", "PHI_MAX", "RESIDUAL_TOL", "SCHEMA", "SCHEMA_VERSION",
@@ -117,7 +121,7 @@ class _Problem:
         index = model.output_names.index
         cost = {None: 0.0, "power": y[index("P_kW")], "climb_rate": -y[index("Hdot")],
                 "climb_angle": -y[index("gamma")]}[objective]  # fmt: skip
-        self._nlp = {"x": w, "p": P, "f": cost, "g": xdot[:6]}
+        self._nlp = {"x": w, "p": P, "f": cost, "g": xdot[TRIM_EQUATIONS]}
         self._idle = [ca.nlpsol("trim", "ipopt", self._nlp, _IPOPT_OPTIONS)]
         self._idle_lock = threading.Lock()
         bounds = trim_bounds(model.aircraft)
@@ -128,7 +132,7 @@ class _Problem:
         self._mapped: dict[int, FastFunction] = {}
         self._mapped_lock = threading.Lock()
         if not self.free_speed:
-            root = ca.rootfinder("trim_newton", "newton", {"x": w, "p": P, "g": xdot[:6]}, _NEWTON_OPTIONS)
+            root = ca.rootfinder("trim_newton", "newton", {"x": w, "p": P, "g": xdot[TRIM_EQUATIONS]}, _NEWTON_OPTIONS)
             w0, par = ca.MX.sym("w0", w.numel()), ca.MX.sym("P", P.numel())
             w_root = root(w0, par)
             x_root, u_root, xdot_root = ca.Function("trim_evaluate", [w, P], [x, u, xdot])(w_root, par)
@@ -172,7 +176,8 @@ class _Problem:
         if V_range is None:
             return self.lbx, self.ubx
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
-        lbx[0], ubx[0] = V_range
+        i = self.names.index("V")
+        lbx[i], ubx[i] = V_range
         return lbx, ubx
 
     def active_bounds(self, w: np.ndarray, V_range: tuple[float, float] | None = None) -> tuple[str, ...]:
@@ -224,7 +229,7 @@ def _check_settings(cond: Condition, model: BeaverModel) -> None:
 
 def _failure(cond: Condition, status: str, xdot: np.ndarray, active: tuple[str, ...]) -> TrimError:
     """The TrimError of a solve: its status, the residual of each trim equation, the active bounds."""
-    residuals = dict(zip(BeaverModel.state_names[:6], map(float, xdot[:6])))
+    residuals = dict(zip(X.names[TRIM_EQUATIONS], map(float, xdot[TRIM_EQUATIONS]), strict=True))
     return TrimError(cond, status, residuals, active)
 
 
@@ -232,11 +237,11 @@ def _point(cond: Condition, model: BeaverModel, x: np.ndarray, u: np.ndarray, xd
            elapsed: float, status: str, active: tuple[str, ...]) -> TrimPoint:  # fmt: skip
     """The `TrimPoint`; (x, u) checked against the model's domain (and its validity range, which warns)."""
     z = np.concatenate([x, u])
-    V_ok = model.aircraft.V_min <= x[0] <= model.aircraft.V_max
+    V_ok = model.aircraft.V_min <= x[X.index("V")] <= model.aircraft.V_max
     if not (V_ok and np.all(z >= _DOMAIN_LO) and np.all(z <= _DOMAIN_HI)):
         model.check(x, u)
-    residual = float(np.max(np.abs(xdot[:6])))
-    return TrimPoint(cond, x, u, xdot, residual, iterations, elapsed, status, model.aircraft.fingerprint, active)
+    return TrimPoint(cond, x, u, xdot, trim_residual(xdot), iterations, elapsed, status, model.aircraft.fingerprint,
+                     active)  # fmt: skip
 
 
 def _judge_newton(
@@ -244,7 +249,7 @@ def _judge_newton(
     elapsed: float,
 ) -> TrimPoint | TrimError | None:  # fmt: skip
     """The trim of a Newton result, the refusal of a root outside the bounds, or None (ask IPOPT)."""
-    if not (np.all(np.isfinite(xdot)) and np.max(np.abs(xdot[:6])) <= RESIDUAL_TOL):
+    if not (np.all(np.isfinite(xdot)) and trim_residual(xdot) <= RESIDUAL_TOL):
         return None
     if np.all(w >= problem.lbx) and np.all(w <= problem.ubx):
         return _point(cond, problem.model, x, u, xdot, 0, elapsed, NEWTON, ())
@@ -258,10 +263,10 @@ def _judge_newton(
 def _ipopt(cond: Condition, problem: _Problem, P: np.ndarray, w0: np.ndarray) -> tuple[TrimPoint, np.ndarray]:
     w, stats, elapsed = problem.ipopt(P, w0)
     x, u, xdot = problem.flight(w, P)
-    residual = float(np.max(np.abs(xdot[:6])))
     active = problem.active_bounds(w)
     status = str(stats.get("return_status", "unknown"))
-    if not stats.get("success", False) or not residual <= RESIDUAL_TOL or not np.all(np.isfinite(xdot)):
+    converged = trim_residual(xdot) <= RESIDUAL_TOL and np.all(np.isfinite(xdot))
+    if not (stats.get("success", False) and converged):
         raise _failure(cond, status, xdot, active)
     return _point(cond, problem.model, x, u, xdot, int(stats.get("iter_count", -1)), elapsed, status, active), w
 
@@ -357,9 +362,9 @@ def _sweep_outcomes(conditions: list[Any], model: BeaverModel, show: bool) -> li
         problem = _problem(model, conditions[idx[0]])
         P = np.array([conditions[i].parameter_values() for i in idx]).T
         start = time.perf_counter()
-        W, X, U, XD = problem.newton_many(P, problem.guess)
+        W, XS, US, XD = problem.newton_many(P, problem.guess)
         each = (time.perf_counter() - start) / len(idx)
-        solved.extend((i, problem, P[:, j], W[:, j], X[:, j], U[:, j], XD[:, j], each) for j, i in enumerate(idx))
+        solved.extend((i, problem, P[:, j], W[:, j], XS[:, j], US[:, j], XD[:, j], each) for j, i in enumerate(idx))
     warm: dict[int, np.ndarray] = {}
     for i, problem, P, w, x, u, xdot, each in track(solved, description="trimming", transient=True) if show else solved:
         cond = conditions[i]
@@ -409,12 +414,11 @@ def trim_sweep(
     conditions = list(conditions)
     show = len(conditions) >= 50 if progress is None else progress
     outcomes = _sweep_outcomes(conditions, model, show)
-    names = model.state_names + model.input_names[:6]
     trimmed = [o for o in outcomes if isinstance(o, TrimPoint)]
     gammas = iter(())
     if trimmed:
-        X, U = np.array([p.x for p in trimmed]).T, np.array([p.u for p in trimmed]).T
-        gammas = iter(np.asarray(model.outputs(X, U))[model.output_names.index("gamma")].tolist())
+        xs, us = np.array([p.x for p in trimmed]).T, np.array([p.u for p in trimmed]).T
+        gammas = iter(np.asarray(model.outputs(xs, us))[model.output_names.index("gamma")].tolist())
     V_min, V_max = model.aircraft.V_min, model.aircraft.V_max
     rows = []
     for cond, outcome in zip(conditions, outcomes):
@@ -424,9 +428,9 @@ def trim_sweep(
         if isinstance(outcome, TrimPoint):
             row.update(success=True, message="", residual=outcome.residual, iterations=outcome.iterations,
                        solve_time=outcome.solve_time, **outcome.values(), gamma=next(gammas),
-                       turn_rate=float(outcome.xdot[6]))  # fmt: skip
+                       turn_rate=float(outcome.xdot[X.index("psi")]))  # fmt: skip
         else:
-            values = dict.fromkeys(names, np.nan)
+            values = dict.fromkeys(VALUE_NAMES, np.nan)
             values.update(V=asked["V"], H=asked["H"])
             row.update(success=False, message=str(outcome), residual=np.nan, iterations=0, solve_time=np.nan,
                        **values, gamma=asked["gamma"], turn_rate=asked["turn_rate"])  # fmt: skip

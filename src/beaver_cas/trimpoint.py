@@ -24,6 +24,7 @@ from .aircraft import Aircraft
 from .conditions import CONDITION_TYPES, Condition
 from .errors import AircraftMismatchError, ModelInputError, TrimFileError
 from .model import BeaverModel, default_model
+from .variables import N_U, N_X, U, X
 
 SCHEMA = "beaver_cas.trim"
 SCHEMA_VERSION = 1
@@ -39,6 +40,15 @@ GAMMA_MAX = math.radians(30.0)
 """Flight-path-angle bound when γ is an unknown [rad]."""
 _STATE_MATCH = 1e-9
 """Largest difference (relative to 1 + |value|) between a file's state and its condition's flight state."""
+TRIM_EQUATIONS = X.slice("dynamic")
+"""The components of ẋ that a trim sets to zero: ẋ₁…₆, the derivatives of V, α, β, p, q, r."""
+VALUE_NAMES = X.names + U.names[U.slice("controls")]
+"""Names of `TrimPoint.values`: the states, then the controls and engine settings (δe … p_z)."""
+
+
+def trim_residual(xdot: np.ndarray) -> float:
+    """max |ẋ₁…₆| of a state derivative (12,), the number a trim brings below `RESIDUAL_TOL`."""
+    return float(np.max(np.abs(xdot[TRIM_EQUATIONS])))
 
 
 def trim_bounds(aircraft: Aircraft) -> dict[str, tuple[float, float]]:
@@ -112,9 +122,8 @@ class TrimPoint:
             object.__setattr__(self, name, arr)
 
     def values(self) -> dict[str, float]:
-        """States and the six control/engine inputs by name."""
-        names = BeaverModel.state_names + BeaverModel.input_names[:6]
-        return dict(zip(names, [*map(float, self.x), *map(float, self.u[:6])]))
+        """States and the six control/engine inputs by name (`VALUE_NAMES`)."""
+        return dict(zip(VALUE_NAMES, map(float, [*self.x, *self.u[U.slice("controls")]]), strict=True))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (schema `SCHEMA`, version `SCHEMA_VERSION`)."""
@@ -183,15 +192,14 @@ class TrimPoint:
             fields = dict(data["condition"])
             condition = CONDITION_TYPES[fields.pop("kind")](**fields)
             x, u = (np.array(data[k], dtype=float) for k in ("x", "u"))
-            if x.shape != (12,) or u.shape != (12,):
-                raise ValueError(f"x and u must be 12 numbers each, got shapes {x.shape} and {u.shape}")
+            if x.shape != (N_X,) or u.shape != (N_U,):
+                raise ValueError(f"x and u must be {N_X} and {N_U} numbers, got shapes {x.shape} and {u.shape}")
             meta = {"iterations": int(data["iterations"]), "solve_time": float(data["solve_time"]),
                     "status": str(data["status"]), "active_bounds": tuple(data["active_bounds"])}  # fmt: skip
         except (KeyError, TypeError, ValueError) as exc:
             raise TrimFileError(f"{path}: invalid trim file: {exc}") from exc
         xdot = _verify(path, condition, x, u, model)
-        residual = float(np.max(np.abs(xdot[:6])))
-        return cls(condition, x, u, xdot, residual, aircraft_fingerprint=model.aircraft.fingerprint, **meta)
+        return cls(condition, x, u, xdot, trim_residual(xdot), aircraft_fingerprint=model.aircraft.fingerprint, **meta)
 
     def __str__(self) -> str:
         summary = (f"  residual {self.residual:.2e}, {self.iterations} iterations, {self.solve_time * 1e3:.2f} ms, "
@@ -209,8 +217,7 @@ def _verify(path: str | Path, condition: Condition, x: np.ndarray, u: np.ndarray
     except ModelInputError as exc:
         raise TrimFileError(f"{path}: does not trim: {exc}") from exc
     gamma = float(model.outputs(x, u)[model.output_names.index("gamma")])
-    values = {"alpha": x[1], "beta": x[2], "phi": x[8], "de": u[0], "da": u[1], "dr": u[2], "df": u[3], "n": u[4],
-              "pz": u[5], "gamma": gamma}  # fmt: skip
+    values = {**dict(zip(X.names, x)), **dict(zip(U.names, u)), "gamma": gamma}
     bounds = trim_bounds(model.aircraft)
     for name in (*condition.unknowns(), "df", "n", "pz"):
         lo, hi = bounds[name]
@@ -221,7 +228,7 @@ def _verify(path: str | Path, condition: Condition, x: np.ndarray, u: np.ndarray
             )
     w = np.array([values[k] for k in condition.unknowns()])
     x_c, u_c = (np.asarray(v).ravel() for v in condition.state_function()(w, np.array(condition.parameter_values())))
-    names = BeaverModel.state_names + BeaverModel.input_names
+    names = X.names + U.names
     for name, got, want in zip(names, np.concatenate([x, u]), np.concatenate([x_c, u_c]), strict=True):
         if not abs(got - want) <= _STATE_MATCH * (1.0 + abs(want)):
             raise TrimFileError(
@@ -229,7 +236,7 @@ def _verify(path: str | Path, condition: Condition, x: np.ndarray, u: np.ndarray
                 f"{name} = {float(want)!r}"
             )
     xdot = np.asarray(model.f(x, u)).ravel()
-    worst = int(np.argmax(np.abs(xdot[:6])))
+    worst = TRIM_EQUATIONS.start + int(np.argmax(np.abs(xdot[TRIM_EQUATIONS])))
     if not abs(xdot[worst]) <= RESIDUAL_TOL:
         raise TrimFileError(
             f"{path}: does not trim: the model gives {names[worst]}_dot = {xdot[worst]:.3g} at the stored point; "
@@ -266,7 +273,7 @@ def operating_point(
             raise TypeError(f"point must be a TrimPoint or an (x, u) pair, got {type(point).__name__}") from exc
     xs, us = model.check(x, u)
     if xs.shape[0] != 1 or us.shape[0] != 1:
-        raise ValueError("point must be one operating point: x and u of shape (12,)")
+        raise ValueError(f"point must be one operating point: x of shape ({N_X},) and u of shape ({N_U},)")
     return xs[0], us[0]
 
 
