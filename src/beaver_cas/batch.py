@@ -47,7 +47,8 @@ from .conditions import Condition
 from .errors import TrimError
 from .model import BeaverModel, default_model
 from .nav import ILS
-from .simulate import SimResult, _model, _plan, _run
+from .simulate import SimResult, _plan, _run
+from .trimpoint import resolve_model
 from .trim import TrimPoint
 from .trim import trim as _trim_point
 from .trim import trim_sweep as _trim_sweep
@@ -117,13 +118,14 @@ _MODELS_LOCK = threading.Lock()
 
 
 def _model_of(aircraft: Aircraft) -> BeaverModel:
-    """The model of ``aircraft``'s data, built once per process."""
-    if aircraft.fingerprint == default_model().aircraft.fingerprint:
+    """The model of ``aircraft``'s data, built once per process (keyed by every field, name and validity included)."""
+    if aircraft == default_model().aircraft:
         return default_model()
+    key = json.dumps(aircraft.to_dict(), sort_keys=True)
     with _MODELS_LOCK:
-        if aircraft.fingerprint not in _MODELS:
-            _MODELS[aircraft.fingerprint] = BeaverModel(aircraft)
-        return _MODELS[aircraft.fingerprint]
+        if key not in _MODELS:
+            _MODELS[key] = BeaverModel(aircraft)
+        return _MODELS[key]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -364,7 +366,7 @@ def simulate_batch(
                 raise TypeError(f"aircraft[{k}] = {ac!r} must be an Aircraft")
         local = tuple(_model_of(ac) for ac in variants)
     else:
-        local = (_model(model),)
+        local = (resolve_model(model),)
         variants = [local[0].aircraft]
     seed_list = [None] if seeds is None else [require_seed(s) for s in _sequence("seeds", seeds)]
     if seeds is not None and None in seed_list:
@@ -890,7 +892,7 @@ def trim_sweep(conditions: Sequence[Any], model: BeaverModel | None = None, clie
     items = list(conditions)
     if not items:
         raise ValueError("conditions is empty: give at least one flight condition")
-    model = _model(model)
+    model = resolve_model(model)
     parts = [items[s : s + chunk] for s in range(0, len(items), chunk)]
     sent = model if client is None else model.aircraft
     frames = _execute(_trim_chunk, [(sent, p) for p in parts], [len(p) for p in parts], client, progress, "trimming")

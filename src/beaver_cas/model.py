@@ -341,6 +341,10 @@ class BeaverModel:
         )
         return xdot, ca.vertcat(*(o.expression(parts) for o in _OUTPUT_REGISTRY))
 
+    def __reduce__(self) -> tuple[type[BeaverModel], tuple[Aircraft]]:
+        """Pickle as the aircraft data; unpickling builds the graph again."""
+        return (type(self), (self.aircraft,))
+
     @classmethod
     def signal(cls, name: str) -> SignalInfo:
         """Unit and description of a state, input or output by name."""

@@ -47,10 +47,10 @@ from .blocks import Controller, as_controller
 from .closedloop import Loop, LoopConfig
 from ._build import load_external
 from .environment import Environment
-from .model import DOMAIN, BeaverModel, default_model, domain_violation, xfix_vector
+from .model import DOMAIN, BeaverModel, domain_violation, xfix_vector
 from .nav import Navaid, navaids
 from .signals import Piecewise, Signal
-from .trim import TrimPoint, operating_point
+from .trimpoint import TrimPoint, operating_point, resolve_model
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X, U, X
 from .wind import Dryden, Gust, Wind
 
@@ -693,16 +693,9 @@ def simulate(
         Truncated, with ``stopped`` set, where the run left the model's domain
         (`beaver_cas.model.DOMAIN`: the ground, |α|, |β| or |θ| ≥ 90°, ...) or the integrator failed.
     """
-    model = _model(model)
+    model = resolve_model(model)
     plan = _plan(model, point, t_final, [inputs], [require_seed(seed)], dt=dt, max_step=max_step, wind=wind,
                  turbulence=turbulence, xfix=xfix, controllers=controllers, nav=nav, ils_noise=ils_noise,
                  limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled)  # fmt: skip
     return _run(plan, [0], model)[0]
 
-
-def _model(model: Any) -> BeaverModel:
-    if model is None:
-        return default_model()
-    if not isinstance(model, BeaverModel):
-        raise TypeError(f"model = {model!r} is not a BeaverModel")
-    return model
