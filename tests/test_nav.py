@@ -399,3 +399,11 @@ def test_the_lateral_angles_are_the_spec_asin_of_offset_over_distance(xf: float,
     if R_gs > 1e-6:
         assert s["Gamma_gs"] == pytest.approx(math.asin(max(-1.0, min(1.0, (yf + 100.0) / R_gs))), abs=1e-12)
         assert s["eps_gs"] == pytest.approx(-3 * DEG + math.atan(300.0 / R_gs), abs=1e-12)
+
+
+@pytest.mark.parametrize("nav", ["ILS", b"VOR", 3.0, {"ils": 1}])
+def test_a_nav_argument_that_is_no_navaid_is_refused_whole(nav: object) -> None:
+    from beaver_cas.nav import navaids
+
+    with pytest.raises(TypeError, match=r"nav = .* is not an ILS or VOR, or a sequence of them"):
+        navaids(nav)  # type: ignore[arg-type]

@@ -364,6 +364,8 @@ Navaid = ILS | VOR
 
 def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
     """Normalise a nav argument to a tuple, refusing non-navaids and repeated signal names."""
+    if nav is not None and not isinstance(nav, (ILS, VOR, Sequence)) or isinstance(nav, (str, bytes)):
+        raise TypeError(f"nav = {nav!r} is not an ILS or VOR, or a sequence of them")
     items = () if nav is None else ((nav,) if isinstance(nav, (ILS, VOR)) else tuple(nav))
     names: list[str] = []
     for item in items:
