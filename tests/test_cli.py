@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import re
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import pandas as pd
@@ -20,6 +23,7 @@ from hypothesis import strategies as st
 import beaver_cas as bc
 from beaver_cas import cli
 from beaver_cas.cli import main
+from beaver_cas.conditions import CONDITION_TYPES, Condition, Motion, TrimVariables, steady_motion
 
 TRIM_OPTIONS = {"--V": "50", "--H": "100", "--gamma-deg": "1", "--pz": "20", "--turn-rate-deg": "3",
                 "--radius": "800", "--phi-deg": "10", "--pull-up-rate-deg": "2", "--roll-rate-deg": "5",
@@ -218,6 +222,7 @@ def test_a_trim_file_alone_is_accepted(trim_file: Path) -> None:
     ("args", "option", "needed"),
     [(["trim", "--roll-axis", "body"], "--roll-axis", "--roll-rate-deg"),
      (["trim", "--roll-axis", "stability"], "--roll-axis", "--roll-rate-deg"),  # the default, given explicitly
+     (["trim", "--phi-deg", "10"], "--phi-deg", "--turn-rate-deg or --radius"),
      (["simulate", "--seed", "3"], "--seed", "--turbulence"),
      (["approach", "--seed", "3"], "--seed", "--turbulence or --ils-noise")],  # fmt: skip
 )
@@ -227,6 +232,114 @@ def test_an_option_without_the_one_it_needs_is_refused(args: list[str], option: 
     monkeypatch.setattr(cli, "ils_approach", _must_not_run)
     line = error_line(invoke(*args), 2)
     assert line.startswith("Error:") and f"{option} only acts together with {needed}" in line
+
+
+def test_options_of_two_kinds_are_refused_naming_both(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cli, "trim", _must_not_run)
+    line = error_line(invoke("trim", "--radius", "500", "--pull-up-rate-deg", "2"), 2)
+    assert line == "Error: choose one kind of flight condition, not SteadyTurn (--radius) and PullUp (--pull-up-rate-deg)"
+
+
+@pytest.mark.parametrize(
+    ("args", "condition"),
+    [([], bc.WingsLevel(45.0, 0.0)),
+     (["--V", "50", "--H", "100", "--gamma-deg", "1", "--flaps-deg", "10", "--n", "2000", "--psi-deg", "90"],
+      bc.WingsLevel(50.0, 100.0, gamma=math.pi / 180, df=math.pi / 18, n=2000.0, psi=math.pi / 2)),
+     (["--pz", "20", "--radius", "-800"], bc.SteadyTurn(45.0, 0.0, pz=20.0, radius=-800.0)),
+     (["--turn-rate-deg", "3", "--phi-deg", "10"],
+      bc.SteadyTurn(45.0, 0.0, turn_rate=math.pi / 60, coordinated=False, phi=math.pi / 18)),
+     (["--pull-up-rate-deg", "-2"], bc.PullUp(45.0, 0.0, pitch_rate=-math.pi / 90)),
+     (["--roll-rate-deg", "5", "--roll-axis", "body"], bc.SteadyRoll(45.0, 0.0, roll_rate=math.pi / 36, axis="body")),
+     (["--sideslip-deg", "3"], bc.SteadySideslip(45.0, 0.0, beta=math.pi / 60))],
+)
+def test_the_options_give_the_condition_in_radians(args: list[str], condition: bc.Condition,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    asked: list[bc.Condition] = []
+
+    def refused(cond: bc.Condition, model: bc.BeaverModel) -> None:
+        asked.append(cond)
+        raise bc.errors.BeaverError("recorded, not trimmed")
+
+    monkeypatch.setattr(cli, "trim", refused)
+    error_line(invoke("trim", *args), 1)
+    (cond,) = asked
+    assert type(cond) is type(condition)
+    for field in dataclasses.fields(condition):
+        expected = getattr(condition, field.name)
+        close = pytest.approx(expected, rel=1e-15) if isinstance(expected, float) else expected
+        assert getattr(cond, field.name) == close, field.name
+
+
+@pytest.fixture
+def registry() -> Iterator[dict[str, type[Condition]]]:
+    """The registry of condition classes, restored after the test (which may define classes)."""
+    saved = dict(CONDITION_TYPES)
+    yield CONDITION_TYPES
+    CONDITION_TYPES.clear()
+    CONDITION_TYPES.update(saved)
+
+
+def test_a_new_condition_gets_its_option_without_touching_the_cli(registry: dict, tmp_path: Path, trim_file: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    @dataclasses.dataclass(frozen=True, kw_only=True)
+    class WingLow(Condition):
+        """Straight flight with a wing low: the roll angle ``bank`` [rad] given, the sideslip solved for."""
+
+        kind: ClassVar[str] = "wing low"
+        trim_parameters: ClassVar[tuple[str, ...]] = ("bank",)
+
+        bank: float = dataclasses.field(default=0.0, metadata={"unit": "rad", "valid": (-0.5, 0.5, True),
+                                                               "option": "bank-deg", "help": "Wing low at this bank",
+                                                               "needs": ()})  # fmt: skip
+
+        def own_values(self) -> tuple[float, ...]:
+            return (self.bank,)
+
+        def motion(self, v: TrimVariables) -> Motion:
+            return steady_motion(v, v.lateral, v.own["bank"])
+
+    assert "--bank-deg" not in invoke("trim", "--help").output  # the command was built before the class existed
+    for command in ("trim", "simulate"):  # built anew from the conditions now registered
+        kept = [p for p in main.commands[command].params if not isinstance(p, cli.ConditionOption)]
+        monkeypatch.setattr(main.commands[command], "params", [*cli.condition_options(), *kept])
+    assert re.search(r"--bank-deg FLOAT\s+Wing low at this bank \[deg\]", invoke("trim", "--help").output)
+    out = tmp_path / "wing_low.json"
+    result = invoke("trim", "--H", "1000", "--bank-deg", "5", "--out", out)
+    assert result.exit_code == 0, result.output
+    assert "Trim: WingLow(V=45, H=1000" in result.output
+    point = bc.TrimPoint.load(out)
+    assert point.condition == WingLow(45.0, 1000.0, bank=math.radians(5.0))
+    # the bank is held at 5 deg; straight flight at a bank needs a sideslip
+    assert point.x[8] == math.radians(5.0) and abs(point.x[2]) > 1e-3 and point.residual <= 1e-10
+    line = error_line(invoke("trim", "--bank-deg", "45"), 2)  # 0.785 rad, beyond the declared 0.5 rad
+    assert line.startswith("Error: Invalid value for '--bank-deg':") and "WingLow.bank" in line
+    line = error_line(invoke("trim", "--bank-deg", "5", "--sideslip-deg", "2"), 2)
+    assert "choose one kind of flight condition, not SteadySideslip (--sideslip-deg) and WingLow (--bank-deg)" in line
+    line = error_line(invoke("simulate", "--trim", trim_file, "--bank-deg", "5"), 2)
+    assert "so --bank-deg would be ignored" in line
+
+
+def _declaring(option: str, unit: str) -> type[Condition]:
+    """A condition class whose own field ``x`` in ``unit`` declares the command-line option ``option``."""
+
+    @dataclasses.dataclass(frozen=True, kw_only=True)
+    class Declaring(Condition):
+        x: float = dataclasses.field(default=0.0, metadata={"unit": unit, "valid": None, "option": option,
+                                                            "help": "x", "needs": ()})  # fmt: skip
+
+    return Declaring
+
+
+@pytest.mark.parametrize(
+    ("option", "unit", "message"),
+    [("x", "rad", "--x must end in -deg"), ("x-deg", "m", "--x-deg must end in -deg"),
+     ("sideslip-deg", "rad", "already that of SteadySideslip.beta"), ("V", "m/s", "already that of Condition.V")],
+)
+def test_a_declaration_the_command_line_cannot_take_is_refused(registry: dict, option: str, unit: str,
+                                                               message: str) -> None:  # fmt: skip
+    _declaring(option, unit)
+    with pytest.raises(TypeError, match=re.escape(message)):
+        cli.condition_options()
 
 
 @pytest.mark.parametrize(

@@ -99,3 +99,29 @@ def test_str_and_dict_name_the_kind_and_the_fields() -> None:
     assert data["kind"] == "SteadyTurn" and data["turn_rate"] == 3 * DEG and data["radius"] is None
     fields = dict(data)
     assert CONDITION_TYPES[fields.pop("kind")](**fields) == turn
+
+
+def test_a_choice_field_refuses_other_values() -> None:
+    with pytest.raises(ValueError, match=r"SteadyRoll\.axis = 'wing' must be one of 'stability', 'body'"):
+        bc.SteadyRoll(45.0, 0.0, axis="wing")  # type: ignore[arg-type]
+
+
+def test_from_options_builds_each_kind_from_the_given_fields() -> None:
+    common = {"V": 45.0, "H": 100.0, "pz": 20.0}
+    assert bc.PullUp.from_options(common, {"pitch_rate": 0.1}) == bc.PullUp(45.0, 100.0, pz=20.0, pitch_rate=0.1)
+    assert bc.SteadyTurn.from_options(common, {"radius": 500.0}).coordinated is True
+    uncoordinated = bc.SteadyTurn.from_options(common, {"turn_rate": 0.1, "phi": 0.2})
+    assert uncoordinated == bc.SteadyTurn(45.0, 100.0, pz=20.0, turn_rate=0.1, coordinated=False, phi=0.2)
+
+
+def test_the_fields_declare_their_command_line_options() -> None:
+    options = {f.name: f.metadata.get("option") for kind in KINDS for f in (*dataclasses.fields(Condition),
+                                                                            *kind.own_fields())}  # fmt: skip
+    assert options == {"V": "V", "H": "H", "gamma": "gamma-deg", "pz": "pz", "df": "flaps-deg", "n": "n",
+                       "psi": "psi-deg", "turn_rate": "turn-rate-deg", "radius": "radius", "coordinated": None,
+                       "phi": "phi-deg", "pitch_rate": "pull-up-rate-deg", "roll_rate": "roll-rate-deg",
+                       "axis": "roll-axis", "beta": "sideslip-deg"}  # fmt: skip
+    fields = {f.name: f for f in (*bc.SteadyTurn.own_fields(), *bc.SteadyRoll.own_fields())}
+    assert fields["phi"].metadata["needs"] == ("turn_rate", "radius")
+    assert fields["axis"].metadata["needs"] == ("roll_rate",)
+    assert fields["axis"].metadata["choices"] == ("stability", "body")

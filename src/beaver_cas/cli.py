@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import inspect
+import dataclasses
 import json
 import linecache
 import math
 import os
 import re
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -26,7 +26,7 @@ from .aircraft import Aircraft
 from .autopilot import ApproachResult, ils_approach
 from .batch import CHUNK, GATE_HEIGHT, approach_metrics, simulate_batch
 from .codegen import DEFAULT_PREFIX, EXAMPLE_CONDITION, FUNCTIONS, export
-from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
+from .conditions import CONDITION_TYPES, Condition, WingsLevel
 from .errors import BeaverError
 from .linearize import linearize as linearize_model
 from .linearize import save_linear
@@ -170,15 +170,88 @@ def _data_tables(ac: Aircraft) -> list[Table]:
     return [general, coeffs]
 
 
-_NAMED = re.compile(r"(?:\w+\.)?(\w+)(?:\[[^\]]*\])?(?: =|:) ")
+_NAMED = re.compile(r"(?:(\w+)\.)?(\w+)(?:\[[^\]]*\])?(?: =|:) ")
 """The parameter an error message starts with: ``WingsLevel.df = ...``, ``t_final = ...``, ``xfix: ...``."""
-_FIELD_OPTIONS = {"df": "flaps_deg", "gamma": "gamma_deg", "psi": "psi_deg", "turn_rate": "turn_rate_deg",
-                  "phi": "phi_deg", "pitch_rate": "pull_up_rate_deg", "roll_rate": "roll_rate_deg",
-                  "beta": "sideslip_deg", "axis": "roll_axis", "inputs": "input_specs", "turn": "turn_deg",
-                  "bank_max": "bank_max_deg"}  # fmt: skip
-"""Option (Python name) of each flight-condition field and library argument whose name differs."""
-_NEEDS = (("roll_axis", ("roll_rate_deg",)), ("seed", ("turbulence", "ils_noise")))
-"""(option, the options of which at least one must be given, or it would be ignored)."""
+_FIELD_OPTIONS = {"inputs": "input_specs", "turn": "turn_deg", "bank_max": "bank_max_deg"}
+"""Option (Python name) of each library argument whose name differs (flight-condition fields: `ConditionOption`)."""
+_NEEDS = (("seed", ("turbulence", "ils_noise")),)
+"""(option, the options of which at least one must be given, or it would be ignored); those of the
+flight-condition fields are `ConditionOption.needs`."""
+_DEGREES = {"rad": "deg", "rad/s": "deg/s"}
+"""Units of the fields whose options take degrees, and the unit on the command line."""
+_COMMON_DEFAULTS = {"V": 45.0, "H": 0.0}
+"""Command-line defaults of the common condition fields that have none in `Condition` [m/s, m]."""
+
+
+class ConditionOption(click.Option):
+    """A trim option generated from a field of a flight condition (see `condition_options`).
+
+    ``kind`` is the condition class whose own field it is (None for a common field of `Condition`),
+    ``field`` the field's name, ``needs`` the Python names of the options of which one must be given
+    for it to act. An option whose name ends in ``-deg`` takes degrees.
+    """
+
+    def __init__(self, param_decls: list[str], *, kind: type[Condition] | None, field: str,
+                 needs: tuple[str, ...] = (), **attrs: Any) -> None:  # fmt: skip
+        super().__init__(param_decls, **attrs)
+        self.kind = kind
+        self.field = field
+        self.needs = needs
+
+    def field_value(self, value: Any) -> Any:
+        """The field's value (radians for an option in degrees) of the option's value ``value``."""
+        return math.radians(value) if self.opts[0].endswith("-deg") else value
+
+
+def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any], where: str,
+                      names: Mapping[str, str]) -> ConditionOption:  # fmt: skip
+    """The option of ``field`` (named ``where`` in errors) of condition class ``kind`` (None: a common field).
+
+    ``names`` are the options (Python names) of the fields of ``kind`` that declare one.
+    """
+    option, unit = field.metadata["option"], field.metadata.get("unit")
+    if (unit in _DEGREES) != option.endswith("-deg"):
+        raise TypeError(f"{where}: its option --{option} must end in -deg exactly when the field is in rad or rad/s "
+                        f"(the option takes degrees), but the field is in {unit or 'no unit'}")  # fmt: skip
+    missing = [n for n in field.metadata["needs"] if n not in names]
+    if missing:
+        raise TypeError(f"{where} needs {', '.join(missing)}, which declare no option: valid: {', '.join(names)}")
+    attrs: dict[str, Any] = {"default": None}
+    if "choices" in field.metadata:
+        attrs.update(type=click.Choice(field.metadata["choices"]), help=f"{field.metadata['help']}. "
+                     f"Default: {field.default}.")  # fmt: skip
+    else:
+        attrs.update(type=float, help=f"{field.metadata['help']} [{_DEGREES.get(unit, unit)}].")
+    if kind is None:
+        default = _COMMON_DEFAULTS.get(field.name, field.default)
+        if default is not None:
+            attrs.update(default=math.degrees(default) if unit in _DEGREES else default, show_default=True)
+    return ConditionOption([f"--{option}", option.replace("-", "_")], kind=kind, field=field.name,
+                           needs=tuple(names[n] for n in field.metadata["needs"]), **attrs)  # fmt: skip
+
+
+def condition_options() -> list[ConditionOption]:
+    """The trim options, from the fields' declarations: the common ones, then those of each class in `CONDITION_TYPES`.
+
+    A class gets an option for each of its own fields that declares one (``option`` in the field's
+    metadata); its `Condition.from_options` builds the condition. Raises TypeError for a declaration
+    the command line cannot take: an option two fields declare, a ``-deg`` option of a field not in
+    rad or rad/s (or an angle's option without it), or ``needs`` naming a field without an option.
+    """
+    options: list[ConditionOption] = []
+    owners: dict[str, str] = {}
+    for kind in (None, *CONDITION_TYPES.values()):
+        fields = dataclasses.fields(Condition) if kind is None else kind.own_fields()
+        declared = [f for f in fields if f.metadata.get("option") is not None]
+        names = {f.name: f.metadata["option"].replace("-", "_") for f in declared}
+        for field in declared:
+            where = f"{(kind or Condition).__name__}.{field.name}"
+            option = _condition_option(kind, field, where, names)
+            if option.opts[0] in owners:
+                raise TypeError(f"{where}: the option {option.opts[0]} is already that of {owners[option.opts[0]]}")
+            owners[option.opts[0]] = where
+            options.append(option)
+    return options
 
 
 def _given(ctx: click.Context, name: str) -> bool:
@@ -188,12 +261,13 @@ def _given(ctx: click.Context, name: str) -> bool:
 
 def _refuse_ignored_options(ctx: click.Context) -> None:
     """A usage error for options that the chosen mode would ignore (given explicitly, not defaults)."""
+    conditions = [p for p in ctx.command.params if isinstance(p, ConditionOption)]
     if _given(ctx, "trim_file"):
-        ignored = [_param(ctx, name).opts[0] for name in _CONDITION_PARAMS if _given(ctx, name)]
+        ignored = [p.opts[0] for p in conditions if _given(ctx, p.name)]  # type: ignore[arg-type]
         if ignored:
             raise click.UsageError(f"--trim takes the flight condition from the file, so {', '.join(ignored)} would "
                                    "be ignored: drop them, or drop --trim to trim a new condition", ctx)
-    for name, needed in _NEEDS:
+    for name, needed in (*_NEEDS, *((p.name, p.needs) for p in conditions if p.needs)):
         present = [n for n in needed if any(p.name == n for p in ctx.command.params)]
         if _given(ctx, name) and present and not any(_given(ctx, n) for n in present):
             option = _param(ctx, name).opts[0]
@@ -220,9 +294,13 @@ def _usage_error(ctx: click.Context, exc: Exception) -> click.UsageError:
     message = _one_line(exc)
     found = _NAMED.match(message)
     names = {p.name for p in ctx.command.params}
-    for name in (found[1], _FIELD_OPTIONS.get(found[1])) if found else ():
-        if name in names:
-            return _bad(name, message)
+    if found:
+        owner, field = found.groups()
+        fields = [p.name for p in ctx.command.params if isinstance(p, ConditionOption) and p.field == field
+                  and (p.kind is None or p.kind.__name__ == owner)]  # fmt: skip
+        for name in (*fields, field, _FIELD_OPTIONS.get(field)):
+            if name in names:
+                return _bad(name, message)  # type: ignore[arg-type]
     return click.UsageError(message, ctx)
 
 
@@ -319,60 +397,45 @@ def _print_trim(console: Console, point: TrimPoint, model: BeaverModel) -> None:
 
 
 def _trim_options(func):  # type: ignore[no-untyped-def]
-    """The options that define a flight condition to trim (degrees where the name says so)."""
-    options = [
-        click.option("--V", "V", type=float, default=45.0, show_default=True, help="True airspeed [m/s]."),
-        click.option("--H", "H", type=float, default=0.0, show_default=True, help="Altitude [m]."),
-        click.option("--gamma-deg", type=float, default=None, help="Flight-path angle [deg]; p_z is solved for. "
-                     "Default: 0 unless --pz is given."),
-        click.option("--pz", type=float, default=None, help='Manifold pressure ["Hg]; gamma is solved for.'),
-        click.option("--turn-rate-deg", type=float, default=None, help="Steady turn at this yaw rate [deg/s]."),
-        click.option("--radius", type=float, default=None, help="Steady turn of this radius [m] (+ right)."),
-        click.option("--phi-deg", type=float, default=None, help="Uncoordinated turn at this roll angle [deg]."),
-        click.option("--pull-up-rate-deg", type=float, default=None, help="Pull-up at this pitch rate [deg/s]."),
-        click.option("--roll-rate-deg", type=float, default=None, help="Steady roll at this rate [deg/s]."),
-        click.option("--roll-axis", type=click.Choice(["stability", "body"]), default="stability", show_default=True),
-        click.option("--sideslip-deg", type=float, default=None, help="Steady straight sideslip [deg]."),
-        click.option("--flaps-deg", type=float, default=0.0, show_default=True, help="Flap deflection [deg]."),
-        click.option("--n", "n", type=float, default=1800.0, show_default=True, help="Engine speed [RPM]."),
-        click.option("--psi-deg", type=float, default=0.0, show_default=True, help="Heading [deg]."),
-    ]
-    for option in reversed(options):
-        func = option(func)
+    """The options that define a flight condition to trim (`condition_options`, degrees where the name says so).
+
+    They are added to the parameters ``func`` collects, as click's own option decorators do.
+    """
+    for option in reversed(condition_options()):
+        func.__dict__.setdefault("__click_params__", []).append(option)
     return func
 
 
-def condition_from_options(
-    V: float, H: float, gamma_deg: float | None, pz: float | None, turn_rate_deg: float | None,
-    radius: float | None, phi_deg: float | None, pull_up_rate_deg: float | None, roll_rate_deg: float | None,
-    roll_axis: str, sideslip_deg: float | None, flaps_deg: float, n: float, psi_deg: float,
-) -> Condition:  # fmt: skip
-    """Build the flight condition that the command-line options describe."""
-    rad = math.radians
-    common: dict = {"V": V, "H": H, "gamma": None if gamma_deg is None else rad(gamma_deg), "pz": pz,
-                    "df": rad(flaps_deg), "n": n, "psi": rad(psi_deg)}  # fmt: skip
-    chosen = [name for name, v in (("--turn-rate-deg/--radius", turn_rate_deg if radius is None else radius),
-                                   ("--pull-up-rate-deg", pull_up_rate_deg), ("--roll-rate-deg", roll_rate_deg),
-                                   ("--sideslip-deg", sideslip_deg)) if v is not None]  # fmt: skip
-    if len(chosen) > 1:
-        raise click.UsageError(f"choose one kind of flight condition, not {' and '.join(chosen)}")
-    if phi_deg is not None and turn_rate_deg is None and radius is None:
-        raise click.UsageError("--phi-deg is for an uncoordinated turn: give --turn-rate-deg or --radius too")
-    if turn_rate_deg is not None or radius is not None:
-        return SteadyTurn(turn_rate=None if turn_rate_deg is None else rad(turn_rate_deg), radius=radius,
-                          coordinated=phi_deg is None, phi=None if phi_deg is None else rad(phi_deg),
-                          **common)  # fmt: skip
-    if pull_up_rate_deg is not None:
-        return PullUp(pitch_rate=rad(pull_up_rate_deg), **common)
-    if roll_rate_deg is not None:
-        return SteadyRoll(roll_rate=rad(roll_rate_deg), axis=roll_axis, **common)  # type: ignore[arg-type]
-    if sideslip_deg is not None:
-        return SteadySideslip(beta=rad(sideslip_deg), **common)
-    return WingsLevel(**common)
+def condition_from_options(options: Mapping[str, Any], params: Iterable[click.Parameter]) -> Condition:
+    """The flight condition that the values ``options`` of the trim options ``params`` describe.
 
+    Parameters
+    ----------
+    options : option values by Python name; None for an option not given.
+    params : the command's parameters; its `ConditionOption`s say which field each value is.
 
-_CONDITION_PARAMS = tuple(inspect.signature(condition_from_options).parameters)
-"""Python names of the options that define a flight condition to trim."""
+    The kind is the class whose own options are given (WingsLevel when none), built by its
+    `Condition.from_options`; options of two kinds are a usage error.
+    """
+    common: dict[str, Any] = {}
+    own: dict[type[Condition], dict[str, Any]] = {}
+    shown: dict[type[Condition], list[str]] = {}
+    for p in params:
+        if not isinstance(p, ConditionOption) or options.get(p.name) is None:  # type: ignore[arg-type]
+            continue
+        value = p.field_value(options[p.name])  # type: ignore[index]
+        if p.kind is None:
+            common[p.field] = value
+        else:
+            own.setdefault(p.kind, {})[p.field] = value
+            shown.setdefault(p.kind, []).append(p.opts[0])
+    if len(own) > 1:
+        kinds = " and ".join(f"{kind.__name__} ({', '.join(opts)})" for kind, opts in shown.items())
+        raise click.UsageError(f"choose one kind of flight condition, not {kinds}")
+    if not own:
+        return WingsLevel(**common)
+    ((kind, fields),) = own.items()
+    return kind.from_options(common, fields)
 
 
 @main.command(name="trim")
@@ -650,7 +713,7 @@ def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:
     if trim_file is not None:
         with _user_value("trim_file"):
             return TrimPoint.load(trim_file, m)
-    return trim(condition_from_options(**options), m)
+    return trim(condition_from_options(options, click.get_current_context().command.params), m)
 
 
 @main.command(name="codegen")

@@ -15,7 +15,10 @@ Each condition declares what trim needs of it, so a new condition is one new cla
 - `Condition.motion`: the constraints it adds, as the sideslip, attitude and body rates of the
   trimmed state in terms of the trim's unknowns (using the inverse kinematics of
   `beaver_cas.kinematics`);
-- `Condition.trim_key`: what shapes its trim equations besides its numbers.
+- `Condition.trim_key`: what shapes its trim equations besides its numbers;
+- optionally, each field's command-line option (``option`` in its metadata, with ``help`` and the
+  fields that ``needs`` one of to act) and `Condition.from_options`, which builds the condition from
+  the fields given on the command line.
 """
 
 from __future__ import annotations
@@ -47,9 +50,23 @@ COMMON_PARAMETERS: tuple[str, ...] = ("V", "H", "psi", "df", "n", "power")
 """Names of the numbers every condition gives the trim equations (``power`` is γ [rad] or p_z ["Hg])."""
 
 
-def _number(unit: str, default: Any = None, valid: tuple[float, float, bool] | None = None) -> Any:
-    """A numeric dataclass field in ``unit``, optionally with a valid range (lo, hi, both ends open)."""
-    return dataclasses.field(default=default, metadata={"unit": unit, "valid": valid})
+def _number(unit: str, default: Any = None, valid: tuple[float, float, bool] | None = None, *, option: str | None = None,
+            help: str = "", needs: tuple[str, ...] = ()) -> Any:  # fmt: skip
+    """A numeric dataclass field in ``unit``, optionally with a valid range (lo, hi, both ends open).
+
+    ``option`` is its command-line option without the dashes (given in degrees, and ending in ``-deg``,
+    for a field in rad or rad/s), ``help`` what the option does, and ``needs`` the fields of the same
+    condition of which one must be given for the option to act.
+    """
+    return dataclasses.field(default=default, metadata={"unit": unit, "valid": valid, "option": option, "help": help,
+                                                        "needs": needs})  # fmt: skip
+
+
+def _choice(choices: tuple[str, ...], default: str, *, option: str | None = None, help: str = "",
+            needs: tuple[str, ...] = ()) -> Any:  # fmt: skip
+    """A dataclass field that takes one of ``choices``; ``option``, ``help`` and ``needs`` as for `_number`."""
+    return dataclasses.field(default=default, metadata={"choices": choices, "option": option, "help": help,
+                                                        "needs": needs})  # fmt: skip
 
 
 class TrimVariables(NamedTuple):
@@ -104,14 +121,16 @@ class Condition:
     trim_parameters: ClassVar[tuple[str, ...]] = ()
     lateral_unknown: ClassVar[Literal["beta", "phi"]] = "beta"
 
-    V: float = _number("m/s", dataclasses.MISSING, (0.0, math.inf, True))
-    H: float = _number("m", dataclasses.MISSING, (0.0, H_MAX, False))
+    V: float = _number("m/s", dataclasses.MISSING, (0.0, math.inf, True), option="V", help="True airspeed")
+    H: float = _number("m", dataclasses.MISSING, (0.0, H_MAX, False), option="H", help="Altitude")
     _: dataclasses.KW_ONLY
-    gamma: float | None = _number("rad", None, _OPEN_HALF_TURN)
-    pz: float | None = _number('"Hg', None, (0.0, math.inf, True))
-    df: float = _number("rad", 0.0)
-    n: float = _number("RPM", 1800.0, (0.0, math.inf, True))
-    psi: float = _number("rad", 0.0)
+    gamma: float | None = _number("rad", None, _OPEN_HALF_TURN, option="gamma-deg",
+                                  help="Flight-path angle, p_z solved for (0 unless --pz is given)")
+    pz: float | None = _number('"Hg', None, (0.0, math.inf, True), option="pz",
+                               help="Manifold pressure, gamma solved for")
+    df: float = _number("rad", 0.0, option="flaps-deg", help="Flap deflection")
+    n: float = _number("RPM", 1800.0, (0.0, math.inf, True), option="n", help="Engine speed")
+    psi: float = _number("rad", 0.0, option="psi-deg", help="Heading")
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -123,9 +142,12 @@ class Condition:
         if type(self) is Condition:
             raise TypeError("Condition is the base of the flight conditions: use WingsLevel, SteadyTurn, ...")
         for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            choices = field.metadata.get("choices")
+            if choices is not None and value not in choices:
+                raise ValueError(f"{cls}.{field.name} = {value!r} must be one of {', '.join(map(repr, choices))}")
             if "unit" not in field.metadata:
                 continue
-            value = getattr(self, field.name)
             if value is None and field.default is None:
                 continue
             label = f"{cls}.{field.name}"
@@ -138,7 +160,7 @@ class Condition:
             object.__setattr__(self, field.name, number)
         if self.gamma is not None and self.pz is not None:
             raise ValueError(
-                f"{cls}: give gamma = {self.gamma!r} or pz = {self.pz!r}, not both (the other one is solved for)"
+                f"{cls}: give gamma = {self.gamma!r} rad or pz = {self.pz!r} \"Hg, not both (the other one is solved for)"
             )
 
     @classmethod
@@ -146,6 +168,17 @@ class Condition:
         """The fields of this kind of condition beyond the common ones of `Condition`."""
         common = {f.name for f in dataclasses.fields(Condition)}
         return tuple(f for f in dataclasses.fields(cls) if f.name not in common)
+
+    @classmethod
+    def from_options(cls, common: Mapping[str, Any], own: Mapping[str, Any]) -> Condition:
+        """The condition of the fields given on the command line (SI units, radians).
+
+        Parameters
+        ----------
+        common : the given fields of `Condition` by name.
+        own : the given fields of this kind by name (at least one).
+        """
+        return cls(**common, **own)
 
     @property
     def power_given(self) -> Literal["gamma", "pz"]:
@@ -263,10 +296,11 @@ class SteadyTurn(Condition):
     kind: ClassVar[str] = "steady turn"
     trim_parameters: ClassVar[tuple[str, ...]] = ("turn_rate", "radius_inv", "phi")
 
-    turn_rate: float | None = _number("rad/s")
-    radius: float | None = _number("m")
+    turn_rate: float | None = _number("rad/s", option="turn-rate-deg", help="Steady turn at this yaw rate")
+    radius: float | None = _number("m", option="radius", help="Steady turn of this radius (+ right)")
     coordinated: bool = True
-    phi: float | None = _number("rad", None, _OPEN_HALF_TURN)
+    phi: float | None = _number("rad", None, _OPEN_HALF_TURN, option="phi-deg", needs=("turn_rate", "radius"),
+                                help="Uncoordinated turn at this roll angle")  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -285,6 +319,11 @@ class SteadyTurn(Condition):
             )
         if not self.coordinated and self.phi is None:
             raise ValueError("SteadyTurn.phi is required when coordinated=False (the roll angle of the turn, rad)")
+
+    @classmethod
+    def from_options(cls, common: Mapping[str, Any], own: Mapping[str, Any]) -> Condition:
+        """A coordinated turn, or an uncoordinated one when the roll angle ``phi`` is given."""
+        return cls(**common, **own, coordinated=own.get("phi") is None)
 
     def trim_key(self) -> tuple[Any, ...]:
         """Kind, power setting and whether the turn is coordinated."""
@@ -321,7 +360,7 @@ class PullUp(Condition):
     kind: ClassVar[str] = "pull-up"
     trim_parameters: ClassVar[tuple[str, ...]] = ("pitch_rate",)
 
-    pitch_rate: float = _number("rad/s", 0.0)
+    pitch_rate: float = _number("rad/s", 0.0, option="pull-up-rate-deg", help="Pull-up at this pitch rate")
 
     def own_values(self) -> tuple[float, ...]:
         """θ̇."""
@@ -344,13 +383,9 @@ class SteadyRoll(Condition):
     kind: ClassVar[str] = "steady roll"
     trim_parameters: ClassVar[tuple[str, ...]] = ("roll_rate",)
 
-    roll_rate: float = _number("rad/s", 0.0)
-    axis: Literal["stability", "body"] = "stability"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.axis not in ("stability", "body"):
-            raise ValueError(f"SteadyRoll.axis = {self.axis!r} must be 'stability' or 'body'")
+    roll_rate: float = _number("rad/s", 0.0, option="roll-rate-deg", help="Steady roll at this rate")
+    axis: Literal["stability", "body"] = _choice(("stability", "body"), "stability", option="roll-axis",
+                                                 needs=("roll_rate",), help="Axis of the steady roll")  # fmt: skip
 
     def trim_key(self) -> tuple[Any, ...]:
         """Kind, power setting and roll axis."""
@@ -381,7 +416,7 @@ class SteadySideslip(Condition):
     trim_parameters: ClassVar[tuple[str, ...]] = ("beta",)
     lateral_unknown: ClassVar[Literal["beta", "phi"]] = "phi"
 
-    beta: float = _number("rad", 0.0, _OPEN_HALF_TURN)
+    beta: float = _number("rad", 0.0, _OPEN_HALF_TURN, option="sideslip-deg", help="Steady straight sideslip")
 
     def own_values(self) -> tuple[float, ...]:
         """β."""
