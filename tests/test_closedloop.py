@@ -478,13 +478,13 @@ def test_ils_noise_sigma_and_seed(point: bc.TrimPoint) -> None:
     """AGARD filters: sigma 15 uA on both currents, so eps_gs noise 15/S_gs and Gamma_loc noise 15/S_loc."""
     ils = bc.ILS()
     seeds = list(range(1, 9))
-    runs = bc.simulate_batch(point, 120.0, seeds=seeds, nav=ils, ils_noise=True, dt=0.1)
+    runs = bc.simulate_batch(point, 120.0, seeds=seeds, nav=ils, ils_noise="agard", dt=0.1)
     gs = np.concatenate([r.nav["eps_gs"] - _noise_free(ils, r, "eps_gs") for r in runs])
     loc = np.concatenate([r.nav["Gamma_loc"] - _noise_free(ils, r, "Gamma_loc") for r in runs])
     # correlation time L/V = 85/40 and 130/40 s: about 8 x 120 / (2 tau) independent samples of the variance
     assert np.std(gs) * ils.S_gs == pytest.approx(15.0, rel=0.15)
     assert np.std(loc) * ils.S_loc == pytest.approx(15.0, rel=0.18)
-    again = bc.simulate(point, 120.0, nav=ils, ils_noise=True, seed=1, dt=0.1)
+    again = bc.simulate(point, 120.0, nav=ils, ils_noise="agard", seed=1, dt=0.1)
     assert np.array_equal(again.nav["eps_gs"], runs[0].nav["eps_gs"])
     assert not np.array_equal(runs[1].nav["eps_gs"], runs[0].nav["eps_gs"])
     calm = bc.simulate(point, 120.0, nav=ils, dt=0.1)

@@ -1,25 +1,32 @@
 """beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
 
-from . import actuators, autopilot, optimize, sensors
+from . import actuators, autopilot, optimize, sensors, signals
 from .aircraft import Aircraft, Limits
+from .batch import BatchResult, approach_batch, simulate_batch
 from .blocks import Controller
 from .codegen import CodegenError, CompiledModel, compiled_model, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
-from .errors import (AircraftDataError, AircraftMismatchError, BeaverError, LinearModelFileError, ModelInputError,
-                     TrimError, TrimFileError, ValidityWarning)
+from .environment import Environment
+from .errors import (
+                     AircraftDataError,
+                     AircraftMismatchError,
+                     BeaverError,
+                     LinearModelFileError,
+                     ModelInputError,
+                     TrimError,
+                     TrimFileError,
+                     ValidityWarning,
+)
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
-from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
 from .model import DOMAIN, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
 from .modes import Mode, Modes, modes
+from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
 from .optimize import OptimizationError, Trajectory, TrajectoryProblem
-from . import signals
 from .signals import Signal
-from .environment import Environment
-from .batch import BatchResult, approach_batch, simulate_batch
 from .simulate import SimResult, simulate
-from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
 from .variables import INPUTS, STATES, SignalInfo
+from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 
 __version__ = "0.1.0"
 

@@ -571,8 +571,7 @@ def ils_approach(
     if t_final is None:
         t_final = 8500.0 / APPROACH_SPEED + 60.0
     ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True)
-    noise = "nasa" if ils_noise is True else ils_noise
-    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=noise, seed=seed)
+    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=ils_noise, seed=seed)
     return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"}, STOP_HEIGHT)
 
 

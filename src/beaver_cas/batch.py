@@ -46,12 +46,12 @@ from .autopilot import ApproachResult, ils_approach
 from .conditions import Condition
 from .errors import TrimError
 from .model import BeaverModel, default_model
-from .nav import ILS
+from .nav import ILS, ils_noise_model
 from .simulate import SimResult, _plan, _run
-from .trimpoint import resolve_model
 from .trim import TrimPoint
 from .trim import trim as _trim_point
 from .trim import trim_sweep as _trim_sweep
+from .trimpoint import resolve_model
 from .variables import U, X
 from .wind import Dryden
 
@@ -565,8 +565,7 @@ def approach_batch(
                                     ("point", point, TrimPoint, "a TrimPoint")):  # fmt: skip
         if value is not None and not isinstance(value, kind):
             raise TypeError(f"{name} = {value!r} must be {what} or None")
-    if not isinstance(ils_noise, bool) and ils_noise not in ("nasa", "agard"):
-        raise ValueError(f"ils_noise = {ils_noise!r} must be False, True (NASA), 'nasa' or 'agard'")
+    ils_noise_model(ils_noise)
     job = _ApproachJob({"intercept_heading_deg": intercept_heading_deg, "turbulence": turbulence,
                         "ils_noise": ils_noise, "ils": ils, "point": point, "t_final": t_final},
                        _signal_names(signals))  # fmt: skip

@@ -577,7 +577,7 @@ def _check_grid(t_final: float, dt: float) -> None:
 @click.option("--gust", "gust_specs", multiple=True, metavar="AMP@START[:LENGTH[:AXIS]]",
               help="MIL-F-8785C (1 - cos) gust: amplitude [m/s] from START [s] over LENGTH [m] (default 120) along "
                    "AXIS (u, v, w, north, east, down; default w), e.g. 3@5. Repeatable.")
-@click.option("--ils-noise", is_flag=True, help="Fly with the default ILS (bc.ILS()) and AGARD ILS noise; "
+@click.option("--ils-noise", is_flag=True, help="Fly with the default ILS (bc.ILS()) and ILS noise (the NASA model); "
               "its signals become columns of --csv.")
 @click.option("--no-limits", is_flag=True, help="Do not hold the controls within the aircraft's limits.")
 @click.option("--method", type=click.Choice(["rk4", "cvodes"]), default="rk4", show_default=True,

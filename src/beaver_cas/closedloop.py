@@ -33,6 +33,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from ._rk4 import rk4_step
 from .blocks import Controller, as_controller
 from .environment import Environment
 from .model import BeaverModel
@@ -312,12 +313,8 @@ class Loop:
         zd, w, p = ca.SX.sym("zd", self.nz + self.nd), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
         z, d = zd[: self.nz], zd[self.nz :]
         d1 = self.instant(z, d, w, p)
-        t0, h = w[0], w[1]
-        k1 = self.flow(z, d1, t0, w, p)
-        k2 = self.flow(z + h / 2 * k1, d1, t0 + h / 2, w, p)
-        k3 = self.flow(z + h / 2 * k2, d1, t0 + h / 2, w, p)
-        k4 = self.flow(z + h * k3, d1, t0 + h, w, p)
-        return ca.Function("slot", [zd, w, p], [ca.vertcat(z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), d1)])
+        z_next = rk4_step(lambda zs, s: self.flow(zs, d1, w[0] + s, w, p), z, w[1])
+        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1)])
 
     def cvodes_slot(self, rtol: float, atol: float) -> ca.Function:
         """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot)."""

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ._build import CodegenError, build_library, cache_dir, compile_library, load_external
+from ._rk4 import rk4_step
 from .conditions import WingsLevel
 from .model import BeaverModel
 from .trimpoint import TrimPoint, operating_point, resolve_model
@@ -41,17 +42,14 @@ _C_PREFIX = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 def _functions(model: BeaverModel, prefix: str) -> dict[str, ca.Function]:
     x, u, dt = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U), ca.SX.sym("dt")
-    f = model.f
-    k1 = f(x, u)
-    k2 = f(x + dt / 2 * k1, u)
-    k3 = f(x + dt / 2 * k2, u)
-    k4 = f(x + dt * k3, u)
+    xdot = model.f(x, u)
+    x_next = rk4_step(lambda z, _s: model.f(z, u), x, dt)
     return {
-        "f": ca.Function(prefix + "f", [x, u], [k1], ["x", "u"], ["xdot"]),
+        "f": ca.Function(prefix + "f", [x, u], [xdot], ["x", "u"], ["xdot"]),
         "outputs": ca.Function(prefix + "outputs", [x, u], [model.outputs(x, u)], ["x", "u"], ["y"]),
-        "jac_f": ca.Function(prefix + "jac_f", [x, u], [ca.densify(ca.jacobian(k1, x)), ca.densify(ca.jacobian(k1, u))],
+        "jac_f": ca.Function(prefix + "jac_f", [x, u], [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
                              ["x", "u"], ["A", "B"]),
-        "step": ca.Function(prefix + "step", [x, u, dt], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+        "step": ca.Function(prefix + "step", [x, u, dt], [x_next],
                             ["x", "u", "dt"], ["x_next"]),
     }  # fmt: skip
 

@@ -29,7 +29,7 @@ from . import aerodynamics, atmosphere, eom, forces, kinematics, propulsion
 from ._checks import Interval, names_in
 from .aircraft import Aircraft
 from .errors import ModelInputError, ValidityWarning
-from .variables import INPUTS, N_U, N_X, STATES, X, SignalInfo
+from .variables import INPUTS, N_U, N_X, STATES, SignalInfo, X
 
 XFIX_PRESETS: Mapping[str, tuple[str, ...]] = {
     "symmetric": ("beta", "p", "r", "psi", "phi", "ye"),

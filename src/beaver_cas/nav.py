@@ -359,6 +359,22 @@ def ils_noise(
     return out
 
 
+ILS_NOISE_MODELS = ("nasa", "agard")
+"""ILS noise models; ``True`` means the first, NASA CR-2022 (1.4 µA localiser, 5.6 µA glideslope
+standard deviation), as an ILS in service; AGARD R-632's 15 µA on both is a severe case."""
+
+
+def ils_noise_model(value: bool | str) -> str | None:
+    """The ILS noise model an ``ils_noise`` argument asks for: None, ``'nasa'`` or ``'agard'``."""
+    if value is False:
+        return None
+    if value is True:
+        return ILS_NOISE_MODELS[0]
+    if value in ILS_NOISE_MODELS:
+        return str(value)
+    raise ValueError(f"ils_noise = {value!r} must be False, True (NASA), 'nasa' or 'agard'")
+
+
 Navaid = ILS | VOR
 
 

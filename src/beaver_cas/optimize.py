@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ._checks import require_finite
+from ._rk4 import rk4_step
 from .environment import Environment
 from .errors import BeaverError
 from .model import BeaverModel
@@ -747,16 +748,12 @@ class _Symbols:
         h = ca.SX.sym("h")
         dt = h / substeps
 
-        def rate(z: ca.SX) -> ca.SX:
+        def rate(z: ca.SX, _s: ca.SX) -> ca.SX:
             return ca.vertcat(self.xdot(z[:N_X], self.c), running(z[:N_X], self.c))
 
         z = ca.vertcat(x0, 0.0)
         for _ in range(substeps):
-            k1 = rate(z)
-            k2 = rate(z + dt / 2 * k1)
-            k3 = rate(z + dt / 2 * k2)
-            k4 = rate(z + dt * k3)
-            z = z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            z = rk4_step(rate, z, dt)
         return ca.Function("rk4", [x0, self.c, h], [z[:N_X], z[N_X]])
 
 

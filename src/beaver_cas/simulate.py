@@ -41,14 +41,14 @@ import numpy as np
 import pandas as pd
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
+from ._build import load_external
 from ._checks import require_finite, require_seed
 from ._fastcall import FastFunction
 from .blocks import Controller, as_controller
 from .closedloop import Loop, LoopConfig
-from ._build import load_external
 from .environment import Environment
 from .model import DOMAIN, BeaverModel, domain_violation, xfix_vector
-from .nav import Navaid, navaids
+from .nav import Navaid, ils_noise_model, navaids
 from .signals import Piecewise, Signal
 from .trimpoint import TrimPoint, operating_point, resolve_model
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X, U, X
@@ -437,9 +437,7 @@ def _plan(
         raise ValueError(f"method = {method!r}; valid: {', '.join(METHODS)}")
     if not isinstance(limits, bool):
         raise TypeError(f"limits = {limits!r} must be True or False")
-    noise_kind = {False: None, True: "agard", "agard": "agard", "nasa": "nasa"}.get(ils_noise, "?")  # type: ignore[arg-type]
-    if noise_kind == "?":
-        raise ValueError(f"ils_noise = {ils_noise!r} must be False, True, 'agard' or 'nasa'")
+    noise_kind = ils_noise_model(ils_noise)
     if compiled is None:
         compiled = method == "rk4" and _have_compiler()
     x0, u0 = operating_point(point, model)
@@ -684,8 +682,9 @@ def simulate(
         Fixed-step RK4 per slot (fast, the default) or CVODES per slot (the accurate reference).
     max_step : float
         Largest slot [s] (the RK4 step).
-    ils_noise : bool, ``'agard'`` or ``'nasa'``
-        Add ILS noise (filter states in the graph, seeded) to the ILS signals; needs an ILS in ``nav``.
+    ils_noise : bool, ``'nasa'`` or ``'agard'``
+        Add ILS noise (filter states in the graph, seeded) to the ILS signals; needs an ILS in
+        ``nav``. True is the NASA model (`beaver_cas.nav.ILS_NOISE_MODELS`).
 
     Returns
     -------
