@@ -188,6 +188,15 @@ class Controller:
                    dt=float(dt) if dt else None)  # fmt: skip
 
 
+def as_controllers(controllers: Any) -> tuple[Controller, ...]:
+    """A ``controllers`` argument (None, one block or a sequence) as Controllers (`as_controller` each)."""
+    if controllers is None:
+        return ()
+    if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Sequence):
+        return (as_controller(controllers),)
+    return tuple(as_controller(c) for c in controllers)
+
+
 def as_controller(item: Any) -> Controller:
     """A Controller, or a python-control system converted by `Controller.from_lti`."""
     if isinstance(item, Controller):

@@ -26,6 +26,8 @@ trim outputs, trim nav signals, V_ref].
 from __future__ import annotations
 
 import dataclasses
+import functools
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -33,12 +35,14 @@ import casadi as ca
 import control
 import numpy as np
 
+from ._checks import names_in
+from ._fastcall import FastFunction
 from ._rk4 import rk4_step
-from .blocks import Controller, as_controller
+from .blocks import Controller
 from .environment import Environment
 from .model import BeaverModel
 from .nav import ILS, Navaid, ils_noise_filters, nav_function
-from .variables import N_U, N_X, U
+from .variables import N_U, N_X, U, X
 
 SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo")
 """Outputs of `Loop.signals`: model input, model outputs, nav signals, labels, control commands, input signals."""
@@ -78,7 +82,9 @@ def _ils(navs: Sequence[Navaid]) -> ILS | None:
     return next((n for n in navs if isinstance(n, ILS)), None)
 
 
-def _noise_filters(kind: str) -> tuple[control.StateSpace, control.StateSpace]:
+@functools.lru_cache(maxsize=4)
+def noise_filters(kind: str) -> tuple[control.StateSpace, control.StateSpace]:
+    """The ILS noise filters (localiser, glideslope) of ``kind`` as state spaces, built once."""
     filters = ils_noise_filters(kind)  # type: ignore[arg-type]
     return control.ss(filters["loc"]), control.ss(filters["gs"])
 
@@ -92,7 +98,7 @@ class Loop:
         self.ils = _ils(cfg.navs)
         if cfg.ils_noise is not None and self.ils is None:
             raise ValueError("ils_noise needs an ILS in nav")
-        self.noise_filters = _noise_filters(cfg.ils_noise) if cfg.ils_noise else None
+        self.noise_filters = noise_filters(cfg.ils_noise) if cfg.ils_noise else None
         blocks = cfg.blocks
         names = [b.name for b in blocks]
         if len(set(names)) != len(names):
@@ -119,6 +125,8 @@ class Loop:
         self.nw = 2 + len(self.rates) + self.n_noise + len(cfg.channels) * self.n_coef
         self.ny = len(model.output_names)
         self.np = N_U + N_X + self.ny + len(self.nav_names) + 1
+        self._lock = threading.Lock()
+        self._at_point: FastFunction | None = None
         self._build()
 
     # -- wiring -------------------------------------------------------------------------------
@@ -330,6 +338,16 @@ class Loop:
         xf = integ(x0=zd[: self.nz], p=ca.vertcat(d1, wm, pm))["xf"]
         return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1)])
 
+    def run_parameters(self, x0: np.ndarray, u0: np.ndarray) -> np.ndarray:
+        """The per-run parameters p = [u0, x0, trim outputs, trim nav signals, V_ref] of an operating point."""
+        with self._lock:
+            if self._at_point is None:
+                xs, us = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U)
+                self._at_point = FastFunction(ca.Function("at_point", [xs, us], [self.model.outputs(xs, us),
+                                                                                 self.nav_function(xs)[0]]))  # fmt: skip
+        y0, nav0 = self._at_point(x0, u0)
+        return np.r_[u0, x0, y0.ravel(), nav0.ravel(), x0[X.index("V")]]
+
     def initial_discrete(self) -> np.ndarray:
         """Discrete states before the first sample: initial states, zero held outputs, t = 0."""
         parts = [np.r_[b.initial, np.zeros(len(b.outputs)), 0.0] for b in self.discrete]
@@ -382,7 +400,7 @@ def linear_loop(
     any state, model output, nav signal or label (the aircraft states by default).
     """
     lin = []
-    for b in map(as_controller, blocks):
+    for b in blocks:
         stand_in = b.linear or b
         if stand_in.discrete:
             raise ValueError(f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and has no continuous stand-in; "
@@ -392,12 +410,9 @@ def linear_loop(
     driven = set(model.state_names) | set(model.input_names) | set(model.output_names) | labels
     driven |= {n for item in navs for n in item.output_names}
     free = tuple(dict.fromkeys(lab for b in lin for lab in b.inputs if lab not in driven))
-    input_list = list(free) if inputs is None else list(inputs)
+    disturbances = U.names[: U.slice("wind").stop]  # controls and wind, added as deviations
+    input_list = list(free) if inputs is None else names_in(inputs, (*free, *disturbances), "inputs")
     channels = tuple(dict.fromkeys([*free, *input_list]))
-    for name in input_list:
-        if name not in free and name not in model.input_names[:9]:
-            raise ValueError(f"inputs: {name!r} is neither an exogenous controller input ({', '.join(free) or 'none'}) "
-                             f"nor a model input ({', '.join(model.input_names[:9])})")  # fmt: skip
     if env.turbulence is not None:
         raise ValueError("turbulence is noise, not part of a linearisation; linearise without it")
     cfg = LoopConfig(tuple(float(v) for v in xfix), env, tuple(lin), navs, None, limits, channels, 0)
@@ -405,9 +420,10 @@ def linear_loop(
     z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))
     coef = [ca.vertcat(r[i], 0.0) for i in range(len(channels))]
     w = ca.vertcat(0.0, 0.0, ca.SX.zeros(loop.n_noise), *coef)
-    y0 = np.asarray(model.outputs(x0, u0)).ravel()
-    nav0 = np.asarray(loop.nav_function(x0)[0]).ravel() if loop.nav_names else np.zeros(0)
-    p = ca.DM(np.r_[u0, x0, y0, nav0, x0[0]])
+    p_run = loop.run_parameters(x0, u0)
+    y0 = p_run[N_U + N_X : N_U + N_X + loop.ny]
+    nav0 = p_run[N_U + N_X + loop.ny : N_U + N_X + loop.ny + len(loop.nav_names)]
+    p = ca.DM(p_run)
     zdot = loop.flow(z, ca.DM.zeros(0, 1), 0.0, w, p)
     sig = dict(zip(SIGNALS, loop.signals(z, ca.DM.zeros(0, 1), w, p)))
     named = {n: z[i] - x0[i] for i, n in enumerate(model.state_names)}
@@ -417,14 +433,8 @@ def linear_loop(
     named.update({n: sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
     z_names = loop.state_names()
     named.update({n: z[i] for i, n in enumerate(z_names) if i >= N_X})
-    aircraft = list(model.state_names) if states is None else list(states)
-    for n in aircraft:
-        if n not in model.state_names:
-            raise ValueError(f"states: unknown state {n!r}; valid: {', '.join(model.state_names)}")
-    output_list = aircraft if outputs is None else list(outputs)
-    for n in output_list:
-        if n not in named:
-            raise ValueError(f"outputs: unknown signal {n!r}; valid: {', '.join(named)}")
+    aircraft = list(model.state_names) if states is None else names_in(states, model.state_names, "states")
+    output_list = aircraft if outputs is None else names_in(outputs, tuple(named), "outputs")
     keep = [model.state_names.index(n) for n in aircraft] + list(range(N_X + loop.sizes["env"] + loop.sizes["ils"],
                                                                        loop.nz))  # fmt: skip
     index = [channels.index(n) for n in input_list]

@@ -266,7 +266,12 @@ def compiled_model(model: BeaverModel | None = None) -> CompiledModel:
 
     A cached library that is damaged (truncated, overwritten) or fails to load is rebuilt.
     """
-    fns = _functions(resolve_model(model), DEFAULT_PREFIX)
-    symbols = [DEFAULT_PREFIX + name for name in FUNCTIONS]
-    loaded, library = load_external(symbols, [fns[name] for name in FUNCTIONS], "beaver")
-    return CompiledModel(*(loaded[symbol] for symbol in symbols), library=library)
+    model = resolve_model(model)
+
+    def build() -> CompiledModel:
+        fns = _functions(model, DEFAULT_PREFIX)
+        symbols = [DEFAULT_PREFIX + name for name in FUNCTIONS]
+        loaded, library = load_external(symbols, [fns[name] for name in FUNCTIONS], "beaver")
+        return CompiledModel(*(loaded[symbol] for symbol in symbols), library=library)
+
+    return model.cached("compiled_model", build)

@@ -12,8 +12,6 @@ from __future__ import annotations
 import io
 import json
 import struct
-import threading
-import weakref
 import zipfile
 import zlib
 from collections.abc import Iterable, Sequence
@@ -27,7 +25,7 @@ import numpy as np
 from ._build import write_atomically
 from ._checks import names_in
 from ._fastcall import FastFunction
-from .blocks import as_controller
+from .blocks import as_controllers
 from .closedloop import linear_loop
 from .environment import Environment
 from .errors import LinearModelFileError
@@ -69,15 +67,8 @@ class _Jacobians:
         self.AB_fast = FastFunction(self.AB)
 
 
-_CACHE: weakref.WeakKeyDictionary[BeaverModel, _Jacobians] = weakref.WeakKeyDictionary()
-_CACHE_LOCK = threading.Lock()
-
-
 def _jacobians(model: BeaverModel) -> _Jacobians:
-    with _CACHE_LOCK:  # threads asking at once build the Functions once
-        if model not in _CACHE:
-            _CACHE[model] = _Jacobians(model)
-        return _CACHE[model]
+    return model.cached("jacobians", lambda: _Jacobians(model))
 
 
 def jacobians(
@@ -175,12 +166,9 @@ def linearize(
     if controllers is not None or wind is not None:
         if isinstance(states, str) and states in SUBSYSTEMS:
             states = SUBSYSTEMS[states][0]
-        return linear_loop(model, x, u, _blocks(controllers), xfix=xfix_vector(xfix), navs=navaids(nav),
-                           states=None if states is None else names_in(states, model.state_names, "states"),
-                           inputs=None if inputs is None else names_in(inputs, (*model.input_names, *_free(controllers)),
-                                                                       "inputs"),
-                           outputs=None if outputs is None else ([outputs] if isinstance(outputs, str) else list(outputs)),
-                           env=Environment.of(wind, None), limits=limits)  # fmt: skip
+        return linear_loop(model, x, u, as_controllers(controllers), xfix=xfix_vector(xfix), navs=navaids(nav),
+                           states=states, inputs=inputs, outputs=outputs, env=Environment.of(wind, None),
+                           limits=limits)  # fmt: skip
     nav_fn, nav_names = nav_function(navaids(nav))
     state_list, input_list, output_list = _resolve(states, inputs, outputs, model, nav_names)
     A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))
@@ -211,17 +199,6 @@ _SCHEMA = "beaver_cas.linear"
 _SCHEMA_VERSION = 1
 _FILE_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, struct.error)
 """What reading a damaged or foreign ``.npz`` can raise (numpy, zipfile and zlib)."""
-
-
-def _blocks(controllers: Sequence[Any] | None) -> tuple[Any, ...]:
-    if controllers is None:
-        return ()
-    items = [controllers] if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Sequence) else controllers
-    return tuple(as_controller(c) for c in items)
-
-
-def _free(controllers: Sequence[Any] | None) -> tuple[str, ...]:
-    return tuple(lab for b in _blocks(controllers) for lab in b.inputs)
 
 
 def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | None = None) -> None:

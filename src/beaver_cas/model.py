@@ -17,10 +17,11 @@ import dataclasses
 import functools
 import math
 import numbers
+import threading
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from types import MappingProxyType
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -277,6 +278,8 @@ class BeaverModel:
                 "Beaver"
             )
         self.aircraft = aircraft if aircraft is not None else Aircraft.beaver()
+        self._cache: dict[Hashable, Any] = {}
+        self._cache_lock = threading.RLock()
         x = ca.SX.sym("x", N_X)
         u = ca.SX.sym("u", N_U)
         xfix = ca.SX.sym("xfix", N_X)
@@ -340,6 +343,14 @@ class BeaverModel:
             air=air,
         )
         return xdot, ca.vertcat(*(o.expression(parts) for o in _OUTPUT_REGISTRY))
+
+    def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
+        """What ``build()`` makes for ``key``, built once per model (threads asking at once wait) and kept
+        with the model: the trim problems, Jacobians and simulators that other modules build from it."""
+        with self._cache_lock:
+            if key not in self._cache:
+                self._cache[key] = build()
+            return self._cache[key]
 
     def __reduce__(self) -> tuple[type[BeaverModel], tuple[Aircraft]]:
         """Pickle as the aircraft data; unpickling builds the graph again."""

@@ -32,7 +32,6 @@ import shutil
 import sys
 import tempfile
 import threading
-import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -44,14 +43,14 @@ from scipy.linalg import cholesky, solve_continuous_lyapunov
 from ._build import load_external
 from ._checks import require_finite, require_seed
 from ._fastcall import FastFunction
-from .blocks import Controller, as_controller
-from .closedloop import Loop, LoopConfig
+from .blocks import as_controllers
+from .closedloop import Loop, LoopConfig, noise_filters
 from .environment import Environment
 from .model import DOMAIN, BeaverModel, domain_violation, xfix_vector
 from .nav import Navaid, ils_noise_model, navaids
 from .signals import Piecewise, Signal
 from .trimpoint import TrimPoint, operating_point, resolve_model
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X, U, X
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_X, U, X
 from .wind import Dryden, Gust, Wind
 
 MAX_INTERVALS = 2_000_000
@@ -114,14 +113,6 @@ class _Simulator:
 
         return self._cached(("run", method, n_slots, runs, rtol, atol), build)
 
-    def at_point(self, x0: np.ndarray, u0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The model outputs and nav signals at the operating point (the trim values of deviations)."""
-        fn = self._cached(("at_point",), lambda: FastFunction(ca.Function(
-            "at_point", [xs := ca.SX.sym("x", N_X), us := ca.SX.sym("u", N_U)],
-            [self.loop.model.outputs(xs, us), self.loop.nav_function(xs)[0]])))  # fmt: skip
-        y0, nav0 = fn(x0, u0)
-        return y0.ravel(), nav0.ravel()
-
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
         """One group of the loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points."""
         fn = self._cached(("signal", key), lambda: FastFunction(_broadcast(self.loop.signal[key].map(EVALUATE_CHUNK),
@@ -151,17 +142,8 @@ def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
     return ca.Function(name, [*args, p], out if isinstance(out, (list, tuple)) else [out])
 
 
-_CACHE: weakref.WeakKeyDictionary[BeaverModel, dict[tuple[Any, ...], _Simulator]] = weakref.WeakKeyDictionary()
-_CACHE_LOCK = threading.Lock()
-
-
 def _simulator(model: BeaverModel, cfg: LoopConfig, compiled: bool) -> _Simulator:
-    key = (cfg.key(), compiled)
-    with _CACHE_LOCK:
-        cache = _CACHE.setdefault(model, {})
-        if key not in cache:
-            cache[key] = _Simulator(model, cfg, compiled)
-        return cache[key]
+    return model.cached(("simulator", cfg.key(), compiled), lambda: _Simulator(model, cfg, compiled))
 
 
 # -- results --------------------------------------------------------------------------------------
@@ -340,16 +322,6 @@ def _signal(name: str, value: Signal | float) -> Signal:
                     "for feedback, give a controller")  # fmt: skip
 
 
-def _blocks(controllers: Sequence[Any] | None) -> tuple[Controller, ...]:
-    if controllers is None:
-        return ()
-    if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Sequence):
-        items = [controllers]
-    else:
-        items = list(controllers)
-    return tuple(as_controller(c) for c in items)
-
-
 def _grid(t_final: float, dt: float, max_step: float, events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Slot boundaries (the output times, at most ``max_step`` apart, with ``events``) and the output mask."""
     h = dt / math.ceil(dt / max_step * (1 - 1e-12))
@@ -414,9 +386,9 @@ def _turbulence_factor(turbulence: Dryden, V: float) -> np.ndarray:
     return _stationary(fs.A, fs.B)
 
 
-@functools.lru_cache(maxsize=8)
-def _noise_factors(loop: Loop) -> list[np.ndarray]:
-    return [_stationary(np.asarray(f.A), np.asarray(f.B)) for f in loop.noise_filters or ()]
+@functools.lru_cache(maxsize=4)
+def _noise_factors(kind: str | None) -> list[np.ndarray]:
+    return [_stationary(np.asarray(f.A), np.asarray(f.B)) for f in (noise_filters(kind) if kind else ())]
 
 
 def _plan(
@@ -442,7 +414,7 @@ def _plan(
         compiled = method == "rk4" and _have_compiler()
     x0, u0 = operating_point(point, model)
     env = Environment.of(wind, turbulence)
-    blocks = _blocks(controllers)
+    blocks = as_controllers(controllers)
     signals_list = []
     for inputs in inputs_list:
         if inputs is not None and not isinstance(inputs, Mapping):
@@ -482,9 +454,8 @@ def _plan(
     events.append(np.array([w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final]))
     T, out = _grid(t_final, dt, max_step, np.concatenate(events) if events else np.zeros(0))
     n = T.size
-    y0, nav0 = sim.at_point(x0, u0)
+    p = loop.run_parameters(x0, u0)
     V0 = float(x0[X.index("V")])
-    p = np.r_[u0, x0, y0, nav0, V0]
     W_list, zd0 = [], []
     fixed = np.vstack([T, np.r_[np.diff(T), 0.0], *[_multiple(T, r) for r in loop.rates]])
     for sigs, seed in zip(signals_list, seeds):
@@ -493,7 +464,7 @@ def _plan(
         if env.turbulence is not None:
             factor = _turbulence_factor(env.turbulence, V0)
             z_env.append(factor @ rng.standard_normal(factor.shape[0]))
-        z_env += [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop)]
+        z_env += [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop.cfg.ils_noise)]
         noise_rows = []
         for src in loop.noise_sources:
             count = int(math.floor(t_final / src.sample_time + 1e-9)) + 1

@@ -33,7 +33,6 @@ import dataclasses
 import math
 import threading
 import time
-import weakref
 from collections.abc import Iterable
 from typing import Any, Literal
 
@@ -128,14 +127,15 @@ class _Problem:
         self.lbx = np.array([bounds[k][0] for k in self.names])
         self.ubx = np.array([bounds[k][1] for k in self.names])
         self.guess = np.array([_GUESS[k] for k in self.names])
-        self.evaluate = FastFunction(ca.Function("trim_evaluate", [w, P], [x, u, xdot]))
+        evaluate = ca.Function("trim_evaluate", [w, P], [x, u, xdot])
+        self.evaluate = FastFunction(evaluate)
         self._mapped: dict[int, FastFunction] = {}
         self._mapped_lock = threading.Lock()
         if not self.free_speed:
             root = ca.rootfinder("trim_newton", "newton", {"x": w, "p": P, "g": xdot[TRIM_EQUATIONS]}, _NEWTON_OPTIONS)
             w0, par = ca.MX.sym("w0", w.numel()), ca.MX.sym("P", P.numel())
             w_root = root(w0, par)
-            x_root, u_root, xdot_root = ca.Function("trim_evaluate", [w, P], [x, u, xdot])(w_root, par)
+            x_root, u_root, xdot_root = evaluate(w_root, par)
             self._newton = ca.Function("trim_newton", [w0, par], [w_root, x_root, u_root, xdot_root])
             self.newton = FastFunction(self._newton)
 
@@ -196,21 +196,9 @@ class _Problem:
         return x.ravel(), u.ravel(), xdot.ravel()
 
 
-_PROBLEMS: weakref.WeakKeyDictionary[BeaverModel, dict[tuple[Any, ...], _Problem]] = weakref.WeakKeyDictionary()
-_PROBLEMS_LOCK = threading.Lock()
-
-
 def _problem(model: BeaverModel, cond: Condition, objective: str | None = None) -> _Problem:
     """The cached problem of ``model`` and the kind of ``cond``; threads asking at once build it once."""
-    key = (cond.trim_key(), objective)
-    with _PROBLEMS_LOCK:
-        cache = _PROBLEMS.get(model)
-        if cache is None:
-            cache = _PROBLEMS[model] = {}
-        problem = cache.get(key)
-        if problem is None:
-            problem = cache[key] = _Problem(model, cond, objective)
-        return problem
+    return model.cached(("trim", cond.trim_key(), objective), lambda: _Problem(model, cond, objective))
 
 
 def _check_settings(cond: Condition, model: BeaverModel) -> None:
