@@ -413,30 +413,31 @@ class BeaverModel:
         return {"xdot": xdot, **{k: y[:, i] for i, k in enumerate(self.output_names)}}
 
 
-def domain_violation(x: np.ndarray) -> tuple[int, str] | None:
-    """Where a trajectory of states leaves `DOMAIN`: the first such row and a short reason.
+def domain_violation(x: np.ndarray, signals: tuple[SignalInfo, ...] = STATES) -> tuple[int, str] | None:
+    """Where a trajectory leaves `DOMAIN`: the first such row and a short reason.
 
     Parameters
     ----------
-    x : array (N, 12)
-        States, one row per time point (SI units and radians).
+    x : array (N, len(signals))
+        One row per time point (SI units and radians): the states by default.
+    signals : the signals of the columns, e.g. ``INPUTS[:6]`` for the control commands.
 
     Returns
     -------
     (index, reason) or None
-        The first row with a non-finite state or a state outside `DOMAIN`, and a reason such as
+        The first row with a non-finite value or a value outside `DOMAIN`, and a reason such as
         ``'H = -0.31 m is outside [0, 11000] m'``; None when every row is inside.
     """
-    states = np.asarray(x, dtype=float)
-    if states.ndim != 2 or states.shape[1] != N_X:
-        raise ValueError(f"x must have shape (N, {N_X}), got {states.shape}")
-    hit = _first_outside(states, STATES)
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != len(signals):
+        raise ValueError(f"x must have shape (N, {len(signals)}), got {values.shape}")
+    hit = _first_outside(values, signals)
     if hit is None:
         return None
     row, column = hit
-    info, value = STATES[column], float(states[hit])
+    info, value = signals[column], float(values[hit])
     if not math.isfinite(value):
-        return row, f"non-finite state {info.name} = {value!r}"
+        return row, f"non-finite {'state' if signals is STATES else 'value'} {info.name} = {value!r}"
     return row, f"{info.name} = {value:.4g} {info.unit} is outside {DOMAIN[info.name]}"
 
 

@@ -41,16 +41,16 @@ import pandas as pd
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
 from ._build import load_external
-from ._checks import require_finite, require_seed
+from ._checks import require_finite, require_range, require_seed
 from ._fastcall import FastFunction
 from .blocks import as_controllers
 from .closedloop import Loop, LoopConfig, noise_filters
 from .environment import Environment
-from .model import DOMAIN, BeaverModel, domain_violation, xfix_vector
+from .model import BeaverModel, domain_violation, xfix_vector
 from .nav import Navaid, ils_noise_model, navaids
 from .signals import Piecewise, Signal
 from .trimpoint import TrimPoint, operating_point, resolve_model
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_X, U, X
+from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, INPUTS, N_X, U, X
 from .wind import Dryden, Gust, Wind
 
 MAX_INTERVALS = 2_000_000
@@ -399,8 +399,7 @@ def _plan(
 ) -> _Plan:  # fmt: skip
     t_final, dt, max_step = (require_finite(n, v, positive=True) for n, v in
                              (("t_final", t_final), ("dt", dt), ("max_step", max_step)))  # fmt: skip
-    if t_final < MIN_T_FINAL:
-        raise ValueError(f"t_final = {t_final!r} s is outside the valid range [{MIN_T_FINAL:g}, inf) s")
+    require_range("t_final", t_final, MIN_T_FINAL, math.inf, "s")
     for name, tol in (("rtol", rtol), ("atol", atol)):
         tol = require_finite(name, tol, positive=True)
         if tol > 1e-3:
@@ -422,7 +421,8 @@ def _plan(
         signals_list.append({str(k): _signal(str(k), v) for k, v in (inputs or {}).items()})
     read = {lab for b in blocks for lab in b.inputs}
     written = {lab: b.name for b in blocks for lab in b.outputs}
-    physical = (*model.state_names, *model.output_names, *(n for item in navaids(nav) for n in item.output_names))
+    navs = navaids(nav)
+    physical = (*model.state_names, *model.output_names, *(n for item in navs for n in item.output_names))
     channels = sorted({k for s in signals_list for k in s})
     for ch in channels:
         if ch in written:
@@ -438,7 +438,6 @@ def _plan(
                              f"label of a controller ({', '.join(sorted(read)) or 'none given'})")  # fmt: skip
     n_sines = max((len(s.piece(float(b)).sines) for sigs in signals_list for s in sigs.values()
                    for b in (0.0, *s.breakpoints(), t_final) if math.isfinite(b)), default=0)  # fmt: skip
-    navs = navaids(nav)
     cfg = LoopConfig(tuple(xfix_vector(xfix)), env, blocks, navs, noise_kind, limits, tuple(channels), n_sines)
     sim = _simulator(model, cfg, bool(compiled))
     loop = sim.loop
@@ -521,7 +520,7 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
         n = keep.size
         derived = _Derived(plan.sim, z[:, :n], d_prev[:, :n], plan.W[r][:, keep], plan.p[r])
         if not loop.cfg.limits:  # without the aircraft's limits, stop where a command leaves the model's domain
-            hit = _control_violation(derived.value("cmd"), model)
+            hit = domain_violation(derived.value("cmd").T, INPUTS[U.slice("controls")])
             if hit is not None:
                 n, reason = hit
                 why = f"{reason} at t = {plan.T[keep][n]:.4g} s (limits=False)"
@@ -529,17 +528,6 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
                 derived = _Derived(plan.sim, z[:, :n], d_prev[:, :n], plan.W[r][:, keep], plan.p[r])
         results.append(SimResult(plan.T[keep], z[:N_X, :n].T.copy(), why, derived))
     return results
-
-
-def _control_violation(cmd: np.ndarray, model: BeaverModel) -> tuple[int, str] | None:
-    """First point where a control command (6, N) leaves `DOMAIN`, with the reason."""
-    names = model.input_names[U.slice("controls")]
-    bad = np.column_stack([~DOMAIN[n].contains(cmd[i]) for i, n in enumerate(names)]) if cmd.size else np.zeros((0, 6))
-    if not bad.any():
-        return None
-    row, col = np.argwhere(bad)[0]
-    name = names[col]
-    return int(row), f"{name} = {cmd[col, row]:.4g} {model.signal(name).unit} is outside {DOMAIN[name]}"
 
 
 def _slot_by_slot(plan: _Plan, run: int) -> tuple[np.ndarray, int, str]:
