@@ -11,6 +11,7 @@ This module imports nothing of the model, trim or simulation, so every one of th
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import secrets
@@ -75,12 +76,22 @@ def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: in
         raise
 
 
+def find_compiler() -> str | None:
+    """Path of the C compiler for the generated code (``$CC`` if set, else ``gcc``), or None if there is none."""
+    return _which(os.environ.get("CC", "gcc"))
+
+
+@functools.lru_cache(maxsize=8)
+def _which(name: str) -> str | None:
+    return shutil.which(name)
+
+
 def compile_library(source_dir: str | Path, library: str | Path) -> Path:
     """Compile ``beaver.c`` in ``source_dir`` into a shared library with ``gcc -O2 -shared -fPIC``.
 
     The compiler is ``$CC`` if set, else ``gcc``. Raises `CodegenError` if it is missing or fails.
     """
-    compiler = shutil.which(os.environ.get("CC", "gcc"))
+    compiler = find_compiler()
     if compiler is None:
         raise CodegenError("no C compiler: set CC or install gcc to build the compiled model")
     library = Path(library)

@@ -28,7 +28,6 @@ import dataclasses
 import functools
 import math
 import os
-import shutil
 import sys
 import tempfile
 import threading
@@ -40,7 +39,7 @@ import numpy as np
 import pandas as pd
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
-from ._build import load_external
+from ._build import find_compiler, load_external
 from ._checks import require_finite, require_range, require_seed
 from ._fastcall import FastFunction
 from .blocks import as_controllers
@@ -125,12 +124,6 @@ class _Simulator:
             idx = np.minimum(np.arange(start, start + EVALUATE_CHUNK), n - 1)
             parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p)[0])
         return np.hstack(parts)[:, :n]
-
-
-@functools.lru_cache(maxsize=1)
-def _have_compiler() -> bool:
-    """Whether a C compiler is there for the generated code ($CC or gcc)."""
-    return shutil.which(os.environ.get("CC", "gcc")) is not None
 
 
 def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
@@ -410,7 +403,7 @@ def _plan(
         raise TypeError(f"limits = {limits!r} must be True or False")
     noise_kind = ils_noise_model(ils_noise)
     if compiled is None:
-        compiled = method == "rk4" and _have_compiler()
+        compiled = method == "rk4" and find_compiler() is not None
     x0, u0 = operating_point(point, model)
     env = Environment.of(wind, turbulence)
     blocks = as_controllers(controllers)
