@@ -68,6 +68,7 @@ STATUSES = ("ok", "stopped", "trim refused")
 """Status of a run: complete, stopped early (left the model's domain or the integrator failed; an
 approach also when it ended before coming down to the threshold), or its operating point could not
 be trimmed (no data)."""
+_OK, _STOPPED, _REFUSED = STATUSES
 GATE_HEIGHT = 60.0
 """Height above the runway threshold [m] at which an approach's deviations are taken."""
 _COORDINATES = ("aircraft", "aircraft_name", "point", "condition", "inputs", "seed")
@@ -161,7 +162,7 @@ def _simulate_chunk(job: _Job, runs: Sequence[int]) -> _Chunk:
         try:
             point = _trim_point(point, model)
         except (TrimError, ValueError) as exc:
-            refused = _Record(np.zeros(0), {}, "trim refused", _one_line(exc))
+            refused = _Record(np.zeros(0), {}, _REFUSED, _one_line(exc))
             return _Chunk([refused] * len(runs), {}, {})
     seeds = [job.run(k)[3] for k in runs]
     plan = _plan(model, point, job.t_final, [job.inputs[i]] * len(runs), seeds, **job.options)
@@ -171,7 +172,7 @@ def _simulate_chunk(job: _Job, runs: Sequence[int]) -> _Chunk:
     records = []
     for res in results:
         values = {name: np.asarray(res[name], dtype=float) for name in names}
-        records.append(_Record(res.t, values, "stopped" if res.stopped else "ok", res.stopped or ""))
+        records.append(_Record(res.t, values, _STOPPED if res.stopped else _OK, res.stopped or ""))
     return _Chunk(records, units, groups)
 
 
@@ -493,7 +494,7 @@ def _approach_chunk(job: _ApproachJob, seeds: Sequence[int]) -> _Chunk:
         except TrimError as exc:
             empty = {"completed": False, **{f"t_{flag}": math.nan for flag in _APPROACH_FLAGS},
                      "t_60": math.nan, "yf_60": math.nan, "d_gs_60": math.nan}  # fmt: skip
-            records.append(_Record(np.zeros(0), {}, "trim refused", _one_line(exc), empty))
+            records.append(_Record(np.zeros(0), {}, _REFUSED, _one_line(exc), empty))
             continue
         default = (*BeaverModel.state_names, *res.y, *_APPROACH_FLAGS)
         units, groups = _names(res.run, job.signals if job.signals is not None else default)
@@ -501,11 +502,11 @@ def _approach_chunk(job: _ApproachJob, seeds: Sequence[int]) -> _Chunk:
         values = {name: np.asarray(res.run[name][:n], dtype=float) for name in units}
         metrics = approach_metrics(res)
         if metrics["completed"]:
-            status, reason = "ok", ""
+            status, reason = _OK, ""
         elif res.run.stopped:
-            status, reason = "stopped", res.run.stopped
+            status, reason = _STOPPED, res.run.stopped
         else:
-            status, reason = "stopped", (f"t_final = {res.t[-1]:.6g} s came before the end of the approach "
+            status, reason = _STOPPED, (f"t_final = {res.t[-1]:.6g} s came before the end of the approach "
                                          f"({res.y['hf'][-1]:.1f} m above the threshold)")  # fmt: skip
         records.append(_Record(res.t, values, status, reason, metrics))
     return _Chunk(records, units, groups)
