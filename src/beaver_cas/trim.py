@@ -44,7 +44,7 @@ from rich.progress import track
 from ._fastcall import FastFunction
 from .conditions import COMMON_PARAMETERS, Condition, WingsLevel
 from .errors import AircraftMismatchError, TrimError
-from .model import DOMAIN, BeaverModel
+from .model import BeaverModel
 from .trimpoint import (
     ALPHA_RANGE,
     BETA_MAX,
@@ -93,10 +93,6 @@ _GUESS = {"V": 45.0, "alpha": 0.1, "beta": 0.0, "phi": 0.0, "de": -0.03, "da": 0
           "gamma": 0.0}  # fmt: skip
 _MAP_SIZES = (512, 64, 8, 1)
 """Sizes of the mapped Newton calls a sweep is split into (the largest that fits first)."""
-_DOMAIN_ORDERED = [DOMAIN[name] for name in BeaverModel.state_names + BeaverModel.input_names]
-_DOMAIN_LO = np.array([np.nextafter(d.lo, np.inf) if d.open_lo else d.lo for d in _DOMAIN_ORDERED])
-_DOMAIN_HI = np.array([np.nextafter(d.hi, -np.inf) if d.open_hi else d.hi for d in _DOMAIN_ORDERED])
-"""`DOMAIN` of the 12 states then 12 inputs as closed ranges, for a quick test before `BeaverModel.check`."""
 
 
 class _Problem:
@@ -224,10 +220,7 @@ def _failure(cond: Condition, status: str, xdot: np.ndarray, active: tuple[str, 
 def _point(cond: Condition, model: BeaverModel, x: np.ndarray, u: np.ndarray, xdot: np.ndarray, iterations: int,
            elapsed: float, status: str, active: tuple[str, ...]) -> TrimPoint:  # fmt: skip
     """The `TrimPoint`; (x, u) checked against the model's domain (and its validity range, which warns)."""
-    z = np.concatenate([x, u])
-    V_ok = model.aircraft.V_min <= x[X.index("V")] <= model.aircraft.V_max
-    if not (V_ok and np.all(z >= _DOMAIN_LO) and np.all(z <= _DOMAIN_HI)):
-        model.check(x, u)
+    model.check(x, u)
     return TrimPoint(cond, x, u, xdot, trim_residual(xdot), iterations, elapsed, status, model.aircraft.fingerprint,
                      active)  # fmt: skip
 
