@@ -8,14 +8,18 @@ from .codegen import CodegenError, CompiledModel, compiled_model, export
 from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
 from .environment import Environment
 from .errors import (
-                     AircraftDataError,
-                     AircraftMismatchError,
-                     BeaverError,
-                     LinearModelFileError,
-                     ModelInputError,
-                     TrimError,
-                     TrimFileError,
-                     ValidityWarning,
+    AircraftDataError,
+    AircraftMismatchError,
+    BeaverError,
+    BeaverWarning,
+    LinearModelFileError,
+    ModelInputError,
+    ParameterError,
+    ParameterTypeError,
+    SimulationStoppedWarning,
+    TrimError,
+    TrimFileError,
+    ValidityWarning,
 )
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
 from .model import DOMAIN, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
@@ -81,6 +85,10 @@ __all__ = [
     "Aircraft",
     "AircraftDataError",
     "BeaverError",
+    "BeaverWarning",
+    "ParameterError",
+    "ParameterTypeError",
+    "SimulationStoppedWarning",
     "BeaverModel",
     "Condition",
     "Limits",

@@ -9,9 +9,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
+
+from .errors import ParameterError, ParameterTypeError
 
 
 def _real(value: object) -> float | None:
@@ -44,7 +46,8 @@ def require_finite(name: str, value: object, *, positive: bool = False) -> float
     number = _real(value)
     if number is None or not math.isfinite(number) or (positive and number <= 0.0):
         shown = value if number is None else number
-        raise ValueError(f"{name} = {shown!r} must be a finite number{' > 0' if positive else ''}")
+        message = f"{name} = {shown!r} must be a finite number{' > 0' if positive else ''}"
+        raise ParameterError(name, value, message)
     return number
 
 
@@ -91,7 +94,7 @@ def require_range(
     number = require_finite(name, value)
     interval = Interval(lo, hi, unit, open_lo, open_hi)
     if not interval.contains(number):
-        raise ValueError(f"{name} = {number!r} is outside the valid range {interval}")
+        raise ParameterError(name, value, f"{name} = {number!r} is outside the valid range {interval}")
     return number
 
 
@@ -103,9 +106,9 @@ def require_seed(value: object, name: str = "seed") -> int | None:
     if value is None:
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} = {value!r} must be None or an int >= 0 (the random seed)")
+        raise ParameterTypeError(name, value, f"{name} = {value!r} must be None or an int >= 0 (the random seed)")
     if value < 0:
-        raise ValueError(f"{name} = {value!r} must be None or an int >= 0 (the random seed)")
+        raise ParameterError(name, value, f"{name} = {value!r} must be None or an int >= 0 (the random seed)")
     return int(value)
 
 
@@ -120,9 +123,35 @@ def names_in(values: str | Iterable[str], valid: Iterable[str], parameter: str) 
     elif isinstance(values, Iterable):
         names = list(values)
     else:
-        raise TypeError(f"{parameter} = {values!r} must be a name or an iterable of names")
+        raise ParameterTypeError(parameter, values, f"{parameter} = {values!r} must be a name or an iterable of names")
     allowed = tuple(valid)
     for name in names:
         if name not in allowed:
-            raise ValueError(f"{parameter}: unknown name {name!r}; valid: {', '.join(allowed)}")
+            raise ParameterError(parameter, name, f"{parameter}: unknown name {name!r}; valid: {', '.join(allowed)}")
     return names
+
+
+def require_unique(names: Sequence[str], parameter: str) -> None:
+    """A `ParameterError` naming ``parameter`` and the repeated names if ``names`` repeats one."""
+    repeated = sorted({n for n in names if list(names).count(n) > 1})
+    if repeated:
+        raise ParameterError(parameter, list(names), f"{parameter} = {list(names)!r} repeats {', '.join(map(repr, repeated))}; "
+                             "each name may appear once")
+
+
+def require_bool(name: str, value: object) -> bool:
+    """``value`` if it is True or False (numpy's bool accepted), else a `ParameterTypeError`."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ParameterTypeError(name, value, f"{name} = {value!r} must be True or False")
+
+
+def require_int(name: str, value: object, lo: int | None = None, hi: int | None = None) -> int:
+    """``value`` as a Python int (numpy integers accepted, bool refused) within [lo, hi], else a typed error."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ParameterTypeError(name, value, f"{name} = {value!r} must be an int")
+    number = int(value)
+    if (lo is not None and number < lo) or (hi is not None and number > hi):
+        valid = f"[{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]"
+        raise ParameterError(name, value, f"{name} = {number!r} is outside the valid range {valid}")
+    return number

@@ -11,6 +11,46 @@ class BeaverError(Exception):
     """Base class of every beaver_cas error."""
 
 
+class BeaverWarning(UserWarning):
+    """Base class of every beaver_cas warning."""
+
+
+class ParameterError(BeaverError, ValueError):
+    """An argument has a value outside what is valid.
+
+    The message names the parameter, the value received and the valid range.
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter as the user wrote it (``'t_final'``, ``'WingsLevel.V'``, ``"inputs['de']"``).
+    value : object
+        The value received.
+    """
+
+    def __init__(self, parameter: str, value: object, message: str) -> None:
+        self.parameter = parameter
+        self.value = value
+        super().__init__(message)
+
+
+class ParameterTypeError(BeaverError, TypeError):
+    """An argument has a type that is not accepted (the `ParameterError` twin for types).
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter as the user wrote it.
+    value : object
+        The value received.
+    """
+
+    def __init__(self, parameter: str, value: object, message: str) -> None:
+        self.parameter = parameter
+        self.value = value
+        super().__init__(message)
+
+
 class AircraftDataError(BeaverError, ValueError):
     """An aircraft data file or `Aircraft` field is missing, non-numeric or non-physical."""
 
@@ -32,7 +72,7 @@ class ModelInputError(BeaverError, ValueError):
         super().__init__(f"{signal} = {value!r} is invalid: {valid}")
 
 
-class ValidityWarning(UserWarning):
+class ValidityWarning(BeaverWarning):
     """The model is evaluated inside its domain but outside the airspeeds its data are valid for.
 
     The range is the aircraft's ``V_min``–``V_max`` (35–55 m/s TAS for the bundled Beaver).
@@ -77,3 +117,8 @@ class AircraftMismatchError(BeaverError, ValueError):
 
 class LinearModelFileError(BeaverError, ValueError):
     """A saved linear model file is missing, corrupted, foreign or inconsistent."""
+
+
+class SimulationStoppedWarning(BeaverWarning):
+    """A simulation ended before its final time (it left the model's domain, a signal became
+    non-finite or the integrator failed); the reason is in the message and in ``SimResult.stopped``."""
