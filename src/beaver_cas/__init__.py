@@ -10,6 +10,7 @@ from .environment import Environment
 from .errors import (
     AircraftDataError,
     AircraftMismatchError,
+    BatchFileError,
     BeaverError,
     BeaverWarning,
     LinearModelFileError,
@@ -84,6 +85,7 @@ __all__ = [
     "XFIX_PRESETS",
     "Aircraft",
     "AircraftDataError",
+    "BatchFileError",
     "BeaverError",
     "BeaverWarning",
     "ParameterError",

@@ -24,14 +24,10 @@ from pathlib import Path
 
 import casadi as ca
 
-from .errors import BeaverError
+from .errors import CodegenError
 
 _DIGEST_TAG = b"\0beaver_cas-sha256:"
 """What precedes the 32-byte SHA-256 appended to a cached library."""
-
-
-class CodegenError(BeaverError, RuntimeError):
-    """The C compiler is missing or failed, or a compiled library cannot be loaded."""
 
 
 def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: int = 0o666) -> None:

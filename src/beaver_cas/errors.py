@@ -122,3 +122,33 @@ class LinearModelFileError(BeaverError, ValueError):
 class SimulationStoppedWarning(BeaverWarning):
     """A simulation ended before its final time (it left the model's domain, a signal became
     non-finite or the integrator failed); the reason is in the message and in ``SimResult.stopped``."""
+
+
+class OptimizationError(BeaverError, RuntimeError):
+    """A trajectory problem could not be solved.
+
+    Attributes
+    ----------
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations.
+    violations : tuple[str, ...]
+        Each violated constraint at the returned point, by name, e.g. ``'final psi off by 0.3 rad'``.
+    """
+
+    def __init__(self, status: str, iterations: int, violations: tuple[str, ...]) -> None:
+        self.status = status
+        self.iterations = iterations
+        self.violations = violations
+        what = "; ".join(violations) if violations else "no constraint violated, but no optimum was reached"
+        super().__init__(f"trajectory optimisation failed: IPOPT status {status} after {iterations} iterations; "
+                         f"violated constraints: {what}")  # fmt: skip
+
+
+class CodegenError(BeaverError, RuntimeError):
+    """The C compiler is missing or failed, or a compiled library cannot be loaded."""
+
+
+class BatchFileError(BeaverError, ValueError):
+    """A saved batch file is missing, corrupted, forged or inconsistent with its own index."""

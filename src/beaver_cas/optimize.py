@@ -38,7 +38,7 @@ import pandas as pd
 from ._checks import require_finite
 from ._rk4 import rk4_step
 from .environment import Environment
-from .errors import BeaverError
+from .errors import OptimizationError
 from .model import BeaverModel
 from .signals import Piecewise
 from .simulate import SimResult, simulate
@@ -77,28 +77,6 @@ _IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.honor_original_bounds": "yes",
     "error_on_fail": False,
 }
-
-
-class OptimizationError(BeaverError, RuntimeError):
-    """A trajectory problem could not be solved.
-
-    Attributes
-    ----------
-    status : str
-        IPOPT's return status.
-    iterations : int
-        IPOPT iterations.
-    violations : tuple[str, ...]
-        Each violated constraint at the returned point, by name, e.g. ``'final psi off by 0.3 rad'``.
-    """
-
-    def __init__(self, status: str, iterations: int, violations: tuple[str, ...]) -> None:
-        self.status = status
-        self.iterations = iterations
-        self.violations = violations
-        what = "; ".join(violations) if violations else "no constraint violated, but no optimum was reached"
-        super().__init__(f"trajectory optimisation failed: IPOPT status {status} after {iterations} iterations; "
-                         f"violated constraints: {what}")  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
