@@ -133,8 +133,10 @@ def test_manifold_pressure_below_its_minimum_is_held_at_pz_min(point: bc.TrimPoi
     assert np.all(run.u[after, INPUT["pz"]] == pytest.approx(limits.pz_min, abs=1e-12))
     assert run.saturation["pz"] == pytest.approx(3.0, abs=0.01 + 1e-9)
     assert np.all(run["pz"] >= limits.pz_min)
-    free = bc.simulate(point, 4.0, {"pz": signals.step(-7.0 - pz0, 1.0)}, limits=False)
+    with pytest.warns(bc.SimulationStoppedWarning, match="limits=False"):
+        free = bc.simulate(point, 4.0, {"pz": signals.step(-7.0 - pz0, 1.0)}, limits=False)
     assert np.all(free["pz"][free.t >= 1.0] == pytest.approx(-7.0, abs=1e-12))
+    assert free.stopped.startswith('pz = -7 "Hg is outside') and free.t[-1] < 1.0  # the model's domain ends at 0
 
 
 # -- 4: transport delays --------------------------------------------------------------------------
@@ -548,3 +550,104 @@ def test_batch_runs_equal_single_runs(point: bc.TrimPoint) -> None:
     for seed, run in zip((4, 5), batch):
         single = bc.simulate(point, 10.0, seed=seed, **kwargs)
         assert np.array_equal(run.x, single.x)
+
+
+# -- wiring that cannot lose a signal; saturation that tells the whole truth ---------------------
+def test_block_state_names_that_join_into_one_key_are_refused(point: bc.TrimPoint) -> None:
+    a = blocks.Controller("a", ["b_c"], ["theta"], ["z1"], lambda x, u: -x + u[0], lambda x, u: x)
+    b = blocks.Controller("a_b", ["c"], ["theta"], ["z2"], lambda x, u: -x + u[0], lambda x, u: x)
+    read = blocks.Controller("read", [], ["z1", "z2"], ["df"], None, lambda x, u: 0.0 * (u[0] + u[1]))
+    for call in (lambda: bc.simulate(point, 1.0, controllers=[a, b, read]),
+                 lambda: bc.linearize(point, controllers=[a, b, read])):
+        with pytest.raises(bc.ParameterError, match="repeats 'a_b_c'"):
+            call()
+
+
+@pytest.mark.parametrize("label", ["uw", "vw", "ww", "uw_dot", "vw_dot", "ww_dot"])
+def test_a_block_may_not_write_the_wind(point: bc.TrimPoint, label: str) -> None:
+    """A wind written by a block would get no rate (audit: 3 m/s and 39 m off the same wind as a signal)."""
+    writer = blocks.Controller("w", ["s"], ["theta"], [label], lambda x, u: 0.0 * x + 1.0, lambda x, u: x)
+    with pytest.raises(bc.ParameterError, match=f"output label '{label}' would write the wind"):
+        bc.simulate(point, 1.0, controllers=[writer])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"inputs": ["theta_ref", "theta_ref"]}, "inputs = .* repeats 'theta_ref'"),
+     ({"outputs": ["theta", "theta"]}, "outputs = .* repeats 'theta'"),
+     ({"states": ["V", "V"]}, "states = .* repeats 'V'"),
+     ({"inputs": []}, "inputs = \\[\\] is empty"),
+     ({"outputs": []}, "outputs = \\[\\] is empty"),
+     ({"limits": "no"}, "limits = 'no' must be True or False"),
+     ({"limits": None}, "limits = None must be True or False")],
+)
+def test_closed_loop_linearisation_refuses_what_python_control_would_collapse(point: bc.TrimPoint, kwargs: dict,
+                                                                               message: str) -> None:
+    with pytest.raises((ValueError, TypeError), match=message):
+        bc.linearize(point, controllers=[pah_controller()], **kwargs)
+
+
+def test_a_nav_signal_without_its_navaid_is_refused(point: bc.TrimPoint) -> None:
+    law = control.ss([], [], [], [[0.1]], inputs=["Gamma_loc"], outputs=["da"], name="loc")
+    for call in (lambda: bc.linearize(point, controllers=[law]), lambda: bc.simulate(point, 1.0, controllers=[law])):
+        with pytest.raises(bc.ParameterError, match="nav signal 'Gamma_loc'.*nav=ILS"):
+            call()
+    assert bc.linearize(point, controllers=[law], nav=bc.ILS()).ninputs == 0  # given the ILS, the loop closes
+
+
+def test_rate_limit_time_is_reported(point: bc.TrimPoint) -> None:
+    """A 0.2 rad step through a 0.1 rad/s rate limit: the limit acts for 0.2/0.1 = 2 s."""
+    run = bc.simulate(point, 4.0, {"de_cmd": signals.step(0.2, 0.5)}, controllers=[actuators.rate_limit("de", 0.1)])
+    assert run.saturation["de_rate_limit.rate"] == pytest.approx(2.0, abs=0.025)  # within two 0.01 s samples
+    assert run.saturation["de"] == 0.0  # the aircraft's ±30° was never reached
+
+
+def test_actuator_stops_hold_the_position_and_are_reported(point: bc.TrimPoint) -> None:
+    """First- and second-order actuators with stops at +0.02 rad (a deviation from the trim)."""
+    for act in (actuators.first_order("de", 0.05, limits=(-0.1, 0.02)),
+                actuators.second_order("de", 30.0, 0.7, limits=(-0.1, 0.02))):
+        run = bc.simulate(point, 3.0, {"de_cmd": signals.step(0.2, 0.5)}, controllers=[act])
+        de = run["de"] - point.u[INPUT["de"]]
+        assert de.max() == pytest.approx(0.02, abs=1e-12)
+        # a first-order lag reaches 0.02 of a 0.2 step after tau*ln(0.2/0.18) = 5.3 ms; at the stop the rest
+        assert run.saturation["de_actuator.position"] == pytest.approx(2.5, abs=0.1)
+    with pytest.raises(bc.ParameterError, match="lower limit must be below"):
+        actuators.first_order("de", 0.05, limits=(0.1, -0.1))
+
+
+def test_a_blocks_own_limit_is_reported(point: bc.TrimPoint) -> None:
+    limit = 0.01
+    law = blocks.Controller("law", [], ["theta_ref"], ["de"], None, lambda x, u: blocks.saturate(u[0], -limit, limit),
+                            saturations={"output": lambda x, u: ca.fabs(u[0]) > limit})
+    run = bc.simulate(point, 3.0, {"theta_ref": signals.pulse(0.05, 1.0, 1.0)}, controllers=[law])
+    assert run.saturation["law.output"] == pytest.approx(1.0, abs=0.011)
+    assert np.max(np.abs(run["de"] - point.u[INPUT["de"]])) == pytest.approx(limit)
+
+
+def test_block_definitions_are_refused_with_their_parameter() -> None:
+    for bad in (lambda x, u: "abc", lambda x, u: None, lambda x, u: ca.MX.sym("q")):
+        with pytest.raises(bc.ParameterTypeError, match="Controller 'k' output returned"):
+            blocks.Controller("k", [], ["theta"], ["de"], None, bad)
+    with pytest.raises(bc.ParameterError, match=r"Controller 'k'.initial = \('a',\) must be 1 finite numbers"):
+        blocks.Controller("k", ["s"], ["theta"], ["de"], lambda x, u: x, lambda x, u: x, initial=("a",))
+    twice = control.ss([], [], [], [[1.0, 2.0]], inputs=["theta", "theta"], outputs=["de"], name="k")
+    with pytest.raises(bc.ParameterError, match=r"2 inputs but only the distinct labels \['theta'\]"):
+        blocks.as_controller(twice)
+    for order, error in ((-1, bc.ParameterError), (2.5, bc.ParameterTypeError)):
+        with pytest.raises(error, match="pade_order"):
+            blocks.transport_delay("d", "a", "b", 0.1, pade_order=order)
+
+
+def test_shift_registers_and_quantiser_steps_have_bounds() -> None:
+    with pytest.raises(bc.ParameterError, match="needs 10000 samples, more than 5000"):
+        actuators.delay("de", 100.0)
+    with pytest.raises(bc.ParameterError, match="needs 99999 samples"):
+        sensors.moving_average("theta", 100_000, 0.01)
+    with pytest.raises(bc.ParameterError, match="u/step would overflow"):
+        sensors.quantizer("theta", 1e-320)
+
+
+def test_fdc_actuators_accept_a_float_speed_and_check_their_commands() -> None:
+    assert [b.key for b in actuators.fdc(45.0)] == [b.key for b in actuators.fdc(45)]
+    with pytest.raises(bc.ParameterError, match="commands = .* must be three labels"):
+        actuators.fdc(45, commands=("a", "b"))  # type: ignore[arg-type]

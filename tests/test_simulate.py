@@ -179,7 +179,8 @@ def test_xfix_holds_states_exactly(cruise: bc.TrimPoint) -> None:
 
 def test_leaving_the_domain_stops_the_run_early() -> None:
     point = bc.trim(bc.WingsLevel(45.0, 30.0, gamma=-3 * DEG))
-    run = bc.simulate(point, 60.0, dt=0.1)
+    with pytest.warns(bc.SimulationStoppedWarning, match="H = -"):
+        run = bc.simulate(point, 60.0, dt=0.1)
     assert run.stopped is not None and run.stopped.startswith("H = -")
     assert run.t[-1] < 60.0 and np.all(run.x[:, 11] >= 0.0)
     assert run.t[-1] == pytest.approx(30.0 / (45.0 * math.sin(3 * DEG)), abs=0.2)
@@ -277,17 +278,18 @@ def test_cli_simulate(tmp_path: Path) -> None:
 def test_breakpoints_between_output_times_are_honoured(model: bc.BeaverModel, cruise: bc.TrimPoint) -> None:
     pulse = sig.pulse(2 * DEG, 1.005, 0.5)  # starts and ends between the 0.01 s output times
     run = bc.simulate(cruise, 3.0, {"de": pulse}, dt=0.01, rtol=1e-10, atol=1e-10)
-    assert 1.005 in run.t and 1.505 in run.t and run.t.size == 301 + 2
+    np.testing.assert_allclose(run.t, np.arange(301) * 0.01, rtol=0, atol=1e-12)  # the output grid is dt's alone
     reference = rk4(model, cruise.x, cruise.u, pulse, 0, 3.0, 0.005)[::2]  # RK4 steps land on the breakpoints
-    on_grid = np.isin(np.round(run.t, 9), np.round(np.arange(301) * 0.01, 9))
-    np.testing.assert_allclose(run.x[on_grid], reference, atol=2e-7)
+    np.testing.assert_allclose(run.x, reference, atol=2e-7)
     np.testing.assert_array_equal(run.u[:, 0] - cruise.u[0], pulse.value(run.t))
 
 
 def test_noise_samples_off_the_output_grid(cruise: bc.TrimPoint) -> None:
     run = bc.simulate(cruise, 3.0, dt=0.03, turbulence=bc.Dryden(sample_time=0.1), seed=2)
-    assert run.stopped is None and np.all(np.isin(np.round(np.arange(1, 30) * 0.1, 9), np.round(run.t, 9)))
-    assert np.all(np.diff(run.t) > 0) and run.t[-1] == 3.0
+    assert run.stopped is None
+    np.testing.assert_allclose(run.t, np.arange(101) * 0.03, rtol=0, atol=1e-12)  # noise samples are not outputs
+    fine = bc.simulate(cruise, 3.0, dt=0.01, turbulence=bc.Dryden(sample_time=0.1), seed=2)
+    np.testing.assert_allclose(run.x, fine.x[::3], atol=1e-7)  # the same noise, held over the same samples
 
 
 def test_dryden_rates_follow_the_filter_equations() -> None:
@@ -309,3 +311,143 @@ def test_dryden_rates_follow_the_filter_equations() -> None:
         x1_dot = w[1 + k] - a1 * x1 - a0 * x2
         assert vel[1 + k] == pytest.approx(b1 * x1 + b0 * x2)
         assert rate[1 + k] == pytest.approx(b1 * x1_dot + b0 * x1)  # v̇_g = b1 ẋ1 + b0 x1
+
+
+# -- every run checks itself (issue "Every answer checks itself") -------------------------------
+def _follower(actuator: bc.Controller) -> list:
+    """de_cmd = theta − theta_ref (deviations; nose-up elevator is negative) into ``actuator``: the audit's loop."""
+    law = control.ss([], [], [], [[-1.0, 1.0]], inputs=["theta_ref", "theta"], outputs=["de_cmd"], name="follow")
+    return [law, actuator]
+
+
+@pytest.mark.parametrize(
+    "actuator",
+    [bc.actuators.first_order("de", 3e-3), bc.actuators.second_order("de", 1000.0, 0.7),
+     bc.actuators.second_order("de", 300.0, 0.1)],
+    ids=["tau-3ms", "omega-1000", "omega-300-zeta-0.1"],
+)
+def test_fast_actuators_get_substeps_and_agree_with_cvodes(cruise: bc.TrimPoint, actuator: bc.Controller) -> None:
+    """RK4 behind a block far faster than the 0.01 s slot: substeps chosen from the loop's exact Jacobian."""
+    inputs = {"theta_ref": sig.step(0.02, 0.5)}
+    run = bc.simulate(cruise, 2.0, inputs, controllers=_follower(actuator))
+    ref = bc.simulate(cruise, 2.0, inputs, controllers=_follower(actuator), method="cvodes", rtol=1e-10, atol=1e-10)
+    assert run.stopped is None and ref.stopped is None
+    assert run.integration.substeps > 1 and run.integration.fastest_in == "de_actuator"
+    assert run.integration.fastest * run.integration.step <= 1.0  # |λ| h within the documented bound
+    np.testing.assert_allclose(run["theta"], ref["theta"], atol=1e-6)
+    np.testing.assert_allclose(run["V"], ref["V"], atol=1e-5)
+    np.testing.assert_allclose(run.t, np.arange(201) * 0.01, atol=1e-12)  # substeps are not outputs
+
+
+def test_a_loop_too_stiff_for_rk4_is_refused_naming_the_block(cruise: bc.TrimPoint) -> None:
+    loop = _follower(bc.actuators.first_order("de", 1e-4))  # |λ| = 1e4 1/s against a 0.01 s slot
+    with pytest.raises(bc.ParameterError, match="block 'de_actuator'.*method='cvodes'") as err:
+        bc.simulate(cruise, 1.0, {"theta_ref": sig.step(0.02, 0.5)}, controllers=loop)
+    assert err.value.parameter == "controllers"
+    ref = bc.simulate(cruise, 1.0, {"theta_ref": sig.step(0.02, 0.5)}, controllers=loop, method="cvodes")
+    assert ref.stopped is None and ref.integration.stiff  # CVODES switches to BDF for such a loop
+    # behind a 0.1 ms lag the elevator follows its command, de = theta - theta_ref, a few tau after the step,
+    # late by the lag's tau times the command's rate: |tau * theta_dot| < 1e-4 s * 0.05 rad/s
+    late = ref.t > 0.6
+    np.testing.assert_allclose(ref["de"][late] - cruise.u[0], (ref["theta"][late] - cruise.x[7]) - 0.02, atol=5e-6)
+
+
+def test_a_long_step_is_substepped_not_blamed_on_the_aircraft(cruise: bc.TrimPoint) -> None:
+    """max_step = 1 s against the roll subsidence (|λ| ≈ 5 1/s): RK4 alone diverged (audit 'max_step-1.0')."""
+    pulse = {"da": sig.pulse(0.05, 1.0, 1.0)}
+    run = bc.simulate(cruise, 30.0, pulse, max_step=1.0, dt=1.0)
+    ref = bc.simulate(cruise, 30.0, pulse, dt=1.0, method="cvodes", rtol=1e-10, atol=1e-10)
+    assert run.stopped is None and run.integration.substeps >= 4 and run.integration.fastest_in == "aircraft"
+    np.testing.assert_allclose(run["phi"], ref["phi"], atol=1e-3)
+
+
+def test_fast_input_sines_get_substeps(model: bc.BeaverModel, cruise: bc.TrimPoint) -> None:
+    run = bc.simulate(cruise, 1.0, {"de": sig.sine(1e-3, 300.0 / (2 * math.pi))})  # 300 rad/s
+    assert run.integration.fastest == pytest.approx(300.0) and run.integration.fastest_in == "inputs['de']"
+    assert run.integration.substeps >= 4
+
+
+@pytest.mark.parametrize(
+    ("law", "value"),
+    [(lambda x, u: u[0] + float("nan"), "nan"), (lambda x, u: 1e-3 / u[0], "inf")],  # 1/0 at the trim
+    ids=["nan", "inf"],
+)
+def test_a_non_finite_command_stops_the_run_naming_block_and_label(cruise: bc.TrimPoint, law, value: str) -> None:  # type: ignore[no-untyped-def]
+    block = bc.Controller("bad", [], ["theta"], ["de"], None, law)
+    with pytest.warns(bc.SimulationStoppedWarning, match="'de' written by block 'bad'"):
+        run = bc.simulate(cruise, 5.0, controllers=[block])
+    assert run.stopped == f"the signal 'de' written by block 'bad' is {value} at t = 0 s" and run.t[-1] == 0.0
+    assert np.all(np.isfinite(run.x))  # nothing non-finite is returned as flown
+
+
+def test_a_nan_behind_a_rate_limiter_is_not_flown_as_a_limit(cruise: bc.TrimPoint) -> None:
+    nan_at_1s = bc.Controller("bad", [], ["theta_ref"], ["de_cmd"], None, lambda x, u: u[0] * float("nan"))
+    with pytest.warns(bc.SimulationStoppedWarning):
+        run = bc.simulate(cruise, 3.0, {"theta_ref": sig.step(1.0, 1.0)},
+                          controllers=[nan_at_1s, bc.actuators.rate_limit("de", 0.5)])
+    assert run.t[-1] < 1.05 and "non-finite" not in run.stopped and "nan" in run.stopped
+
+
+@pytest.mark.parametrize(
+    ("period", "samples"),
+    [(1e6, 1), (2e5, 1), (0.1, 11), (0.0100000001, 100), (0.100000001, 10), (0.3, 4)],
+)
+def test_discrete_blocks_take_every_sample_once(cruise: bc.TrimPoint, period: float, samples: int) -> None:
+    """A counter sampled at k·period, k = 0, 1, ... <= 1 s: each instant exactly once (audit 'disc-*')."""
+    count = bc.Controller("count", ["k"], ["theta_ref"], ["z"], lambda x, u: x + 1, lambda x, u: x, dt=period)
+    reader = bc.Controller("read", [], ["z"], ["df"], None, lambda x, u: 0.0 * u[0])
+    run = bc.simulate(cruise, 1.2, {"theta_ref": 0.0}, controllers=[count, reader])
+    z = run.signals["z"]
+    resolution = 1e-9 * 1.2  # instants closer than 1e-9 * t_final are one point (simulate.TIME_RESOLUTION)
+    expected = np.floor((run.t + resolution) / period)  # the counter's value at t: samples so far − 1
+    np.testing.assert_array_equal(z, expected)
+    assert z[run.t <= 1.0][-1] == samples - 1
+    np.testing.assert_allclose(run.t, np.arange(121) * 0.01, atol=1e-12)  # the user's grid, not the samples'
+
+
+def test_discrete_blocks_keep_the_output_grid(cruise: bc.TrimPoint) -> None:
+    fast = bc.Controller("fast", ["s"], ["theta"], ["de"], lambda x, u: 0.5 * x, lambda x, u: x, dt=0.01)
+    run = bc.simulate(cruise, 10.0, dt=0.1, controllers=[fast], turbulence=bc.Dryden(1.0), seed=1)
+    np.testing.assert_allclose(run.t, np.arange(101) * 0.1, atol=1e-12)  # not 0.01 s (audit: 10x the memory)
+
+
+def test_a_period_below_the_time_resolution_is_refused_with_both_numbers(cruise: bc.TrimPoint) -> None:
+    tick = bc.Controller("tick", ["k"], ["theta"], ["de"], lambda x, u: x, lambda x, u: 0.0 * x, dt=1e-9)
+    with pytest.raises(bc.ParameterError, match=r"dt = 1e-09 s is shorter than the time resolution of this 2 s run"):
+        bc.simulate(cruise, 2.0, controllers=[tick])
+
+
+def test_integrator_failure_on_the_first_slot_is_a_stopped_run(cruise: bc.TrimPoint) -> None:
+    with pytest.warns(bc.SimulationStoppedWarning, match="integrator failed"):
+        run = bc.simulate(cruise, 2.0, {"de": 0.01}, rtol=1e-20, atol=1e-20, method="cvodes")
+    assert run.stopped.startswith("integrator failed after t = 0 s") and run.t.tolist() == [0.0]
+
+
+def test_result_repr_is_one_line(cruise: bc.TrimPoint) -> None:
+    run = bc.simulate(cruise, 2.0)
+    assert repr(run) == "SimResult(t = 0 … 2 s, 201 samples, stopped=None)"
+
+
+def test_winds_obey_the_model_domain_during_a_run(cruise: bc.TrimPoint) -> None:
+    with pytest.warns(bc.SimulationStoppedWarning):
+        constant = bc.simulate(cruise, 5.0, {"uw": 150.0})
+    assert constant.stopped == "uw = 150 m/s is outside [-100, 100] m/s at t = 0 s"
+    with pytest.warns(bc.SimulationStoppedWarning):
+        ramp = bc.simulate(cruise, 5.0, {"uw": sig.ramp(200.0, 1.0, 2.0)},  # 100 m/s per s from t = 1 s,
+                           xfix=list(bc.default_model().state_names))  # every state held: the wind alone
+    crossing = 1.0 + 100.0 / 100.0
+    assert ramp.stopped.startswith("uw = 1") and ramp.t[-1] == pytest.approx(crossing, abs=0.011)
+    for wind, parameter in ((lambda: bc.ConstantWind(500.0, from_deg=270.0), "ConstantWind.speed"),
+                            (lambda: bc.ConstantWind(80.0, down=80.0), "ConstantWind.speed"),
+                            (lambda: bc.BoundaryLayerWind(40.0), "BoundaryLayerWind.speed_ref"),
+                            (lambda: bc.Gust(-120.0), "Gust.amplitude")):
+        with pytest.raises(bc.ParameterError, match="beyond the model's wind domain") as err:
+            wind()
+        assert err.value.parameter == parameter
+    assert bc.BoundaryLayerWind(34.0).speed_ref == 34.0  # 34 x 2.866 m/s at 300 m stays inside
+
+
+def test_numpy_scalars_and_bools_as_options(cruise: bc.TrimPoint) -> None:
+    assert bc.simulate(cruise, 0.5, {"de": np.array(0.01)}, limits=np.bool_(True)).stopped is None
+    with pytest.raises(TypeError, match="compiled = 'no' must be True or False"):
+        bc.simulate(cruise, 0.5, compiled="no")

@@ -22,7 +22,14 @@ import casadi as ca
 import control
 import numpy as np
 
-from ._checks import require_finite
+from ._checks import require_finite, require_int
+from ._ops import saturate
+from .errors import ParameterError, ParameterTypeError
+
+__all__ = ["Controller", "as_controller", "as_controllers", "pade", "saturate", "transport_delay"]
+
+MAX_SHIFT_REGISTER = 5000
+"""Most samples a transport delay or moving average keeps (each is a state of the loop)."""
 
 Expression = Callable[[ca.SX, ca.SX], Any]
 """A function of (x, u) — CasADi column vectors — returning an expression or a list of them."""
@@ -33,19 +40,41 @@ _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 def _labels(owner: str, kind: str, names: Sequence[str]) -> tuple[str, ...]:
     if isinstance(names, str):
         names = (names,)
+    if not isinstance(names, Sequence):
+        raise ParameterTypeError(f"{owner}.{kind}s", names, f"{owner}: {kind}s = {names!r} must be a sequence of labels")
     out = tuple(names)
     for n in out:
         if not isinstance(n, str) or not _LABEL.match(n):
-            raise ValueError(f"{owner}: {kind} label {n!r} must be an identifier (letters, digits, _)")
-    if len(set(out)) != len(out):
-        raise ValueError(f"{owner}: {kind} labels {list(out)} repeat a name")
+            raise ParameterError(f"{owner}.{kind}s", n, f"{owner}: {kind} label {n!r} must be an identifier "
+                                 "(letters, digits, _)")
+    repeated = sorted({n for n in out if out.count(n) > 1})
+    if repeated:
+        raise ParameterError(f"{owner}.{kind}s", out, f"{owner}: {kind} labels {list(out)} repeat "
+                             f"{', '.join(map(repr, repeated))}")
     return out
 
 
+def _initial(name: str, value: Any, size: int) -> np.ndarray:
+    """An initial state: None (zeros) or ``size`` finite real numbers."""
+    if value is None:
+        return np.zeros(size)
+    arr = np.asarray(value) if not isinstance(value, (str, bytes)) else np.asarray([])
+    if arr.dtype.kind not in "iuf" or arr.size != size or not np.all(np.isfinite(arr)):
+        raise ParameterError(name, value, f"{name} = {value!r} must be {size} finite numbers (one per state)")
+    return arr.astype(float).ravel()
+
+
 def _column(value: Any, size: int, what: str) -> ca.SX:
-    expr = ca.vertcat(*value) if isinstance(value, (list, tuple)) else ca.SX(value)
+    """``value`` (an SX expression, a number, or a list of them) as an SX column of ``size`` elements."""
+    items = value if isinstance(value, (list, tuple)) else [value]
+    for item in items:
+        if isinstance(item, (bool, np.bool_)) or not isinstance(item, (ca.SX, ca.DM, int, float, np.integer,
+                                                                        np.floating, np.ndarray)):
+            raise ParameterTypeError(what, item, f"{what} returned {item!r} ({type(item).__name__}); it must return "
+                                     "CasADi SX expressions of x and u (or numbers), one per element")
+    expr = ca.vertcat(*(ca.SX(item) for item in items))
     if expr.numel() != size:
-        raise ValueError(f"{what} has {expr.numel()} elements, expected {size}")
+        raise ParameterError(what, expr.numel(), f"{what} has {expr.numel()} elements, expected {size}")
     return ca.reshape(expr, size, 1)
 
 
@@ -82,6 +111,11 @@ class Controller:
         transport delay, identity for a quantiser).
     units : mapping of output label -> unit, optional
         Units of the outputs, for tables and plots.
+    saturations : mapping of name -> callable (x, u) -> expression, optional
+        The block's own limits (a rate limit, a position limit, an output limit), each an
+        expression that is nonzero while that limit acts (e.g. ``lambda x, u: ca.fabs(u[0]) > 0.17``).
+        `beaver_cas.simulate.SimResult.saturation` reports for how long each was active, as
+        ``'<block>.<name>'``. Discrete blocks evaluate them on the state and input of the sample.
     """
 
     name: str
@@ -97,6 +131,7 @@ class Controller:
     noise_sample_time: float | None = None
     linear: Controller | None = None
     units: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    saturations: Mapping[str, Expression] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _LABEL.match(self.name):
@@ -121,9 +156,7 @@ class Controller:
             set_(self, "noise_sample_time", require_finite(f"{owner}.noise_sample_time", self.noise_sample_time,
                                                              positive=True))  # fmt: skip
         nx = len(self.states)
-        init = np.zeros(nx) if self.initial is None else np.asarray(self.initial, dtype=float).ravel()
-        if init.shape != (nx,) or not np.all(np.isfinite(init)):
-            raise ValueError(f"{owner}.initial = {self.initial!r} must be {nx} finite numbers")
+        init = _initial(f"{owner}.initial", self.initial, nx)
         set_(self, "initial", tuple(float(v) for v in init))
         if nx and self.dynamics is None:
             raise ValueError(f"{owner}: has states {list(self.states)} but no dynamics")
@@ -137,24 +170,38 @@ class Controller:
         what = f"{owner}"
         f = _column(self.dynamics(x, u), nx, f"{what} dynamics") if nx else ca.SX(0, 1)
         g = _column(self.output(x, u), len(self.outputs), f"{what} output")
+        if not isinstance(self.saturations, Mapping):
+            raise ParameterTypeError(f"{owner}.saturations", self.saturations, f"{owner}.saturations must be a mapping "
+                                     "of name -> callable (x, u) -> expression")
+        for key in self.saturations:
+            if not isinstance(key, str) or not _LABEL.match(key):
+                raise ParameterError(f"{owner}.saturations", key, f"{owner}: saturation name {key!r} must be an "
+                                     "identifier")
+        set_(self, "saturations", dict(self.saturations))
+        active = [_column(fn(x, u), 1, f"{what} saturation {key!r}") for key, fn in self.saturations.items()]
         free = {"allow_free": True}
-        funcs = [ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"], free)]
+        funcs = {"function": ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"], free),
+                 "saturation_function": ca.Function("saturations", [x, u],
+                                                    [ca.vertcat(*active) if active else ca.SX(0, 1)], free)}
         if self.hold is not None:
             y, s = ca.SX.sym("y", len(self.outputs)), ca.SX.sym("s")
-            funcs.append(ca.Function(f"{self.name}_hold", [x, y, s], [_column(self.hold(x, y, s), len(self.outputs),
-                                                                                    f"{what} hold")], free))  # fmt: skip
-        for fn in funcs:
+            held = _column(self.hold(x, y, s), len(self.outputs), f"{what} hold")
+            funcs["hold_function"] = ca.Function("hold", [x, y, s], [held], free)
+        for fn in funcs.values():
             if fn.has_free():
-                raise ValueError(f"{owner}: the expressions use symbols other than x and u")
-        set_(self, "function", funcs[0])
-        set_(self, "hold_function", funcs[1] if self.hold is not None else None)
+                raise ParameterError(owner, self, f"{owner}: the expressions use symbols other than x and u")
+        for attr in ("function", "saturation_function", "hold_function"):
+            set_(self, attr, funcs.get(attr))
         key = (self.name, self.states, self.inputs, self.outputs, self.dt, self.initial, self.noise,
-               self.noise_sample_time, *(fn.serialize() for fn in funcs), self.linear.key if self.linear else None)
+               self.noise_sample_time, tuple(self.saturations), *(fn.serialize() for fn in funcs.values()),
+               self.linear.key if self.linear else None)
         set_(self, "key", key)
 
     function: ca.Function = dataclasses.field(init=False, repr=False)
     """``(x, u) -> (f, g)``: the block's dynamics and output."""
     hold_function: ca.Function | None = dataclasses.field(init=False, repr=False)
+    saturation_function: ca.Function = dataclasses.field(init=False, repr=False)
+    """``(x, u) -> active``: one element per entry of ``saturations``, nonzero while that limit acts."""
     key: tuple[Any, ...] = dataclasses.field(init=False, repr=False)
     """Structural identity (labels, sample time, serialised expressions): equal keys, equal blocks."""
 
@@ -176,6 +223,11 @@ class Controller:
         dt = ss.dt
         if dt is True:
             raise ValueError(f"controller {sys.name!r}: dt=True (unspecified sample time); give the period in seconds")
+        for kind, labels, count in (("input", sys.input_labels, ss.ninputs), ("output", sys.output_labels, ss.noutputs)):
+            if len(labels) != count:
+                raise ParameterError(f"controller {sys.name!r}", labels, f"controller {sys.name!r}: {count} {kind}s but "
+                                     f"only the distinct labels {labels} (python-control merges repeated labels); give "
+                                     f"each {kind} its own label")
         A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
         if not all(np.all(np.isfinite(m)) for m in (A, B, C, D)):
             raise ValueError(f"controller {sys.name!r}: its matrices must be finite")
@@ -206,6 +258,14 @@ def as_controller(item: Any) -> Controller:
     raise TypeError(f"controllers: {item!r} is not a Controller or a python-control StateSpace/TransferFunction")
 
 
+def require_shift_register(parameter: str, value: object, samples: int, advice: str) -> None:
+    """A `ParameterError` if a shift register of ``samples`` samples (each a loop state) is longer than
+    `MAX_SHIFT_REGISTER`; ``advice`` says what would fit."""
+    if samples > MAX_SHIFT_REGISTER:
+        raise ParameterError(parameter, value, f"{parameter} = {value!r} needs {samples} samples, more than "
+                             f"{MAX_SHIFT_REGISTER} (each is a state of the loop): {advice}")
+
+
 def pade(delay: float, order: int) -> control.StateSpace:
     """Padé approximation of a transport delay [s] of the given order, as a state space."""
     num, den = control.pade(delay, order)
@@ -225,10 +285,13 @@ def transport_delay(name: str, input: str, output: str, delay: float, sample_tim
     """
     delay = require_finite(f"{name}: delay", delay, positive=True)
     sample_time = require_finite(f"{name}: sample_time", sample_time, positive=True)
+    pade_order = require_int(f"{name}: pade_order", pade_order, 1, 10)
     n = round(delay / sample_time)
     if n < 1 or abs(n * sample_time - delay) > 1e-9 * max(1.0, delay):
-        raise ValueError(f"{name}: delay = {delay!r} s must be a whole multiple (>= 1) of sample_time = "
-                         f"{sample_time!r} s")  # fmt: skip
+        raise ParameterError(f"{name}: delay", delay, f"{name}: delay = {delay!r} s must be a whole multiple (>= 1) "
+                             f"of sample_time = {sample_time!r} s")
+    require_shift_register(f"{name}: delay", delay, n, f"take a sample_time of at least "
+                           f"{delay / MAX_SHIFT_REGISTER:.3g} s")
     lin = Controller.from_lti(control.ss(pade(delay, pade_order), inputs=[input], outputs=[output]), name=f"{name}_pade")
     return Controller(
         name, [f"u{i}" for i in range(1, n + 1)], [input], [output],

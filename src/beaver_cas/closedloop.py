@@ -35,17 +35,24 @@ import casadi as ca
 import control
 import numpy as np
 
-from ._checks import names_in
+from ._checks import names_in, require_bool, require_unique
 from ._fastcall import FastFunction
+from ._ops import saturate
 from ._rk4 import rk4_step
 from .blocks import Controller
 from .environment import Environment
-from .model import BeaverModel
-from .nav import ILS, Navaid, ils_noise_filters, nav_function
+from .errors import ParameterError
+from .model import DOMAIN, BeaverModel
+from .nav import I_MAX, ILS, VOR, Navaid, ils_noise_filters, nav_function
 from .variables import N_U, N_X, U, X
 
-SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo")
-"""Outputs of `Loop.signals`: model input, model outputs, nav signals, labels, control commands, input signals."""
+SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo", "active")
+"""Outputs of `Loop.signals`: model input, model outputs, nav signals, labels, control commands, input signals,
+and the blocks' saturation indicators (`Loop.saturation_names`)."""
+MAX_STATES = 20_000
+"""Most states (continuous and discrete) of one loop."""
+WIND_LABELS = ("uw", "vw", "ww", "uw_dot", "vw_dot", "ww_dot")
+"""Model inputs that no block may write: a wind needs its rate, which only the environment derives."""
 ILS_NOISE_SAMPLE_TIME = 0.1
 """Hold time of the white noise that drives the ILS noise filters [s]."""
 
@@ -71,11 +78,24 @@ class LoopConfig:
     limits: bool
     channels: tuple[str, ...]
     n_sines: int
+    stops: tuple[tuple[str, str, float], ...] = ()
+    """Stop conditions (signal, ``'<='`` or ``'>='``, value): the run ends where one holds."""
 
     def key(self) -> tuple[Any, ...]:
         """Structural identity: blocks by their `Controller.key`."""
         return (self.xfix, self.env, tuple(b.key for b in self.blocks), self.navs, self.ils_noise, self.limits,
-                self.channels, self.n_sines)  # fmt: skip
+                self.channels, self.n_sines, self.stops)
+
+
+def _outside_domain(u: ca.SX, names: Sequence[str]) -> ca.SX:
+    """How many of the model inputs ``u`` lie outside `beaver_cas.model.DOMAIN` (NaN never counts)."""
+    count = ca.SX(0.0)
+    for i, name in enumerate(names):
+        r = DOMAIN[name]
+        below = u[i] <= r.lo if r.open_lo else u[i] < r.lo
+        above = u[i] >= r.hi if r.open_hi else u[i] > r.hi
+        count += ca.logic_or(below, above)
+    return count
 
 
 def _ils(navs: Sequence[Navaid]) -> ILS | None:
@@ -114,12 +134,22 @@ class Loop:
         sources += [NoiseSource(b.name, b.noise, b.noise_sample_time) for b in blocks if b.noise]  # type: ignore[arg-type]
         self.noise_sources = tuple(sources)
         self.labels = tuple(dict.fromkeys(lab for b in blocks for lab in b.outputs))
+        self.saturation_names = tuple(f"{b.name}.{key}" for b in blocks for key in b.saturations)
+        """Names of the blocks' saturation indicators (group ``'active'``), ``'<block>.<name>'``."""
         self._check_wiring()
         n_ils = sum(f.nstates for f in self.noise_filters) if self.noise_filters else 0
         self.sizes = {"x": N_X, "env": cfg.env.n_states, "ils": n_ils,
                       **{f"block:{b.name}": len(b.states) for b in self.continuous}}  # fmt: skip
         self.nz = sum(self.sizes.values())
         self.nd = sum(len(b.states) + len(b.outputs) + 1 for b in self.discrete)
+        if self.nz + self.nd > MAX_STATES:
+            big = max(blocks, key=lambda b: len(b.states))
+            raise ParameterError("controllers", big.name, f"controllers: the loop has {self.nz + self.nd} states, more "
+                                 f"than {MAX_STATES} (block {big.name!r} alone has {len(big.states)}); use fewer or "
+                                 "coarser blocks")
+        self._check_state_names()
+        self.n_traj = self.nz + self.nd + 2
+        """Rows of a trajectory column: z, d and the two monitor rows (`Loop.split`)."""
         self.n_noise = sum(s.count for s in self.noise_sources)
         self.n_coef = 2 + 3 * cfg.n_sines
         self.nw = 2 + len(self.rates) + self.n_noise + len(cfg.channels) * self.n_coef
@@ -127,6 +157,7 @@ class Loop:
         self.np = N_U + N_X + self.ny + len(self.nav_names) + 1
         self._lock = threading.Lock()
         self._at_point: FastFunction | None = None
+        self._jacobian: ca.Function | None = None
         self._build()
 
     # -- wiring -------------------------------------------------------------------------------
@@ -145,8 +176,12 @@ class Loop:
         m = self.model
         available = self.sources()
         physical = set(m.state_names) | set(m.output_names) | set(self.nav_names)
+        known_nav = (set(ILS.output_names) | set(VOR.output_names)) - set(self.nav_names)
         for b in self.cfg.blocks:
             for lab in b.inputs:
+                if lab in known_nav and lab not in available:
+                    raise ParameterError("nav", None, f"controller {b.name!r} reads the nav signal {lab!r}, but no "
+                                         "navaid that gives it was passed: pass nav=ILS(...) or nav=VOR(...)")
                 if lab not in available:
                     raise ValueError(f"controller {b.name!r}: input label {lab!r} is not wired: it is no block "
                                      f"output, state, model output or nav signal, and no input signal of that name "
@@ -155,6 +190,11 @@ class Loop:
                 if lab in physical:
                     raise ValueError(f"controller {b.name!r}: output label {lab!r} names a state, model output or "
                                      "nav signal; outputs drive model inputs or other blocks")  # fmt: skip
+                if lab in WIND_LABELS:
+                    raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} would write "
+                                         "the wind, whose rate (the wind force) only the environment derives; give the "
+                                         "wind as wind= (ConstantWind, BoundaryLayerWind, Gust) or as an input signal "
+                                         f"inputs={{{lab[:2]!r}: ...}}")
         read = {lab for b in self.cfg.blocks for lab in b.inputs}
         for b in self.cfg.blocks:
             for lab in b.outputs:
@@ -162,9 +202,25 @@ class Loop:
                     raise ValueError(f"controller {b.name!r}: output label {lab!r} is read by nothing; outputs drive "
                                      f"a model input ({', '.join(U.names[U.slice('controls')])}) or a block input; block "
                                      f"inputs: {', '.join(sorted(read)) or 'none'}")  # fmt: skip
+        stoppable = (*m.state_names, *m.output_names, *self.nav_names, *self.labels)
+        for name, _, _ in self.cfg.stops:
+            if name not in stoppable:
+                raise ParameterError("stop_when", name, f"stop_when: {name!r} is no state, model output, nav signal or "
+                                     "block output label of this run")
         for ch in self.cfg.channels:
             if ch.endswith("_dot") and ch in m.input_names:
                 raise ValueError(f"inputs: {ch!r} is derived from {ch[:-4]!r} by differentiation; give {ch[:-4]!r}")
+
+    def _check_state_names(self) -> None:
+        """Every state of the loop has its own name, distinct from every signal a result holds."""
+        names = [*self.state_names(), *self.discrete_state_index()]
+        require_unique(names, "controllers (block state names <block>_<state>)")
+        m = self.model
+        signals = {*m.input_names, *m.output_names, *self.nav_names, *self.labels, *self.cfg.channels}
+        clash = sorted(signals.intersection(names[N_X:]))
+        if clash:
+            raise ParameterError("controllers", clash, f"controllers: block state names {clash} are also signal "
+                                 "names; rename the block or its states")
 
     # -- the graph ----------------------------------------------------------------------------
     def _exogenous(self, w: ca.SX, t: ca.SX) -> dict[str, ca.SX]:
@@ -217,8 +273,8 @@ class Loop:
             i_loc, i_gs = currents
             nav["Gamma_loc"] = nav["Gamma_loc"] + i_loc / self.ils.S_loc
             nav["eps_gs"] = nav["eps_gs"] + i_gs / self.ils.S_gs
-            nav["i_loc"] = ca.fmin(ca.fmax(nav["i_loc"] + i_loc, -150.0), 150.0)
-            nav["i_gs"] = ca.fmin(ca.fmax(nav["i_gs"] + i_gs, -150.0), 150.0)
+            nav["i_loc"] = saturate(nav["i_loc"] + i_loc, -I_MAX, I_MAX)
+            nav["i_gs"] = saturate(nav["i_gs"] + i_gs, -I_MAX, I_MAX)
         nav_vec = ca.vertcat(*(nav[n] for n in self.nav_names)) if self.nav_names else ca.SX(0, 1)
 
         deviation = {}  # what a block input label reads: deviations from the operating point
@@ -229,7 +285,7 @@ class Loop:
         deviation.update(L)
 
         label_expr = {lab: ca.SX(0.0) for lab in self.labels}
-        block_dot, d_new = [], []
+        block_dot, d_new, active = [], [], []
         kd = 0
         for b in self.cfg.blocks:
             ub = ca.vertcat(*(deviation[lab] for lab in b.inputs), noise.get(b.name, ca.SX(0, 1)))
@@ -243,6 +299,7 @@ class Loop:
                 def held(xs: ca.SX, ys: ca.SX, s: ca.SX, b: Controller = b) -> ca.SX:
                     return b.hold_function(xs, ys, s) if b.hold_function is not None else ys
 
+                active.append(b.saturation_function(xd, ub))
                 if instant:
                     f, g = b.function(xd, ub)
                     flag = flags[b.dt]
@@ -255,6 +312,7 @@ class Loop:
                 k += nx
                 f, out = b.function(xb, ub)
                 block_dot.append(f)
+                active.append(b.saturation_function(xb, ub))
             for i, lab in enumerate(b.outputs):
                 label_expr[lab] = label_expr[lab] + out[i]
 
@@ -266,7 +324,7 @@ class Loop:
             bounds = m.aircraft.limits.input_bounds()
             lo = ca.DM([bounds[n][0] for n in m.input_names[part]])
             hi = ca.DM([bounds[n][1] for n in m.input_names[part]])
-            controls = ca.fmin(ca.fmax(cmd, lo), hi)
+            controls = saturate(cmd, lo, hi)
         raw_wind = u0[wind] + ca.vertcat(*du[wind])
         u_env, xt_dot = cfg.env.model_inputs(m, x, controls, raw_wind, t, xt, noise.get("turbulence", ca.SX(0, 1)),
                                              xfix, V_ref)  # fmt: skip
@@ -295,16 +353,38 @@ class Loop:
             "labels": ca.vertcat(*L.values()) if L else ca.SX(0, 1),
             "cmd": cmd,
             "exo": ca.vertcat(*exo.values()) if exo else ca.SX(0, 1),
+            "active": ca.vertcat(*active) if active else ca.SX(0, 1),
+            "outside": _outside_domain(u_in, m.input_names),
+            "stop": self._stop_condition(x, y_model, nav, L),
         }
         keys = list(exprs)
         resolved = ca.substitute([exprs[k] for k in keys], syms, vals)
         return dict(zip(keys, resolved))
+
+    def _stop_condition(self, x: ca.SX, y: ca.SX, nav: dict[str, ca.SX], labels: dict[str, ca.SX]) -> ca.SX:
+        """How many of the stop conditions hold (absolute values of states, outputs, nav signals, labels)."""
+        m = self.model
+        count = ca.SX(0.0)
+        for name, op, value in self.cfg.stops:
+            if name in m.state_names:
+                signal = x[m.state_names.index(name)]
+            elif name in m.output_names:
+                signal = y[m.output_names.index(name)]
+            else:
+                signal = nav[name] if name in nav else labels[name]
+            count += signal <= value if op == "<=" else signal >= value
+        return count
 
     def _build(self) -> None:
         z, d, t = ca.SX.sym("z", self.nz), ca.SX.sym("d", self.nd), ca.SX.sym("t")
         w, p = ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
         flow = self._network(z, d, t, w, p, instant=False)
         self.flow = ca.Function("flow", [z, d, t, w, p], [flow["zdot"]], ["z", "d", "t", "w", "p"], ["zdot"])
+        self.monitor = ca.Function("monitor", [z, d, t, w, p], [ca.vertcat(flow["outside"], flow["stop"])],
+                                   ["z", "d", "t", "w", "p"], ["monitor"])
+        """At the slot's start: how many model inputs lie outside `beaver_cas.model.DOMAIN` (the winds, and
+        the controls with ``limits=False``) and how many stop conditions hold; part of every trajectory column."""
+        self._flow_expressions = (z, d, t, w, p, flow["zdot"])
         inst = self._network(z, d, t, w, p, instant=True)
         d_new = ca.substitute(inst["d_new"], t, w[0])
         self.instant = ca.Function("instant", [z, d, w, p], [d_new], ["z", "d", "w", "p"], ["d_new"])
@@ -316,27 +396,68 @@ class Loop:
                        for k, v in zip(SIGNALS, values)}  # fmt: skip
         """One Function per group of `SIGNALS`, so that a result evaluates only what is asked for."""
 
-    def rk4_slot(self) -> ca.Function:
-        """``slot(zd, w, p) -> zd⁺``: the instant update at the slot's start, then one RK4 step over h."""
-        zd, w, p = ca.SX.sym("zd", self.nz + self.nd), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
-        z, d = zd[: self.nz], zd[self.nz :]
-        d1 = self.instant(z, d, w, p)
-        z_next = rk4_step(lambda zs, s: self.flow(zs, d1, w[0] + s, w, p), z, w[1])
-        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1)])
+    def flow_jacobian(self) -> ca.Function:
+        """``(z, d, t, w, p) -> ∂ż/∂z``, built on first use (the fastest dynamics pick the RK4 step)."""
+        with self._lock:
+            if self._jacobian is None:
+                z, d, t, w, p, zdot = self._flow_expressions
+                self._jacobian = ca.Function("flow_jacobian", [z, d, t, w, p], [ca.jacobian(zdot, z)])
+            return self._jacobian
 
-    def cvodes_slot(self, rtol: float, atol: float) -> ca.Function:
-        """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot)."""
+    def rk4_slot(self, substeps: int = 1) -> ca.Function:
+        """``slot(zd, w, p) -> zd⁺``: the instant update at the slot's start, then ``substeps`` RK4 steps over h.
+
+        zd is a trajectory column (`Loop.split`): its monitor rows are ignored on input and set to
+        `Loop.monitor` at the slot's start on output.
+        """
+        if substeps == 1:
+            zd, w, p = ca.SX.sym("zd", self.n_traj), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
+            z, d = zd[: self.nz], zd[self.nz : self.nz + self.nd]
+            d1 = self.instant(z, d, w, p)
+            z_next = rk4_step(lambda zs, s: self.flow(zs, d1, w[0] + s, w, p), z, w[1])
+            return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, w[0], w, p))])
+        zs, ds, t0, ws, ps = (ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1),
+                                                              ("w", self.nw), ("p", self.np)))
+        h = ws[1] / substeps
+        step = ca.Function("substep", [zs, ds, t0, ws, ps],
+                           [rk4_step(lambda zz, s: self.flow(zz, ds, t0 + s, ws, ps), zs, h)])
+        zd, w, p = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
+        z, d = zd[: self.nz], zd[self.nz : self.nz + self.nd]
+        d1 = self.instant(z, d, w, p)
+        z_next = z
+        for k in range(substeps):
+            z_next = step(z_next, d1, w[0] + k * w[1] / substeps, w, p)
+        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, w[0], w, p))])
+
+    def cvodes_slot(self, rtol: float, atol: float, stiff: bool = False) -> ca.Function:
+        """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot).
+
+        Adams with functional iteration for the Beaver's non-stiff dynamics; BDF with Newton
+        iterations when ``stiff`` (a block much faster than the slot).
+        """
         z, tau = ca.SX.sym("z", self.nz), ca.SX.sym("tau")
         par = ca.SX.sym("par", self.nd + self.nw + self.np)
         d, w, p = par[: self.nd], par[self.nd : self.nd + self.nw], par[self.nd + self.nw :]
         ode = w[1] * self.flow(z, d, w[0] + w[1] * tau, w, p)
         opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000, "disable_internal_warnings": True,
-                "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}  # fmt: skip
+                "linear_multistep_method": "bdf" if stiff else "adams",
+                "nonlinear_solver_iteration": "newton" if stiff else "functional"}
         integ = ca.integrator("slot_cvodes", "cvodes", {"x": z, "p": par, "t": tau, "ode": ode}, 0.0, 1.0, opts)
-        zd, wm, pm = ca.MX.sym("zd", self.nz + self.nd), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
-        d1 = self.instant(zd[: self.nz], zd[self.nz :], wm, pm)
-        xf = integ(x0=zd[: self.nz], p=ca.vertcat(d1, wm, pm))["xf"]
-        return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1)])
+        zd, wm, pm = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
+        zm, dm = zd[: self.nz], zd[self.nz : self.nz + self.nd]
+        d1 = self.instant(zm, dm, wm, pm)
+        xf = integ(x0=zm, p=ca.vertcat(d1, wm, pm))["xf"]
+        return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1, self.monitor(zm, d1, wm[0], wm, pm))])
+
+    def initial_state(self, x0: np.ndarray, environment: Sequence[np.ndarray]) -> np.ndarray:
+        """A trajectory column at t = 0: the aircraft state, the environment's filter states (turbulence,
+        ILS noise, in that order), the blocks' initial states, the discrete states and a clear monitor."""
+        return np.r_[x0, *environment, self.initial_blocks(), self.initial_discrete(), 0.0, 0.0]
+
+    def split(self, traj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Trajectory columns (`n_traj`, n) as z (nz, n), d (nd, n) and the monitor (2, n): inputs outside the
+        model's domain, stop conditions that hold (`Loop.monitor`, for the slot that starts at the column)."""
+        return traj[: self.nz], traj[self.nz : self.nz + self.nd], traj[self.nz + self.nd :]
 
     def run_parameters(self, x0: np.ndarray, u0: np.ndarray) -> np.ndarray:
         """The per-run parameters p = [u0, x0, trim outputs, trim nav signals, V_ref] of an operating point."""
@@ -376,6 +497,16 @@ class Loop:
         return names
 
 
+def _names(parameter: str, values: Any, valid: Sequence[str]) -> list[str]:
+    """A non-empty list of distinct names from ``valid`` (python-control would merge repeated ones)."""
+    names = names_in(values, valid, parameter)
+    if not names:
+        raise ParameterError(parameter, values, f"{parameter} = {values!r} is empty; give at least one name of: "
+                             f"{', '.join(valid)}")
+    require_unique(names, parameter)
+    return names
+
+
 def linear_loop(
     model: BeaverModel,
     x0: np.ndarray,
@@ -399,19 +530,23 @@ def linear_loop(
     drives, e.g. ``theta_ref``, by default) or model inputs (added as deviations); its outputs
     any state, model output, nav signal or label (the aircraft states by default).
     """
-    lin = []
+    lin, origin = [], {}
     for b in blocks:
         stand_in = b.linear or b
         if stand_in.discrete:
             raise ValueError(f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and has no continuous stand-in; "
                              "linearise the continuous design")  # fmt: skip
         lin.append(stand_in)
+        origin[stand_in.name] = b.name
+    limits = require_bool("limits", limits)
     labels = {lab for b in lin for lab in b.outputs}
     driven = set(model.state_names) | set(model.input_names) | set(model.output_names) | labels
     driven |= {n for item in navs for n in item.output_names}
-    free = tuple(dict.fromkeys(lab for b in lin for lab in b.inputs if lab not in driven))
+    nav_signals = set(ILS.output_names) | set(VOR.output_names)
+    read = tuple(dict.fromkeys(lab for b in lin for lab in b.inputs if lab not in driven))
+    free = tuple(lab for lab in read if lab not in nav_signals)
     disturbances = U.names[: U.slice("wind").stop]  # controls and wind, added as deviations
-    input_list = list(free) if inputs is None else names_in(inputs, (*free, *disturbances), "inputs")
+    input_list = list(free) if inputs is None else _names("inputs", inputs, (*read, *disturbances))
     channels = tuple(dict.fromkeys([*free, *input_list]))
     if env.turbulence is not None:
         raise ValueError("turbulence is noise, not part of a linearisation; linearise without it")
@@ -433,8 +568,8 @@ def linear_loop(
     named.update({n: sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
     z_names = loop.state_names()
     named.update({n: z[i] for i, n in enumerate(z_names) if i >= N_X})
-    aircraft = list(model.state_names) if states is None else names_in(states, model.state_names, "states")
-    output_list = aircraft if outputs is None else names_in(outputs, tuple(named), "outputs")
+    aircraft = list(model.state_names) if states is None else _names("states", states, model.state_names)
+    output_list = aircraft if outputs is None else _names("outputs", outputs, tuple(named))
     keep = [model.state_names.index(n) for n in aircraft] + list(range(N_X + loop.sizes["env"] + loop.sizes["ils"],
                                                                        loop.nz))  # fmt: skip
     index = [channels.index(n) for n in input_list]
@@ -444,5 +579,8 @@ def linear_loop(
     z0 = np.r_[x0, loop.initial_blocks()]
     A, B, C, D = (np.asarray(m) for m in jac(z0, np.zeros(len(channels))))
     names = [*aircraft, *loop.state_names()[N_X:]]
-    return control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
-                      inputs=input_list, outputs=output_list, name="closed_loop")  # fmt: skip
+    sys = control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
+                     inputs=input_list, outputs=output_list, name="closed_loop")
+    sys.state_blocks = {f"{b.name}_{s}": origin[b.name] for b in loop.continuous for s in b.states}
+    """The block (its name as the user gave it) of each block state, for `beaver_cas.modes.modes`."""
+    return sys

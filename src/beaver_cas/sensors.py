@@ -11,8 +11,12 @@ from collections.abc import Sequence
 import casadi as ca
 import control
 
-from ._checks import names_in, require_finite
-from .blocks import Controller, pade, transport_delay
+from ._checks import names_in, require_finite, require_int
+from .blocks import Controller, pade, require_shift_register, transport_delay
+from .errors import ParameterError
+
+MIN_QUANTIZER_STEP = 1e-100
+"""Smallest quantiser step (in the signal's unit): below it u/step overflows for large signals."""
 
 
 def _out(signal: str, output: str | None) -> str:
@@ -28,6 +32,9 @@ def delay(signal: str, delay: float, output: str | None = None, sample_time: flo
 def quantizer(signal: str, step: float, output: str | None = None) -> Controller:
     """Round the signal to multiples of ``step`` (in the signal's unit); linearised as a pass-through."""
     step = require_finite("step", step, positive=True)
+    if step < MIN_QUANTIZER_STEP:
+        raise ParameterError("step", step, f"step = {step!r} is below {MIN_QUANTIZER_STEP:g}: u/step would overflow "
+                             "(give the step in the signal's unit)")
     out = _out(signal, output)
     lin = Controller(f"{out}_quantizer_linear", [], [signal], [out], None, lambda x, u: u[0])
     return Controller(f"{out}_quantizer", [], [signal], [out], None, lambda x, u: step * ca.floor(u[0] / step + 0.5),
@@ -39,9 +46,9 @@ def moving_average(signal: str, samples: int, sample_time: float, output: str | 
 
     Linearised as a Padé delay of half the window, (samples − 1)·sample_time/2.
     """
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
-        raise ValueError(f"samples = {samples!r} must be an int >= 2")
+    samples = require_int("samples", samples, 2)
     sample_time = require_finite("sample_time", sample_time, positive=True)
+    require_shift_register("samples", samples, samples - 1, "average fewer samples over a longer sample_time")
     out = _out(signal, output)
     n = samples
     lin = Controller.from_lti(control.ss(pade((n - 1) * sample_time / 2, 3), inputs=[signal], outputs=[out]),

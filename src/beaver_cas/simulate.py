@@ -31,6 +31,7 @@ import os
 import sys
 import tempfile
 import threading
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -40,11 +41,12 @@ import pandas as pd
 from scipy.linalg import cholesky, solve_continuous_lyapunov
 
 from ._build import find_compiler, load_external
-from ._checks import require_finite, require_range, require_seed
+from ._checks import _real, require_bool, require_finite, require_range, require_seed
 from ._fastcall import FastFunction
 from .blocks import as_controllers
-from .closedloop import Loop, LoopConfig, noise_filters
+from .closedloop import SIGNALS, Loop, LoopConfig, noise_filters
 from .environment import Environment
+from .errors import ParameterError, ParameterTypeError, SimulationStoppedWarning
 from .model import BeaverModel, domain_violation, xfix_vector
 from .nav import Navaid, ils_noise_model, navaids
 from .signals import Piecewise, Signal
@@ -64,6 +66,21 @@ GROUND_TOLERANCE = 1e-9
 """Round-off below H = 0 [m] that a run starting on the ground (a trim at H = 0) may show without stopping."""
 METHODS = ("rk4", "cvodes")
 """Integration methods of `simulate`."""
+RK4_ACCURACY = 1.0
+"""Largest |λ|·h that an RK4 step takes for the loop's fastest mode at the operating point (and ω·h for the
+fastest sine of an input signal).
+
+RK4 is stable up to |λh| ≈ 2.8 on the negative real axis and ≈ 2.8 on the imaginary one. At
+|λh| ≤ 1 the aircraft's motion behind a 3 ms actuator, a 1000 rad/s second-order actuator or a
+lightly damped 300 rad/s one agrees with CVODES at rtol = atol = 1e-10 to about 2e-8 rad in θ and
+1e-6 m/s in V over 5 s, as without the fast block (``tests/test_simulate.py``); at |λh| = 2 the error
+grows tenfold."""
+MAX_SUBSTEPS = 64
+"""Most RK4 substeps per slot; a loop that needs more is refused (use ``method='cvodes'``)."""
+STEP_MEMORY = 64
+"""Starts per configuration whose fastest mode a simulator remembers."""
+TIME_RESOLUTION = 1e-9
+"""Instants closer than this fraction of max(1 s, t_final) are one grid point."""
 
 
 def _constant(value: float) -> Signal:
@@ -79,6 +96,7 @@ class _Simulator:
         self.compiled = compiled
         self._lock = threading.RLock()
         self._functions: dict[tuple[Any, ...], Any] = {}
+        self._modes: dict[tuple[bytes, ...], tuple[float, str]] = {}
 
     def _cached(self, key: tuple[Any, ...], build):  # type: ignore[no-untyped-def]
         with self._lock:
@@ -86,31 +104,45 @@ class _Simulator:
                 self._functions[key] = build()
             return self._functions[key]
 
-    def chunk(self) -> ca.Function:
-        """CHUNK RK4 slots, as generated C when ``compiled``."""
+    def fastest_mode(self, zd0: np.ndarray, w0: np.ndarray, p0: np.ndarray) -> tuple[float, str]:
+        """`_fastest_mode` at this start, remembered for the last `STEP_MEMORY` starts."""
+        key = (zd0.tobytes(), w0.tobytes(), p0.tobytes())
+        with self._lock:
+            found = self._modes.get(key)
+        if found is None:
+            found = _fastest_mode(self.loop, zd0, w0, p0)
+            with self._lock:
+                if len(self._modes) >= STEP_MEMORY:
+                    self._modes.pop(next(iter(self._modes)))
+                self._modes[key] = found
+        return found
+
+    def chunk(self, substeps: int) -> ca.Function:
+        """CHUNK RK4 slots of ``substeps`` steps each, as generated C when ``compiled``."""
 
         def build() -> ca.Function:
-            fn = _broadcast(self.loop.rk4_slot().mapaccum("chunk", CHUNK), "chunk", CHUNK)
+            fn = _broadcast(self.loop.rk4_slot(substeps).mapaccum("chunk", CHUNK), "chunk", CHUNK)
             if not self.compiled:
                 return fn
             return load_external(["chunk"], [fn], "beaver_loop")[0]["chunk"]
 
-        return self._cached(("chunk",), build)
+        return self._cached(("chunk", substeps), build)
 
-    def runner(self, method: str, n_slots: int, runs: int, rtol: float, atol: float) -> FastFunction:
-        """(zd0 (nzd, runs), W (nw, slots·runs), P (np, runs)) → the state after every slot."""
+    def runner(self, plan: _Plan, n_slots: int, runs: int) -> FastFunction:
+        """(zd0 (n_traj, runs), W (nw, slots·runs), P (np, runs)) → the trajectory column after every slot."""
+        method, step = plan.method, plan.step
 
         def build() -> FastFunction:
             if method == "rk4":
-                M = math.ceil(n_slots / CHUNK)
-                steps, count = self.chunk(), M
+                steps, count = self.chunk(step.substeps), math.ceil(n_slots / CHUNK)
             else:
-                steps = self._cached(("cvodes", rtol, atol), lambda: self.loop.cvodes_slot(rtol, atol))
+                key = ("cvodes", plan.rtol, plan.atol, step.stiff)
+                steps = self._cached(key, lambda: self.loop.cvodes_slot(plan.rtol, plan.atol, step.stiff))
                 count = n_slots
             run = _broadcast(steps.mapaccum("run", count), "run", count) if count > 1 else steps
             return FastFunction(run.map(runs, "thread", 2) if runs > 1 else run)
 
-        return self._cached(("run", method, n_slots, runs, rtol, atol), build)
+        return self._cached(("run", method, n_slots, runs, plan.rtol, plan.atol, step.substeps, step.stiff), build)
 
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
         """One group of the loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points."""
@@ -124,6 +156,36 @@ class _Simulator:
             idx = np.minimum(np.arange(start, start + EVALUATE_CHUNK), n - 1)
             parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p)[0])
         return np.hstack(parts)[:, :n]
+
+
+@dataclasses.dataclass(frozen=True)
+class Integration:
+    """How a run was integrated: the method and the step chosen from the loop's fastest dynamics.
+
+    Attributes
+    ----------
+    method : str
+        ``'rk4'`` or ``'cvodes'``.
+    step : float
+        Longest internal RK4 step [s] (a slot of the grid divided into ``substeps``); for
+        CVODES, the longest slot between restarts.
+    substeps : int
+        RK4 steps per slot (1 unless a fast block or input needs more).
+    fastest : float
+        |λ| of the loop's fastest mode at the operating point, or the fastest input sine ω [1/s].
+    fastest_in : str
+        What carries it: ``'aircraft'``, ``'turbulence'``, ``'ILS noise'``, a block name, or an input
+        signal (``"inputs['de']"``).
+    stiff : bool
+        CVODES used BDF with Newton iterations (the loop is much faster than the slot).
+    """
+
+    method: str
+    step: float
+    substeps: int
+    fastest: float
+    fastest_in: str
+    stiff: bool
 
 
 def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
@@ -166,14 +228,31 @@ class SimResult:
         Environment and block states by name (``turbulence_0``, ``<block>_<state>``); a discrete
         block's state is the one its output holds at each time (before that instant's update).
     saturation : dict[str, float]
-        Per control input, the time [s] its command lay outside the aircraft's limits (the
-        limit was active); all zeros with ``limits=False``.
+        The time [s] each limit acted, sampled at the output points: per control input (``'de'``
+        …), its command outside the aircraft's limits (all zeros with ``limits=False``); per
+        block limit (``'<block>.<name>'``: rate limits, actuator stops, a block's own output
+        limits, see `beaver_cas.blocks.Controller`), the time it was active.
+    integration : Integration
+        The method and the internal step the run used.
     """
 
     t: np.ndarray
     x: np.ndarray
     stopped: str | None
     _derived: _Derived = dataclasses.field(repr=False)
+
+    def __repr__(self) -> str:
+        span = f"t = {self.t[0]:g} … {self.t[-1]:g} s" if self.t.size else "no samples"
+        return f"SimResult({span}, {self.t.size} samples, stopped={self.stopped!r})"
+
+    @property
+    def integration(self) -> Integration:
+        return self._derived.integration
+
+    @property
+    def stopped_on_request(self) -> bool:
+        """True when the run ended at one of its ``stop_when`` conditions (``stopped`` gives which)."""
+        return self._derived.requested
 
     @property
     def u(self) -> np.ndarray:
@@ -277,8 +356,9 @@ class SimResult:
 class _Derived:
     """Everything of a run beyond t and x, each group evaluated in mapped calls on first use."""
 
-    def __init__(self, sim: _Simulator, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> None:
-        self.sim, self.loop = sim, sim.loop
+    def __init__(self, sim: _Simulator, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray,
+                 integration: Integration, requested: bool = False) -> None:
+        self.sim, self.loop, self.integration, self.requested = sim, sim.loop, integration, requested
         self.z, self.d_prev, self._args = z, d_prev, (z, d_prev, W, p)
         self._values: dict[str, np.ndarray] = {}
         self._lock = threading.Lock()
@@ -302,6 +382,9 @@ class _Derived:
         for i, (name, (lo, hi)) in enumerate(model.aircraft.limits.input_bounds().items()):
             active = (cmd[i, :-1] < lo) | (cmd[i, :-1] > hi) if self.loop.cfg.limits else np.zeros(h.size, bool)
             out[name] = float(np.sum(h[active]))
+        if self.loop.saturation_names:
+            blocks = self.value("active")[:, :-1] != 0.0
+            out.update({name: float(np.sum(h[blocks[i]])) for i, name in enumerate(self.loop.saturation_names)})
         return out
 
 
@@ -309,28 +392,49 @@ class _Derived:
 def _signal(name: str, value: Signal | float) -> Signal:
     if isinstance(value, Signal):
         return value
-    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, (bool, np.bool_)):
-        return _constant(require_finite(f"inputs[{name!r}]", float(value)))
+    if _real(value) is not None:
+        return _constant(require_finite(f"inputs[{name!r}]", value))
     raise TypeError(f"inputs[{name!r}] = {value!r} is not a signal (see beaver_cas.signals) or a number; "
                     "for feedback, give a controller")  # fmt: skip
 
 
-def _grid(t_final: float, dt: float, max_step: float, events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Slot boundaries (the output times, at most ``max_step`` apart, with ``events``) and the output mask."""
+def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndarray]
+          ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Slot boundaries, the output mask, and the grid point of every one of ``instants``.
+
+    The boundaries are the output times k·dt (and t_final), a base grid at most ``max_step``
+    apart and every instant (breakpoints, noise and controller samples, gust starts); instants
+    closer than `TIME_RESOLUTION` (relative) are one point. Each instant is assigned to its point
+    by construction, so a sample is neither lost nor taken twice however its period relates to dt.
+    """
     h = dt / math.ceil(dt / max_step * (1 - 1e-12))
     n_base = int(math.floor(t_final / h * (1 + 1e-12)))
-    if n_base + events.size > MAX_INTERVALS:
-        raise ValueError(f"t_final = {t_final!r} s needs {n_base + events.size} integration slots (dt = {dt!r} s, "
-                         f"max_step = {max_step!r} s), more than {MAX_INTERVALS}; shorten the run or enlarge the steps")  # fmt: skip
-    base = np.arange(n_base + 1) * h
-    T = np.unique(np.concatenate([base, [t_final], events]))
-    tol = 1e-9 * max(1.0, t_final)
+    n_instants = sum(a.size for a in instants)
+    if n_base + n_instants > MAX_INTERVALS:
+        raise ParameterError("t_final", t_final, f"t_final = {t_final!r} s needs {n_base + n_instants} integration "
+                             f"slots (dt = {dt!r} s, max_step = {max_step!r} s), more than {MAX_INTERVALS}; shorten "
+                             "the run or enlarge the steps")
+    outputs = np.r_[np.arange(int(math.floor(t_final / dt * (1 + 1e-12))) + 1) * dt, t_final]
+    outputs = outputs[outputs <= t_final]
+    T = np.unique(np.concatenate([np.arange(n_base + 1) * h, outputs, *instants]))
+    T = T[T <= t_final]
+    tol = TIME_RESOLUTION * max(1.0, t_final)
     T = T[np.r_[True, np.diff(T) > tol]]
     T[-1] = t_final
-    ratio = T / dt
-    out = (np.abs(ratio - np.round(ratio)) < 1e-7) | np.isin(np.round(T / tol), np.round(events / tol))
-    out[-1] = True
-    return T, out
+    position = lambda times: np.maximum(np.searchsorted(T, times + tol, side="right") - 1, 0)  # noqa: E731
+    out = np.zeros(T.size, bool)
+    out[position(outputs)] = True
+    return T, out, [position(a) for a in instants]
+
+
+@dataclasses.dataclass(frozen=True)
+class _Step:
+    """The RK4 step chosen for a configuration (see `Integration`)."""
+
+    substeps: int
+    stiff: bool
+    fastest: float
+    fastest_in: str
 
 
 @dataclasses.dataclass
@@ -342,15 +446,32 @@ class _Plan:
     out: np.ndarray
     W: list[np.ndarray]  # per run (nw, slots + 1); the last column is the end point
     p: np.ndarray  # (runs, np)
-    zd0: np.ndarray  # (runs, nzd)
+    zd0: np.ndarray  # (runs, n_traj)
     method: str
     rtol: float
     atol: float
+    step: _Step
+    reasons: tuple[str | None, ...] = ()  # of the stop conditions of the loop's configuration
+
+    def integration(self) -> Integration:
+        h = float(np.max(np.diff(self.T))) if self.T.size > 1 else 0.0
+        st = self.step
+        substeps = st.substeps if self.method == "rk4" else 1
+        return Integration(self.method, h / substeps, substeps, st.fastest, st.fastest_in, st.stiff)
 
 
-def _multiple(t: np.ndarray, period: float) -> np.ndarray:
-    r = t / period
-    return (np.abs(r - np.round(r)) < 1e-7).astype(float)
+def _sample_times(period: float, t_final: float, owner: str) -> np.ndarray:
+    """The instants k·period in [0, t_final]; a period the run's time grid cannot resolve is refused."""
+    tol = TIME_RESOLUTION * max(1.0, t_final)
+    if period <= 2 * tol:
+        raise ParameterError(owner, period, f"{owner} = {period!r} s is shorter than the time resolution of this "
+                             f"{t_final:g} s run ({2 * tol:.3g} s): samples could not be told apart")
+    return np.arange(int(math.floor(t_final / period * (1 + 1e-12))) + 1) * period
+
+
+def _held(positions: np.ndarray, n: int) -> np.ndarray:
+    """For each of n grid points, the index of the sample held there (the last one at or before it)."""
+    return np.maximum(np.searchsorted(positions, np.arange(n), side="right") - 1, 0)
 
 
 def _coefficients(T: np.ndarray, sig: Signal, n_sines: int) -> np.ndarray:
@@ -388,7 +509,7 @@ def _plan(
     model: BeaverModel, point: Any, t_final: float, inputs_list: Sequence[Mapping[str, Any] | None],
     seeds: Sequence[int | None], *, dt: float, max_step: float, wind: Any, turbulence: Any, xfix: Any,
     controllers: Any, nav: Any, ils_noise: bool | str, limits: bool, method: str, rtol: float, atol: float,
-    compiled: bool | None,
+    compiled: bool | None, stop_when: Any = None,
 ) -> _Plan:  # fmt: skip
     t_final, dt, max_step = (require_finite(n, v, positive=True) for n, v in
                              (("t_final", t_final), ("dt", dt), ("max_step", max_step)))  # fmt: skip
@@ -399,8 +520,9 @@ def _plan(
             raise ValueError(f"{name} = {tol!r} is outside the valid range (0, 1e-3]")
     if method not in METHODS:
         raise ValueError(f"method = {method!r}; valid: {', '.join(METHODS)}")
-    if not isinstance(limits, bool):
-        raise TypeError(f"limits = {limits!r} must be True or False")
+    limits = require_bool("limits", limits)
+    if compiled is not None:
+        compiled = require_bool("compiled", compiled)
     noise_kind = ils_noise_model(ils_noise)
     if compiled is None:
         compiled = method == "rk4" and find_compiler() is not None
@@ -431,25 +553,29 @@ def _plan(
                              f"label of a controller ({', '.join(sorted(read)) or 'none given'})")  # fmt: skip
     n_sines = max((len(s.piece(float(b)).sines) for sigs in signals_list for s in sigs.values()
                    for b in (0.0, *s.breakpoints(), t_final) if math.isfinite(b)), default=0)  # fmt: skip
-    cfg = LoopConfig(tuple(xfix_vector(xfix)), env, blocks, navs, noise_kind, limits, tuple(channels), n_sines)
+    stops, reasons = _stop_conditions(stop_when)
+    cfg = LoopConfig(tuple(xfix_vector(xfix)), env, blocks, navs, noise_kind, limits, tuple(channels), n_sines, stops)
     sim = _simulator(model, cfg, bool(compiled))
     loop = sim.loop
-    # events: breakpoints, noise samples, discrete samples, gust starts
-    periods = [s.sample_time for s in loop.noise_sources] + list(loop.rates)
-    n_events = sum(int(t_final / period) for period in periods)
-    if n_events > MAX_INTERVALS:
-        raise ValueError(f"t_final = {t_final!r} s needs {n_events} noise and controller samples, more than "
-                         f"{MAX_INTERVALS}; shorten the run")  # fmt: skip
-    events = [np.arange(1, int(math.ceil(t_final / period))) * period for period in periods]
-    events.append(np.array([b for sigs in signals_list for s in sigs.values() for b in s.breakpoints()
-                            if 0.0 < b < t_final]))  # fmt: skip
-    events.append(np.array([w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final]))
-    T, out = _grid(t_final, dt, max_step, np.concatenate(events) if events else np.zeros(0))
+    # instants: noise samples, discrete samples, breakpoints, gust starts
+    noise_times = [_sample_times(src.sample_time, t_final, f"{src.name} noise sample_time")
+                   for src in loop.noise_sources]
+    owner = {b.dt: f"controller {b.name!r}: dt" for b in loop.discrete}
+    rate_times = [_sample_times(rate, t_final, owner[rate]) for rate in loop.rates]
+    other = np.array([b for sigs in signals_list for s in sigs.values() for b in s.breakpoints() if 0.0 < b < t_final]
+                     + [w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final])
+    T, out, positions = _grid(t_final, dt, max_step, [*noise_times, *rate_times, other])
     n = T.size
+    flags = []
+    for pos in positions[len(noise_times) : len(noise_times) + len(rate_times)]:
+        row = np.zeros(n)
+        row[pos] = 1.0
+        flags.append(row)
+    held = [_held(pos, n) for pos in positions[: len(noise_times)]]
     p = loop.run_parameters(x0, u0)
     V0 = float(x0[X.index("V")])
     W_list, zd0 = [], []
-    fixed = np.vstack([T, np.r_[np.diff(T), 0.0], *[_multiple(T, r) for r in loop.rates]])
+    fixed = np.vstack([T, np.r_[np.diff(T), 0.0], *flags])
     for sigs, seed in zip(signals_list, seeds):
         rng = np.random.default_rng(seed)
         z_env: list[np.ndarray] = []
@@ -458,19 +584,105 @@ def _plan(
             z_env.append(factor @ rng.standard_normal(factor.shape[0]))
         z_env += [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop.cfg.ils_noise)]
         noise_rows = []
-        for src in loop.noise_sources:
-            count = int(math.floor(t_final / src.sample_time + 1e-9)) + 1
-            samples = rng.standard_normal((count, src.count)) / math.sqrt(src.sample_time)
-            index = np.minimum(np.floor(T / src.sample_time + 1e-9).astype(int), count - 1)
+        for src, times, index in zip(loop.noise_sources, noise_times, held):
+            samples = rng.standard_normal((times.size, src.count)) / math.sqrt(src.sample_time)
             noise_rows.append(samples[index].T)
         coef = [_coefficients(T, sigs[ch], n_sines) if ch in sigs else np.zeros((loop.n_coef, n)) for ch in channels]
         W_list.append(np.vstack([fixed, *noise_rows, *coef]))
-        zd0.append(np.r_[x0, *z_env, loop.initial_blocks(), loop.initial_discrete()])
-    return _Plan(sim, T, out, W_list, np.tile(p, (len(W_list), 1)), np.array(zd0), method, rtol, atol)
+        zd0.append(loop.initial_state(x0, z_env))
+    P = np.tile(p, (len(W_list), 1))
+    step = _choose_step(sim, zd0[0], W_list[0], P[0], float(np.max(np.diff(T))), method,
+                        _fastest_sine(signals_list))
+    return _Plan(sim, T, out, W_list, P, np.array(zd0), method, rtol, atol, step, reasons)
+
+
+STOP_OPERATORS = ("<=", ">=")
+"""Comparisons of a stop condition."""
+
+
+def _stop_conditions(stop_when: Any) -> tuple[tuple[tuple[str, str, float], ...], tuple[str | None, ...]]:
+    """``stop_when`` (None, one condition or a sequence) as (signal, op, value) triples and their reasons."""
+    if stop_when is None:
+        return (), ()
+    items = [stop_when] if isinstance(stop_when, tuple) and stop_when and isinstance(stop_when[0], str) else stop_when
+    if isinstance(items, (str, bytes)) or not isinstance(items, Sequence):
+        raise ParameterTypeError("stop_when", stop_when, f"stop_when = {stop_when!r} must be a condition (signal, "
+                                 "'<=' or '>=', value[, reason]) or a sequence of them")
+    stops, reasons = [], []
+    for item in items:
+        if not isinstance(item, tuple) or len(item) not in (3, 4) or not isinstance(item[0], str) or (
+                item[1] not in STOP_OPERATORS) or (len(item) == 4 and not isinstance(item[3], str)):
+            raise ParameterError("stop_when", item, f"stop_when: {item!r} must be (signal, '<=' or '>=', value) or "
+                                 "(signal, op, value, reason)")
+        stops.append((item[0], item[1], require_finite(f"stop_when[{item[0]!r}]", item[2])))
+        reasons.append(item[3] if len(item) == 4 else None)
+    return tuple(stops), tuple(reasons)
+
+
+def _fastest_sine(signals_list: Sequence[Mapping[str, Signal]]) -> tuple[float, str]:
+    """The largest angular frequency [rad/s] of a sine in any input signal, and the signal's name."""
+    best = (0.0, "")
+    for sigs in signals_list:
+        for name, sig in sigs.items():
+            for b in (0.0, *sig.breakpoints()):
+                if math.isfinite(b):
+                    for amplitude, omega, _ in sig.piece(float(b)).sines:
+                        if amplitude != 0.0 and abs(omega) > best[0]:
+                            best = (abs(omega), f"inputs[{name!r}]")
+    return best
+
+
+def _state_owners(loop: Loop) -> list[str]:
+    """What each row of the continuous state z belongs to: the aircraft, the environment or a block."""
+    names = {"x": "aircraft", "env": "turbulence", "ils": "ILS noise"}
+    return [names.get(key, key.removeprefix("block:")) for key, size in loop.sizes.items() for _ in range(size)]
+
+
+def _fastest_mode(loop: Loop, zd0: np.ndarray, w0: np.ndarray, p0: np.ndarray) -> tuple[float, str]:
+    """|λ| of the fastest eigenvalue of the loop's exact Jacobian ∂ż/∂z at the start, and where it lives
+    (the owner with the largest modal participation |lᵢ rᵢ|); (0, '') if the Jacobian is not finite."""
+    z0, d0, _ = loop.split(zd0)
+    d1 = np.asarray(loop.instant(z0, d0, w0, p0)).ravel()
+    J = np.asarray(loop.flow_jacobian()(z0, d1, w0[0], w0, p0))
+    if not np.all(np.isfinite(J)):
+        return 0.0, ""
+    owners = _state_owners(loop)
+    if J.shape[0] > 1000:  # the row-sum norm bounds the spectral radius; eig would take too long
+        rows = np.abs(J).sum(axis=1)
+        return float(rows.max()), owners[int(np.argmax(rows))]
+    lam, V = np.linalg.eig(J)
+    i = int(np.argmax(np.abs(lam)))
+    try:
+        weight = np.abs(V[:, i] * np.linalg.inv(V)[i])
+    except np.linalg.LinAlgError:
+        weight = np.abs(V[:, i])
+    totals: dict[str, float] = {}
+    for who, wt in zip(owners, weight):
+        totals[who] = totals.get(who, 0.0) + float(wt)
+    return float(abs(lam[i])), max(totals, key=totals.__getitem__)
+
+
+def _choose_step(sim: _Simulator, zd0: np.ndarray, W: np.ndarray, p: np.ndarray, h: float, method: str,
+                 sine: tuple[float, str]) -> _Step:
+    """RK4 substeps per slot (a power of two) that keep |λ|·h and ω·h within `RK4_ACCURACY`, or a refusal."""
+    rate, where = sim.fastest_mode(zd0, W[:, 0], p)
+    if sine[0] > rate:
+        rate, where = sine
+    need = rate * h / RK4_ACCURACY
+    substeps = 1 if need <= 1.0 else 2 ** math.ceil(math.log2(need))
+    if method == "rk4" and substeps > MAX_SUBSTEPS:
+        parameter = "max_step" if where in ("aircraft", "turbulence", "ILS noise") else (
+            where if where.startswith("inputs[") else "controllers")
+        what = f"block {where!r}" if parameter == "controllers" else where
+        raise ParameterError(parameter, where, f"{parameter}: the loop's fastest dynamics ({rate:.4g} 1/s, in {what}) "
+                             f"need RK4 steps of at most {RK4_ACCURACY / rate:.3g} s, {math.ceil(need)} per "
+                             f"{h:.3g} s slot (more than {MAX_SUBSTEPS}); use method='cvodes' (BDF for such stiff "
+                             "loops), a slower block or a shorter max_step")
+    return _Step(substeps, need > 1.0, rate, where)
 
 
 def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult]:
-    """Integrate ``runs`` of the plan side by side and cut each where it left the model's domain."""
+    """Integrate ``runs`` of the plan side by side and cut each where it stops (`_checked_end`)."""
     loop = plan.sim.loop
     n_slots = plan.T.size - 1
     if plan.method == "rk4":
@@ -479,7 +691,7 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
     else:
         width = n_slots
         pad = lambda W: W[:, :n_slots]  # noqa: E731
-    fn = plan.sim.runner(plan.method, n_slots, len(runs), plan.rtol, plan.atol)
+    fn = plan.sim.runner(plan, n_slots, len(runs))
     W = np.hstack([pad(plan.W[r]) for r in runs])
     valid = [n_slots] * len(runs)
     stopped: list[str | None] = [None] * len(runs)
@@ -489,43 +701,108 @@ def _run(plan: _Plan, runs: Sequence[int], model: BeaverModel) -> list[SimResult
     except RuntimeError:  # CVODES failed: keep what integrates, run by run and slot by slot
         if plan.method != "cvodes":
             raise
-        traj = np.full((loop.nz + loop.nd, width * len(runs)), np.nan)
+        traj = np.full((loop.n_traj, width * len(runs)), np.nan)
         for k, r in enumerate(runs):
             block, valid[k], stopped[k] = _slot_by_slot(plan, r)
             traj[:, k * width : k * width + valid[k]] = block
+    integration = plan.integration()
     results = []
     for k, r in enumerate(runs):
-        block = traj[:, k * width : k * width + valid[k]]  # the state after each slot
-        keep = np.flatnonzero(plan.out[: valid[k] + 1])  # output points; point j follows slot j - 1
-        cols = block[:, np.maximum(keep - 1, 0)]
-        if keep.size and keep[0] == 0:
-            cols[:, 0] = plan.zd0[r]
-        z, d_prev = cols[: loop.nz], cols[loop.nz :]
-        x = z[:N_X].T.copy()
-        h = X.index("H")
-        x[:, h] = np.where((x[:, h] < 0.0) & (x[:, h] >= -GROUND_TOLERANCE), 0.0, x[:, h])
-        cut = domain_violation(x)
-        why = stopped[k]
-        if cut is not None:
-            n, reason = cut
-            why = f"{reason} at t = {plan.T[keep][n]:.4g} s"
-            keep = keep[:n]
-        n = keep.size
-        derived = _Derived(plan.sim, z[:, :n], d_prev[:, :n], plan.W[r][:, keep], plan.p[r])
-        if not loop.cfg.limits:  # without the aircraft's limits, stop where a command leaves the model's domain
-            hit = domain_violation(derived.value("cmd").T, INPUTS[U.slice("controls")])
-            if hit is not None:
-                n, reason = hit
-                why = f"{reason} at t = {plan.T[keep][n]:.4g} s (limits=False)"
-                keep = keep[:n]
-                derived = _Derived(plan.sim, z[:, :n], d_prev[:, :n], plan.W[r][:, keep], plan.p[r])
-        results.append(SimResult(plan.T[keep], z[:N_X, :n].T.copy(), why, derived))
+        # the trajectory column at grid points 0 … valid (point j follows slot j − 1)
+        cols = np.hstack([plan.zd0[r][:, None], traj[:, k * width : k * width + valid[k]]])
+        end, why, requested = _checked_end(plan, r, cols, stopped[k])
+        keep = np.flatnonzero(plan.out[:end])
+        z, d_prev, _ = loop.split(cols[:, keep])
+        derived = _Derived(plan.sim, z, d_prev, plan.W[r][:, keep], plan.p[r], integration, requested)
+        results.append(SimResult(plan.T[keep], z[:N_X].T.copy(), why, derived))
     return results
+
+
+def _checked_end(plan: _Plan, run: int, cols: np.ndarray, failed: str | None) -> tuple[int, str | None, bool]:
+    """How many grid points of a run hold (the first ``end`` of ``cols``), why it stopped, if it did, and
+    whether that was a stop condition the user asked for (``stop_when``).
+
+    A run stops at the first of: a stop condition that holds (the point included), a state that
+    becomes non-finite (the block signal that did it named), a model input outside
+    `beaver_cas.model.DOMAIN` (a wind, or a control command with ``limits=False``), an aircraft
+    state outside it, the integrator's failure (``failed``).
+    """
+    loop = plan.sim.loop
+    T = plan.T
+    n = cols.shape[1]
+    stops: list[tuple[int, str, bool]] = []
+    if failed is not None:
+        stops.append((n, failed, False))
+    finite = np.isfinite(cols[: loop.nz + loop.nd]).all(axis=0)
+    if not finite.all():
+        bad = int(np.argmin(finite))
+        stops.append((bad, _non_finite(plan, run, cols[:, bad - 1], bad - 1), False))
+    monitor = loop.split(cols)[2]
+    requested = np.flatnonzero(monitor[1, 1:] > 0.0)
+    if requested.size:
+        j = int(requested[0])
+        stops.append((j + 1, _stop_reason(plan, run, cols[:, j], j), True))
+    outside = np.flatnonzero(monitor[0, 1:] > 0.0)
+    if outside.size:
+        j = int(outside[0])
+        u = _signals_at(plan, run, cols[:, j], j, "u")
+        hit = domain_violation(u[None, :], INPUTS)
+        reason = hit[1] if hit is not None else "a model input is outside the model's domain"
+        suffix = " (limits=False)" if not loop.cfg.limits and hit is not None and hit[1].split()[0] in U.names[
+            U.slice("controls")] else ""
+        stops.append((max(j, 1), f"{reason} at t = {T[j]:.4g} s{suffix}", False))
+    x = cols[:N_X, : min(s[0] for s in stops) if stops else n].T.copy()
+    h = X.index("H")
+    x[:, h] = np.where((x[:, h] < 0.0) & (x[:, h] >= -GROUND_TOLERANCE), 0.0, x[:, h])
+    cut = domain_violation(x)
+    if cut is not None:
+        stops.append((cut[0], f"{cut[1]} at t = {T[cut[0]]:.4g} s", False))
+    if not stops:
+        return n, None, False
+    return min(stops, key=lambda s: s[0])
+
+
+def _stop_reason(plan: _Plan, run: int, col: np.ndarray, j: int) -> str:
+    """The reason of the first stop condition that holds at grid point ``j`` (its own, or the condition)."""
+    loop = plan.sim.loop
+    sig = dict(zip(SIGNALS, (_signals_at(plan, run, col, j, key) for key in SIGNALS)))
+    values = {**dict(zip(loop.model.state_names, col[:N_X])), **dict(zip(loop.model.output_names, sig["y"])),
+              **dict(zip(loop.nav_names, sig["nav"])), **dict(zip(loop.labels, sig["labels"]))}
+    for (name, op, value), reason in zip(loop.cfg.stops, plan.reasons):
+        if (values[name] <= value) if op == "<=" else (values[name] >= value):
+            return reason or f"{name} {op} {value:g} at t = {plan.T[j]:.4g} s"
+    return f"a stop condition holds at t = {plan.T[j]:.4g} s"
+
+
+def _signals_at(plan: _Plan, run: int, col: np.ndarray, j: int, key: str) -> np.ndarray:
+    """The signal group ``key`` at grid point ``j`` of a run, from its trajectory column there."""
+    z, d, _ = plan.sim.loop.split(col[:, None])
+    return plan.sim.evaluate(key, z, d, plan.W[run][:, j : j + 1], plan.p[run])[:, 0]
+
+
+def _non_finite(plan: _Plan, run: int, col: np.ndarray, j: int) -> str:
+    """Why the state became non-finite in the slot after grid point ``j``: the block signal that was
+    NaN or inf there, or the step."""
+    loop = plan.sim.loop
+    t = plan.T[j]
+    writers = {lab: [b.name for b in loop.cfg.blocks if lab in b.outputs] for lab in loop.labels}
+    labels = _signals_at(plan, run, col, j, "labels")
+    for i, lab in enumerate(loop.labels):
+        if not math.isfinite(labels[i]):
+            return (f"the signal {lab!r} written by block {' + '.join(map(repr, writers[lab]))} is {labels[i]} at "
+                    f"t = {t:.4g} s")
+    cmd = _signals_at(plan, run, col, j, "cmd")
+    for i, name in enumerate(U.names[U.slice("controls")]):
+        if not math.isfinite(cmd[i]):
+            return f"the command of {name!r} is {cmd[i]} at t = {t:.4g} s"
+    step = plan.integration()
+    return (f"the states became non-finite between t = {t:.4g} s and {plan.T[j + 1]:.4g} s "
+            f"({step.method}, step {step.step:.3g} s): the integration is unstable there; try method='cvodes'")
 
 
 def _slot_by_slot(plan: _Plan, run: int) -> tuple[np.ndarray, int, str]:
     """The states after each slot up to the one where the integrator fails, their count, and why."""
-    fn = plan.sim.runner(plan.method, 1, 1, plan.rtol, plan.atol)
+    fn = plan.sim.runner(plan, 1, 1)
     zd, out = plan.zd0[run], []
     W = plan.W[run]
     for j in range(plan.T.size - 1):
@@ -543,14 +820,19 @@ def _slot_by_slot(plan: _Plan, run: int) -> tuple[np.ndarray, int, str]:
 
 
 class _Stderr:
-    """What C code wrote to standard error inside `_captured_stderr`."""
+    """What C code wrote to standard error inside `_captured_stderr` (read when the block ends)."""
 
     def __init__(self) -> None:
         self.file = tempfile.TemporaryFile(mode="w+b")
+        self._text = ""
+
+    def close(self) -> None:
+        self.file.seek(0)
+        self._text = self.file.read().decode(errors="replace")
+        self.file.close()
 
     def lines(self) -> list[str]:
-        self.file.seek(0)
-        return [ln for ln in self.file.read().decode(errors="replace").splitlines() if ln.strip()]
+        return [ln for ln in self._text.splitlines() if ln.strip()]
 
 
 _STDERR_LOCK = threading.Lock()
@@ -569,6 +851,7 @@ def _captured_stderr():  # type: ignore[no-untyped-def]
         finally:
             os.dup2(saved, 2)
             os.close(saved)
+            err.close()
 
 
 def simulate(
@@ -591,6 +874,7 @@ def simulate(
     method: str = "rk4",
     max_step: float = 0.01,
     ils_noise: bool | str = False,
+    stop_when: tuple[Any, ...] | Sequence[tuple[Any, ...]] | None = None,
 ) -> SimResult:
     """Simulate the nonlinear model from an operating point, open or closed loop.
 
@@ -637,16 +921,36 @@ def simulate(
     ils_noise : bool, ``'nasa'`` or ``'agard'``
         Add ILS noise (filter states in the graph, seeded) to the ILS signals; needs an ILS in
         ``nav``. True is the NASA model (`beaver_cas.nav.ILS_NOISE_MODELS`).
+    stop_when : (signal, '<=' or '>=', value[, reason]) or a sequence of them, optional
+        End the run at the first grid point where a state, model output, nav signal or block
+        label (its absolute value, in its unit) satisfies a condition, e.g. ``('hf', '<=', 15.0)``;
+        ``stopped`` is then ``reason`` (or the condition and the time), `SimResult.stopped_on_request`
+        is True, and no warning is given.
 
     Returns
     -------
     SimResult
         Truncated, with ``stopped`` set, where the run left the model's domain
-        (`beaver_cas.model.DOMAIN`: the ground, |α|, |β| or |θ| ≥ 90°, ...) or the integrator failed.
+        (`beaver_cas.model.DOMAIN`: the ground, |α|, |β| or |θ| ≥ 90°, a wind beyond 100 m/s, ...),
+        where a state became non-finite (the block signal that did it named), where the
+        integrator failed (each with a `beaver_cas.errors.SimulationStoppedWarning`), or at a
+        ``stop_when`` condition.
+
+    Raises
+    ------
+    ParameterError
+        Among others: a loop whose fastest dynamics would need more than `MAX_SUBSTEPS` RK4
+        steps per slot (``method='rk4'``), naming the block; a discrete block's period below the
+        run's time resolution.
     """
     model = resolve_model(model)
     plan = _plan(model, point, t_final, [inputs], [require_seed(seed)], dt=dt, max_step=max_step, wind=wind,
                  turbulence=turbulence, xfix=xfix, controllers=controllers, nav=nav, ils_noise=ils_noise,
-                 limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled)  # fmt: skip
-    return _run(plan, [0], model)[0]
+                 limits=limits, method=method, rtol=rtol, atol=atol, compiled=compiled,
+                 stop_when=stop_when)  # fmt: skip
+    run = _run(plan, [0], model)[0]
+    if run.stopped is not None and not run.stopped_on_request:
+        warnings.warn(SimulationStoppedWarning(f"the run stopped at t = {run.t[-1]:.4g} s of {plan.T[-1]:g} s: "
+                                               f"{run.stopped}"), stacklevel=2)
+    return run
 

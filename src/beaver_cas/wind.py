@@ -20,6 +20,18 @@ import numpy as np
 
 from ._checks import require_finite
 from ._types import Scalar
+from .errors import ParameterError
+from .model import DOMAIN
+
+WIND_MAX = DOMAIN["uw"].hi
+"""Largest wind speed [m/s] a wind model may give: the model's domain of each body-axis wind component."""
+
+
+def _within_domain(parameter: str, value: float, peak: float, scale: float = 1.0) -> None:
+    """A `ParameterError` if a wind model's largest speed ``peak`` [m/s] exceeds `WIND_MAX`."""
+    if peak > WIND_MAX:
+        raise ParameterError(parameter, value, f"{parameter} = {value!r} gives {peak:.4g} m/s, beyond the model's wind "
+                             f"domain of {WIND_MAX:g} m/s per axis (valid: {parameter} <= {WIND_MAX / scale:.4g})")
 
 
 class Wind:
@@ -53,6 +65,8 @@ class ConstantWind(Wind):
         object.__setattr__(self, "down", require_finite("ConstantWind.down", self.down))
         if self.speed < 0.0:
             raise ValueError(f"ConstantWind.speed = {self.speed!r} must be >= 0 m/s")
+        _within_domain("ConstantWind.speed", self.speed, math.hypot(self.speed, self.down))
+        _within_domain("ConstantWind.down", self.down, math.hypot(self.speed, self.down))
 
     @classmethod
     def from_components(cls, north: float, east: float, down: float = 0.0) -> ConstantWind:
@@ -94,6 +108,8 @@ class BoundaryLayerWind(Wind):
         object.__setattr__(self, "ground", require_finite("BoundaryLayerWind.ground", self.ground))
         if self.speed_ref < 0.0:
             raise ValueError(f"BoundaryLayerWind.speed_ref = {self.speed_ref!r} must be >= 0 m/s")
+        peak = float(self.profile(300.0))
+        _within_domain("BoundaryLayerWind.speed_ref", self.speed_ref, peak * self.speed_ref, peak)
 
     def profile(self, h: Scalar) -> Scalar:
         """Speed ratio V_w(h)/speed_ref at height ``h`` [m] above the ground."""
@@ -137,6 +153,7 @@ class Gust(Wind):
         object.__setattr__(self, "amplitude", require_finite("Gust.amplitude", self.amplitude))
         object.__setattr__(self, "length", require_finite("Gust.length", self.length))
         object.__setattr__(self, "start", require_finite("Gust.start", self.start))
+        _within_domain("Gust.amplitude", self.amplitude, abs(self.amplitude))
         if self.length <= 0.0:
             raise ValueError(f"Gust.length = {self.length!r} must be > 0 m")
         if self.start < 0.0:

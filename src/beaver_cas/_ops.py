@@ -1,0 +1,26 @@
+"""Small CasADi expressions that several blocks share: a saturation that keeps NaN, an angle wrap."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import casadi as ca
+
+FINITE_MAX = 1e300
+"""Magnitude beyond which `saturate` treats its input as non-finite."""
+
+
+def saturate(value: Any, lo: Any, hi: Any) -> Any:
+    """``value`` held within [lo, hi]; NaN and ±inf come out as NaN, so that they are never flown as a limit.
+
+    C's ``fmin``/``fmax`` return the other argument for NaN, so the plain clip would turn a NaN
+    command into the lower limit and an infinite one into a limit; here a non-finite input stays
+    visible (the simulator stops where a state becomes non-finite and names the signal).
+    """
+    return ca.if_else(ca.fabs(value) <= FINITE_MAX, ca.fmin(ca.fmax(value, lo), hi), math.nan)
+
+
+def wrap(angle: Any) -> Any:
+    """``angle`` [rad] wrapped into (−π, π]."""
+    return ca.atan2(ca.sin(angle), ca.cos(angle))
