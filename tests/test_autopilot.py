@@ -394,6 +394,37 @@ def test_alh_hh_closed_loop_tracks_its_references_exactly(alh_hh_linear: control
     assert abs(dc[out("psi"), ref("H_ref")]) < 1e-4
 
 
+RIGID_BODY = ("short period", "phugoid", "Dutch roll", "roll subsidence", "spiral")
+AIRCRAFT_MODES = {*RIGID_BODY, "altitude", "heading", "position"}
+
+
+def block_names(ap: Autopilot) -> set[str]:
+    return {b.name.replace("_", " ") for b in ap.controllers()}
+
+
+def test_the_modes_of_the_autopilot_loops_are_named_after_their_blocks(
+    alh_hh_linear: control.StateSpace, point: bc.TrimPoint
+) -> None:
+    # The 0.03 s command delays are third-order Padé approximants: their poles, the roots of
+    # 1 + sτ/2 + (sτ)²/10 + (sτ)³/120, are -154.8 and -122.6 ± 117.0j; the loop barely moves them
+    # (measured 0.003 of their participation in the aircraft). The GS/LOC rate filters s/(s + 1)
+    # have their pole at -1, in their own states only.
+    pade = np.roots([0.03**3 / 120, 0.03**2 / 10, 0.03 / 2, 1.0])
+    found = bc.modes(alh_hh_linear)
+    for m in found:
+        if np.min(np.abs(pade - m.eigenvalue)) < 0.05 * abs(m.eigenvalue):
+            assert m.name in {"de cmd delay", "da cmd delay", "dr cmd delay"}
+    delays = sorted(m.name for m in found if m.name.endswith("cmd delay"))
+    assert delays == sorted(["de cmd delay", "da cmd delay", "dr cmd delay"] * 2)
+    assert {m.name for m in found} - AIRCRAFT_MODES <= block_names(Autopilot(point, ("ALH", "HH")))
+    assert sum(m.name == "short period" for m in found) == 1
+    ap = Autopilot(point, ("GS", "LOC"), autothrottle=True)
+    approach = bc.modes(bc.linearize(point, controllers=ap.controllers(), nav=ap.nav))
+    assert [m.eigenvalue for m in approach if m.name == "ap rate filters"] == pytest.approx([-1.0, -1.0], abs=1e-9)
+    assert {m.name for m in approach} - AIRCRAFT_MODES <= block_names(ap)
+    assert sum(m.name == "short period" for m in approach) == 1
+
+
 def linear_step(sys: control.StateSpace, t: np.ndarray, ref: str, out: str, size: float) -> np.ndarray:
     j, k = sys.input_labels.index(ref), sys.output_labels.index(out)
     siso = control.ss(sys.A, sys.B[:, [j]], sys.C[[k]], sys.D[np.ix_([k], [j])])
@@ -461,3 +492,95 @@ def test_a_bad_altitude_filter_is_refused(point: bc.TrimPoint) -> None:
 def test_vor_intercept_refuses_a_heading_outside_0_90() -> None:
     with pytest.raises(ValueError, match="intercept_heading_deg"):
         apm.vor_intercept(intercept_heading_deg=95.0)
+
+
+
+# -- audit class 3: arguments refused or accepted consistently ---------------------------------------
+NO_PAIR = [
+    (None, bc.ParameterTypeError),
+    (5, bc.ParameterTypeError),
+    (("ALH",), bc.ParameterError),
+    ((["ALH"], "HH"), bc.ParameterError),
+]
+
+
+@pytest.mark.parametrize(("modes", "error"), NO_PAIR)
+def test_modes_that_are_no_pair_of_names_are_refused(point: bc.TrimPoint, modes: object, error: type) -> None:
+    with pytest.raises(error, match="modes") as info:
+        Autopilot(point, modes)  # type: ignore[arg-type]
+    assert info.value.parameter == "modes"
+
+
+def test_modes_as_a_list_are_stored_as_the_tuple(point: bc.TrimPoint) -> None:
+    # Audit: a list passed the check, then controllers() failed on an unhashable cache key.
+    ap = Autopilot(point, ["ALH", "HH"])  # type: ignore[arg-type]
+    assert ap.modes == ("ALH", "HH") and isinstance(ap.modes, tuple)
+    blocks = ap.controllers()
+    assert [b is c for b, c in zip(blocks, Autopilot(point, ("ALH", "HH")).controllers())] == [True] * len(blocks)
+
+
+def test_an_actuator_speed_equal_to_a_stored_one_is_that_speed(point: bc.TrimPoint) -> None:
+    # Audit: 45.0 passed the check, then failed on the data key 'actmod45.0.dat' in a fresh process.
+    ap = Autopilot(point, ("PAH", "RAH"), actuator_speed=45.0)  # type: ignore[arg-type]
+    assert ap.actuator_speed == 45 and type(ap.actuator_speed) is int
+    assert ap.controllers()[-1] is Autopilot(point, ("PAH", "RAH")).controllers()[-1]
+    for bad in (45.5, True, "45"):
+        with pytest.raises(bc.ParameterError, match="actuator_speed") as info:
+            Autopilot(point, ("PAH", "RAH"), actuator_speed=bad)  # type: ignore[arg-type]
+        assert info.value.parameter == "actuator_speed"
+
+
+@pytest.mark.parametrize("ils", ["ILS", VOR(0.0, 0.0, 0.0, 0.0), 5, {"runway_heading": 0}, 0, ""])
+def test_an_approach_refuses_an_ils_that_is_no_ils(ils: object) -> None:
+    # Only None means the default ILS: a falsy 0 or '' is refused, not replaced.
+    with pytest.raises(bc.ParameterTypeError, match=r"ils = .* must be an ILS, or None") as info:
+        apm.ils_approach(ils=ils)  # type: ignore[arg-type]
+    assert info.value.parameter == "ils" and info.value.value is ils
+
+
+@pytest.mark.parametrize("vor", ["VOR1", ILS(), 0])
+def test_an_intercept_refuses_a_vor_that_is_no_vor(vor: object) -> None:
+    with pytest.raises(bc.ParameterTypeError, match=r"vor = .* must be a VOR, or None") as info:
+        apm.vor_intercept(vor=vor)  # type: ignore[arg-type]
+    assert info.value.parameter == "vor" and info.value.value is vor
+
+
+@pytest.mark.parametrize("hf", ["60", None, math.nan])
+def test_at_refuses_a_height_that_is_no_number(calm: apm.ApproachResult, hf: object) -> None:
+    with pytest.raises(bc.ParameterError, match="hf") as info:
+        calm.at(hf)  # type: ignore[arg-type]
+    assert info.value.parameter == "hf"
+
+
+def test_at_on_a_vor_intercept_names_the_missing_ils(vor_run: apm.ApproachResult) -> None:
+    with pytest.raises(bc.ParameterError, match="no ILS"):
+        vor_run.at(60.0)
+
+
+# -- issue 17: the approach's run ends at the approach's end ------------------------------------------
+def test_the_approach_run_ends_where_the_approach_stops(calm: apm.ApproachResult) -> None:
+    # The stop: the first output at or below 15 m above the threshold, found here from the states
+    # (H minus the threshold's elevation), not from the nav signals the result cut with.
+    run = calm.run
+    hf = run.x[:, STATE["H"]] - ILS().threshold[2]
+    assert hf[-1] <= apm.STOP_HEIGHT < hf[:-1].min()
+    step = np.diff(run.t).max()
+    crossing = np.interp(apm.STOP_HEIGHT, hf[::-1][:2], run.t[::-1][:2])  # between the last two outputs
+    assert run.t[-1] - step <= crossing <= run.t[-1]
+    assert run.stopped == calm.stopped == "15 m above the threshold"
+    n = run.t.size
+    assert calm.t.size == n and np.array_equal(calm.t, run.t)
+    columns = {**run.y, **run.nav, **run.signals, **run.states}
+    assert {k for k, v in columns.items() if v.shape[-1] != n} == set()
+    assert run.u.shape == (n, 12) and len(run.to_frame()) == n
+    duration = run.t[-1] - run.t[0]
+    assert all(0.0 <= v <= duration for v in run.saturation.values())
+    assert np.abs(run["phi"]).max() < 20 * DEG  # no climb-out at 30° bank in the run
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = run.plot()
+    assert max(line.get_xdata().max() for ax in fig.axes for line in ax.get_lines()) == run.t[-1]
+    plt.close(fig)

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.linalg import solve_continuous_lyapunov
 
 import beaver_cas as bc
-from beaver_cas.nav import nav_function
+from beaver_cas.nav import I_MAX, nav_function
 
 DEG = math.pi / 180.0
 ILS = bc.ILS()  # threshold (20000, -100, 0), runway heading north, LOC 2200 m, GS 300 m / 100 m left, 3 deg
@@ -407,3 +407,36 @@ def test_a_nav_argument_that_is_no_navaid_is_refused_whole(nav: object) -> None:
 
     with pytest.raises(TypeError, match=r"nav = .* is not an ILS or VOR, or a sequence of them"):
         navaids(nav)  # type: ignore[arg-type]
+
+
+# -- the registry of navigation signals -------------------------------------------------------------
+UNITS = {  # by the signal's definition: currents in µA, angles in rad, distances in m, flags dimensionless
+    **dict.fromkeys(("i_gs", "i_loc"), "uA"),
+    **dict.fromkeys(("eps_gs", "Gamma_loc", "Gamma_gs", "qdr", "Gamma_vor"), "rad"),
+    **dict.fromkeys(("xf", "yf", "hf", "d_gs", "R_gs", "R_loc", "R_vor"), "m"),
+    **dict.fromkeys(("loc_flag", "gs_flag", "to_from", "cone_flag", "range_flag"), "-"),
+}
+
+
+def test_every_nav_signal_has_a_unit_and_a_meaning_in_one_registry() -> None:
+    from beaver_cas.nav import ILS_SIGNALS, NAV_SIGNALS, VOR_SIGNALS
+    from beaver_cas.variables import SignalInfo
+
+    produced = [*sig(ILS, 15000.0, -80.0, 300.0), *VOR.signals(0.0, 0.0, 500.0, 0.0)]
+    assert list(NAV_SIGNALS) == produced == [*bc.ILS.output_names, *bc.VOR.output_names]
+    assert [s.name for s in (*ILS_SIGNALS, *VOR_SIGNALS)] == produced
+    for name, info in NAV_SIGNALS.items():
+        assert isinstance(info, SignalInfo) and info.name == name
+        assert info.unit == UNITS[name] and len(info.description) > 10
+    assert bc.ILS.units == {n: UNITS[n] for n in bc.ILS.output_names}
+    assert bc.VOR.units == {n: UNITS[n] for n in bc.VOR.output_names}
+    assert f"{I_MAX:g} uA" in NAV_SIGNALS["i_gs"].description and f"{I_MAX:g} uA" in NAV_SIGNALS["i_loc"].description
+    with pytest.raises(TypeError):
+        NAV_SIGNALS["xf"] = NAV_SIGNALS["yf"]  # type: ignore[index]
+
+
+def test_the_currents_saturate_at_the_full_scale_constant() -> None:
+    # Far off the beam both currents stop at ±I_MAX, the one full-scale value (150 µA, ICAO Annex 10).
+    assert I_MAX == 150.0
+    far = sig(ILS, 15000.0, -100.0 + 3000.0, 2000.0)
+    assert far["i_loc"] == I_MAX and far["i_gs"] == I_MAX

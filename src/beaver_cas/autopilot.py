@@ -22,16 +22,17 @@ import dataclasses
 import math
 import threading
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
 
 from . import actuators, sensors
-from ._checks import require_range
+from ._checks import require_bool, require_finite, require_range
 from .atmosphere import G0
 from .blocks import Controller
 from .conditions import WingsLevel
+from .errors import ParameterError, ParameterTypeError
 from .nav import I_MAX, ILS, VOR
 from .signals import Signal
 from .simulate import SimResult, simulate
@@ -63,7 +64,7 @@ Not in FDC, whose constant K_ΓVOR on the angular deviation raises the loop gain
 makes the Beaver circle at the bank limit within a few kilometres of the station; scaling with
 range makes the law act on the cross-track distance there, as LOC's R̂_loc does."""
 LOC_ON_SCALE = 0.5
-"""LOC couples only while the localiser current is on scale, below this fraction of full scale (150 µA).
+"""LOC couples only while the localiser current is on scale, below this fraction of full scale (`beaver_cas.nav.I_MAX`).
 
 Not in FDC: with ILS noise and turbulence, FDC's lead condition alone fires far off the beam (the
 needle at its stop), and the LOC law then settles into a limit cycle at the bank limit."""
@@ -75,6 +76,7 @@ AUTOTHROTTLE_GAINS = (2.2, 0.22)
 """Autothrottle K_p ["Hg/(m/s)] and K_i ["Hg/m]: about an 8 s speed loop at 45 m/s (∂V̇/∂p_z = 0.057 m/s² per "Hg)."""
 
 
+_Navaid = TypeVar("_Navaid", ILS, VOR)
 _BLOCKS: dict[tuple[Any, ...], tuple[Controller, ...]] = {}
 _BLOCKS_LOCK = threading.Lock()
 
@@ -132,6 +134,15 @@ def course_deviation(qdr: Any, course: float) -> Any:
     return _sat(ca.if_else(ca.fabs(from_) <= 0.5 * math.pi, from_, to), -VOR.GAMMA_MAX, VOR.GAMMA_MAX)
 
 
+def _actuator_speed(value: object) -> int:
+    """``value`` as the int of `beaver_cas.actuators.FDC_SPEEDS` it equals (45.0 is 45), else a `ParameterError`."""
+    speed = require_finite("actuator_speed", value)
+    if speed not in actuators.FDC_SPEEDS:
+        message = f"actuator_speed = {value!r} must be one of {actuators.FDC_SPEEDS} m/s (FDC's stored actuator models)"
+        raise ParameterError("actuator_speed", value, message)
+    return int(speed)
+
+
 class _Signals:
     """Named inputs of a block: ``s['theta']`` is the SX element of that input label."""
 
@@ -153,9 +164,9 @@ class Autopilot:
         The operating point (signals are deviations from it; the gains are scheduled on the
         measured airspeed).
     modes : (symmetric, asymmetric)
-        One of `SYMMETRIC_MODES` and one of `ASYMMETRIC_MODES`, e.g. ``("ALH", "HH")``; ``"GS"``
-        flies ALH until the glideslope is captured, ``"LOC"`` and ``"NAV"`` fly HH until the beam
-        or radial is captured (armed → coupled, latched).
+        One of `SYMMETRIC_MODES` and one of `ASYMMETRIC_MODES`, e.g. ``("ALH", "HH")`` (a list of
+        two is stored as a tuple); ``"GS"`` flies ALH until the glideslope is captured, ``"LOC"``
+        and ``"NAV"`` fly HH until the beam or radial is captured (armed → coupled, latched).
     references : mapping, optional
         Reference deviations of the modes by label (`REFERENCES`: ``theta_ref`` [rad], ``H_ref``
         [m], ``Hdot_ref`` [m/s], ``phi_ref`` [rad], ``psi_ref`` [rad]), numbers or Signals; zero
@@ -167,7 +178,8 @@ class Autopilot:
     altitude_filter : None, ``'quantizer'`` or ``'moving_average'``
         After the H sensor delay (FDC's APILOT3 options).
     actuator_speed : 35, 45 or 55
-        Which of FDC's stored actuator models to use (45 m/s by default).
+        Which of FDC's stored actuator models to use (45 m/s by default); a number equal to one
+        of them (45.0) is stored as that int.
     autothrottle : bool
         Hold the airspeed of the operating point with the manifold pressure (a PI law,
         `AUTOTHROTTLE_GAINS`; not in FDC, whose approach flies at constant throttle and speeds up
@@ -185,34 +197,45 @@ class Autopilot:
 
     def __post_init__(self) -> None:
         if not isinstance(self.point, TrimPoint):
-            raise TypeError(f"point = {self.point!r} is not a TrimPoint")
-        if isinstance(self.modes, str) or len(self.modes) != 2:
-            raise ValueError(f"modes = {self.modes!r} must be (symmetric, asymmetric), e.g. ('ALH', 'HH')")
-        sym, asym = self.modes
-        if sym not in SYMMETRIC_MODES:
-            raise ValueError(f"modes[0] = {sym!r}; valid symmetric modes: {', '.join(SYMMETRIC_MODES)}")
-        if asym not in ASYMMETRIC_MODES:
-            raise ValueError(f"modes[1] = {asym!r}; valid asymmetric modes: {', '.join(ASYMMETRIC_MODES)}")
+            raise ParameterTypeError("point", self.point, f"point = {self.point!r} is not a TrimPoint")
+        modes = self.modes
+        pair = f"modes = {modes!r} must be a pair (symmetric, asymmetric), e.g. ('ALH', 'HH')"
+        if not isinstance(modes, (str, tuple, list)):
+            raise ParameterTypeError("modes", modes, pair)
+        if isinstance(modes, str) or len(modes) != 2:
+            raise ParameterError("modes", modes, pair)
+        sym, asym = modes
+        if not isinstance(sym, str) or sym not in SYMMETRIC_MODES:
+            message = f"modes[0] = {sym!r}; valid symmetric modes: {', '.join(SYMMETRIC_MODES)}"
+            raise ParameterError("modes", modes, message)
+        if not isinstance(asym, str) or asym not in ASYMMETRIC_MODES:
+            message = f"modes[1] = {asym!r}; valid asymmetric modes: {', '.join(ASYMMETRIC_MODES)}"
+            raise ParameterError("modes", modes, message)
+        object.__setattr__(self, "modes", (str(sym), str(asym)))
         if self.ils is not None and not isinstance(self.ils, ILS):
-            raise TypeError(f"ils = {self.ils!r} is not an ILS")
+            raise ParameterTypeError("ils", self.ils, f"ils = {self.ils!r} is not an ILS")
         if self.vor is not None and not isinstance(self.vor, VOR):
-            raise TypeError(f"vor = {self.vor!r} is not a VOR")
+            raise ParameterTypeError("vor", self.vor, f"vor = {self.vor!r} is not a VOR")
         if asym == "NAV" and self.vor is None:
-            raise ValueError("modes: NAV needs a vor")
-        if self.actuator_speed not in actuators.FDC_SPEEDS:
-            raise ValueError(f"actuator_speed = {self.actuator_speed!r} must be one of {actuators.FDC_SPEEDS} m/s "
-                             "(FDC's stored actuator models)")  # fmt: skip
+            raise ParameterError("vor", None, "modes: NAV needs a vor")
+        object.__setattr__(self, "actuator_speed", _actuator_speed(self.actuator_speed))
         if self.altitude_filter not in (None, "quantizer", "moving_average"):
-            raise ValueError(f"altitude_filter = {self.altitude_filter!r} must be None, 'quantizer' or 'moving_average'")
-        if not isinstance(self.autothrottle, bool):
-            raise TypeError(f"autothrottle = {self.autothrottle!r} must be True or False")
+            message = f"altitude_filter = {self.altitude_filter!r} must be None, 'quantizer' or 'moving_average'"
+            raise ParameterError("altitude_filter", self.altitude_filter, message)
+        object.__setattr__(self, "autothrottle", require_bool("autothrottle", self.autothrottle))
+        if not isinstance(self.references, Mapping):
+            message = f"references = {self.references!r} must be a mapping of reference label to a number or Signal"
+            raise ParameterTypeError("references", self.references, message)
         if (sym == "GS" or asym == "LOC") and self.ils is None:
             object.__setattr__(self, "ils", ILS())
         valid = set(self._reference_labels())
         for name in self.references:
             if name not in valid:
-                raise ValueError(f"references: {name!r} is not a reference of modes {self.modes}; valid: "
-                                 f"{', '.join(sorted(valid)) or 'none'}")  # fmt: skip
+                message = (
+                    f"references: {name!r} is not a reference of modes {self.modes}; "
+                    f"valid: {', '.join(sorted(valid)) or 'none'}"
+                )
+                raise ParameterError("references", name, message)
 
     # -- public -------------------------------------------------------------------------------
     @property
@@ -467,9 +490,12 @@ class ApproachResult:
     events : list of (float, str)
         Time [s] and name of each mode change, in order.
     run : SimResult
-        The full simulation.
+        The simulation up to the approach's end: an ILS approach's run (its signals, plots and
+        ``saturation``) ends at the first grid point at or below `STOP_HEIGHT` (the simulator's
+        ``stop_when``), where its ``stopped`` is the approach's.
     stopped : str or None
-        Why the run ended (``'15 m above the threshold'``, ``t_final``, or the simulator's reason).
+        Why the run ended (``'15 m above the threshold'``, or the simulator's reason; None when it
+        ran to ``t_final``).
     """
 
     t: np.ndarray
@@ -486,38 +512,48 @@ class ApproachResult:
         return self.stopped == _STOPPED_AT_THRESHOLD
 
     def at(self, hf: float) -> dict[str, float]:
-        """Every signal of ``y`` where the height above the threshold first comes down to ``hf`` [m] (interpolated)."""
+        """Every signal of ``y`` where the height above the threshold first comes down to ``hf`` [m] (interpolated).
+
+        Raises `ParameterError` if ``hf`` is not a finite number or is not crossed from above in this run.
+        """
+        hf = require_finite("hf", hf)
+        if "hf" not in self.y:
+            raise ParameterError("hf", hf, "hf: this run has no ILS, hence no height above the threshold")
         h = self.y["hf"]
         below = np.flatnonzero(h <= hf)
         if below.size == 0 or below[0] == 0:
-            raise ValueError(f"hf = {hf!r} m is not crossed from above in this run (hf from {h[0]:.1f} to {h.min():.1f} m)")
+            message = f"hf = {hf!r} m is not crossed from above in this run (hf from {h[0]:.1f} to {h.min():.1f} m)"
+            raise ParameterError("hf", hf, message)
         i = int(below[0])
         w = (h[i - 1] - hf) / (h[i - 1] - h[i])
         return {k: float(v[i - 1] + w * (v[i] - v[i - 1])) for k, v in self.y.items()} | {
             "t": float(self.t[i - 1] + w * (self.t[i] - self.t[i - 1]))}
 
 
-def _result(run: SimResult, flags: Mapping[str, str], stop_at_hf: float | None) -> ApproachResult:
-    n = run.t.size
-    stopped = run.stopped
-    if stop_at_hf is not None and "hf" in run.nav:
-        below = np.flatnonzero(run.nav["hf"] <= stop_at_hf)
-        if below.size:
-            n = int(below[0]) + 1
-            stopped = _STOPPED_AT_THRESHOLD
-    y = {k: v[:n] for k, v in run.nav.items()}
+def _result(run: SimResult, flags: Mapping[str, str]) -> ApproachResult:
     states = run.states
-    modes = {name: states[f"ap_mode_{flag}"][:n] for flag, name in flags.items() if f"ap_mode_{flag}" in states}
+    modes = {name: states[f"ap_mode_{flag}"] for flag, name in flags.items() if f"ap_mode_{flag}" in states}
     events = []
     for name, values in modes.items():
         on = np.flatnonzero(values > 0.5)
         if on.size:
             events.append((float(run.t[on[0]]), name))
-    return ApproachResult(run.t[:n], run.x[:n], y, modes, sorted(events), run, stopped)
+    return ApproachResult(run.t, run.x, run.nav, modes, sorted(events), run, run.stopped)
 
 
 def _check_intercept(heading_deg: float) -> None:
     require_range("intercept_heading_deg", heading_deg, 0.0, 90.0, "deg", open_lo=True, open_hi=True)
+
+
+def _navaid(name: str, value: object, default: _Navaid) -> _Navaid:
+    """``value`` if of the type of ``default``, ``default`` if None, else a `ParameterTypeError` naming ``name``."""
+    if value is None:
+        return default
+    if not isinstance(value, type(default)):
+        kind = "an ILS" if isinstance(default, ILS) else "a VOR"
+        message = f"{name} = {value!r} must be {kind}, or None for the default one"
+        raise ParameterTypeError(name, value, message)
+    return value
 
 
 def _start(condition: WingsLevel, xe: float, ye: float) -> TrimPoint:
@@ -560,7 +596,7 @@ def ils_approach(
     (enough to reach the threshold).
     """
     _check_intercept(intercept_heading_deg)
-    ils = ils or ILS()
+    ils = _navaid("ils", ils, ILS())
     if point is None:
         heading = ils.runway_heading + math.radians(intercept_heading_deg)
         c, s = math.cos(ils.runway_heading), math.sin(ils.runway_heading)
@@ -571,8 +607,9 @@ def ils_approach(
     if t_final is None:
         t_final = 8500.0 / APPROACH_SPEED + 60.0
     ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True)
-    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=ils_noise, seed=seed)
-    return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"}, STOP_HEIGHT)
+    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=ils_noise, seed=seed,
+                      stop_when=("hf", "<=", STOP_HEIGHT, _STOPPED_AT_THRESHOLD))
+    return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"})
 
 
 def vor_intercept(
@@ -589,12 +626,12 @@ def vor_intercept(
     above it, 6 km south and 1 km west, heading ``intercept_heading_deg`` east of the course.
     """
     _check_intercept(intercept_heading_deg)
-    vor = vor or VOR(0.0, 0.0, 0.0, 0.0)
+    vor = _navaid("vor", vor, VOR(0.0, 0.0, 0.0, 0.0))
     if point is None:
         c, s = math.cos(vor.course), math.sin(vor.course)
         condition = WingsLevel(V=APPROACH_SPEED, H=vor.H + 1000.0, psi=vor.course + math.radians(intercept_heading_deg))
         point = _start(condition, vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c)
     ap = Autopilot(point, ("ALH", "NAV"), vor=vor, autothrottle=True)
     run = ap.simulate(t_final, turbulence=turbulence, seed=seed)
-    return _result(run, {"nav_coupled": "NAV coupled"}, None)
+    return _result(run, {"nav_coupled": "NAV coupled"})
 

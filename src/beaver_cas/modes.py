@@ -3,25 +3,49 @@
 Modes are named from their eigenvectors, not from the size of the eigenvalues, so the names
 stay right when the flight condition changes. The classification uses modal participation
 factors |lᵢ rᵢ| (left times right eigenvector components), which do not depend on the units of
-the states: a mode is symmetric or asymmetric by where its participation lies; a symmetric mode
-is the short period when α and q participate more than V and θ, else the phugoid; an
-asymmetric oscillation is the Dutch roll; an asymmetric real mode is the roll subsidence when p
-participates more than φ, else the spiral. The mode that lives in H is the altitude (density)
-mode, and zero eigenvalues living in ψ, x_e or y_e are the heading and position integrators.
+the states.
+
+A mode is an aircraft mode when at least `AIRCRAFT_SHARE` (half) of its participation lies in
+the 12 aircraft states (`beaver_cas.variables.X`); among those states, a mode is symmetric or
+asymmetric by where its participation lies; a symmetric mode is the short period when α and q
+participate more than V and θ, else the phugoid; an asymmetric oscillation is the Dutch roll; an
+asymmetric real mode is the roll subsidence when p participates more than φ, else the spiral.
+The mode that lives in H is the altitude (density) mode, and zero eigenvalues living in ψ, x_e
+or y_e are the heading and position integrators.
+
+Any other mode of a closed-loop model (actuators, filters, delays, controller integrators) is
+named after the block whose states carry most of its participation, as given by the model's
+``state_blocks`` (which `beaver_cas.linearize` sets): ``'de actuator'`` for the block
+``de_actuator`` (underscores read as spaces), ``'pah integrator'`` for an eigenvalue at zero in
+the block ``pah``. A state that is neither an aircraft state nor in ``state_blocks`` (a model
+the user wired) is a block of its own, named by its label.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import control
 import numpy as np
 import pandas as pd
 
+from .errors import ParameterError, ParameterTypeError
+from .variables import X
+
 SYMMETRIC = frozenset({"V", "alpha", "q", "theta", "xe", "H"})
 ASYMMETRIC = frozenset({"beta", "p", "r", "phi", "psi", "ye"})
+AIRCRAFT = frozenset(X.names)
+"""The aircraft states; a state with another label belongs to a block of a closed-loop model."""
+AIRCRAFT_SHARE = 0.5
+"""Least fraction [-] of a mode's participation in the aircraft states for an aircraft mode name.
+
+Below it, the mode is named after the block that carries the largest part of the rest. A half
+is the majority: a closed-loop short period with the elevator actuator in it (measured 0.87
+with a pitch attitude hold around FDC's actuators) stays the short period, an actuator pole that
+the aircraft barely moves (0.0004 to 0.14) is the actuator. A mode close to a half is a true
+hybrid; its name may change with small changes of the gains."""
 _ZERO_TOL = 1e-9
 SLOW = 0.5
 """Natural frequency [rad/s] below which `Modes.plot(slow=True)` counts a mode as slow."""
@@ -35,7 +59,8 @@ class Mode:
     ----------
     name : str
         ``'short period'``, ``'phugoid'``, ``'Dutch roll'``, ``'roll subsidence'``, ``'spiral'``,
-        ``'altitude'``, ``'heading'``, ``'position'`` (or ``'unknown'``).
+        ``'altitude'``, ``'heading'``, ``'position'`` (or ``'unknown'``) for an aircraft mode;
+        the block's name (``'de actuator'``, ``'pah integrator'`` at λ = 0) for a block mode.
     eigenvalue : complex
         λ [1/s]; for a pair, the one with Im λ > 0.
     natural_frequency : float
@@ -138,7 +163,24 @@ class Modes(list[Mode]):
 _INTEGRATORS = {"psi": "heading", "xe": "position", "ye": "position", "H": "altitude"}
 
 
-def _name(lam: complex, part: dict[str, float]) -> str:
+def _block_name(lam: complex, part: dict[str, float], owner: Mapping[str, str]) -> str | None:
+    """The name of the block carrying a mode whose participation lies mostly outside the aircraft, else None."""
+    blocks: dict[str, float] = {}
+    for state, share in part.items():
+        if state not in AIRCRAFT:
+            name = owner[state].replace("_", " ") if state in owner else state
+            blocks[name] = blocks.get(name, 0.0) + share
+    if sum(blocks.values()) <= 1.0 - AIRCRAFT_SHARE:
+        return None
+    name = max(blocks, key=blocks.__getitem__)
+    return f"{name} integrator" if abs(lam) < _ZERO_TOL else name
+
+
+def _name(lam: complex, part: dict[str, float], owner: Mapping[str, str]) -> str:
+    block = _block_name(lam, part, owner)
+    if block is not None:
+        return block
+    part = {k: v for k, v in part.items() if k in AIRCRAFT}
     top = max(part, key=part.__getitem__) if part else None
     if abs(lam) < _ZERO_TOL:
         return _INTEGRATORS.get(top, "unknown")  # type: ignore[arg-type]
@@ -162,8 +204,10 @@ def modes(sys: control.StateSpace, states: str | Sequence[str] | None = None, n_
     Parameters
     ----------
     sys : control.StateSpace
-        A model from `linearize` (its ``state_labels`` name the states); or any A matrix with
-        ``states`` given.
+        A model from `linearize` (its ``state_labels`` name the states; a closed-loop model's
+        ``state_blocks`` maps each block state to its block); or any A matrix with ``states``
+        given. States that are not aircraft states (`beaver_cas.variables.X`) and not in
+        ``state_blocks`` are a block of their own, named by their label.
     states : state names, optional
         Overrides ``sys.state_labels`` (a str is one name).
     n_dominant : int
@@ -171,27 +215,37 @@ def modes(sys: control.StateSpace, states: str | Sequence[str] | None = None, n_
 
     Raises
     ------
-    TypeError
-        ``sys`` has no A matrix, or ``n_dominant`` is not an int.
-    ValueError
+    ParameterTypeError
+        ``sys`` has no A matrix, its ``state_blocks`` is not a mapping, or ``n_dominant`` is not an int.
+    ParameterError
         A is not a non-empty square matrix of finite numbers, the state names do not fit it, or
         ``n_dominant`` < 1.
     """
     if not hasattr(sys, "A"):
-        raise TypeError(f"sys must be a control.StateSpace (or have an A matrix), got {type(sys).__name__}")
+        message = f"sys must be a control.StateSpace (or have an A matrix), got {type(sys).__name__}"
+        raise ParameterTypeError("sys", sys, message)
     A = np.asarray(sys.A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.size == 0:
-        raise ValueError(f"sys.A must be a non-empty square matrix, got shape {A.shape}")
+        raise ParameterError("sys", sys, f"sys.A must be a non-empty square matrix, got shape {A.shape}")
     if not np.all(np.isfinite(A)):
-        raise ValueError("sys.A holds NaN or inf; modes need a finite linear model")
-    if isinstance(n_dominant, bool) or not isinstance(n_dominant, (int, np.integer)):
-        raise TypeError(f"n_dominant = {n_dominant!r} must be an int >= 1")
+        raise ParameterError("sys", sys, "sys.A holds NaN or inf; modes need a finite linear model")
+    if isinstance(n_dominant, (bool, np.bool_)) or not isinstance(n_dominant, (int, np.integer)):
+        raise ParameterTypeError("n_dominant", n_dominant, f"n_dominant = {n_dominant!r} must be an int >= 1")
     if n_dominant < 1:
-        raise ValueError(f"n_dominant = {n_dominant!r} must be >= 1")
+        raise ParameterError("n_dominant", n_dominant, f"n_dominant = {n_dominant!r} must be >= 1")
+    owner = getattr(sys, "state_blocks", None)
+    if owner is None:
+        owner = {}
+    if not isinstance(owner, Mapping):
+        message = f"sys.state_blocks = {owner!r} must be a mapping of block state label to block name"
+        raise ParameterTypeError("sys.state_blocks", owner, message)
+    if states is None and not hasattr(sys, "state_labels"):
+        raise ParameterTypeError("states", None, "states: sys has no state_labels; give the state names")
     given = states if states is not None else sys.state_labels
     names = [given] if isinstance(given, str) else list(given)
     if len(names) != A.shape[0] or len(set(names)) != len(names):
-        raise ValueError(f"states = {names!r}: need {A.shape[0]} distinct names for a {A.shape[0]}-state system")
+        message = f"states = {names!r}: need {A.shape[0]} distinct names for a {A.shape[0]}-state system"
+        raise ParameterError("states", names, message)
     lam, R = np.linalg.eig(A)
     try:
         L = np.linalg.inv(R)
@@ -213,7 +267,7 @@ def modes(sys: control.StateSpace, states: str | Sequence[str] | None = None, n_
         re = value.real
         out.append(
             Mode(
-                name=_name(value, part),
+                name=_name(value, part, owner),
                 eigenvalue=value,
                 natural_frequency=wn,
                 damping=-re / wn if wn > 0 else math.nan,

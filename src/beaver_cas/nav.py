@@ -18,7 +18,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 from typing import Literal
 
 import casadi as ca
@@ -28,12 +29,48 @@ from scipy.signal import cont2discrete, lfilter
 
 from ._checks import require_finite, require_range
 from ._types import Scalar
-from .variables import N_X, X
+from .variables import N_X, SignalInfo, X
 
 M_PER_NM = 1852.0
 """Metres per nautical mile."""
 I_MAX = 150.0
 """Full-scale deviation current [µA]."""
+
+_CURRENT = f"(steady errors and any ILS noise included), saturated at ±{I_MAX:g} uA"
+ILS_SIGNALS: tuple[SignalInfo, ...] = (
+    SignalInfo("i_gs", "uA", f"glideslope current S_gs * eps_gs, positive above the glide path {_CURRENT}"),
+    SignalInfo("i_loc", "uA", f"localiser current S_loc * Gamma_loc, positive right of the centreline {_CURRENT}"),
+    SignalInfo("eps_gs", "rad", "angle above the glide path, seen from the glideslope antenna"),
+    SignalInfo("Gamma_loc", "rad", "angle right of the runway centreline, seen from the localiser antenna"),
+    SignalInfo("Gamma_gs", "rad", "angle right of the glideslope antenna's course line, seen from that antenna"),
+    SignalInfo("xf", "m", "distance along the runway from the threshold, positive past it (runway frame x)"),
+    SignalInfo("yf", "m", "distance right of the runway centreline (runway frame y)"),
+    SignalInfo("hf", "m", "height above the runway threshold"),
+    SignalInfo("d_gs", "m", "distance above the glide path, perpendicular to it"),
+    SignalInfo("R_gs", "m", "horizontal distance to the glideslope antenna"),
+    SignalInfo("R_loc", "m", "horizontal distance to the localiser antenna"),
+    SignalInfo(
+        "loc_flag",
+        "-",
+        "localiser flag: 1 outside its coverage (beyond 10 NM more than 35 deg off the centreline, "
+        "beyond 17 NM more than 10 deg off, or beyond 25 NM), else 0",
+    ),
+    SignalInfo("gs_flag", "-", "glideslope flag: 1 outside its coverage (over 8 deg off its course line, or 10 NM)"),
+)
+"""The signals of an `ILS`, in the order of ``ILS.output_names``."""
+
+VOR_SIGNALS: tuple[SignalInfo, ...] = (
+    SignalInfo("qdr", "rad", "bearing of the aircraft from the VOR station (QDR), in [0, 2 pi), 0 = north"),
+    SignalInfo("Gamma_vor", "rad", "course deviation: course - QDR wrapped, times the error factor, within ±10 deg"),
+    SignalInfo("R_vor", "m", "horizontal distance to the VOR station"),
+    SignalInfo("to_from", "-", "TO/FROM indicator: 1 (TO) when the heading is more than 90 deg off the QDR, else 0"),
+    SignalInfo("cone_flag", "-", "1 inside the cone of silence (more than 40 deg elevation above the station), else 0"),
+    SignalInfo("range_flag", "-", "1 beyond the VOR's reception range at the height above the station, else 0"),
+)
+"""The signals of a `VOR`, in the order of ``VOR.output_names``."""
+
+NAV_SIGNALS: Mapping[str, SignalInfo] = MappingProxyType({s.name: s for s in (*ILS_SIGNALS, *VOR_SIGNALS)})
+"""Unit and meaning of every navigation signal by name (the one home of the navaids' ``units``)."""
 
 
 def _flag(condition: Scalar) -> Scalar:
@@ -134,10 +171,8 @@ class ILS:
     glideslope: float = math.radians(3.0)
     errors: ILSErrors | None = None
 
-    output_names = ("i_gs", "i_loc", "eps_gs", "Gamma_loc", "Gamma_gs", "xf", "yf", "hf", "d_gs", "R_gs", "R_loc",
-                    "loc_flag", "gs_flag")  # fmt: skip
-    units = {"i_gs": "uA", "i_loc": "uA", "eps_gs": "rad", "Gamma_loc": "rad", "Gamma_gs": "rad", "xf": "m",
-             "yf": "m", "hf": "m", "d_gs": "m", "R_gs": "m", "R_loc": "m", "loc_flag": "-", "gs_flag": "-"}  # fmt: skip
+    output_names = tuple(s.name for s in ILS_SIGNALS)
+    units = {s.name: s.unit for s in ILS_SIGNALS}
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -250,8 +285,8 @@ class VOR:
     course: float
     error_percent: float = 0.0
 
-    output_names = ("qdr", "Gamma_vor", "R_vor", "to_from", "cone_flag", "range_flag")
-    units = {"qdr": "rad", "Gamma_vor": "rad", "R_vor": "m", "to_from": "-", "cone_flag": "-", "range_flag": "-"}
+    output_names = tuple(s.name for s in VOR_SIGNALS)
+    units = {s.name: s.unit for s in VOR_SIGNALS}
     GAMMA_MAX = math.radians(10.0)
     """Saturation of the course deviation [rad]."""
 
