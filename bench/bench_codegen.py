@@ -1,7 +1,8 @@
 """Benchmark of the exported C code: ns per f in a C loop, and f from Python, compiled vs CasADi's VM.
 
 Run: ``python bench/bench_codegen.py`` (needs gcc).  The baseline, measured in the same run, is
-the same graph evaluated by CasADi's virtual machine (``model.f``).
+the same graph evaluated by CasADi's virtual machine (``model.f``).  Every evaluation is at (or, in
+the C loop, within 1e-6 rad in alpha of) the bundled example point, `beaver_cas.codegen.example_point`.
 """
 
 from __future__ import annotations
@@ -24,20 +25,25 @@ LOOP_C = r"""
 #include "beaver.h"
 #include "beaver_sizes.h"
 int main(void) {
-    static const casadi_real x0[12] = {45, 0.126, -0.0137, 0, 0, 0, 0, 0.126, 0, 0, 0, 609.6};
-    static const casadi_real u0[12] = {-0.029, 0.0093, -0.0442, 0, 1800, 22.66, 0, 0, 0, 0, 0, 0};
+    static const casadi_real x0[12] = {@X0@};
+    static const casadi_real u0[12] = {@U0@};
     casadi_real x[12], xdot[12], acc = 0;
     const casadi_real* arg[BEAVER_F_SZ_ARG]; casadi_real* res[BEAVER_F_SZ_RES]; casadi_int iw[BEAVER_F_SZ_IW]; casadi_real w[BEAVER_F_SZ_W];
     long n = 2000000, k; int i; struct timespec a, b;
     for (i = 0; i < 12; ++i) x[i] = x0[i];
     arg[0] = x; arg[1] = u0; res[0] = xdot;
     clock_gettime(CLOCK_MONOTONIC, &a);
-    for (k = 0; k < n; ++k) { x[1] = 0.126 + 1e-9 * (k & 1023); beaver_f(arg, res, iw, w, 0); acc += xdot[0]; }
+    for (k = 0; k < n; ++k) { x[1] = x0[1] + 1e-9 * (k & 1023); beaver_f(arg, res, iw, w, 0); acc += xdot[0]; }
     clock_gettime(CLOCK_MONOTONIC, &b);
     printf("%.3f %g\n", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n, acc);
     return 0;
 }
 """
+
+
+def c_array(values: np.ndarray) -> str:
+    """The values as the body of a C array initialiser, exact (repr of each float)."""
+    return ", ".join(repr(float(v)) for v in values)
 
 
 def median(stmt, number: int, repeat: int = 7) -> float:  # type: ignore[no-untyped-def]
@@ -46,17 +52,17 @@ def median(stmt, number: int, repeat: int = 7) -> float:  # type: ignore[no-unty
 
 def main() -> None:
     model = bc.default_model()
+    point = bc.codegen.example_point(model)
+    x0, u0 = point.x, point.u
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
         bc.export(out, model, ["f"])
-        (out / "loop.c").write_text(LOOP_C)
+        (out / "loop.c").write_text(LOOP_C.replace("@X0@", c_array(x0)).replace("@U0@", c_array(u0)))
         subprocess.run(["gcc", "-O2", str(out / "beaver.c"), str(out / "loop.c"), "-lm", "-o", str(out / "loop")], check=True)
         c_ns = statistics.median(float(subprocess.run([str(out / "loop")], capture_output=True, text=True,
                                                       check=True).stdout.split()[0]) for _ in range(5))  # fmt: skip
         lib = compile_library(out, out / "libbeaver.so")
         ext = ca.external("beaver_f", str(lib))
-        x0 = np.array([45.0, 0.126, -0.0137, 0, 0, 0, 0, 0.126, 0, 0, 0, 609.6])
-        u0 = np.array([-0.029, 0.0093, -0.0442, 0, 1800.0, 22.66, 0, 0, 0, 0, 0, 0])
         N = 100_000
         X = ca.DM(np.repeat(x0[:, None], N, axis=1))
         U = ca.DM(np.repeat(u0[:, None], N, axis=1))

@@ -8,7 +8,7 @@ known signals), FDC's stored actuator matrices and statistics of seeded noise.
 from __future__ import annotations
 
 import math
-import time
+import tracemalloc
 from concurrent.futures import ThreadPoolExecutor
 
 import casadi as ca
@@ -222,11 +222,17 @@ def test_threads_give_the_serial_results(point: bc.TrimPoint) -> None:
 # -- 7: the grid guard ---------------------------------------------------------------------------
 @pytest.mark.parametrize("extra", [{}, {"turbulence": bc.Dryden(1.0)}], ids=["calm", "turbulent"])
 def test_grid_guard_refuses_a_huge_horizon_at_once(point: bc.TrimPoint, extra: dict) -> None:
-    start = time.perf_counter()
-    with pytest.raises(ValueError, match="2000000") as info:
-        bc.simulate(point, 1e7, **extra)
+    """Refused before the grid is allocated: 1e7 s at 0.01 s would be 1e9 slots (8 GB a row)."""
+    bc.simulate(point, 0.1, **extra)  # the loop is built before the allocations are measured
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match="2000000") as info:
+            bc.simulate(point, 1e7, **extra)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     assert "t_final" in str(info.value)
-    assert time.perf_counter() - start < 10.0
+    assert peak < 50e6  # bytes: nothing of the horizon's size was allocated
 
 
 # -- 8: the fast default against CVODES ----------------------------------------------------------

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 import beaver_cas as bc
 from beaver_cas.cli import main
-from beaver_cas.codegen import EXAMPLE_CONDITION
+from beaver_cas.codegen import EXAMPLE_CONDITION, EXAMPLE_POINT_FILE
 from beaver_cas._build import build_library, compile_library, load_external
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
@@ -177,8 +177,9 @@ def test_export_arguments_are_validated(tmp_path: Path) -> None:
     heavy = bc.BeaverModel(dataclasses.replace(bc.Aircraft.beaver(), m=2600.0))
     with pytest.raises(AircraftMismatchError):
         bc.export(out, heavy, point=point)
-    with pytest.raises(ValueError, match="point is required with 'step'"):
-        bc.export(out)
+    # The bundled example point is the Beaver's: another aircraft's export needs its own point.
+    with pytest.raises(AircraftMismatchError, match=r"example_point\.json is the trim of WingsLevel\(V=45.* point="):
+        bc.export(out, heavy)
     assert not out.exists()  # nothing written by a refused export
 
 
@@ -253,3 +254,66 @@ def test_concurrent_builds_of_one_library(tmp_path: Path, monkeypatch: pytest.Mo
         assert list(pool.map(build, range(3))) == [26.0] * 3
     names = [p.name for p in cache.iterdir()]
     assert len(names) == 1 and names[0].startswith("libbc_cube_")  # no temporary file or folder left
+
+
+def _bundled_example_file() -> dict:
+    import json
+    from importlib import resources
+
+    return json.loads(resources.files("beaver_cas").joinpath(EXAMPLE_POINT_FILE).read_text(encoding="utf-8"))
+
+
+def test_the_bundled_example_point_trims_the_model(model: bc.BeaverModel) -> None:
+    # The file's numbers against the model itself, not against the file's own residual.
+    data = _bundled_example_file()
+    x, u = np.array(data["x"]), np.array(data["u"])
+    assert data["aircraft_fingerprint"] == model.aircraft.fingerprint
+    xdot = np.asarray(model.f(x, u)).ravel()
+    assert np.max(np.abs(xdot[:6])) <= 1e-10
+    # The condition it documents: wings level at 45 m/s and 609.6 m, flaps 0, 1800 RPM, no wind, steady and level.
+    assert data["condition"]["kind"] == "WingsLevel" and bc.WingsLevel(45.0, 609.6) == EXAMPLE_CONDITION
+    assert (x[0], x[11], u[3], u[4]) == (45.0, 609.6, 0.0, 1800.0)
+    assert np.all(x[[3, 4, 5, 6, 8, 9, 10]] == 0.0) and np.all(u[6:] == 0.0)
+    y = model.evaluate(x, u)
+    assert abs(y["Hdot"]) <= 1e-9 and abs(y["gamma"]) <= 1e-10
+    point = bc.codegen.example_point(model)
+    np.testing.assert_array_equal(point.x, x)
+    np.testing.assert_array_equal(point.u, u)
+    assert point.condition == EXAMPLE_CONDITION and bc.codegen.example_point() is point  # loaded once per model
+
+
+def test_export_with_its_defaults_builds_and_runs(model: bc.BeaverModel, tmp_path: Path) -> None:
+    paths = bc.export(tmp_path / "c")  # no point: the bundled one, no trim at export time
+    assert set(paths) == {"source", "header", "sizes", "readme", "example"}
+    main_c = paths["example"].read_text()
+    assert "example_point.json" in main_c and "WingsLevel(V=45" in main_c
+    exe = tmp_path / "beaver"
+    subprocess.run(["gcc", "-O2", *map(str, (tmp_path / "c").glob("*.c")), "-lm", "-o", str(exe)], check=True)
+    lines = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert len(lines) == 6 and lines[0].startswith("t=0.00")
+    printed = np.array([[float(v) for v in line.split()[1:]] for line in lines])
+    data = _bundled_example_file()
+    x, u = np.array(data["x"]), np.array(data["u"])
+    np.testing.assert_array_equal(printed[0], x)
+    for k in range(1, 501):
+        x = rk4_step(model, x[:, None], u[:, None], 0.01)[:, 0]
+        if k % 100 == 0:
+            np.testing.assert_allclose(printed[k // 100], x, rtol=1e-11, atol=1e-9)
+    # A trim stays put: 5 s later the aircraft flies at 45 m/s, 609.6 m, 225 m further along its track.
+    np.testing.assert_allclose(printed[-1][[0, 11]], [45.0, 609.6], atol=1e-9)
+    assert np.hypot(printed[-1][9], printed[-1][10]) == pytest.approx(225.0, rel=1e-9)
+
+
+def test_a_damaged_or_foreign_example_point_is_refused(model: bc.BeaverModel, tmp_path: Path) -> None:
+    import dataclasses
+
+    from beaver_cas.codegen import _verified_example
+
+    good = bc.codegen.example_point(model)
+    off = dataclasses.replace(good, u=good.u + np.r_[1e-3, np.zeros(11)])
+    off.save(tmp_path / "off.json")  # elevator 1e-3 rad away from the trim: the model's q_dot is not 0
+    with pytest.raises(bc.TrimFileError, match=r"off\.json: does not trim: the model gives q_dot"):
+        _verified_example(tmp_path / "off.json", model)
+    bc.trim(bc.WingsLevel(40.0, 1000.0), model).save(tmp_path / "other.json")
+    with pytest.raises(bc.TrimFileError, match=r"other\.json: the example point is the trim of WingsLevel\(V=40"):
+        _verified_example(tmp_path / "other.json", model)

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
+import re
 import warnings
+from fractions import Fraction
 
 import casadi as ca
 import numpy as np
+import pandas
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -417,3 +421,113 @@ def test_the_domain_covers_every_state_and_input_in_its_unit() -> None:
     domain = bc.model.DOMAIN
     assert list(domain) == [*bc.BeaverModel.state_names, *bc.BeaverModel.input_names]
     assert all(domain[s.name].unit == s.unit for s in (*bc.STATES, *bc.INPUTS))
+
+
+# The audit's examples (u-bools-evaluate, evaluate-bool-array, x-bools, x-complex, x-strings, x-numeric-strings).
+@pytest.mark.parametrize(
+    ("which", "make", "where", "what"),
+    [("u", lambda x, u: (x, [True] * 12), "u[0] (de) = True", "a boolean"),
+     ("x", lambda x, u: (np.ones(12, dtype=bool), u), "x[0] (V) = np.True_", "a boolean"),
+     ("x", lambda x, u: ([*x[:3], np.True_, *x[4:]], u), "x[3] (p) = np.True_", "a boolean"),
+     ("u", lambda x, u: (x, np.r_[u[:4], 1800.0 + 0j, u[5:]]), "u[0] (de) = np.complex128", "a complex number"),
+     ("x", lambda x, u: ([*x[:11], 609.6 + 0j], u), "x[11] (H) = (609.6+0j)", "a complex number"),
+     ("x", lambda x, u: (["a"] * 12, u), "x[0] (V) = 'a'", "a string"),
+     ("x", lambda x, u: ([str(v) for v in x], u), "x[0] (V) = '45.0'", "a string"),
+     ("x", lambda x, u: (np.vstack([x, x]).astype(str), u), "x[0, 0] (V) = np.str_('45.0')", "a string"),
+     ("x", lambda x, u: ([list(x), [*x[:8], False, *x[9:]]], u), "x[1, 8] (phi) = False", "a boolean"),
+     ("u", lambda x, u: (x, [*u[:6], None, *u[7:]]), "u[6] (uw) = None", "not a number"),
+     ("x", lambda x, u: (pandas.Series(x >= 0.0), u), "x[0] (V) = np.True_", "a boolean"),
+     ("u", lambda x, u: (x, pandas.DataFrame([u, u]).astype(complex)), "u[0, 0] (de) = np.complex128", "a complex number")],
+)  # fmt: skip
+def test_booleans_strings_and_complex_numbers_are_not_states_or_inputs(  # type: ignore[no-untyped-def]
+    model: bc.BeaverModel, lin_point, which: str, make, where: str, what: str
+) -> None:
+    x, u = make(*lin_point)
+    for call in (model.check, model.evaluate):
+        with pytest.raises(bc.ParameterTypeError, match=rf"^{re.escape(where)}.* is {what}: {which} must hold real "
+                           r"numbers \(int or float\), shape \(12,\) or \(N, 12\)$") as info:  # fmt: skip
+            call(x, u)
+        assert info.value.parameter == which and isinstance(info.value, TypeError)
+
+
+@given(index=st.integers(0, 11), bad=st.sampled_from([True, False, np.True_, 1.0 + 0j, np.complex64(1), "1", b"1"]),
+       as_array=st.booleans())  # fmt: skip
+def test_one_non_real_element_anywhere_is_named(model: bc.BeaverModel, lin_point, index: int, bad: object,  # type: ignore[no-untyped-def]
+                                                as_array: bool) -> None:  # fmt: skip
+    x, u = lin_point
+    for which in ("x", "u"):
+        values = [*(x if which == "x" else u)]
+        values[index] = bad
+        given_ = np.array(values, dtype=object) if as_array else values
+        args = (given_, u) if which == "x" else (x, given_)
+        name = (bc.STATES if which == "x" else bc.INPUTS)[index].name
+        with pytest.raises(bc.ParameterTypeError, match=rf"^{which}\[{index}\] \({name}\) = "):
+            model.check(*args)
+
+
+def test_real_numbers_of_any_numeric_type_are_accepted(model: bc.BeaverModel, lin_point) -> None:  # type: ignore[no-untyped-def]
+    x, u = lin_point
+    want = model.evaluate(x, u)["xdot"]
+    ints = [np.int32(v) if v == int(v) else v for v in u]  # n = 1800, the zero winds as numpy ints
+    for xs, us in ((list(x), list(u)), (x.astype(object), u), (x.tolist(), u.astype(object)),
+                   ([*map(Fraction, x)], ints), (x, [int(v) if v == int(v) else v for v in u])):  # fmt: skip
+        np.testing.assert_array_equal(model.evaluate(xs, us)["xdot"], want)
+    xs, us = model.check(np.tile(x, (3, 1)).tolist(), u)
+    assert xs.shape == (3, 12) and us.shape == (1, 12) and xs.dtype == float
+    with pytest.raises(bc.ParameterError, match=r"^x cannot be an array of numbers \(.*inhomogeneous"):
+        model.check([list(x), list(x[:3])], u)
+    with pytest.raises(bc.ParameterError, match=r"^x has 2 points but u has 3"):
+        model.check(np.tile(x, (2, 1)), np.tile(u, (3, 1)))
+
+
+def test_a_simulation_refuses_booleans_as_its_start(lin_point) -> None:  # type: ignore[no-untyped-def]
+    # audit x-bools: simulate(([True]*12, P.u), 2.0) flew V = 1 m/s, alpha = 1 rad, ... until it left the domain.
+    with pytest.raises(bc.ParameterTypeError, match=r"^x.* True.* boolean") as info:
+        bc.simulate(([True] * 12, lin_point[1]), 2.0)
+    assert info.value.parameter == "x"
+
+
+def test_registries_answer_by_name() -> None:
+    from beaver_cas.model import OUTPUT_NAMES
+    from beaver_cas.variables import INPUT_NAMES, STATE_NAMES, Signals
+
+    fdc_states = ("V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "xe", "ye", "H")  # FDC's order
+    assert STATE_NAMES == fdc_states == bc.STATES.names == bc.BeaverModel.state_names
+    assert bc.STATES.index("phi") == STATE_NAMES.index("phi") == 8 and bc.STATES.index(bc.STATES[8]) == 8
+    assert "phi" in bc.STATES and "de" not in bc.STATES and bc.STATES[8] in bc.STATES
+    assert bc.STATES["phi"] is bc.STATES[8] and bc.STATES["phi"].unit == "rad"
+    assert INPUT_NAMES.index("pz") == bc.INPUTS.index("pz") == 5 and bc.INPUTS["pz"].unit == '"Hg'
+    assert OUTPUT_NAMES == bc.BeaverModel.output_names and bc.OUTPUTS.index("nz") == OUTPUT_NAMES.index("nz") == 26
+    controls = bc.INPUTS[:6]
+    assert isinstance(controls, Signals) and controls.names == INPUT_NAMES[:6] and "uw" not in controls
+    assert controls == tuple(bc.INPUTS)[:6] and isinstance(bc.STATES, tuple) and len(bc.STATES) == 12
+    with pytest.raises(bc.ParameterError, match=r"^name: unknown signal 'Vee'; valid: V, alpha, beta,") as info:
+        bc.STATES.index("Vee")
+    assert isinstance(info.value, ValueError) and info.value.value == "Vee"
+    with pytest.raises(ValueError, match="unknown signal 'uw'"):
+        controls["uw"]
+    with pytest.raises(ValueError, match="unknown signal 'phi'"):
+        bc.STATES.index("phi", 0, 8)  # tuple.index's start and stop still apply
+    assert pickle.loads(pickle.dumps(bc.STATES)) == bc.STATES and pickle.loads(pickle.dumps(bc.STATES)).index("H") == 11
+    with pytest.raises(bc.ParameterError, match="'V' appear more than once"):
+        Signals([bc.STATES[0], bc.STATES[0]])
+
+
+def test_signal_finds_states_inputs_outputs_and_navigation_signals() -> None:
+    assert bc.BeaverModel.signal("phi") is bc.STATES["phi"] and bc.BeaverModel.signal("nz") is bc.OUTPUTS["nz"]
+    for name, unit in (("gs_flag", "-"), ("loc_flag", "-"), ("i_gs", "uA"), ("eps_gs", "rad"), ("R_vor", "m")):
+        info = bc.BeaverModel.signal(name)
+        assert (info.name, info.unit) == (name, unit) and info.description
+    with pytest.raises(bc.ParameterError, match=r"^name: unknown signal 'bogus'; see .*NAV_SIGNALS"):
+        bc.BeaverModel.signal("bogus")
+    with pytest.raises(bc.ParameterTypeError, match=r"^name = 3 must be a signal name"):
+        bc.BeaverModel.signal(3)  # type: ignore[arg-type]
+
+
+def test_xfix_refuses_booleans_and_takes_an_array_of_names() -> None:
+    for spec in ([True] * 12, np.ones(12, dtype=bool), [1.0] * 11 + [np.False_]):
+        with pytest.raises(bc.ParameterTypeError, match=r"^xfix holds .*a boolean: xfix must be 12 values of 0"):
+            bc.xfix_vector(spec)
+    with pytest.raises(bc.ParameterError, match=r"^xfix = an array of shape \(12, 12\) must be 12 values"):
+        bc.xfix_vector(np.eye(12))
+    np.testing.assert_array_equal(bc.xfix_vector(np.array(["H", "psi"])), [1] * 6 + [0] + [1] * 4 + [0])

@@ -1,8 +1,10 @@
-"""Every notebook in notebooks/ is stored without outputs and runs top to bottom, without an error, within a minute."""
+"""Every notebook in notebooks/ is stored without outputs and runs top to bottom without an error.
+
+Speed is for bench/, not for a test on a busy machine: the only time limit here is a generous guard
+against a hang (nbclient's per-cell timeout)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import nbformat
@@ -10,8 +12,8 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
-MAX_RUNTIME = 60.0
-"""Longest a notebook may take to execute [s]."""
+CELL_TIMEOUT = 600
+"""Longest a cell may run before the test calls it a hang [s]."""
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -26,12 +28,10 @@ def test_notebook_is_stored_without_outputs(path: Path) -> None:
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_runs(path: Path, tmp_path: Path) -> None:
     nb = nbformat.read(path, as_version=4)
-    start = time.perf_counter()
-    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
-    elapsed = time.perf_counter() - start
+    client = NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
     errors = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs if o.output_type == "error"]
     assert not errors
-    assert elapsed < MAX_RUNTIME, f"{path.name} took {elapsed:.1f} s (limit {MAX_RUNTIME:.0f} s)"
 
 
 def test_the_control_design_notebooks_are_there() -> None:

@@ -1,5 +1,7 @@
 """beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
 
+from importlib.metadata import version
+
 from . import actuators, autopilot, optimize, sensors, signals
 from .aircraft import Aircraft, Limits
 from .batch import BatchResult, approach_batch, simulate_batch
@@ -23,17 +25,17 @@ from .errors import (
     ValidityWarning,
 )
 from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
-from .model import DOMAIN, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
+from .model import DOMAIN, OUTPUT_NAMES, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
 from .modes import Mode, Modes, modes
 from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
 from .optimize import OptimizationError, Trajectory, TrajectoryProblem
 from .signals import Signal
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
-from .variables import INPUTS, STATES, SignalInfo
+from .variables import INPUT_NAMES, INPUTS, STATE_NAMES, STATES, SignalInfo, Signals
 from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
 
-__version__ = "0.1.0"
+__version__ = version("beaver_cas")
 
 __all__ = [
     "AircraftMismatchError",
@@ -80,8 +82,12 @@ __all__ = [
     "modes",
     "save_linear",
     "INPUTS",
+    "INPUT_NAMES",
     "OUTPUTS",
+    "OUTPUT_NAMES",
     "STATES",
+    "STATE_NAMES",
+    "Signals",
     "XFIX_PRESETS",
     "Aircraft",
     "AircraftDataError",

@@ -8,6 +8,18 @@ allocates nothing: the caller passes work arrays whose sizes the README (and ``b
 give. `compiled_model` builds the same functions into a shared library, once per aircraft data
 and CasADi version in the user's cache folder, and loads them with ``casadi.external`` for
 faster evaluation from Python.
+
+The example ``main.c`` starts from an operating point. Without one, `export` uses the point
+bundled with the package, `EXAMPLE_POINT_FILE` (``beaver_cas/data/example_point.json``). It
+is a saved `TrimPoint` (the trim file format of `beaver_cas.trimpoint`): the trim of
+`EXAMPLE_CONDITION` (wings level at 45 m/s TAS and 609.6 m, 2000 ft; flaps 0, 1800 RPM) for
+the bundled Beaver. It holds x and u, the condition, the aircraft data fingerprint and the
+residual. Nothing is trimmed at export time. The point is checked against the model every time
+it is loaded (`example_point`): the aircraft fingerprint must match, max |ẋ₁…₆| must be at
+most 1e-10, and x and u must be the flight state of the condition. A model of other aircraft
+data needs its own point, e.g. ``point=beaver_cas.trim(EXAMPLE_CONDITION, model)``. The file was
+written by ``beaver_cas.trim(EXAMPLE_CONDITION).save(path)`` (Newton, max |ẋ₁…₆| = 2e-16); when
+the bundled aircraft data change, it is written again the same way.
 """
 
 from __future__ import annotations
@@ -16,6 +28,7 @@ import dataclasses
 import os
 import re
 from collections.abc import Sequence
+from importlib import resources
 from pathlib import Path
 
 import casadi as ca
@@ -23,18 +36,22 @@ import numpy as np
 
 from ._build import CodegenError, build_library, cache_dir, compile_library, load_external
 from ._rk4 import rk4_step
+from .aircraft import Aircraft
 from .conditions import WingsLevel
+from .errors import AircraftMismatchError, ParameterError, TrimFileError
 from .model import BeaverModel
 from .trimpoint import TrimPoint, operating_point, resolve_model
 from .variables import N_U, N_X, U, X
 
-__all__ = ["EXAMPLE_CONDITION", "FUNCTIONS", "CodegenError", "CompiledModel", "build_library", "cache_dir",
-           "compile_library", "compiled_model", "export"]  # fmt: skip
+__all__ = ["EXAMPLE_CONDITION", "EXAMPLE_POINT_FILE", "FUNCTIONS", "CodegenError", "CompiledModel", "build_library",
+           "cache_dir", "compile_library", "compiled_model", "example_point", "export"]  # fmt: skip
 
 FUNCTIONS = ("f", "outputs", "jac_f", "step")
 """The functions `export` can write."""
 EXAMPLE_CONDITION = WingsLevel(V=45.0, H=609.6)
 """The flight condition the example ``main.c`` starts from when `export` is given no ``point``."""
+EXAMPLE_POINT_FILE = "data/example_point.json"
+"""Where the bundled trim of `EXAMPLE_CONDITION` lies, relative to the ``beaver_cas`` package (a trim file)."""
 DEFAULT_PREFIX = "beaver_"
 """Prefix of the generated C symbols (``beaver_f``, ...)."""
 _C_PREFIX = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
@@ -92,13 +109,53 @@ def _c_array(values: Sequence[float]) -> str:
     return ", ".join(repr(float(v)) for v in values)
 
 
+def example_point(model: BeaverModel | None = None) -> TrimPoint:
+    """The bundled trim of `EXAMPLE_CONDITION` (`EXAMPLE_POINT_FILE`), verified by ``model``.
+
+    Loaded once per model with `TrimPoint.load`, which re-evaluates it: the aircraft fingerprint
+    matches, max |ẋ₁…₆| ≤ 1e-10 and (x, u) is the flight state of the stored condition.
+
+    Raises
+    ------
+    AircraftMismatchError
+        ``model`` is of other aircraft data than the bundled Beaver: trim `EXAMPLE_CONDITION` with it.
+    TrimFileError
+        The bundled file is damaged or does not trim `EXAMPLE_CONDITION`; the message names the file.
+    """
+    model = resolve_model(model)
+    return model.cached(("codegen", "example_point"), lambda: _load_example_point(model))
+
+
+def _load_example_point(model: BeaverModel) -> TrimPoint:
+    with resources.as_file(resources.files("beaver_cas").joinpath(EXAMPLE_POINT_FILE)) as path:
+        return _verified_example(path, model)
+
+
+def _verified_example(path: Path, model: BeaverModel) -> TrimPoint:
+    """The trim file ``path`` as the example point: `TrimPoint.load`'s checks, and it trims `EXAMPLE_CONDITION`."""
+    try:
+        point = TrimPoint.load(path, model)
+    except TrimFileError as exc:
+        if model.aircraft.fingerprint != Aircraft.beaver().fingerprint:
+            raise AircraftMismatchError(
+                f"the example point {path} is the trim of {EXAMPLE_CONDITION} for the bundled Beaver, not for "
+                f"this model's aircraft data {model.aircraft.fingerprint[:12]}: pass "
+                "point=beaver_cas.trim(beaver_cas.codegen.EXAMPLE_CONDITION, model)"
+            ) from exc
+        raise
+    if point.condition != EXAMPLE_CONDITION:
+        found = f"the example point is the trim of {point.condition}, not of {EXAMPLE_CONDITION}"
+        raise TrimFileError(f"{path}: {found}")
+    return point
+
+
 def _example(
     model: BeaverModel, point: TrimPoint | tuple[np.ndarray, np.ndarray] | None
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """The example's start x, u and its description."""
     if point is None:
-        raise ValueError("point is required with 'step': the example main.c starts from it; pass a TrimPoint, "
-                         "e.g. bc.trim(beaver_cas.codegen.EXAMPLE_CONDITION), or (x, u)")  # fmt: skip
+        bundled = example_point(model)
+        return bundled.x, bundled.u, f"the trim {bundled.condition} (bundled: beaver_cas/{EXAMPLE_POINT_FILE})"
     x0, u0 = operating_point(point, model)
     return x0, u0, f"the trim {point.condition}" if isinstance(point, TrimPoint) else "the given state and input"
 
@@ -121,8 +178,9 @@ def export(
     prefix : start of every generated C symbol and size macro (``beaver_step``, ``BEAVER_STEP_SZ_W``),
         CasADi's helper symbols included; letters, digits and ``_``, or ``''`` for the bare names.
     point : TrimPoint or (x, u), optional
-        The state and input the example ``main.c`` starts from (SI units, radians); required
-        with ``step`` (the command line passes the trim of `EXAMPLE_CONDITION`).
+        The state and input the example ``main.c`` starts from (SI units, radians; only with
+        ``step``). By default the bundled trim of `EXAMPLE_CONDITION` (`example_point`); a model of
+        other aircraft data needs its own, e.g. ``beaver_cas.trim(EXAMPLE_CONDITION, model)``.
 
     Returns
     -------
@@ -134,7 +192,8 @@ def export(
     names = _select(functions)
     prefix = _check_prefix(prefix)
     if point is not None and "step" not in names:
-        raise ValueError(f"point is the start of the example main.c, which needs 'step'; functions = {names!r}")
+        message = f"point is the start of the example main.c, which needs 'step'; functions = {names!r}"
+        raise ParameterError("point", point, message)
     example = _example(model, point) if "step" in names else None
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)

@@ -29,8 +29,8 @@ import numpy as np
 from . import aerodynamics, atmosphere, eom, forces, kinematics, propulsion
 from ._checks import Interval, names_in
 from .aircraft import Aircraft
-from .errors import ModelInputError, ValidityWarning
-from .variables import INPUTS, N_U, N_X, STATES, SignalInfo, X
+from .errors import ModelInputError, ParameterError, ParameterTypeError, ValidityWarning
+from .variables import INPUT_NAMES, INPUTS, N_U, N_X, STATE_NAMES, STATES, SignalInfo, Signals, X
 
 XFIX_PRESETS: Mapping[str, tuple[str, ...]] = {
     "symmetric": ("beta", "p", "r", "psi", "phi", "ye"),
@@ -214,8 +214,11 @@ _OUTPUT_REGISTRY: tuple[_Output, ...] = (
 )  # fmt: skip
 """Every output, in the order of the output vector y, with the expression that computes it."""
 
-OUTPUTS: tuple[SignalInfo, ...] = tuple(o.info for o in _OUTPUT_REGISTRY)
-"""The model's outputs beyond x and ẋ (every column of FDC's ``Out``, with exact flight-path variants)."""
+OUTPUTS: Signals = Signals(o.info for o in _OUTPUT_REGISTRY)
+"""The model's outputs beyond x and ẋ (every column of FDC's ``Out``, with exact flight-path variants), in the
+order of y; index them by position or by name (``OUTPUTS.index('nz')``)."""
+OUTPUT_NAMES: tuple[str, ...] = OUTPUTS.names
+"""The names of the outputs, in the order of y."""
 
 
 def xfix_vector(spec: str | Iterable[str] | np.ndarray | None) -> np.ndarray:
@@ -225,20 +228,28 @@ def xfix_vector(spec: str | Iterable[str] | np.ndarray | None) -> np.ndarray:
     ----------
     spec : None, preset name, state names, or array
         ``None`` frees every state; a name of `XFIX_PRESETS` (``'symmetric'``, ``'asymmetric'``,
-        ``'V'``); a state name or an iterable of state names to hold; or 12 values of 0 and 1.
+        ``'V'``); a state name or an iterable of state names to hold; or 12 values of 0 and 1
+        (booleans are refused: True could mean either).
     """
     mask = np.ones(N_X)
     if spec is None:
         return mask
     if isinstance(spec, str):
         spec = XFIX_PRESETS.get(spec, (spec,))
+    if isinstance(spec, np.ndarray) and spec.dtype.kind in "US":
+        spec = spec.tolist()  # an array of state names
     if isinstance(spec, Iterable) and not isinstance(spec, np.ndarray):
         spec = list(spec)
-    numeric = isinstance(spec, list) and bool(spec) and all(isinstance(v, numbers.Real) for v in spec)
+    numeric = isinstance(spec, list) and bool(spec) and all(isinstance(v, (numbers.Number, np.bool_)) for v in spec)
     if isinstance(spec, np.ndarray) or numeric:
+        valid = f"must be {N_X} values of 0 (held) or 1 (free), or state names"
+        hit = _first_not_real(spec)
+        if hit is not None:  # True could mean free (1) or held: refused, as complex numbers are
+            raise ParameterTypeError("xfix", spec, f"xfix holds {hit[1]!r}, {hit[2]}: xfix {valid}")
         arr = np.asarray(spec, dtype=float)
         if arr.shape != mask.shape or not np.all((arr == 0.0) | (arr == 1.0)):
-            raise ValueError(f"xfix = {arr!r} must be {N_X} values of 0 (held) or 1 (free)")
+            shown = arr.tolist() if arr.ndim == 1 else f"an array of shape {arr.shape}"
+            raise ParameterError("xfix", spec, f"xfix = {shown} {valid}")
         return arr
     mask[[X.index(n) for n in names_in(spec, X.names, "xfix")]] = 0.0
     return mask
@@ -264,18 +275,20 @@ class BeaverModel:
         ``outputs_fixed(x, u, xfix) -> y``; only u̇, v̇, ẇ depend on xfix.
     """
 
-    states: tuple[SignalInfo, ...] = STATES
-    inputs: tuple[SignalInfo, ...] = INPUTS
-    output_signals: tuple[SignalInfo, ...] = OUTPUTS
-    state_names: tuple[str, ...] = tuple(s.name for s in STATES)
-    input_names: tuple[str, ...] = tuple(s.name for s in INPUTS)
-    output_names: tuple[str, ...] = tuple(s.name for s in OUTPUTS)
+    states: Signals = STATES
+    inputs: Signals = INPUTS
+    output_signals: Signals = OUTPUTS
+    state_names: tuple[str, ...] = STATE_NAMES
+    input_names: tuple[str, ...] = INPUT_NAMES
+    output_names: tuple[str, ...] = OUTPUT_NAMES
 
     def __init__(self, aircraft: Aircraft | None = None) -> None:
         if aircraft is not None and not isinstance(aircraft, Aircraft):
-            raise TypeError(
+            raise ParameterTypeError(
+                "aircraft",
+                aircraft,
                 f"aircraft = {aircraft!r} must be an Aircraft (e.g. Aircraft.from_toml(path)) or None for the bundled "
-                "Beaver"
+                "Beaver",
             )
         self.aircraft = aircraft if aircraft is not None else Aircraft.beaver()
         self._cache: dict[Hashable, Any] = {}
@@ -358,23 +371,45 @@ class BeaverModel:
 
     @classmethod
     def signal(cls, name: str) -> SignalInfo:
-        """Unit and description of a state, input or output by name."""
-        for info in (*STATES, *INPUTS, *OUTPUTS):
-            if info.name == name:
-                return info
-        raise ValueError(f"name: unknown signal {name!r}; see state_names, input_names and output_names")
+        """Unit and description of a state, input, output or navigation signal (`beaver_cas.nav.NAV_SIGNALS`) by name.
+
+        Raises `ParameterError` (a ``ValueError``) for an unknown name.
+        """
+        from .nav import NAV_SIGNALS  # the navaids are needed only here: keep them out of the model's import
+
+        if not isinstance(name, str):
+            raise ParameterTypeError("name", name, f"name = {name!r} must be a signal name (a str)")
+        for infos in (STATES, INPUTS, OUTPUTS):
+            if name in infos:
+                return infos[name]
+        if name in NAV_SIGNALS:
+            return NAV_SIGNALS[name]
+        see = "see state_names, input_names, output_names and nav.NAV_SIGNALS"
+        raise ParameterError("name", name, f"name: unknown signal {name!r}; {see}")
 
     def check(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Validate states and inputs, shape (12,) or (N, 12); return them as (N, 12) float arrays.
 
-        Raises `ModelInputError` (a ``ValueError``) naming the first signal that is non-finite or
-        outside `DOMAIN`, its value and its valid range; warns with `ValidityWarning` where the
-        airspeed is inside the domain but outside the aircraft's validity range.
+        Raises
+        ------
+        ParameterTypeError
+            ``x`` or ``u`` holds a boolean, a string or a complex number (numpy's included), or
+            something else that is not a real number; the message names the element and its signal.
+        ParameterError
+            ``x`` or ``u`` has another shape, or x and u have different numbers of points.
+        ModelInputError
+            A ``ValueError`` naming the first signal that is non-finite or outside `DOMAIN`, its
+            value and its valid range.
+
+        Warns with `ValidityWarning` where the airspeed is inside the domain but outside the
+        aircraft's validity range.
         """
-        x = _as_points(x, "x", N_X)
-        u = _as_points(u, "u", N_U)
+        x = _as_points(x, "x", STATES)
+        u = _as_points(u, "u", INPUTS)
         if x.shape[0] != u.shape[0] and u.shape[0] != 1 and x.shape[0] != 1:
-            raise ValueError(f"x has {x.shape[0]} points but u has {u.shape[0]}; give one u or as many as x")
+            raise ParameterError(
+                "u", u, f"x has {x.shape[0]} points but u has {u.shape[0]}; give one u or as many as x"
+            )
         for arr, infos in ((x, STATES), (u, INPUTS)):
             hit = _first_outside(arr, infos)
             if hit is not None:
@@ -401,8 +436,8 @@ class BeaverModel:
         (a float per output for one point, an (N,) array for many).  ``xfix`` selects held
         states as in `xfix_vector`.
         """
-        single = np.ndim(x) == 1 and np.ndim(u) == 1
         xs, us = self.check(x, u)
+        single = np.ndim(x) == 1 and np.ndim(u) == 1
         mask = xfix_vector(xfix)
         N = max(xs.shape[0], us.shape[0])
         xs, us = np.broadcast_to(xs, (N, N_X)), np.broadcast_to(us, (N, N_U))
@@ -430,7 +465,7 @@ def domain_violation(x: np.ndarray, signals: tuple[SignalInfo, ...] = STATES) ->
     """
     values = np.asarray(x, dtype=float)
     if values.ndim != 2 or values.shape[1] != len(signals):
-        raise ValueError(f"x must have shape (N, {len(signals)}), got {values.shape}")
+        raise ParameterError("x", x, f"x must have shape (N, {len(signals)}), got {values.shape}")
     hit = _first_outside(values, signals)
     if hit is None:
         return None
@@ -459,11 +494,89 @@ def _first_outside(arr: np.ndarray, infos: tuple[SignalInfo, ...]) -> tuple[int,
     return int(row), int(column)
 
 
-def _as_points(a: np.ndarray, name: str, size: int) -> np.ndarray:
-    arr = np.atleast_2d(np.asarray(a, dtype=float))
-    if arr.ndim != 2 or arr.shape[1] != size:
-        raise ValueError(f"{name} must have shape ({size},) or (N, {size}), got {np.shape(a)}")
+_NOT_REAL_KINDS: Mapping[str, str] = MappingProxyType(
+    {"b": "a boolean", "c": "a complex number", "U": "a string", "S": "a byte string"}
+)
+"""What each numpy dtype kind that is not a real number is called in messages."""
+_PLAIN_REALS = frozenset({float, int, np.float64, np.int64})
+"""Types of the elements that are real numbers for sure (the fast path of the element scan)."""
+
+
+def _not_real(value: object) -> str | None:
+    """What ``value`` (a scalar) is if it is a boolean, a string, a complex number or None, else None."""
+    if value is None:
+        return "not a number"
+    if isinstance(value, (bool, np.bool_)):
+        return "a boolean"
+    if isinstance(value, (str, bytes)):
+        return "a string"
+    if isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real):
+        return "a complex number"
+    return None
+
+
+def _first_not_real(a: object, at: tuple[int, ...] = ()) -> tuple[tuple[int, ...], object, str] | None:
+    """Index, value and kind of the first boolean, string, complex number or None in ``a`` (nested
+    sequences and arrays), else None.  numpy turns booleans among numbers into 0 and 1, so sequences
+    are looked at element by element; an array by its dtype; another array-like (pandas, CasADi DM)
+    as the array numpy makes of it."""
+    if isinstance(a, np.ndarray):
+        kind = a.dtype.kind
+        if kind in "fiu" or a.size == 0:
+            return None
+        if kind == "O":
+            for index, value in np.ndenumerate(a):
+                hit = _first_not_real(value, at + index)
+                if hit is not None:
+                    return hit
+            return None
+        first = np.unravel_index(0, a.shape)
+        return at + tuple(map(int, first)), a[first], _NOT_REAL_KINDS.get(kind, f"of numpy kind {kind!r}")
+    if isinstance(a, (list, tuple)):
+        for i, value in enumerate(a):
+            if type(value) not in _PLAIN_REALS:
+                hit = _first_not_real(value, (*at, i))
+                if hit is not None:
+                    return hit
+        return None
+    what = _not_real(a)
+    if what is not None:
+        return at, a, what
+    if isinstance(a, numbers.Number) or not (hasattr(a, "__len__") or hasattr(a, "__array__")):
+        return None
+    try:
+        converted = np.asarray(a)
+    except (TypeError, ValueError):  # the conversion to float names what it cannot convert
+        return None
+    return None if converted.dtype.kind == "O" and converted.ndim == 0 else _first_not_real(converted, at)
+
+
+def _as_points(a: object, name: str, infos: Signals) -> np.ndarray:
+    """``a`` as an (N, len(infos)) float array, or a typed error naming ``name``, the value and what is valid."""
+    if not (isinstance(a, np.ndarray) and a.dtype.kind in "fiu"):  # the trim's arrays take the fast path
+        hit = _first_not_real(a)
+        if hit is not None:
+            at, value, what = hit
+            where = f"[{', '.join(map(str, at))}]" if at else ""
+            signal = f" ({infos[at[-1]].name})" if at and at[-1] < len(infos) else ""
+            raise ParameterTypeError(name, a, f"{name}{where}{signal} = {value!r} is {what}: {_valid(name, infos)}")
+    try:
+        arr = np.atleast_2d(np.asarray(a, dtype=float))
+    except TypeError as exc:
+        message = f"{name} holds something that is not a number ({exc}): {_valid(name, infos)}"
+        raise ParameterTypeError(name, a, message) from exc
+    except ValueError as exc:
+        raise ParameterError(name, a, f"{name} cannot be an array of numbers ({exc}): {_valid(name, infos)}") from exc
+    if arr.ndim != 2 or arr.shape[1] != len(infos):
+        size = len(infos)
+        raise ParameterError(name, a, f"{name} must have shape ({size},) or (N, {size}), got {np.shape(a)}")
     return arr
+
+
+def _valid(name: str, infos: Signals) -> str:
+    """What ``x`` or ``u`` must be, for the messages."""
+    size = len(infos)
+    return f"{name} must hold real numbers (int or float), shape ({size},) or (N, {size})"
 
 
 @functools.lru_cache(maxsize=1)

@@ -409,11 +409,7 @@ def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndar
     """
     h = dt / math.ceil(dt / max_step * (1 - 1e-12))
     n_base = int(math.floor(t_final / h * (1 + 1e-12)))
-    n_instants = sum(a.size for a in instants)
-    if n_base + n_instants > MAX_INTERVALS:
-        raise ParameterError("t_final", t_final, f"t_final = {t_final!r} s needs {n_base + n_instants} integration "
-                             f"slots (dt = {dt!r} s, max_step = {max_step!r} s), more than {MAX_INTERVALS}; shorten "
-                             "the run or enlarge the steps")
+    _require_slots(t_final, dt, max_step, (), sum(a.size for a in instants))
     outputs = np.r_[np.arange(int(math.floor(t_final / dt * (1 + 1e-12))) + 1) * dt, t_final]
     outputs = outputs[outputs <= t_final]
     T = np.unique(np.concatenate([np.arange(n_base + 1) * h, outputs, *instants]))
@@ -425,6 +421,17 @@ def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndar
     out = np.zeros(T.size, bool)
     out[position(outputs)] = True
     return T, out, [position(a) for a in instants]
+
+
+def _require_slots(t_final: float, dt: float, max_step: float, periods: Sequence[float], extra: int = 0) -> None:
+    """A `ParameterError` naming t_final if the grid would need more than `MAX_INTERVALS` slots: the base
+    grid, the samples of every period and ``extra`` instants; checked before anything is allocated."""
+    n_base = t_final / (dt / math.ceil(dt / max_step * (1 - 1e-12)))
+    count = n_base + extra + sum(t_final / period for period in periods)
+    if count > MAX_INTERVALS:
+        raise ParameterError("t_final", t_final, f"t_final = {t_final!r} s needs {count:.0f} integration slots "
+                             f"(dt = {dt!r} s, max_step = {max_step!r} s, noise and controller samples), more than "
+                             f"{MAX_INTERVALS}; shorten the run or enlarge the steps")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -460,12 +467,16 @@ class _Plan:
         return Integration(self.method, h / substeps, substeps, st.fastest, st.fastest_in, st.stiff)
 
 
-def _sample_times(period: float, t_final: float, owner: str) -> np.ndarray:
-    """The instants k·period in [0, t_final]; a period the run's time grid cannot resolve is refused."""
+def _require_resolvable(period: float, t_final: float, owner: str) -> None:
+    """A `ParameterError` naming ``owner`` if the run's time grid cannot tell samples ``period`` apart."""
     tol = TIME_RESOLUTION * max(1.0, t_final)
     if period <= 2 * tol:
         raise ParameterError(owner, period, f"{owner} = {period!r} s is shorter than the time resolution of this "
                              f"{t_final:g} s run ({2 * tol:.3g} s): samples could not be told apart")
+
+
+def _sample_times(period: float, t_final: float) -> np.ndarray:
+    """The instants k·period in [0, t_final]."""
     return np.arange(int(math.floor(t_final / period * (1 + 1e-12))) + 1) * period
 
 
@@ -558,10 +569,13 @@ def _plan(
     sim = _simulator(model, cfg, bool(compiled))
     loop = sim.loop
     # instants: noise samples, discrete samples, breakpoints, gust starts
-    noise_times = [_sample_times(src.sample_time, t_final, f"{src.name} noise sample_time")
-                   for src in loop.noise_sources]
     owner = {b.dt: f"controller {b.name!r}: dt" for b in loop.discrete}
-    rate_times = [_sample_times(rate, t_final, owner[rate]) for rate in loop.rates]
+    periods = {**{src.sample_time: f"{src.name} noise sample_time" for src in loop.noise_sources}, **owner}
+    for period, name in periods.items():
+        _require_resolvable(period, t_final, name)
+    _require_slots(t_final, dt, max_step, [s.sample_time for s in loop.noise_sources] + list(loop.rates))
+    noise_times = [_sample_times(src.sample_time, t_final) for src in loop.noise_sources]
+    rate_times = [_sample_times(rate, t_final) for rate in loop.rates]
     other = np.array([b for sigs in signals_list for s in sigs.values() for b in s.breakpoints() if 0.0 < b < t_final]
                      + [w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final])
     T, out, positions = _grid(t_final, dt, max_step, [*noise_times, *rate_times, other])

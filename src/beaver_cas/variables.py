@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import functools
+import operator
+import sys
+from collections.abc import Iterable, Mapping
 from types import MappingProxyType
+from typing import SupportsIndex, overload
+
+from .errors import ParameterError, ParameterTypeError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -16,7 +22,7 @@ class SignalInfo:
     name : str
         Identifier used throughout beaver_cas (e.g. ``'alpha'``, ``'P_kW'``).
     unit : str
-        Unit, ``'-'`` for dimensionless, ``'g'`` for multiples of g₀ = 9.80665 m/s².
+        Unit, ``'-'`` for dimensionless, ``'g'`` for multiples of g₀ (`beaver_cas.atmosphere.G0`).
     description : str
         What the signal is.
     """
@@ -26,7 +32,68 @@ class SignalInfo:
     description: str
 
 
-STATES: tuple[SignalInfo, ...] = (
+class Signals(tuple[SignalInfo, ...]):
+    """A tuple of `SignalInfo` that also answers by name.
+
+    ``STATES.index('phi')`` is 8, ``'phi' in STATES`` is True and ``STATES['phi']`` is the
+    `SignalInfo` of φ; position, slices, iteration and comparison are a tuple's (a slice is again
+    a `Signals`). ``names`` are the names in order. An unknown name raises a `ParameterError`
+    (a ``ValueError``) listing the valid ones.
+    """
+
+    def __new__(cls, infos: Iterable[SignalInfo] = ()) -> Signals:
+        items = tuple(infos)
+        for info in items:
+            if not isinstance(info, SignalInfo):
+                raise ParameterTypeError("infos", info, f"infos: {info!r} is not a SignalInfo")
+        names = [info.name for info in items]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            shown = ", ".join(map(repr, repeated))
+            raise ParameterError("infos", names, f"infos: {shown} appear more than once; each signal may appear once")
+        return super().__new__(cls, items)
+
+    def __reduce__(self) -> tuple[type[Signals], tuple[tuple[SignalInfo, ...]]]:
+        return (type(self), (tuple(self),))
+
+    @functools.cached_property
+    def names(self) -> tuple[str, ...]:
+        """The signals' names, in order."""
+        return tuple(info.name for info in self)
+
+    @functools.cached_property
+    def _positions(self) -> dict[str, int]:
+        return {name: i for i, name in enumerate(self.names)}
+
+    def index(self, value: str | SignalInfo, start: SupportsIndex = 0, stop: SupportsIndex = sys.maxsize) -> int:
+        """Position of a signal given by name (or as its `SignalInfo`); `ParameterError` if absent."""
+        if isinstance(value, str):
+            position = self._positions.get(value)
+            if position is not None and operator.index(start) <= position < operator.index(stop):
+                return position
+            raise ParameterError("name", value, f"name: unknown signal {value!r}; valid: {', '.join(self.names)}")
+        return super().index(value, start, stop)
+
+    def __contains__(self, value: object) -> bool:
+        if isinstance(value, str):
+            return value in self._positions
+        return super().__contains__(value)
+
+    @overload
+    def __getitem__(self, key: SupportsIndex | str) -> SignalInfo: ...
+
+    @overload
+    def __getitem__(self, key: slice) -> Signals: ...
+
+    def __getitem__(self, key: SupportsIndex | str | slice) -> SignalInfo | Signals:
+        if isinstance(key, str):
+            return super().__getitem__(self.index(key))
+        if isinstance(key, slice):
+            return Signals(super().__getitem__(key))
+        return super().__getitem__(key)
+
+
+STATES: Signals = Signals((
     SignalInfo("V", "m/s", "true airspeed"),
     SignalInfo("alpha", "rad", "angle of attack"),
     SignalInfo("beta", "rad", "sideslip angle"),
@@ -39,10 +106,10 @@ STATES: tuple[SignalInfo, ...] = (
     SignalInfo("xe", "m", "position north (Earth x)"),
     SignalInfo("ye", "m", "position east (Earth y)"),
     SignalInfo("H", "m", "altitude above sea level"),
-)
-"""The 12 states, in FDC's order."""
+))
+"""The 12 states, in FDC's order (index them by position or by name: ``STATES.index('phi')``)."""
 
-INPUTS: tuple[SignalInfo, ...] = (
+INPUTS: Signals = Signals((
     SignalInfo("de", "rad", "elevator deflection, positive trailing edge down"),
     SignalInfo("da", "rad", "aileron deflection (right minus left), positive rolls left"),
     SignalInfo("dr", "rad", "rudder deflection, positive trailing edge left"),
@@ -55,8 +122,13 @@ INPUTS: tuple[SignalInfo, ...] = (
     SignalInfo("uw_dot", "m/s^2", "rate of change of uw in the body axes"),
     SignalInfo("vw_dot", "m/s^2", "rate of change of vw in the body axes"),
     SignalInfo("ww_dot", "m/s^2", "rate of change of ww in the body axes"),
-)
-"""The 12 inputs, in FDC's order."""
+))
+"""The 12 inputs, in FDC's order (index them by position or by name: ``INPUTS.index('pz')``)."""
+
+STATE_NAMES: tuple[str, ...] = STATES.names
+"""The names of the 12 states, in order: ``STATE_NAMES.index('phi')`` is 8."""
+INPUT_NAMES: tuple[str, ...] = INPUTS.names
+"""The names of the 12 inputs, in order."""
 
 
 
