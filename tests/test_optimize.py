@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import subprocess
+import sys
 
+import casadi as ca
 import numpy as np
 import pytest
 from hypothesis import given
@@ -13,7 +16,7 @@ from hypothesis import strategies as st
 
 import beaver_cas as bc
 from beaver_cas import optimize as opt
-from beaver_cas.errors import BeaverError
+from beaver_cas.errors import BeaverError, ParameterError, ParameterTypeError
 
 DEG = math.pi / 180.0
 G0 = 9.80665
@@ -151,12 +154,86 @@ def test_solve_again_reuses_the_nlp_and_warm_starts(cruise: bc.TrimPoint) -> Non
     prob = opt.TrajectoryProblem(cruise, 20.0, 10).final(gamma=-3 * DEG).steady_end().minimize("effort")
     first = prob.solve()
     solver = prob._nlp.solver
-    second = prob.solve()
+    second = prob.solve(warm_start=first)
     assert prob._nlp.solver is solver
     assert second.cost == pytest.approx(first.cost, rel=1e-6)
     assert second.iterations < first.iterations
+    # the warm start is explicit: a solve without one starts afresh and repeats the first to the bit
+    again = prob.solve()
+    np.testing.assert_array_equal(again.x, first.x)
+    np.testing.assert_array_equal(again.u, first.u)
+    assert again.cost == first.cost and again.iterations == first.iterations
     prob.bound("phi", -10 * DEG, 10 * DEG)
     assert prob._nlp is None
+    # a solution from before a change still starts the changed problem (same decision vector)
+    tightened = prob.solve(warm_start=first)
+    assert np.all(np.abs(tightened["phi"]) <= 10 * DEG + 1e-6)
+    with pytest.raises(ParameterTypeError, match="warm_start"):
+        prob.solve(warm_start=True)  # type: ignore[arg-type]
+    other = opt.TrajectoryProblem(cruise, 20.0, 10)
+    with pytest.raises(ParameterError, match="warm_start") as info:
+        other.solve(warm_start=first)
+    assert info.value.parameter == "warm_start"
+
+
+@pytest.mark.parametrize(("method", "t_final"), [("collocation", 10.0), ("multiple_shooting", 4.0)])
+def test_solving_a_problem_twice_gives_the_same_trajectory_to_the_bit(
+    cruise: bc.TrimPoint, method: str, t_final: float
+) -> None:
+    # audit: the second solve was warm-started from the first (1e-5 apart, 7 then 6 iterations)
+    prob = opt.TrajectoryProblem(cruise, t_final, 8, method=method).final(psi=cruise.x[6] + 0.1)
+    first = prob.solve()
+    second = prob.solve()
+    for name in ("t", "x", "u"):
+        np.testing.assert_array_equal(getattr(second, name), getattr(first, name))
+    assert second.cost == first.cost and second.iterations == first.iterations
+
+
+_THREADS_CHILD = """
+import hashlib, sys, threading
+import beaver_cas as bc
+from beaver_cas.optimize import TrajectoryProblem
+P = bc.trim(bc.WingsLevel(45.0, 1828.8))
+p = TrajectoryProblem(P, 10.0, 10).final(psi=float(P.x[6]) + 0.17)
+digests = [hashlib.sha256(p.solve()._w.tobytes()).hexdigest()] if sys.argv[1] == "warm" else []
+out = [None] * 3
+def solve(k):
+    out[k] = hashlib.sha256(p.solve()._w.tobytes()).hexdigest()
+threads = [threading.Thread(target=solve, args=(k,)) for k in range(3)]
+for t in threads:
+    t.start()
+for t in threads:
+    t.join()
+print(" ".join(digests + out))
+"""
+
+
+def test_threads_solving_one_problem_neither_crash_nor_differ() -> None:
+    # audit class 8: three threads solving one problem aborted the interpreter ('malloc(): unaligned fastbin
+    # chunk detected', segfaults), after a first solve in 8 of 8 processes; a crash is a negative return code
+    modes = ("warm", "cold", "warm")
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _THREADS_CHILD, mode], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for mode in modes
+    ]
+    results = []
+    try:
+        for proc in procs:
+            out, err = proc.communicate(timeout=600)
+            results.append((proc.returncode, out, err))
+    finally:
+        for proc in procs:
+            proc.kill()
+    digests = set()
+    for mode, (code, out, err) in zip(modes, results):
+        assert code == 0, f"{mode}: return code {code}: {err[-500:]}"
+        words = out.split()
+        assert len(words) == (4 if mode == "warm" else 3), out
+        digests.update(words)
+    # every solve, in any thread or process, is the same fresh solve
+    assert len(digests) == 1
 
 
 def test_callable_objective_at_the_end(cruise: bc.TrimPoint) -> None:
@@ -255,3 +332,152 @@ def test_trim_of_another_aircraft_is_refused(cruise: bc.TrimPoint) -> None:
     with pytest.raises(ValueError, match="aircraft"):
         opt.TrajectoryProblem(point, 10.0)
     assert opt.TrajectoryProblem(point, 10.0, model=heavy).model is heavy
+
+
+# -- audit class 4: costs, durations and the examples' ranges --------------------------------------
+def test_cost_with_a_free_symbol_is_refused_naming_the_objective(problem: opt.TrajectoryProblem) -> None:
+    # audit cost-free-symbol: CasADi's RuntimeError from Function::Function
+    with pytest.raises(ParameterError, match="objective: .* depends on the symbols z") as info:
+        problem.minimize(lambda s: s["V"] + ca.SX.sym("z"))
+    assert info.value.parameter == "objective"
+    with pytest.raises(ParameterError, match="'bank'") as info:
+        problem.minimize(lambda s: s["bank"])
+    assert info.value.parameter == "objective"
+    with pytest.raises(ParameterTypeError, match="objective"):
+        problem.minimize(lambda s: ca.MX.sym("m"))
+
+
+@pytest.mark.parametrize(
+    ("cost", "at_end", "match"),
+    [
+        (lambda s: math.nan, False, r"cost \(integrated over time\) is nan at the initial guess"),  # cost-returns-nan
+        (lambda s: s["V"] * math.inf, False, "is inf at the initial guess"),  # cost-returns-inf
+        (lambda s: s["H"] * math.nan, True, "cost at the end is nan"),
+    ],
+)
+def test_non_finite_cost_at_the_initial_guess_is_refused_before_ipopt(
+    cruise: bc.TrimPoint, cost: object, at_end: bool, match: str
+) -> None:
+    # audit: only IPOPT's Invalid_Number_Detected after 0 iterations
+    prob = opt.TrajectoryProblem(cruise, 10.0, 10).minimize(cost, at_end=at_end)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match=match) as info:
+        prob.solve()
+    assert info.value.parameter == "objective" and info.value.value is cost
+
+
+def test_cost_with_an_infinite_gradient_at_the_initial_guess_is_refused(cruise: bc.TrimPoint) -> None:
+    # the guess holds the start's controls exactly: sqrt(pz - pz0) is 0 there, its derivative infinite
+    pz0 = float(cruise.u[5])
+    prob = opt.TrajectoryProblem(cruise, 10.0, 10).minimize(lambda s: ca.sqrt(s["pz"] - pz0))
+    with pytest.raises(ParameterError, match="non-finite gradient components at the initial guess"):
+        prob.solve()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"t_final": 1e6}, "t_final"),
+        ({"t_final": 600.001}, "t_final"),
+        ({"t_final": 0.4}, "t_final"),
+        ({"t_guess": 1e6}, "t_guess"),
+    ],
+)
+def test_durations_outside_their_range_are_refused_by_the_problem(
+    cruise: bc.TrimPoint, kwargs: dict, name: str
+) -> None:
+    # audit t_final-1e6-fixed: refused only by the initial guess's simulation, with a message about slots
+    args = {"t_final": 10.0, **kwargs}
+    with pytest.raises(ParameterError, match=rf"{name} = .* is outside the valid range \[0.5, 600\] s") as info:
+        opt.TrajectoryProblem(cruise, args.pop("t_final"), 10, **args)
+    assert info.value.parameter == name
+
+
+def test_multiple_shooting_with_too_long_intervals_is_refused_with_the_numbers(cruise: bc.TrimPoint) -> None:
+    # audit ms-long-interval: 300 s in 2 intervals solved after 270 s at max_iter=5, without a warning;
+    # 300 s / 2 intervals / 0.1 s = 1500 RK4 steps per interval, and 5 s intervals need 300 / 5 = 60 of them
+    with pytest.raises(ParameterError, match=r"n_intervals = 2 gives 1500 RK4 substeps .* n_intervals >= 60") as info:
+        opt.TrajectoryProblem(cruise, 300.0, 2, method="multiple_shooting", max_iter=5)
+    assert info.value.parameter == "n_intervals"
+    assert opt.TrajectoryProblem(cruise, 300.0, 60, method="multiple_shooting")._substeps == 50
+    assert opt.TrajectoryProblem(cruise, 300.0, 2)._substeps == 0  # collocation has no substeps
+
+
+@given(t_final=st.floats(0.5, 600.0), n=st.integers(2, 200))
+def test_multiple_shooting_is_accepted_exactly_up_to_max_substeps(cruise: bc.TrimPoint, t_final: float, n: int) -> None:
+    steps = max(opt.SUBSTEPS, math.ceil(t_final / n / opt.RK4_MAX_STEP))
+    if steps <= opt.MAX_SUBSTEPS:
+        assert opt.TrajectoryProblem(cruise, t_final, n, method="multiple_shooting")._substeps == steps
+    else:
+        with pytest.raises(ParameterError, match=f"gives {steps} RK4 substeps"):
+            opt.TrajectoryProblem(cruise, t_final, n, method="multiple_shooting")
+
+
+def test_a_point_that_is_not_a_trim_point_is_refused_by_every_example(cruise: bc.TrimPoint) -> None:
+    # audit heading-change-point-tuple: AttributeError: 'tuple' object has no attribute 'values'
+    pair = (cruise.x, cruise.u)
+    calls = (
+        lambda: opt.heading_change(pair, 1.0, 0.5),  # type: ignore[arg-type]
+        lambda: opt.climb(pair, 100.0),  # type: ignore[arg-type]
+        lambda: opt.glide_path_capture(cruise.x),  # type: ignore[arg-type]
+    )
+    for call in calls:
+        with pytest.raises(ParameterTypeError, match="point = a (tuple|ndarray) must be a TrimPoint") as info:
+            call()
+        assert info.value.parameter == "point"
+
+
+@given(turn=st.floats(-1e6, 1e6).filter(lambda t: t == 0.0 or abs(t) > opt.TURN_MAX))
+def test_heading_change_refuses_any_turn_outside_its_range(cruise: bc.TrimPoint, turn: float) -> None:
+    with pytest.raises(ParameterError, match=r"turn = .* is outside the valid range 0 < \|turn\| <= 6.28319 rad"):
+        opt.heading_change(cruise, turn, BANK)
+
+
+@pytest.mark.parametrize(
+    ("args", "name", "match"),
+    [
+        ((3600 * DEG, BANK), "turn", r"\(3600 deg\) is outside the valid range"),  # CLI --turn-deg 3600: exit 0
+        ((-360.0001 * DEG, BANK), "turn", "outside the valid range"),
+        ((TURN, 90 * DEG), "bank_max", r"\(90 deg\) is outside the valid range \(0, 1.5708\) rad"),
+        ((TURN, 0.0), "bank_max", "outside the valid range"),
+        ((TURN, BANK, {"nz_max": 1.0}), "nz_max", r"outside the valid range \(1, inf\) g"),
+        ((TURN, BANK, {"dH_max": 0.0}), "dH_max", "must be a finite number > 0"),
+    ],
+)
+def test_heading_change_refuses_values_outside_the_documented_ranges(
+    cruise: bc.TrimPoint, args: tuple, name: str, match: str
+) -> None:
+    kwargs = args[2] if len(args) > 2 else {}
+    with pytest.raises(ParameterError, match=match) as info:
+        opt.heading_change(cruise, args[0], args[1], **kwargs)
+    assert info.value.parameter == name
+
+
+def test_heading_change_refuses_a_bank_too_shallow_to_turn_within_the_largest_final_time(
+    cruise: bc.TrimPoint,
+) -> None:
+    # a steady level turn of 180 deg at 45 m/s within 600 s needs g tan(phi) / V >= pi / 600 s
+    least = math.atan(math.pi * 45.0 / (G0 * 600.0))
+    assert math.degrees(least) == pytest.approx(1.376, abs=1e-3)
+    with pytest.raises(ParameterError, match=rf"bank_max >= {least:.4g} rad") as info:
+        opt.heading_change(cruise, math.pi, 0.99 * least)
+    assert info.value.parameter == "bank_max"
+    # the same limit through the load factor: phi = arccos(1 / nz_max)
+    with pytest.raises(ParameterError, match=rf"nz_max >= {1 / math.cos(least):.6g} g") as info:
+        opt.heading_change(cruise, math.pi, BANK, nz_max=1.0 / math.cos(0.99 * least))
+    assert info.value.parameter == "nz_max"
+
+
+def test_climb_and_glide_refuse_values_outside_their_ranges(cruise: bc.TrimPoint) -> None:
+    H0 = cruise.x[11]
+    with pytest.raises(ParameterError, match="dH = .* is outside the valid range"):
+        opt.climb(cruise, 11000.0 - H0 + 1.0)  # above the atmosphere model's 11 km
+    # a sideslip bound beyond the aircraft's validity (|beta| <= 15 deg) would replace the validity range
+    with pytest.raises(ParameterError, match="sideslip_max") as info:
+        opt.climb(cruise, 100.0, sideslip_max=20 * DEG)
+    assert info.value.parameter == "sideslip_max"
+    with pytest.raises(ParameterError, match="bank_max"):
+        opt.climb(cruise, 100.0, bank_max=math.pi / 2)
+    with pytest.raises(ParameterError, match="gamma"):
+        opt.glide_path_capture(cruise, 31 * DEG)
+    with pytest.raises(ParameterError, match="t_final"):
+        opt.glide_path_capture(cruise, -3 * DEG, 1e6)

@@ -16,11 +16,17 @@ def saturate(value: Any, lo: Any, hi: Any) -> Any:
 
     C's ``fmin``/``fmax`` return the other argument for NaN, so the plain clip would turn a NaN
     command into the lower limit and an infinite one into a limit; here a non-finite input stays
-    visible (the simulator stops where a state becomes non-finite and names the signal).
+    visible (the simulator stops where a state becomes non-finite and names the signal). Floats
+    in, a float out; CasADi expressions in, an expression out.
     """
+    if not isinstance(value, (ca.SX, ca.MX, ca.DM)):
+        number = float(value)
+        return min(max(number, lo), hi) if math.isfinite(number) else math.nan
     return ca.if_else(ca.fabs(value) <= FINITE_MAX, ca.fmin(ca.fmax(value, lo), hi), math.nan)
 
 
 def wrap(angle: Any) -> Any:
-    """``angle`` [rad] wrapped into (−π, π]."""
+    """``angle`` [rad] wrapped into (−π, π] (a float for a float, else an expression)."""
+    if not isinstance(angle, (ca.SX, ca.MX, ca.DM)):
+        return math.atan2(math.sin(angle), math.cos(angle))
     return ca.atan2(ca.sin(angle), ca.cos(angle))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
 import casadi as ca
@@ -29,6 +29,7 @@ import numpy as np
 
 from . import actuators, sensors
 from ._checks import require_bool, require_finite, require_range
+from ._ops import saturate, wrap
 from .atmosphere import G0
 from .blocks import Controller
 from .conditions import WingsLevel
@@ -108,17 +109,27 @@ def gains(V: Any) -> dict[str, Any]:
     }
 
 
-def _sat(value: Any, lo: float, hi: float) -> Any:
-    return ca.fmin(ca.fmax(value, lo), hi)
+class _Limits(dict[str, Any]):
+    """The limits a control law applies, by name, each with the expression that is 1 while it acts
+    (the block's `beaver_cas.blocks.Controller.saturations`)."""
+
+    def clip(self, name: str, value: Any, lo: float, hi: float) -> Any:
+        """``value`` held within [lo, hi] (`beaver_cas._ops.saturate`), recorded as ``name``."""
+        self[name] = ca.logic_or(value < lo, value > hi)
+        return saturate(value, lo, hi)
+
+    def integrator(self, name: str, x: Any, rate: Any, limit: float) -> Any:
+        """ẋ of an integrator whose state stays within ±limit (it stops there: FDC's limited integrator)."""
+        held = ca.logic_or(ca.logic_and(x >= limit, rate > 0), ca.logic_and(x <= -limit, rate < 0))
+        self[name] = held
+        return ca.if_else(held, 0.0, rate)
 
 
-def _clamped_integrator(x: Any, rate: Any, limit: float) -> Any:
-    """ẋ of an integrator whose state stays within ±limit (it stops at the limit, FDC's limited integrator)."""
-    return ca.if_else(ca.logic_or(ca.logic_and(x >= limit, rate > 0), ca.logic_and(x <= -limit, rate < 0)), 0.0, rate)
-
-
-def _wrap(angle: Any) -> Any:
-    return ca.atan2(ca.sin(angle), ca.cos(angle))
+def _saturations(law: Callable[[ca.SX, ca.SX], tuple[Any, Any, _Limits]], n_states: int,
+                 n_inputs: int) -> dict[str, Callable[[ca.SX, ca.SX], Any]]:
+    """`Controller.saturations` of a law that returns (ẋ, y, limits)."""
+    names = list(law(ca.SX.sym("x", n_states), ca.SX.sym("u", n_inputs))[2])
+    return {name: (lambda x, u, name=name: law(x, u)[2][name]) for name in names}
 
 
 def course_deviation(qdr: Any, course: float) -> Any:
@@ -129,9 +140,9 @@ def course_deviation(qdr: Any, course: float) -> Any:
     is QDR − course, TO the station course + π − QDR. FDC's CD − atan(Δy/Δx) has that sign
     inbound only (atan folds the bearing) and the opposite one outbound.
     """
-    from_ = _wrap(qdr - course)
-    to = _wrap(course + math.pi - qdr)
-    return _sat(ca.if_else(ca.fabs(from_) <= 0.5 * math.pi, from_, to), -VOR.GAMMA_MAX, VOR.GAMMA_MAX)
+    from_ = wrap(qdr - course)
+    to = wrap(course + math.pi - qdr)
+    return saturate(ca.if_else(ca.fabs(from_) <= 0.5 * math.pi, from_, to), -VOR.GAMMA_MAX, VOR.GAMMA_MAX)
 
 
 def _actuator_speed(value: object) -> int:
@@ -367,9 +378,13 @@ class Autopilot:
     def _autothrottle(self) -> Controller:
         """Δp_z = −K_p ΔV_meas − K_i ∫ΔV_meas dt, the integral limited to ±15 "Hg."""
         kp, ki = AUTOTHROTTLE_GAINS
-        return Controller("ap_autothrottle", ["speed_integral"], ["V_meas"], ["pz"],
-                          lambda x, u: _clamped_integrator(ki * x[0], -ki * u[0], 15.0) / ki,
-                          lambda x, u: -kp * u[0] + ki * x[0], units={"pz": '"Hg'})  # fmt: skip
+
+        def law(x: ca.SX, u: ca.SX) -> tuple[Any, Any, _Limits]:
+            limits = _Limits()
+            return limits.integrator("integral", ki * x[0], -ki * u[0], 15.0) / ki, -kp * u[0] + ki * x[0], limits
+
+        return Controller("ap_autothrottle", ["speed_integral"], ["V_meas"], ["pz"], lambda x, u: law(x, u)[0],
+                          lambda x, u: law(x, u)[1], units={"pz": '"Hg'}, saturations=_saturations(law, 1, 1))
 
     def _symmetric(self) -> Controller:
         """PAH with the outer loop of the symmetric mode; output the elevator command ``de_ref``."""
@@ -389,8 +404,9 @@ class Autopilot:
             states.append("als_lag")
         ils = self.ils
 
-        def law(x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
+        def law(x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX, _Limits]:
             s = _Signals(names, u)
+            limits = _Limits()
             k = gains(V0 + s["V_meas"])
             dtheta = s["theta"]
             derivs = [None]
@@ -399,7 +415,7 @@ class Autopilot:
             else:
                 lag = x[1]
                 derivs.append(k["K_d"] * (dtheta - lag))
-                feedback = dtheta - _sat(lag, -20 * DEG, 20 * DEG)
+                feedback = dtheta - limits.clip("washout", lag, -20 * DEG, 20 * DEG)
                 if sym == "ALS":
                     derivs.append(-0.15 * x[2] + s["Hdot_ref"] - s["Hdot_meas"])
                     outer = k["K_Hdot"] * x[2]
@@ -410,16 +426,17 @@ class Autopilot:
                     gs = k["K_gs"] * (s["eps_gs"] + at["eps_gs"] + s["eps_gs_rate"]) * R
                     outer = (1 - s["gs_coupled"]) * outer + s["gs_coupled"] * gs
                 theta_ref = outer / k["K_theta"]
-            error = _sat(theta_ref, *THETA_REF_RANGE) - feedback
-            u1 = _sat(k["K_theta"] * error, -2 * DEG, 2 * DEG)
-            derivs[0] = _clamped_integrator(x[0], k["K_i_theta"] * u1, 10 * DEG)
+            error = limits.clip("theta_ref", theta_ref, *THETA_REF_RANGE) - feedback
+            u1 = limits.clip("pitch_error", k["K_theta"] * error, -2 * DEG, 2 * DEG)
+            derivs[0] = limits.integrator("pah_integral", x[0], k["K_i_theta"] * u1, 10 * DEG)
             phi, q, r = s["phi"] + ph0, s["q"] + q0, s["r"] + r0
             q_tc = r * ca.tan(phi) + k["K_tc"] * (1 / ca.cos(phi) - 1)
             de = u1 + x[0] - k["K_q"] * (q - q_tc)
-            return ca.vertcat(*derivs), _sat(de, -COMMAND_MAX, COMMAND_MAX)
+            return ca.vertcat(*derivs), limits.clip("de_ref", de, -COMMAND_MAX, COMMAND_MAX), limits
 
         return Controller("ap_symmetric", states, names, ["de_ref"], lambda x, u: law(x, u)[0],
-                          lambda x, u: law(x, u)[1], units={"de_ref": "rad"})  # fmt: skip
+                          lambda x, u: law(x, u)[1], units={"de_ref": "rad"},
+                          saturations=_saturations(law, len(states), len(names)))
 
     def _asymmetric(self) -> Controller:
         """RAH with the turn coordinator and the outer loop of the asymmetric mode; outputs ``da_ref``, ``dr_ref``."""
@@ -439,14 +456,15 @@ class Autopilot:
             states += ["nav_lag", "nav_washout"]
         ils, vor = self.ils, self.vor
 
-        def law(x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
+        def law(x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX, _Limits]:
             s = _Signals(names, u)
+            limits = _Limits()
             k = gains(V0 + s["V_meas"])
             derivs = [None]
             if asym == "RAH":
                 phi_ref = s["phi_ref"]
             else:
-                phi_ref = k["K_psi"] * _wrap(s["psi_ref"] - s["psi"])
+                phi_ref = k["K_psi"] * wrap(s["psi_ref"] - s["psi"])
                 if asym == "LOC" and ils is not None:
                     R = (s["H"] + H0 - ils.threshold[2]) / math.sin(abs(ils.gamma_gs)) + abs(ils.loc_distance)
                     loc = k["K_loc"] * (s["Gamma_loc"] + at["Gamma_loc"] + 10.0 * s["Gamma_loc_rate"]) * R
@@ -455,20 +473,23 @@ class Autopilot:
                     in_cone = s["cone_flag"] + at["cone_flag"]
                     scale = ca.fmin(s["R_vor"] + at["R_vor"], NAV_RANGE) / NAV_RANGE
                     gamma = course_deviation(s["qdr"] + at["qdr"], vor.course) * scale * (1 - in_cone)
-                    heading = k["K_psi"] * _wrap(vor.course - psi0 - s["psi"])
+                    heading = k["K_psi"] * wrap(vor.course - psi0 - s["psi"])
                     derivs += [-x[1] + k["K_vor"] * gamma, (heading - x[2]) / 15.0]
                     nav = x[1] + heading - x[2]
                     phi_ref = (1 - s["nav_coupled"]) * phi_ref + s["nav_coupled"] * nav
-            error = _sat(phi_ref, -PHI_REF_MAX, PHI_REF_MAX) - s["phi"]
-            u1 = _sat(k["K_phi"] * error, -3.75 * DEG, 3.75 * DEG)
-            derivs[0] = _clamped_integrator(x[0], k["K_i_phi"] * u1, 1 * DEG)
+            error = limits.clip("phi_ref", phi_ref, -PHI_REF_MAX, PHI_REF_MAX) - s["phi"]
+            u1 = limits.clip("roll_error", k["K_phi"] * error, -3.75 * DEG, 3.75 * DEG)
+            derivs[0] = limits.integrator("rah_integral", x[0], k["K_i_phi"] * u1, 1 * DEG)
             phi, r = s["phi"] + ph0, s["r"] + r0
             da = u1 + x[0] + k["d_ar"] * r
             dr = k["K_r"] * (G0 / (V0 + s["V_meas"])) * ca.sin(phi) + (k["d_rr"] - k["K_r"]) * r
-            return ca.vertcat(*derivs), ca.vertcat(_sat(da, -COMMAND_MAX, COMMAND_MAX), _sat(dr, -COMMAND_MAX, COMMAND_MAX))
+            commands = ca.vertcat(limits.clip("da_ref", da, -COMMAND_MAX, COMMAND_MAX),
+                                  limits.clip("dr_ref", dr, -COMMAND_MAX, COMMAND_MAX))
+            return ca.vertcat(*derivs), commands, limits
 
         return Controller("ap_asymmetric", states, names, ["da_ref", "dr_ref"], lambda x, u: law(x, u)[0],
-                          lambda x, u: law(x, u)[1], units={"da_ref": "rad", "dr_ref": "rad"})  # fmt: skip
+                          lambda x, u: law(x, u)[1], units={"da_ref": "rad", "dr_ref": "rad"},
+                          saturations=_saturations(law, len(states), len(names)))
 
 
 # -- scenarios ------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ import numpy as np
 from scipy.signal import cont2discrete, lfilter
 
 from ._checks import require_finite, require_range
+from ._ops import saturate, wrap
 from ._types import Scalar
 from .variables import N_X, SignalInfo, X
 
@@ -76,15 +77,6 @@ NAV_SIGNALS: Mapping[str, SignalInfo] = MappingProxyType({s.name: s for s in (*I
 def _flag(condition: Scalar) -> Scalar:
     """1.0 where a CasADi/boolean condition holds, else 0.0."""
     return ca.if_else(condition, 1.0, 0.0)
-
-
-def _sat(value: Scalar, limit: float) -> Scalar:
-    return ca.fmin(ca.fmax(value, -limit), limit)
-
-
-def _wrap(angle: Scalar) -> Scalar:
-    """Angle wrapped to (−π, π]."""
-    return ca.atan2(ca.sin(angle), ca.cos(angle))
 
 
 def _position(owner: str, **values: Scalar) -> dict[str, Scalar] | None:
@@ -249,7 +241,7 @@ class ILS:
                                      nm_loc > 25))  # fmt: skip
         gs_flag = _flag(ca.logic_or(ca.fabs(gamma_gs_lat) > 8 * deg, nm_gs > 10))
         out = {
-            "i_gs": _sat(i_gs, I_MAX), "i_loc": _sat(i_loc, I_MAX), "eps_gs": eps, "Gamma_loc": gamma_loc,
+            "i_gs": saturate(i_gs, -I_MAX, I_MAX), "i_loc": saturate(i_loc, -I_MAX, I_MAX), "eps_gs": eps, "Gamma_loc": gamma_loc,
             "Gamma_gs": gamma_gs_lat, "xf": xf, "yf": yf, "hf": hf, "d_gs": d_gs, "R_gs": R_gs, "R_loc": R_loc,
             "loc_flag": loc_flag, "gs_flag": gs_flag,
         }  # fmt: skip
@@ -315,14 +307,14 @@ class VOR:
             xe, ye, H, psi = given["xe"], given["ye"], given["H"], given["psi"]
         dx, dy = xe - self.x, ye - self.y
         qdr = ca.fmod(ca.atan2(dy, dx) + 2 * math.pi, 2 * math.pi)
-        deviation = (1.0 + self.error_percent / 100.0) * _wrap(self.course - qdr)
+        deviation = (1.0 + self.error_percent / 100.0) * wrap(self.course - qdr)
         R = ca.sqrt(dx**2 + dy**2)
         h = H - self.H
         out = {
             "qdr": qdr,
-            "Gamma_vor": _sat(deviation, self.GAMMA_MAX),
+            "Gamma_vor": saturate(deviation, -self.GAMMA_MAX, self.GAMMA_MAX),
             "R_vor": R,
-            "to_from": _flag(ca.fabs(_wrap(psi - qdr)) > 0.5 * math.pi),
+            "to_from": _flag(ca.fabs(wrap(psi - qdr)) > 0.5 * math.pi),
             "cone_flag": _flag(ca.atan2(h, R) > math.radians(40.0)),
             "range_flag": _flag(R > self.range_limit(h)),
         }

@@ -19,14 +19,22 @@ its data file; for the Beaver, without a better source, α −5…+20° and |β|
 `beaver_cas.aircraft.DEFAULT_VALIDITY`). An unconstrained optimiser otherwise "turns" 90° in under 3 s at
 α ≈ 50°, β ≈ −42°.
 
+`solve` always starts from the same initial guess (a simulation of the start with its own
+controls), so solving a problem twice gives the same trajectory to the bit; a warm start from an
+earlier solution is explicit: ``solve(warm_start=trajectory)``. One problem may be solved from
+several threads: its IPOPT instance is not re-entrant, so the solves (and changes to the problem)
+take turns; for solves in parallel give each thread its own problem.
+
 `heading_change`, `climb` and `glide_path_capture` are the three shipped examples (they back the
-command line's ``beaver-cas optimize``).
+command line's ``beaver-cas optimize``); their arguments have documented ranges (`TURN_MAX`,
+`BANK_MAX`, ...) and are refused outside them with a `ParameterError` naming the argument.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -35,10 +43,12 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from ._checks import require_finite
+from ._checks import require_bool, require_finite, require_int, require_range
 from ._rk4 import rk4_step
+from .atmosphere import H_MAX
+from .atmosphere import G0
 from .environment import Environment
-from .errors import OptimizationError
+from .errors import OptimizationError, ParameterError, ParameterTypeError
 from .model import BeaverModel
 from .signals import Piecewise
 from .simulate import SimResult, simulate
@@ -56,14 +66,25 @@ SUBSTEPS = 4
 RK4_MAX_STEP = 0.1
 """Largest RK4 step [s] of multiple shooting at the guessed duration: the Beaver's fastest mode (roll
 subsidence, about −10 1/s) needs |λ h| well inside RK4's stability limit 2.8."""
+MAX_SUBSTEPS = 50
+"""Most RK4 steps per interval of multiple shooting (intervals of up to 5 s at `RK4_MAX_STEP`): the
+NLP's derivatives nest every step, and their cost grows with the steps per interval (50 steps:
+about 7 s to build and take 5 IPOPT iterations, 1500 steps: 4.5 min); longer intervals are refused
+with the number of intervals needed."""
 T_RANGE = (0.5, 600.0)
-"""Range [s] of a free final time."""
+"""Range [s] of the final time, fixed (``t_final``) or free, and of ``t_guess``."""
 DEFAULT_CONTROLS = ("de", "da", "dr", "pz")
 """Controls free by default; δf and n are held at the start's values unless listed in ``controls``."""
 MAX_INTERVALS = 2000
 """Largest number of intervals of one problem."""
 VIOLATION_TOL = 1e-6
 """Largest constraint violation accepted at a solution (scaled units: rad, m/s, per 1000 m, ...)."""
+TURN_MAX = 2 * math.pi
+"""Largest |turn| [rad] of `heading_change`: one full circle (360°). The heading is not wrapped, so a
+turn of k circles would be a valid problem, but its open-loop optimum is not flyable: 360° with 30
+intervals replays within 0.04°, 720° ends 34° off and 3600° leaves the model's domain."""
+BANK_MAX = math.pi / 2
+"""Bound (exclusive) of `heading_change`'s ``bank_max`` [rad]: 0 < bank_max < 90°."""
 
 _CONTROLS = U.names[U.slice("controls")]
 _STATE_SCALE = {"V": 10.0, "alpha": 0.1, "beta": 0.1, "p": 0.5, "q": 0.2, "r": 0.2, "psi": 1.0, "theta": 0.1,
@@ -105,6 +126,8 @@ class Trajectory:
         Wall-clock time of the IPOPT solve [s].
     method : str
         The transcription (``'collocation'`` or ``'multiple_shooting'``).
+
+    A trajectory is also a warm start of its problem: ``problem.solve(warm_start=trajectory)``.
     """
 
     t: np.ndarray
@@ -117,6 +140,7 @@ class Trajectory:
     solve_time: float
     method: str
     _problem: TrajectoryProblem = dataclasses.field(repr=False)
+    _w: np.ndarray = dataclasses.field(repr=False)
 
     @property
     def t_final(self) -> float:
@@ -235,7 +259,8 @@ class _Nlp:
     ubg: np.ndarray
     groups: list[_Group]
     unpack: ca.Function  # w -> (X nodes (12, N+1), XC (12, d N) or empty, C (nc, N), T)
-    x_guess: Callable[[], np.ndarray]
+    cost_gradient: ca.Function  # the solver's own (w, p) -> (f, ∇f)
+    guess: np.ndarray  # the initial guess of every solve without a warm start
 
 
 class TrajectoryProblem:
@@ -247,9 +272,10 @@ class TrajectoryProblem:
         The initial state; its controls are the reference of ``'effort'`` and the held value of
         every control not in ``controls``.
     t_final : float or None
-        Duration [s]; None for a free final time within `T_RANGE`.
+        Duration [s] within `T_RANGE`; None for a free final time within `T_RANGE`.
     n_intervals : int
-        Intervals of the grid (≥ 2); the controls are constant on each.
+        Intervals of the grid, 2 … `MAX_INTERVALS`; the controls are constant on each. Multiple
+        shooting needs intervals of at most `MAX_SUBSTEPS` RK4 steps (5 s of the guessed duration).
     method : ``'collocation'`` or ``'multiple_shooting'``
         Transcription (see the module docstring).
     controls : sequence of str
@@ -261,13 +287,16 @@ class TrajectoryProblem:
     model : BeaverModel, optional
         The model; the bundled Beaver by default. It must be the one ``start`` was trimmed for.
     t_guess : float, optional
-        Duration [s] of the simulation of the start that is the initial guess, and the guessed
-        final time of a free-time problem; ``t_final`` or 20 s by default.
+        Duration [s] within `T_RANGE` of the simulation of the start that is the initial guess, and
+        the guessed final time of a free-time problem; ``t_final`` or 20 s by default.
     smoothing : float
         Weight (≥ 0) of Σ ((c_{k+1} − c_k) / span)² over the interval controls, added to the
         objective to make a bang-bang optimum unique (span: the control's range of limits).
     max_iter : int
-        Largest number of IPOPT iterations.
+        Largest number of IPOPT iterations, 1 … 100000.
+
+    Every argument is checked here: a bad one raises `ParameterError` (or `ParameterTypeError`)
+    naming it, its value and the valid range.
     """
 
     def __init__(
@@ -285,33 +314,44 @@ class TrajectoryProblem:
         max_iter: int = 1000,
     ) -> None:
         self.model = resolve_model(model)
-        if not isinstance(start, TrimPoint):
-            raise TypeError(f"start = {start!r} must be a TrimPoint (from beaver_cas.trim)")
+        self.start = _trim_point("start", start)
         operating_point(start, self.model)
-        self.start = start
-        self.t_final = None if t_final is None else _duration("t_final", t_final)
-        self.n_intervals = _count("n_intervals", n_intervals, 2, MAX_INTERVALS)
-        if method not in METHODS:
-            raise ValueError(f"method = {method!r} is not a transcription; valid: {', '.join(METHODS)}")
+        self.t_final = None if t_final is None else require_range("t_final", t_final, *T_RANGE, "s")
+        self.n_intervals = require_int("n_intervals", n_intervals, 2, MAX_INTERVALS)
+        if not isinstance(method, str) or method not in METHODS:
+            raise ParameterError(
+                "method", method, f"method = {method!r} is not a transcription; valid: {', '.join(METHODS)}"
+            )
         self.method = method
         if isinstance(controls, str) or not isinstance(controls, Sequence):
-            raise TypeError(f"controls = {controls!r} must be a sequence of control names ({', '.join(_CONTROLS)})")
+            raise ParameterTypeError(
+                "controls",
+                controls,
+                f"controls = {controls!r} must be a sequence of control names ({', '.join(_CONTROLS)})",
+            )
         for name in controls:
-            if name not in _CONTROLS:
-                raise ValueError(f"controls: {name!r} is not a control; valid: {', '.join(_CONTROLS)}")
+            if not isinstance(name, str) or name not in _CONTROLS:
+                raise ParameterError(
+                    "controls", name, f"controls: {name!r} is not a control; valid: {', '.join(_CONTROLS)}"
+                )
         if not controls or len(set(controls)) != len(controls):
-            raise ValueError(f"controls = {tuple(controls)!r} must name at least one control, each once")
+            raise ParameterError(
+                "controls", controls, f"controls = {tuple(controls)!r} must name at least one control, each once"
+            )
         self.controls = tuple(c for c in _CONTROLS if c in controls)
         if wind is not None and not isinstance(wind, (ConstantWind, BoundaryLayerWind)):
-            raise TypeError(f"wind = {wind!r} must be a ConstantWind, a BoundaryLayerWind or None (a steady field)")
+            raise ParameterTypeError(
+                "wind", wind, f"wind = {wind!r} must be a ConstantWind, a BoundaryLayerWind or None (a steady field)"
+            )
         self.wind = wind
-        self.t_guess = _duration("t_guess", t_guess if t_guess is not None else (self.t_final or 20.0))
-        if self.t_final is None and not T_RANGE[0] <= self.t_guess <= T_RANGE[1]:
-            raise ValueError(f"t_guess = {self.t_guess!r} s is outside the free final time's range {T_RANGE} s")
+        self.t_guess = require_range(
+            "t_guess", t_guess if t_guess is not None else (self.t_final or 20.0), *T_RANGE, "s"
+        )
         self.smoothing = require_finite("smoothing", smoothing)
         if self.smoothing < 0.0:
-            raise ValueError(f"smoothing = {smoothing!r} must be >= 0")
-        self.max_iter = _count("max_iter", max_iter, 1, 100_000)
+            raise ParameterError("smoothing", smoothing, f"smoothing = {smoothing!r} must be >= 0")
+        self.max_iter = require_int("max_iter", max_iter, 1, 100_000)
+        self._substeps = self._rk4_substeps()
 
         ac = self.model.aircraft
         alpha_range = ac.alpha_range
@@ -326,8 +366,27 @@ class TrajectoryProblem:
             ("time", None) if self.t_final is None else ("effort", None)
         )
         self._nlp: _Nlp | None = None
-        self._warm: np.ndarray | None = None
+        self._lock = threading.RLock()  # the IPOPT instance is not re-entrant: solves and changes take turns
         self._symbols = _Symbols(self.model, self.start, self.controls, self.wind)
+
+    def _rk4_substeps(self) -> int:
+        """RK4 steps per interval of multiple shooting (0 for collocation), refused beyond `MAX_SUBSTEPS`."""
+        if self.method != "multiple_shooting":
+            return 0
+        duration = self.t_guess if self.t_final is None else self.t_final
+        substeps = max(SUBSTEPS, math.ceil(duration / self.n_intervals / RK4_MAX_STEP))
+        if substeps > MAX_SUBSTEPS:
+            needed = math.ceil(duration / (MAX_SUBSTEPS * RK4_MAX_STEP))
+            what = "the guessed duration t_guess" if self.t_final is None else "t_final"
+            raise ParameterError(
+                "n_intervals",
+                self.n_intervals,
+                f"n_intervals = {self.n_intervals} gives {substeps} RK4 substeps per interval of "
+                f"multiple shooting ({what} = {duration:g} s, steps of at most {RK4_MAX_STEP:g} s), "
+                f"more than MAX_SUBSTEPS = {MAX_SUBSTEPS} (the NLP would take minutes to build); "
+                f"use n_intervals >= {needed} or method='collocation'",
+            )
+        return substeps
 
     # -- stating the problem ------------------------------------------------------------------------
     def final(self, **targets: float | tuple[float, float]) -> TrajectoryProblem:
@@ -336,16 +395,19 @@ class TrajectoryProblem:
         An output (and a free control) at the end is taken with the last interval's control.
         Returns the problem, for chaining.
         """
-        for name, target in targets.items():
-            self._check_name(name, "final")
-            if isinstance(target, tuple):
-                if len(target) != 2:
-                    raise ValueError(f"final {name} = {target!r} must be a number or a (lo, hi) pair")
-                lo, hi = _interval(f"final {name}", *target)
-            else:
-                lo = hi = require_finite(f"final {name}", target)
-            self._final[name] = (lo, hi)
-        self._nlp = None
+        with self._lock:
+            for name, target in targets.items():
+                self._check_name(name, "final")
+                if isinstance(target, tuple):
+                    if len(target) != 2:
+                        raise ParameterError(
+                            f"final {name}", target, f"final {name} = {target!r} must be a number or a (lo, hi) pair"
+                        )
+                    lo, hi = _interval(f"final {name}", *target)
+                else:
+                    lo = hi = require_finite(f"final {name}", target)
+                self._final[name] = (lo, hi)
+            self._nlp = None
         return self
 
     def bound(self, name: str, lo: float, hi: float) -> TrajectoryProblem:
@@ -355,16 +417,21 @@ class TrajectoryProblem:
         sides of a control jump. A bound on V, α or β replaces the default validity range; a bound
         on a control must lie within the aircraft's limits. Returns the problem, for chaining.
         """
-        self._check_name(name, "name")
-        lo, hi = _interval(f"bound {name}", lo, hi)
-        if name in self._limits:
-            lim_lo, lim_hi = self._limits[name]
-            if lo < lim_lo or hi > lim_hi:
-                raise ValueError(f"bound {name} = ({lo!r}, {hi!r}) reaches outside the aircraft's limits "
-                                 f"[{lim_lo:g}, {lim_hi:g}] {self.model.signal(name).unit}; the simulator would "
-                                 "saturate the control")  # fmt: skip
-        self._bounds[name] = (lo, hi)
-        self._nlp = None
+        with self._lock:
+            self._check_name(name, "name")
+            lo, hi = _interval(f"bound {name}", lo, hi)
+            if name in self._limits:
+                lim_lo, lim_hi = self._limits[name]
+                if lo < lim_lo or hi > lim_hi:
+                    raise ParameterError(
+                        f"bound {name}",
+                        (lo, hi),
+                        f"bound {name} = ({lo!r}, {hi!r}) reaches outside "
+                        f"the aircraft's limits [{lim_lo:g}, {lim_hi:g}] {self.model.signal(name).unit}; "
+                        "the simulator would saturate the control",
+                    )
+            self._bounds[name] = (lo, hi)
+            self._nlp = None
         return self
 
     def steady_end(self, tol: float = 1e-6) -> TrajectoryProblem:
@@ -374,8 +441,10 @@ class TrajectoryProblem:
         the last interval's control, so that control trims the end state. Returns the problem, for
         chaining.
         """
-        self._steady = require_finite("tol", tol, positive=True)
-        self._nlp = None
+        tol = require_finite("tol", tol, positive=True)
+        with self._lock:
+            self._steady = tol
+            self._nlp = None
         return self
 
     def minimize(
@@ -389,73 +458,139 @@ class TrajectoryProblem:
             ``'time'``: the final time (needs ``t_final=None``). ``'effort'``: ∫ Σ ((c − c₀)/span)² dt
             over the free controls c (c₀ the start's, span the range of limits) [s]. A callable
             gets a mapping of every state, input and output name to its CasADi symbol and returns
-            a scalar CasADi expression: integrated over time, or taken at the end with ``at_end``.
+            a scalar CasADi expression of those symbols only: integrated over time, or taken at the
+            end with ``at_end``. It must be finite, with a finite gradient, at the initial guess
+            (`solve` checks before IPOPT runs).
         at_end : bool
             Use the callable's value at the end (a terminal cost) instead of its time integral.
 
         Returns the problem, for chaining.
         """
-        if isinstance(objective, str):
-            if objective not in _OBJECTIVES:
-                raise ValueError(f"objective = {objective!r}; valid: 'time', 'effort' or a callable")
-            if objective == "time" and self.t_final is not None:
-                raise ValueError(f"objective = 'time' needs a free final time, but t_final = {self.t_final!r} s")
-            self._objective = (objective, None)
-        elif callable(objective):
-            self._symbols.scalar(objective, "objective")
-            self._objective = ("end" if at_end else "integral", objective)
-        else:
-            raise TypeError(f"objective = {objective!r} must be 'time', 'effort' or a callable")
-        self._nlp = None
+        at_end = require_bool("at_end", at_end)
+        with self._lock:
+            if isinstance(objective, str):
+                if objective not in _OBJECTIVES:
+                    raise ParameterError(
+                        "objective", objective, f"objective = {objective!r}; valid: 'time', 'effort' or a callable"
+                    )
+                if objective == "time" and self.t_final is not None:
+                    raise ParameterError(
+                        "objective",
+                        objective,
+                        f"objective = 'time' needs a free final time, but t_final = {self.t_final!r} s",
+                    )
+                self._objective = (objective, None)
+            elif callable(objective):
+                self._symbols.scalar(objective, "objective")
+                self._objective = ("end" if at_end else "integral", objective)
+            else:
+                raise ParameterTypeError(
+                    "objective", objective, f"objective = {objective!r} must be 'time', 'effort' or a callable"
+                )
+            self._nlp = None
         return self
 
     def _check_name(self, name: str, parameter: str) -> None:
         model = self.model
-        if name in model.state_names or name in model.output_names or name in self.controls:
+        if isinstance(name, str) and (name in model.state_names or name in model.output_names or name in self.controls):
             return
         if name in model.input_names:
-            raise ValueError(f"{parameter} = {name!r} is an input held at the start's value; free it with "
-                             f"controls=(..., {name!r}) (free: {', '.join(self.controls)})")  # fmt: skip
-        raise ValueError(f"{parameter} = {name!r} is not a state, output or control of the model; see "
-                         "BeaverModel.state_names, output_names and input_names")  # fmt: skip
+            raise ParameterError(
+                parameter,
+                name,
+                f"{parameter} = {name!r} is an input held at the start's value; free "
+                f"it with controls=(..., {name!r}) (free: {', '.join(self.controls)})",
+            )
+        raise ParameterError(
+            parameter,
+            name,
+            f"{parameter} = {name!r} is not a state, output or control of the model; "
+            "see BeaverModel.state_names, output_names and input_names",
+        )
 
     # -- solving ------------------------------------------------------------------------------------
-    def solve(self) -> Trajectory:
-        """Solve the problem by IPOPT (the NLP is built on the first call and reused).
+    def solve(self, warm_start: Trajectory | None = None) -> Trajectory:
+        """Solve the problem by IPOPT (the NLP is built on the first call and reused until the problem changes).
 
-        A second call starts from the previous solution.
+        Parameters
+        ----------
+        warm_start : Trajectory, optional
+            An earlier solution of this problem (possibly before a bound or final condition was
+            changed) to start IPOPT from. By default every solve starts from the same initial guess,
+            the start flown with its own controls for ``t_guess`` seconds, so that solving a problem
+            twice gives the same trajectory to the bit.
+
+        Several threads may call this on one problem: the solves take turns (the IPOPT instance is
+        not re-entrant), and a change to the problem waits for a running solve.
 
         Raises
         ------
         OptimizationError
             IPOPT did not converge, or the returned point violates a constraint; the message
             names IPOPT's status and each violated constraint.
-        ValueError
-            The start lies outside a path bound.
+        ParameterError
+            The start lies outside a path bound, the objective or its gradient is not finite at the
+            starting point (checked before IPOPT runs), or ``warm_start`` is of another problem.
         """
-        if self._nlp is None:
-            self._check_start()
-            self._nlp = self._build()
-            self._warm = None
-        nlp = self._nlp
-        w0 = self._warm if self._warm is not None else nlp.x_guess()
-        tic = time.perf_counter()
-        sol = nlp.solver(x0=w0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-        solve_time = time.perf_counter() - tic
-        stats = nlp.solver.stats()
-        status, iterations = str(stats["return_status"]), int(stats["iter_count"])
-        w = np.asarray(sol["x"]).ravel()
-        violations = self._violations(nlp, w, np.asarray(sol["g"]).ravel())
-        if not stats["success"] or violations:
-            raise OptimizationError(status, iterations, violations)
-        self._warm = w
-        X, _XC, C, T = (np.asarray(v) for v in nlp.unpack(w))
-        t = np.linspace(0.0, T.item(), self.n_intervals + 1)
-        C_nodes = np.hstack([C, C[:, -1:]])
-        u = np.asarray(self._symbols.inputs(X, C_nodes)).T
-        y_all = np.asarray(self.model.outputs(X, u.T))
-        y = {name: y_all[i] for i, name in enumerate(self.model.output_names)}
-        return Trajectory(t, X.T.copy(), u, y, float(sol["f"]), status, iterations, solve_time, self.method, self)
+        if warm_start is not None:
+            if not isinstance(warm_start, Trajectory):
+                raise ParameterTypeError(
+                    "warm_start",
+                    warm_start,
+                    f"warm_start = {warm_start!r} must be None or a Trajectory returned by this problem's solve()",
+                )
+            if warm_start._problem is not self:
+                raise ParameterError(
+                    "warm_start",
+                    warm_start,
+                    "warm_start is a Trajectory of another problem; only a solution of this problem can start it",
+                )
+        with self._lock:
+            if self._nlp is None:
+                self._check_start()
+                self._nlp = self._build()
+            nlp = self._nlp
+            if warm_start is None:
+                w0, where = (
+                    nlp.guess,
+                    f"the initial guess (the start flown with its own controls for {self.t_guess:g} s)",
+                )
+            else:
+                w0, where = warm_start._w, "the warm start"
+            self._check_cost(nlp, w0, where)
+            tic = time.perf_counter()
+            sol = nlp.solver(x0=w0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+            solve_time = time.perf_counter() - tic
+            stats = nlp.solver.stats()
+            status, iterations = str(stats["return_status"]), int(stats["iter_count"])
+            w = np.asarray(sol["x"]).ravel()
+            violations = self._violations(nlp, w, np.asarray(sol["g"]).ravel())
+            if not stats["success"] or violations:
+                raise OptimizationError(status, iterations, violations)
+            X, _XC, C, T = (np.asarray(v) for v in nlp.unpack(w))
+            t = np.linspace(0.0, T.item(), self.n_intervals + 1)
+            C_nodes = np.hstack([C, C[:, -1:]])
+            u = np.asarray(self._symbols.inputs(X, C_nodes)).T
+            y_all = np.asarray(self.model.outputs(X, u.T))
+            y = {name: y_all[i] for i, name in enumerate(self.model.output_names)}
+            return Trajectory(
+                t, X.T.copy(), u, y, float(sol["f"]), status, iterations, solve_time, self.method, self, w
+            )
+
+    def _check_cost(self, nlp: _Nlp, w0: np.ndarray, where: str) -> None:
+        """A `ParameterError` naming the objective if it or its gradient is not finite at ``w0``."""
+        f, grad = (np.asarray(v).ravel() for v in nlp.cost_gradient(w0, []))
+        bad = int(np.count_nonzero(~np.isfinite(grad)))
+        if np.isfinite(f).all() and not bad:
+            return
+        kind, fn = self._objective
+        cost = f"objective = {kind!r}" if fn is None else "objective: the callable's cost"
+        if kind in ("end", "integral"):
+            cost += " at the end" if kind == "end" else " (integrated over time)"
+        what = f"is {f.item()!r}" if not np.isfinite(f).all() else f"has {bad} non-finite gradient components"
+        raise ParameterError(
+            "objective", kind if fn is None else fn, f"{cost} {what} at {where}; IPOPT needs a finite cost and gradient"
+        )
 
     def _check_start(self) -> None:
         x0 = self.start.x
@@ -465,8 +600,13 @@ class TrajectoryProblem:
                 continue
             value = values[name]
             if not lo <= value <= hi:
-                raise ValueError(f"start: {name} = {value:.6g} {self.model.signal(name).unit} is outside the bound "
-                                 f"[{lo:.6g}, {hi:.6g}]; the problem cannot be feasible")  # fmt: skip
+                raise ParameterError(
+                    f"bound {name}",
+                    (lo, hi),
+                    f"start: {name} = {value:.6g} "
+                    f"{self.model.signal(name).unit} is outside the bound [{lo:.6g}, {hi:.6g}]; the "
+                    "problem cannot be feasible",
+                )
 
     def _violations(self, nlp: _Nlp, w: np.ndarray, g: np.ndarray) -> tuple[str, ...]:
         out = []
@@ -532,8 +672,7 @@ class TrajectoryProblem:
             XC_var: ca.MX = ZC
         else:
             XC_var = ca.MX(N_X, 0)
-            substeps = max(SUBSTEPS, math.ceil(t_nodes[-1] / N / RK4_MAX_STEP))
-            step = sym.rk4(running, substeps).map(N)
+            step = sym.rk4(running, self._substeps).map(N)
             x_end, quad = step(X[:, :N], C, ca.repmat(h, 1, N))
             defects = ca.MX(N_X, 0)
         continuity = (X[:, 1:] - x_end) / ca.repmat(ca.DM(S), 1, N)
@@ -605,8 +744,17 @@ class TrajectoryProblem:
         solver = ca.nlpsol("trajectory", "ipopt", {"x": w, "f": J, "g": ca.vertcat(*g_parts)}, options)
         XC_phys = ca.repmat(ca.DM(x_ref), 1, n_xc) + ca.repmat(ca.DM(S), 1, n_xc) * XC_var if n_xc else XC_var
         unpack = ca.Function("unpack", [w], [X, XC_phys, C, T])
-        return _Nlp(solver, lbx, ubx, np.concatenate(lbg), np.concatenate(ubg), groups, unpack,
-                    lambda: self._guess(n_xc, free_time))  # fmt: skip
+        return _Nlp(
+            solver,
+            lbx,
+            ubx,
+            np.concatenate(lbg),
+            np.concatenate(ubg),
+            groups,
+            unpack,
+            solver.get_function("nlp_grad_f"),
+            self._guess(n_xc, free_time),
+        )
 
     def _running(self) -> ca.Function:
         """The running cost L(x, c) integrated over time (zero for minimum time or a terminal cost)."""
@@ -638,6 +786,23 @@ class TrajectoryProblem:
         Z[:, 0] = 0.0
         parts = [Z.ravel("F"), sample(t_coll).ravel("F") if n_xc else np.zeros(0), np.zeros(len(self.controls) * N)]
         return np.concatenate([*parts, [1.0] if free_time else []])
+
+
+class _Signals(dict):  # type: ignore[type-arg]
+    """The named symbols given to an objective callable; an unknown name is a `ParameterError` naming ``parameter``."""
+
+    def __init__(self, parameter: str, named: Mapping[str, ca.SX]) -> None:
+        super().__init__(named)
+        self.parameter = parameter
+
+    def __missing__(self, name: object) -> ca.SX:
+        raise ParameterError(
+            self.parameter,
+            name,
+            f"{self.parameter}: the callable asked for {name!r}, which is not a "
+            "state, input or output of the model; see BeaverModel.state_names, input_names and "
+            "output_names",
+        )
 
 
 class _Symbols:
@@ -686,14 +851,30 @@ class _Symbols:
         return dict(zip(self._names, np.asarray(self._all(x, c)).ravel().tolist()))
 
     def scalar(self, fn: Callable[[Mapping[str, ca.SX]], Any], parameter: str) -> ca.Function:
-        """(x, c) → the scalar that ``fn`` makes of the named symbols."""
-        value = fn(dict(self.named))
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
+        """(x, c) → the scalar that ``fn`` makes of the named symbols; a typed error naming ``parameter`` otherwise."""
+        value = fn(_Signals(parameter, self.named))
+        if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)):
             value = ca.SX(float(value))
+        elif isinstance(value, ca.DM) and value.numel() == 1:
+            value = ca.SX(value)
         if not isinstance(value, ca.SX) or value.numel() != 1:
-            raise TypeError(f"{parameter}: the callable returned {value!r}; it must return a scalar CasADi expression "
-                            "of the symbols it is given")  # fmt: skip
-        return ca.Function("L", [self.x, self.c], [value])
+            raise ParameterTypeError(
+                parameter,
+                fn,
+                f"{parameter}: the callable returned {value!r}; it must return a "
+                "scalar CasADi SX expression of the symbols it is given",
+            )
+        function = ca.Function("L", [self.x, self.c], [value], {"allow_free": True})
+        if function.has_free():
+            free = ", ".join(str(v) for v in function.free_sx())
+            raise ParameterError(
+                parameter,
+                fn,
+                f"{parameter}: the callable's expression depends on the symbols {free}, "
+                "which are not signals of the problem; use only the symbols it is given (states, "
+                "inputs and outputs by name)",
+            )
+        return function
 
     def collocation(self, running: ca.Function) -> ca.Function:
         """One Radau interval: (x0, XC (12, d), c, h) → scaled defects (12, d), x at the end, ∫L dt."""
@@ -735,29 +916,30 @@ class _Symbols:
         return ca.Function("rk4", [x0, self.c, h], [z[:N_X], z[N_X]])
 
 
-def _duration(name: str, value: object) -> float:
-    return require_finite(name, value, positive=True)
-
-
-def _count(name: str, value: object, lo: int, hi: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} = {value!r} must be an int in [{lo}, {hi}]")
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r} is outside the valid range [{lo}, {hi}]")
-    return int(value)
+def _trim_point(name: str, value: object) -> TrimPoint:
+    """``value`` if it is a `TrimPoint`, else a `ParameterTypeError` naming ``name``."""
+    if not isinstance(value, TrimPoint):
+        shown = f"a {type(value).__name__}" if isinstance(value, (tuple, list, np.ndarray, dict)) else repr(value)
+        raise ParameterTypeError(name, value, f"{name} = {shown} must be a TrimPoint (from beaver_cas.trim)")
+    return value
 
 
 def _interval(name: str, lo: object, hi: object) -> tuple[float, float]:
     values = []
     for side, v in (("lo", lo), ("hi", hi)):
-        number = float(v) if isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) else None
+        number = None
+        if isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_)):
+            try:
+                number = float(v)
+            except OverflowError:  # an int beyond the float range: no bound on that side
+                number = math.copysign(math.inf, v)
         if number is None or math.isnan(number):
-            raise ValueError(f"{name}: {side} = {v!r} must be a number (+-inf for no bound)")
+            raise ParameterError(name, v, f"{name}: {side} = {v!r} must be a number (+-inf for no bound)")
         values.append(number)
     if values[0] > values[1]:
-        raise ValueError(f"{name}: lo = {values[0]!r} must not exceed hi = {values[1]!r}")
+        raise ParameterError(name, (lo, hi), f"{name}: lo = {values[0]!r} must not exceed hi = {values[1]!r}")
     if values[0] == math.inf or values[1] == -math.inf:
-        raise ValueError(f"{name}: ({values[0]!r}, {values[1]!r}) admits no value")
+        raise ParameterError(name, (lo, hi), f"{name}: ({values[0]!r}, {values[1]!r}) admits no value")
     return values[0], values[1]
 
 
@@ -781,27 +963,71 @@ def heading_change(
     point : TrimPoint
         The start.
     turn : float
-        Heading change [rad], positive to the right.
+        Heading change [rad], positive to the right: 0 < |turn| ≤ `TURN_MAX` (360°).
     bank_max : float
-        Largest |φ| on the way [rad], in (0, 90°).
+        Largest |φ| on the way [rad]: 0 < bank_max < `BANK_MAX` (90°), and steep enough that a
+        steady level turn at it (or at the bank ``nz_max`` allows, arccos(1/nz_max), if smaller)
+        completes ``turn`` within the largest final time, ``T_RANGE[1]``.
     dH_max : float
-        Largest |H − H₀| on the way [m]; the end is at H₀.
+        Largest |H − H₀| on the way [m], > 0 (and never below H = 0); the end is at H₀.
     nz_max : float
-        Largest load factor n_z [g].
+        Largest load factor n_z [g], > 1 (a level turn needs n_z = 1/cos φ).
     n_intervals, method, wind, model
         As for `TrajectoryProblem`.
+
+    Raises
+    ------
+    ParameterError, ParameterTypeError
+        An argument outside its range, naming it, its value and the range.
+    OptimizationError
+        As for `TrajectoryProblem.solve`.
     """
+    point = _trim_point("point", point)
     turn = require_finite("turn", turn)
-    if turn == 0.0:
-        raise ValueError("turn = 0.0 rad: nothing to optimise; give a heading change")
-    bank_max = require_finite("bank_max", bank_max, positive=True)
-    if bank_max >= math.pi / 2:
-        raise ValueError(f"bank_max = {bank_max!r} rad is outside the valid range (0, pi/2)")
+    if not 0.0 < abs(turn) <= TURN_MAX:
+        raise ParameterError(
+            "turn",
+            turn,
+            f"turn = {turn!r} rad ({math.degrees(turn):.6g} deg) is outside the valid range "
+            f"0 < |turn| <= {TURN_MAX:.6g} rad ({math.degrees(TURN_MAX):g} deg)",
+        )
+    bank_max = require_finite("bank_max", bank_max)
+    if not 0.0 < bank_max < BANK_MAX:
+        raise ParameterError(
+            "bank_max",
+            bank_max,
+            f"bank_max = {bank_max!r} rad ({math.degrees(bank_max):.6g} deg) is outside the valid range "
+            f"(0, {BANK_MAX:.6g}) rad (0 to {math.degrees(BANK_MAX):g} deg)",
+        )
     dH_max = require_finite("dH_max", dH_max, positive=True)
-    nz_max = require_finite("nz_max", nz_max, positive=True)
+    nz_max = require_finite("nz_max", nz_max)
+    if not nz_max > 1.0:
+        raise ParameterError(
+            "nz_max",
+            nz_max,
+            f"nz_max = {nz_max!r} g is outside the valid range (1, inf) g: a level turn needs nz = 1/cos(phi) > 1",
+        )
     start = point.values()
     psi0, H0, V0 = start["psi"], start["H"], start["V"]
-    rate = 9.80665 * math.tan(bank_max) / V0
+    bank = min(bank_max, math.acos(1.0 / nz_max))  # the steepest level turn both bounds allow
+    steady = abs(turn) * V0 / (G0 * math.tan(bank))
+    if steady > T_RANGE[1]:
+        least = math.atan(abs(turn) * V0 / (G0 * T_RANGE[1]))
+        if bank == bank_max:
+            name, value = "bank_max", bank_max
+            shown = f"{bank_max!r} rad ({math.degrees(bank_max):.6g} deg)"
+            need = f"bank_max >= {least:.4g} rad ({math.degrees(least):.3g} deg)"
+        else:
+            name, value = "nz_max", nz_max
+            shown, need = f"{nz_max!r} g", f"nz_max >= {1.0 / math.cos(least):.6g} g"
+        raise ParameterError(
+            name,
+            value,
+            f"{name} = {shown} is too small for turn = {turn!r} rad at {V0:g} m/s: a steady level turn at "
+            f"{math.degrees(bank):.3g} deg bank takes {steady:.4g} s, more than the largest final time "
+            f"{T_RANGE[1]:g} s; valid: {need}",
+        )
+    rate = g0 * math.tan(bank_max) / V0
     guess = min(max(1.5 * abs(turn) / rate, 2 * T_RANGE[0]), T_RANGE[1])
     prob = TrajectoryProblem(point, None, n_intervals, method=method, wind=wind, model=model, t_guess=guess)
     prob.final(psi=psi0 + turn, H=H0)
@@ -827,18 +1053,22 @@ def climb(
     point : TrimPoint
         The start.
     dH : float
-        Height to gain [m].
+        Height to gain [m]: 0 < dH ≤ ``atmosphere.H_MAX`` − H₀ (the end stays in the model's domain).
     bank_max, sideslip_max : float
-        Largest |φ| and |β| on the way [rad]. Without them the optimiser rolls and sideslips to the
-        validity limits for about 1.5 % less time (from the β² terms of the polynomials), on a
-        path whose open-loop replay diverges.
+        Largest |φ| and |β| on the way [rad]: 0 < bank_max < `BANK_MAX` (90°), 0 < sideslip_max ≤
+        the aircraft's ``beta_max`` (its validity range). Without them the optimiser rolls and
+        sideslips to the validity limits for about 1.5 % less time (from the β² terms of the
+        polynomials), on a path whose open-loop replay diverges.
     n_intervals, method, wind, model
         As for `TrajectoryProblem`.
     """
-    dH = require_finite("dH", dH, positive=True)
-    bank_max = require_finite("bank_max", bank_max, positive=True)
-    sideslip_max = require_finite("sideslip_max", sideslip_max, positive=True)
+    point = _trim_point("point", point)
     psi0, H0 = (point.values()[name] for name in ("psi", "H"))
+    dH = require_range("dH", dH, 0.0, H_MAX - H0, "m", open_lo=True)
+    bank_max = require_range("bank_max", bank_max, 0.0, BANK_MAX, "rad", open_lo=True, open_hi=True)
+    sideslip_max = require_range(
+        "sideslip_max", sideslip_max, 0.0, resolve_model(model).aircraft.beta_max, "rad", open_lo=True
+    )
     guess = min(max(dH / 5.0, 2 * T_RANGE[0]), T_RANGE[1])
     prob = TrajectoryProblem(point, None, n_intervals, method=method, wind=wind, model=model, t_guess=guess)
     prob.final(H=H0 + dH, psi=psi0, phi=0.0)
@@ -859,12 +1089,12 @@ def glide_path_capture(
     """Minimum-effort capture of a glide path: flight-path angle ``gamma`` [rad] and a steady end after ``t_final`` [s].
 
     The end is steady (`TrajectoryProblem.steady_end`), straight and wings level (φ = r = 0), at
-    the start's heading and airspeed: the trim of that descent. ``n_intervals``, ``method``,
-    ``wind``, ``model`` as for `TrajectoryProblem`.
+    the start's heading and airspeed: the trim of that descent. ``gamma`` within ±30° (±π/6),
+    ``t_final`` within `T_RANGE`; ``n_intervals``, ``method``, ``wind``, ``model`` as for
+    `TrajectoryProblem`.
     """
-    gamma = require_finite("gamma", gamma)
-    if not -math.pi / 6 <= gamma <= math.pi / 6:
-        raise ValueError(f"gamma = {gamma!r} rad is outside the valid range [-pi/6, pi/6]")
+    point = _trim_point("point", point)
+    gamma = require_range("gamma", gamma, -math.pi / 6, math.pi / 6, "rad")
     prob = TrajectoryProblem(point, t_final, n_intervals, method=method, wind=wind, model=model)
     start = point.values()
     prob.final(gamma=gamma, V=start["V"], psi=start["psi"], phi=0.0, r=0.0).steady_end()
