@@ -45,8 +45,7 @@ import pandas as pd
 
 from ._checks import require_bool, require_finite, require_int, require_range
 from ._rk4 import rk4_step
-from .atmosphere import H_MAX
-from .atmosphere import G0
+from .atmosphere import G0, H_MAX
 from .environment import Environment
 from .errors import OptimizationError, ParameterError, ParameterTypeError
 from .model import BeaverModel
@@ -1027,7 +1026,7 @@ def heading_change(
             f"{math.degrees(bank):.3g} deg bank takes {steady:.4g} s, more than the largest final time "
             f"{T_RANGE[1]:g} s; valid: {need}",
         )
-    rate = g0 * math.tan(bank_max) / V0
+    rate = G0 * math.tan(bank_max) / V0
     guess = min(max(1.5 * abs(turn) / rate, 2 * T_RANGE[0]), T_RANGE[1])
     prob = TrajectoryProblem(point, None, n_intervals, method=method, wind=wind, model=model, t_guess=guess)
     prob.final(psi=psi0 + turn, H=H0)
