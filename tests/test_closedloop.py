@@ -657,3 +657,11 @@ def test_fdc_actuators_accept_a_float_speed_and_check_their_commands() -> None:
     assert [b.key for b in actuators.fdc(45.0)] == [b.key for b in actuators.fdc(45)]
     with pytest.raises(bc.ParameterError, match="commands = .* must be three labels"):
         actuators.fdc(45, commands=("a", "b"))  # type: ignore[arg-type]
+
+
+def test_a_singular_closed_loop_is_refused_not_returned_with_nan() -> None:
+    """The aircraft right over the VOR: the NAV law's bearing has no derivative there."""
+    over = bc.trim(bc.WingsLevel(45.0, 1000.0))  # at x_e = y_e = 0, the VOR's position
+    ap = bc.autopilot.Autopilot(over, ("ALH", "NAV"), vor=bc.VOR(0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(bc.ParameterError, match="matrix is not finite at this operating point"):
+        bc.linearize(over, controllers=ap.controllers(), nav=ap.nav, inputs=["H_ref"])

@@ -578,7 +578,17 @@ def linear_loop(
                                                           ca.jacobian(y, z), ca.jacobian(y, r)])  # fmt: skip
     z0 = np.r_[x0, loop.initial_blocks()]
     A, B, C, D = (np.asarray(m) for m in jac(z0, np.zeros(len(channels))))
-    names = [*aircraft, *loop.state_names()[N_X:]]
+    z_names = loop.state_names()
+    rates = [f"{n}_dot" for n in z_names]
+    for label, matrix, rows, cols in (("A", A, rates, z_names), ("B", B, rates, channels),
+                                      ("C", C, output_list, z_names), ("D", D, output_list, channels)):
+        bad = np.argwhere(~np.isfinite(matrix))
+        if bad.size:
+            i, j = bad[0]
+            raise ParameterError("point", None, f"the closed loop's {label} matrix is not finite at this operating "
+                                 f"point (d {rows[i]} / d {cols[j]} = {matrix[i, j]}): a signal is singular here, e.g. "
+                                 "the aircraft over a navaid; linearise at another point")
+    names = [*aircraft, *z_names[N_X:]]
     sys = control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
                      inputs=input_list, outputs=output_list, name="closed_loop")
     sys.state_blocks = {f"{b.name}_{s}": origin[b.name] for b in loop.continuous for s in b.states}
