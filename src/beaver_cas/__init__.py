@@ -1,120 +1,117 @@
-"""beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph."""
+"""beaver_cas: flight dynamics and control of the DHC-2 Beaver on one CasADi graph.
 
+The package imports its modules when a name is first used (``bc.trim`` loads the trim and the
+model, ``bc.simulate`` the simulator, ``bc.linearize`` python-control), so ``import beaver_cas``
+is quick; every public name below is an attribute of the package, and every module
+(``bc.signals``, ``bc.actuators``, ``bc.batch``, ...) one too.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import types
 from importlib.metadata import version
-
-from . import actuators, autopilot, optimize, sensors, signals
-from .aircraft import Aircraft, Limits
-from .batch import BatchResult, approach_batch, simulate_batch
-from .blocks import Controller
-from .codegen import CodegenError, CompiledModel, compiled_model, export
-from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
-from .environment import Environment
-from .errors import (
-    AircraftDataError,
-    AircraftMismatchError,
-    BatchFileError,
-    BeaverError,
-    BeaverWarning,
-    LinearModelFileError,
-    ModelInputError,
-    ParameterError,
-    ParameterTypeError,
-    SimulationStoppedWarning,
-    TrimError,
-    TrimFileError,
-    ValidityWarning,
-)
-from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
-from .model import DOMAIN, OUTPUT_NAMES, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
-from .modes import Mode, Modes, modes
-from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
-from .optimize import OptimizationError, Trajectory, TrajectoryProblem
-from .signals import Signal
-from .simulate import SimResult, simulate
-from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
-from .variables import INPUT_NAMES, INPUTS, STATE_NAMES, STATES, SignalInfo, Signals
-from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind
+from typing import TYPE_CHECKING, Any
 
 __version__ = version("beaver_cas")
 
-__all__ = [
-    "AircraftMismatchError",
-    "BatchResult",
-    "Controller",
-    "LinearModelFileError",
-    "DOMAIN",
-    "Environment",
-    "Gust",
-    "OptimizationError",
-    "Trajectory",
-    "TrajectoryProblem",
-    "actuators",
-    "approach_batch",
-    "autopilot",
-    "optimize",
-    "domain_violation",
-    "sensors",
-    "CodegenError",
-    "CompiledModel",
-    "compiled_model",
-    "export",
-    "ILS",
-    "ILSErrors",
-    "VOR",
-    "ils_noise",
-    "ils_noise_filters",
-    "BoundaryLayerWind",
-    "ConstantWind",
-    "Dryden",
-    "Signal",
-    "SimResult",
-    "Wind",
-    "signals",
-    "simulate",
-    "simulate_batch",
-    "FDC_OUTPUTS",
-    "SUBSYSTEMS",
-    "Mode",
-    "Modes",
-    "jacobians",
-    "linearize",
-    "load_linear",
-    "modes",
-    "save_linear",
-    "INPUTS",
-    "INPUT_NAMES",
-    "OUTPUTS",
-    "OUTPUT_NAMES",
-    "STATES",
-    "STATE_NAMES",
-    "Signals",
-    "XFIX_PRESETS",
-    "Aircraft",
-    "AircraftDataError",
-    "BatchFileError",
-    "BeaverError",
-    "BeaverWarning",
-    "ParameterError",
-    "ParameterTypeError",
-    "SimulationStoppedWarning",
-    "BeaverModel",
-    "Condition",
-    "Limits",
-    "ModelInputError",
-    "PullUp",
-    "SignalInfo",
-    "SteadyRoll",
-    "SteadySideslip",
-    "SteadyTurn",
-    "TrimError",
-    "TrimFileError",
-    "TrimPoint",
-    "ValidityWarning",
-    "WingsLevel",
-    "best_climb",
-    "default_model",
-    "min_power_speed",
-    "trim",
-    "trim_sweep",
-    "xfix_vector",
-]
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    "aircraft": ("Aircraft", "Limits"),
+    "batch": ("BatchResult", "approach_batch", "simulate_batch"),
+    "blocks": ("Controller",),
+    "codegen": ("CompiledModel", "compiled_model", "export"),
+    "conditions": ("Condition", "PullUp", "SteadyRoll", "SteadySideslip", "SteadyTurn", "WingsLevel"),
+    "environment": ("Environment",),
+    "errors": ("AircraftDataError", "AircraftMismatchError", "BatchFileError", "BeaverError", "BeaverWarning",
+               "CodegenError", "LinearModelFileError", "ModelInputError", "OptimizationError", "ParameterError",
+               "ParameterTypeError", "SimulationStoppedWarning", "TrimError", "TrimFileError", "ValidityWarning"),
+    "linearize": ("FDC_OUTPUTS", "SUBSYSTEMS", "jacobians", "linearize", "load_linear", "save_linear"),
+    "model": ("DOMAIN", "OUTPUT_NAMES", "OUTPUTS", "XFIX_PRESETS", "BeaverModel", "default_model",
+              "domain_violation", "xfix_vector"),
+    "modes": ("Mode", "Modes", "modes"),
+    "nav": ("ILS", "VOR", "ILSErrors", "ils_noise", "ils_noise_filters"),
+    "optimize": ("Trajectory", "TrajectoryProblem"),
+    "signals": ("Signal",),
+    "simulate": ("Integration", "SimResult", "simulate"),
+    "trim": ("TrimPoint", "best_climb", "min_power_speed", "trim", "trim_sweep"),
+    "variables": ("INPUT_NAMES", "INPUTS", "STATE_NAMES", "STATES", "SignalInfo", "Signals"),
+    "wind": ("BoundaryLayerWind", "ConstantWind", "Dryden", "Gust", "Wind"),
+}
+"""The public names, by the module that defines them."""
+
+_MODULES = ("actuators", "aerodynamics", "aircraft", "atmosphere", "autopilot", "batch", "blocks", "cli",
+            "closedloop", "codegen", "conditions", "environment", "eom", "errors", "forces", "kinematics",
+            "linearize", "model", "modes", "nav", "optimize", "propulsion", "sensors", "signals", "simulate", "trim",
+            "trimpoint", "variables", "wind")
+"""The package's public modules (attributes of the package, imported on first use)."""
+
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted([*_WHERE, *_MODULES])
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    elif name in _MODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module 'beaver_cas' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+class _Package(types.ModuleType):
+    """The package, whose public names keep their meaning when a submodule of the same name is imported
+    (``simulate``, ``trim``, ``linearize``, ``modes`` are functions; the import system would set the
+    modules in their place)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _WHERE and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+if TYPE_CHECKING:
+    from . import actuators, autopilot, batch, blocks, optimize, sensors, signals
+    from .aircraft import Aircraft, Limits
+    from .batch import BatchResult, approach_batch, simulate_batch
+    from .blocks import Controller
+    from .codegen import CompiledModel, compiled_model, export
+    from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
+    from .environment import Environment
+    from .errors import (
+        AircraftDataError,
+        AircraftMismatchError,
+        BatchFileError,
+        BeaverError,
+        BeaverWarning,
+        CodegenError,
+        LinearModelFileError,
+        ModelInputError,
+        OptimizationError,
+        ParameterError,
+        ParameterTypeError,
+        SimulationStoppedWarning,
+        TrimError,
+        TrimFileError,
+        ValidityWarning,
+    )
+    from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
+    from .model import DOMAIN, OUTPUT_NAMES, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
+    from .modes import Mode, Modes, modes
+    from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
+    from .optimize import Trajectory, TrajectoryProblem
+    from .signals import Signal
+    from .simulate import Integration, SimResult, simulate
+    from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
+    from .variables import INPUT_NAMES, INPUTS, STATE_NAMES, STATES, SignalInfo, Signals
+    from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind

@@ -15,16 +15,19 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import sys
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
-import control
 import numpy as np
 
 from ._checks import require_finite, require_int
 from ._ops import saturate
 from .errors import ParameterError, ParameterTypeError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["Controller", "as_controller", "as_controllers", "pade", "saturate", "transport_delay"]
 
@@ -217,6 +220,8 @@ class Controller:
         ``dt = 0`` (or None) is continuous; ``dt > 0`` discrete with that period (python-control's
         x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k]); ``dt = True`` (unspecified period) is refused.
         """
+        import control
+
         if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
             raise TypeError(f"controller {sys!r} is not a python-control StateSpace or TransferFunction")
         ss = control.ss(sys) if isinstance(sys, control.TransferFunction) else sys
@@ -253,7 +258,8 @@ def as_controller(item: Any) -> Controller:
     """A Controller, or a python-control system converted by `Controller.from_lti`."""
     if isinstance(item, Controller):
         return item
-    if isinstance(item, (control.StateSpace, control.TransferFunction)):
+    control = sys.modules.get("control")  # an LTI system exists only if python-control was imported
+    if control is not None and isinstance(item, (control.StateSpace, control.TransferFunction)):
         return Controller.from_lti(item)
     raise TypeError(f"controllers: {item!r} is not a Controller or a python-control StateSpace/TransferFunction")
 
@@ -268,6 +274,8 @@ def require_shift_register(parameter: str, value: object, samples: int, advice: 
 
 def pade(delay: float, order: int) -> control.StateSpace:
     """Padé approximation of a transport delay [s] of the given order, as a state space."""
+    import control
+
     num, den = control.pade(delay, order)
     return control.ss(control.tf(num, den))
 
@@ -292,6 +300,8 @@ def transport_delay(name: str, input: str, output: str, delay: float, sample_tim
                              f"of sample_time = {sample_time!r} s")
     require_shift_register(f"{name}: delay", delay, n, f"take a sample_time of at least "
                            f"{delay / MAX_SHIFT_REGISTER:.3g} s")
+    import control
+
     lin = Controller.from_lti(control.ss(pade(delay, pade_order), inputs=[input], outputs=[output]), name=f"{name}_pade")
     return Controller(
         name, [f"u{i}" for i in range(1, n + 1)], [input], [output],

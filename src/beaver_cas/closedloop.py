@@ -29,10 +29,9 @@ import dataclasses
 import functools
 import threading
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
-import control
 import numpy as np
 
 from ._checks import names_in, require_bool, require_unique
@@ -45,6 +44,9 @@ from .errors import ParameterError
 from .model import DOMAIN, BeaverModel
 from .nav import I_MAX, ILS, VOR, Navaid, ils_noise_filters, nav_function
 from .variables import N_U, N_X, U, X
+
+if TYPE_CHECKING:
+    import control
 
 SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo", "active")
 """Outputs of `Loop.signals`: model input, model outputs, nav signals, labels, control commands, input signals,
@@ -105,6 +107,8 @@ def _ils(navs: Sequence[Navaid]) -> ILS | None:
 @functools.lru_cache(maxsize=4)
 def noise_filters(kind: str) -> tuple[control.StateSpace, control.StateSpace]:
     """The ILS noise filters (localiser, glideslope) of ``kind`` as state spaces, built once."""
+    import control
+
     filters = ils_noise_filters(kind)  # type: ignore[arg-type]
     return control.ss(filters["loc"]), control.ss(filters["gs"])
 
@@ -589,6 +593,8 @@ def linear_loop(
                                  f"point (d {rows[i]} / d {cols[j]} = {matrix[i, j]}): a signal is singular here, e.g. "
                                  "the aircraft over a navaid; linearise at another point")
     names = [*aircraft, *z_names[N_X:]]
+    import control
+
     sys = control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
                      inputs=input_list, outputs=output_list, name="closed_loop")
     sys.state_blocks = {f"{b.name}_{s}": origin[b.name] for b in loop.continuous for s in b.states}

@@ -20,17 +20,18 @@ import functools
 import math
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import casadi as ca
-import control
 import numpy as np
-from scipy.signal import cont2discrete, lfilter
 
 from ._checks import require_finite, require_range
 from ._ops import saturate, wrap
 from ._types import Scalar
 from .variables import N_X, SignalInfo, X
+
+if TYPE_CHECKING:
+    import control
 
 M_PER_NM = 1852.0
 """Metres per nautical mile."""
@@ -254,6 +255,8 @@ class ILS:
     @staticmethod
     def rate_filter() -> control.TransferFunction:
         """Filtered derivative s/(s + 1) of the ILS angle signals (FDC's block is the lag 1/(s + 1))."""
+        import control
+
         return control.tf([1.0, 0.0], [1.0, 1.0])
 
 
@@ -340,6 +343,8 @@ def ils_noise_filters(
     ``'nasa'`` (NASA CR-2022, LOCNOISE2/GSNOISE2): 5(s + 1.5)/((s + 0.35)(s + 10)) and
     3.9875/(s + 0.25), without parameters.
     """
+    import control
+
     if kind == "nasa":
         return {
             "loc": control.tf([5.0, 7.5], np.polymul([1.0, 0.35], [1.0, 10.0])),
@@ -370,6 +375,8 @@ def ils_noise(
     discretisation; a run-in of 20 time constants is discarded, so the sequence is stationary
     from t = 0. Returns ``t`` [s] and the ``loc`` and ``gs`` noise at the sample times.
     """
+    from scipy.signal import cont2discrete, lfilter
+
     if not (math.isfinite(t_final) and t_final > 0 and math.isfinite(sample_time) and sample_time > 0):
         raise ValueError(f"t_final = {t_final!r} and sample_time = {sample_time!r} must be > 0")
     filters = filters or ils_noise_filters()

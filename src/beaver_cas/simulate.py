@@ -33,12 +33,10 @@ import tempfile
 import threading
 import warnings
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
-import pandas as pd
-from scipy.linalg import cholesky, solve_continuous_lyapunov
 
 from ._build import find_compiler, load_external
 from ._checks import _real, require_bool, require_finite, require_range, require_seed
@@ -53,6 +51,9 @@ from .signals import Piecewise, Signal
 from .trimpoint import TrimPoint, operating_point, resolve_model
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, INPUTS, N_X, U, X
 from .wind import Dryden, Gust, Wind
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 MAX_INTERVALS = 2_000_000
 """Largest number of grid slots in one run."""
@@ -309,6 +310,8 @@ class SimResult:
 
     def to_frame(self, units: bool = True) -> pd.DataFrame:
         """Time histories as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``)."""
+        import pandas as pd
+
         unit = self.units()
         data = {(f"{n} [{u}]" if units and u else n): self[n] for n, u in unit.items()}
         frame = pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
@@ -501,14 +504,16 @@ def _coefficients(T: np.ndarray, sig: Signal, n_sines: int) -> np.ndarray:
 
 def _stationary(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """Cholesky factor of the stationary covariance of ẋ = A x + B w (unit-PSD white noise w)."""
+    from scipy.linalg import cholesky, solve_continuous_lyapunov
+
     P = solve_continuous_lyapunov(A, -B @ B.T)
     return cholesky(P + 1e-12 * np.eye(P.shape[0]), lower=True)
 
 
 @functools.lru_cache(maxsize=64)
 def _turbulence_factor(turbulence: Dryden, V: float) -> np.ndarray:
-    fs = turbulence.filter_system(V)
-    return _stationary(fs.A, fs.B)
+    A, B, _, _ = turbulence.filter_matrices(V)
+    return _stationary(A, B)
 
 
 @functools.lru_cache(maxsize=4)

@@ -34,12 +34,10 @@ import math
 import threading
 import time
 from collections.abc import Iterable
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import casadi as ca
 import numpy as np
-import pandas as pd
-from rich.progress import track
 
 from ._fastcall import FastFunction
 from .conditions import COMMON_PARAMETERS, Condition, WingsLevel
@@ -63,6 +61,9 @@ from .trimpoint import (
     trim_residual,
 )
 from .variables import X
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "ALPHA_RANGE", "BETA_MAX", "GAMMA_MAX", "PHI_MAX", "RESIDUAL_TOL", "SCHEMA", "SCHEMA_VERSION",
@@ -347,7 +348,11 @@ def _sweep_outcomes(conditions: list[Any], model: BeaverModel, show: bool) -> li
         each = (time.perf_counter() - start) / len(idx)
         solved.extend((i, problem, P[:, j], W[:, j], XS[:, j], US[:, j], XD[:, j], each) for j, i in enumerate(idx))
     warm: dict[int, np.ndarray] = {}
-    for i, problem, P, w, x, u, xdot, each in track(solved, description="trimming", transient=True) if show else solved:
+    if show:
+        from rich.progress import track
+
+        solved = track(solved, description="trimming", transient=True)
+    for i, problem, P, w, x, u, xdot, each in solved:
         cond = conditions[i]
         outcome = _judge_newton(cond, problem, P, w, x, u, xdot, each)
         if outcome is None:
@@ -416,6 +421,8 @@ def trim_sweep(
             row.update(success=False, message=str(outcome), residual=np.nan, iterations=0, solve_time=np.nan,
                        **values, gamma=asked["gamma"], turn_rate=asked["turn_rate"])  # fmt: skip
         rows.append(row)
+    import pandas as pd
+
     return pd.DataFrame(rows)
 
 

@@ -13,15 +13,18 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import casadi as ca
-import control
 import numpy as np
 
 from ._checks import require_finite
 from ._types import Scalar
 from .errors import ParameterError
 from .model import DOMAIN
+
+if TYPE_CHECKING:
+    import control
 
 WIND_MAX = DOMAIN["uw"].hi
 """Largest wind speed [m/s] a wind model may give: the model's domain of each body-axis wind component."""
@@ -268,15 +271,24 @@ class Dryden:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         return rng.standard_normal((n, 3)) / math.sqrt(self.sample_time)
 
-    def filter_system(self, V: float) -> control.StateSpace:
-        """The turbulence filters at airspeed ``V`` [m/s] as a python-control system.
+    def filter_matrices(self, V: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A, B, C, D of the turbulence filters at airspeed ``V`` [m/s] (`filter_system` as arrays).
 
-        Inputs: the three noises; outputs: u_g, v_g, w_g [m/s]. Built from the same expressions
-        the simulator integrates, by CasADi's exact Jacobians.
+        Built from the same expressions the simulator integrates, by CasADi's exact Jacobians.
         """
         xt, w = ca.SX.sym("xt", self.n_states), ca.SX.sym("w", 3)
         xdot, vel, _ = self.dynamics(xt, w, V)
         jac = ca.Function("turbulence_jacobians", [xt, w], [ca.jacobian(xdot, xt), ca.jacobian(xdot, w),
-                                                           ca.jacobian(vel, xt), ca.jacobian(vel, w)])  # fmt: skip
+                                                           ca.jacobian(vel, xt), ca.jacobian(vel, w)])
         A, B, C, D = (np.asarray(m) for m in jac(np.zeros(self.n_states), np.zeros(3)))
-        return control.ss(A, B, C, D, inputs=["w_u", "w_v", "w_w"], outputs=["u_g", "v_g", "w_g"], name="dryden")
+        return A, B, C, D
+
+    def filter_system(self, V: float) -> control.StateSpace:
+        """The turbulence filters at airspeed ``V`` [m/s] as a python-control system.
+
+        Inputs: the three noises; outputs: u_g, v_g, w_g [m/s] (`filter_matrices`).
+        """
+        import control
+
+        return control.ss(*self.filter_matrices(V), inputs=["w_u", "w_v", "w_w"], outputs=["u_g", "v_g", "w_g"],
+                          name="dryden")
