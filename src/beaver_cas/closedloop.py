@@ -28,7 +28,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import threading
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
@@ -43,7 +43,7 @@ from .environment import Environment
 from .errors import ParameterError
 from .model import DOMAIN, BeaverModel
 from .nav import I_MAX, ILS, VOR, Navaid, ils_noise_filters, nav_function
-from .variables import N_U, N_X, U, X
+from .variables import N_U, N_X, U, Parts, X
 
 if TYPE_CHECKING:
     import control
@@ -87,6 +87,11 @@ class LoopConfig:
         """Structural identity: blocks by their `Controller.key`."""
         return (self.xfix, self.env, tuple(b.key for b in self.blocks), self.navs, self.ils_noise, self.limits,
                 self.channels, self.n_sines, self.stops)
+
+
+def _flag(rate: float) -> str:
+    """The part of w that flags the samples of the discrete blocks of period ``rate`` [s]."""
+    return f"flag:{rate!r}"
 
 
 def _outside_domain(u: ca.SX, names: Sequence[str]) -> ca.SX:
@@ -142,23 +147,34 @@ class Loop:
         """Names of the blocks' saturation indicators (group ``'active'``), ``'<block>.<name>'``."""
         self._check_wiring()
         n_ils = sum(f.nstates for f in self.noise_filters) if self.noise_filters else 0
-        self.sizes = {"x": N_X, "env": cfg.env.n_states, "ils": n_ils,
-                      **{f"block:{b.name}": len(b.states) for b in self.continuous}}  # fmt: skip
-        self.nz = sum(self.sizes.values())
-        self.nd = sum(len(b.states) + len(b.outputs) + 1 for b in self.discrete)
+        self.z_parts = Parts({"x": N_X, "turbulence": cfg.env.n_states, "ils_noise": n_ils,
+                              **{f"block:{b.name}": len(b.states) for b in self.continuous}})
+        """The continuous state z: the aircraft, the turbulence and ILS-noise filters, each continuous block."""
+        self.d_parts = Parts({f"{b.name}:{part}": size for b in self.discrete
+                              for part, size in (("state", len(b.states)), ("held", len(b.outputs)), ("time", 1))})
+        """The discrete state d: per discrete block its state, its held outputs and the time of its last sample."""
+        self.nz, self.nd = self.z_parts.size, self.d_parts.size
         if self.nz + self.nd > MAX_STATES:
             big = max(blocks, key=lambda b: len(b.states))
             raise ParameterError("controllers", big.name, f"controllers: the loop has {self.nz + self.nd} states, more "
                                  f"than {MAX_STATES} (block {big.name!r} alone has {len(big.states)}); use fewer or "
                                  "coarser blocks")
         self._check_state_names()
-        self.n_traj = self.nz + self.nd + 2
-        """Rows of a trajectory column: z, d and the two monitor rows (`Loop.split`)."""
-        self.n_noise = sum(s.count for s in self.noise_sources)
+        self.traj_parts = Parts({"z": self.nz, "d": self.nd, "monitor": 2})
+        """A trajectory column: z, d and the two rows of `Loop.monitor` (`Loop.split`)."""
+        self.n_traj = self.traj_parts.size
         self.n_coef = 2 + 3 * cfg.n_sines
-        self.nw = 2 + len(self.rates) + self.n_noise + len(cfg.channels) * self.n_coef
-        self.ny = len(model.output_names)
-        self.np = N_U + N_X + self.ny + len(self.nav_names) + 1
+        self.w_parts = Parts({"t": 1, "h": 1, **{_flag(rate): 1 for rate in self.rates},
+                              **{f"noise:{src.name}": src.count for src in self.noise_sources},
+                              **{f"coef:{ch}": self.n_coef for ch in cfg.channels}})
+        """Per slot w: its start time and length [s], a sample flag per discrete period, the held noise of
+        every source, and each input signal's local form c0 + c1 t + Σ a sin(ω t + φ) (``coef:<name>``)."""
+        self.nw = self.w_parts.size
+        self.p_parts = Parts({"u0": N_U, "x0": N_X, "y0": len(model.output_names), "nav0": len(self.nav_names),
+                              "V_ref": 1})
+        """Per run p: the operating point's input and state, model outputs and nav signals there, and the
+        airspeed that turns gust lengths into times."""
+        self.np = self.p_parts.size
         self._lock = threading.Lock()
         self._at_point: FastFunction | None = None
         self._jacobian: ca.Function | None = None
@@ -227,11 +243,11 @@ class Loop:
                                  "names; rename the block or its states")
 
     # -- the graph ----------------------------------------------------------------------------
-    def _exogenous(self, w: ca.SX, t: ca.SX) -> dict[str, ca.SX]:
-        J, base = self.cfg.n_sines, 2 + len(self.rates) + self.n_noise
+    def _exogenous(self, w: dict[str, ca.SX], t: ca.SX) -> dict[str, ca.SX]:
+        J = self.cfg.n_sines
         out = {}
-        for i, name in enumerate(self.cfg.channels):
-            c = w[base + i * self.n_coef : base + (i + 1) * self.n_coef]
+        for name in self.cfg.channels:
+            c = w[f"coef:{name}"]
             value = c[0] + c[1] * t
             for j in range(J):
                 value += c[2 + 3 * j] * ca.sin(c[3 + 3 * j] * t + c[4 + 3 * j])
@@ -241,23 +257,11 @@ class Loop:
     def _network(self, z: ca.SX, d: ca.SX, t: ca.SX, w: ca.SX, p: ca.SX, instant: bool) -> dict[str, ca.SX]:
         m, cfg = self.model, self.cfg
         xfix = ca.DM(cfg.xfix)
-        x = z[:N_X]
-        k = N_X
-        xt = z[k : k + self.sizes["env"]]
-        k += self.sizes["env"]
-        xi = z[k : k + self.sizes["ils"]]
-        k += self.sizes["ils"]
-        u0, x0 = p[:N_U], p[N_U : N_U + N_X]
-        y0 = p[N_U + N_X : N_U + N_X + self.ny]
-        nav0 = p[N_U + N_X + self.ny : N_U + N_X + self.ny + len(self.nav_names)]
-        V_ref = p[self.np - 1]
-        flags = dict(zip(self.rates, ca.vertsplit(w[2 : 2 + len(self.rates)])))
-        noise_all = w[2 + len(self.rates) : 2 + len(self.rates) + self.n_noise]
-        noise, j = {}, 0
-        for src in self.noise_sources:
-            noise[src.name] = noise_all[j : j + src.count]
-            j += src.count
-        exo = self._exogenous(w, t)
+        zs, ds, ws, ps = self.z_parts.unpack(z), self.d_parts.unpack(d), self.w_parts.unpack(w), self.p_parts.unpack(p)
+        x, xt, xi = zs["x"], zs["turbulence"], zs["ils_noise"]
+        u0, x0, y0, nav0, V_ref = ps["u0"], ps["x0"], ps["y0"], ps["nav0"], ps["V_ref"]
+        noise = {src.name: ws[f"noise:{src.name}"] for src in self.noise_sources}
+        exo = self._exogenous(ws, t)
         L = {lab: ca.SX.sym(f"label_{lab}") for lab in self.labels}
         u_in = ca.SX.sym("u", N_U)
         y_model = m.outputs_fixed(x, u_in, xfix)
@@ -289,16 +293,11 @@ class Loop:
         deviation.update(L)
 
         label_expr = {lab: ca.SX(0.0) for lab in self.labels}
-        block_dot, d_new, active = [], [], []
-        kd = 0
+        block_dot, d_new, active = {}, {}, []
         for b in self.cfg.blocks:
             ub = ca.vertcat(*(deviation[lab] for lab in b.inputs), noise.get(b.name, ca.SX(0, 1)))
-            nx = len(b.states)
             if b.discrete:
-                xd = d[kd : kd + nx]
-                yh = d[kd + nx : kd + nx + len(b.outputs)]
-                tl = d[kd + nx + len(b.outputs)]
-                kd += nx + len(b.outputs) + 1
+                xd, yh, tl = (ds[f"{b.name}:{part}"] for part in ("state", "held", "time"))
 
                 def held(xs: ca.SX, ys: ca.SX, s: ca.SX, b: Controller = b) -> ca.SX:
                     return b.hold_function(xs, ys, s) if b.hold_function is not None else ys
@@ -306,16 +305,17 @@ class Loop:
                 active.append(b.saturation_function(xd, ub))
                 if instant:
                     f, g = b.function(xd, ub)
-                    flag = flags[b.dt]
+                    flag = ws[_flag(b.dt)]
                     out = flag * g + (1 - flag) * held(xd, yh, t - tl)
-                    d_new += [flag * f + (1 - flag) * xd, flag * g + (1 - flag) * yh, flag * t + (1 - flag) * tl]
+                    d_new.update({f"{b.name}:state": flag * f + (1 - flag) * xd,
+                                  f"{b.name}:held": flag * g + (1 - flag) * yh,
+                                  f"{b.name}:time": flag * t + (1 - flag) * tl})
                 else:
                     out = held(xd, yh, t - tl)
             else:
-                xb = z[k : k + nx]
-                k += nx
+                xb = zs[f"block:{b.name}"]
                 f, out = b.function(xb, ub)
-                block_dot.append(f)
+                block_dot[f"block:{b.name}"] = f
                 active.append(b.saturation_function(xb, ub))
             for i, lab in enumerate(b.outputs):
                 label_expr[lab] = label_expr[lab] + out[i]
@@ -349,8 +349,8 @@ class Loop:
                              "sensor delay) or remove the feedthrough")  # fmt: skip
         xdot = m.f_fixed(x, u_in, xfix)
         exprs = {
-            "zdot": ca.vertcat(xdot, xt_dot, ils_dot, *block_dot),
-            "d_new": ca.vertcat(*d_new) if d_new else ca.SX(0, 1),
+            "zdot": self.z_parts.stack({"x": xdot, "turbulence": xt_dot, "ils_noise": ils_dot, **block_dot}),
+            "d_new": self.d_parts.stack(d_new) if instant else ca.SX(0, 1),
             "u": u_in,
             "y": y_model,
             "nav": nav_vec,
@@ -390,9 +390,9 @@ class Loop:
         the controls with ``limits=False``) and how many stop conditions hold; part of every trajectory column."""
         self._flow_expressions = (z, d, t, w, p, flow["zdot"])
         inst = self._network(z, d, t, w, p, instant=True)
-        d_new = ca.substitute(inst["d_new"], t, w[0])
+        d_new = ca.substitute(inst["d_new"], t, self.slot_start(w))
         self.instant = ca.Function("instant", [z, d, w, p], [d_new], ["z", "d", "w", "p"], ["d_new"])
-        outs = [ca.substitute(flow[k], t, w[0]) for k in SIGNALS]
+        outs = [ca.substitute(flow[k], t, self.slot_start(w)) for k in SIGNALS]
         at = ca.Function("at", [z, d, w, p], outs)
         values = at(z, self.instant(z, d, w, p), w, p)
         self.signals = ca.Function("signals", [z, d, w, p], values, ["z", "d_prev", "w", "p"], list(SIGNALS))
@@ -408,6 +408,14 @@ class Loop:
                 self._jacobian = ca.Function("flow_jacobian", [z, d, t, w, p], [ca.jacobian(zdot, z)])
             return self._jacobian
 
+    def slot_start(self, w: Any) -> Any:
+        """The start time of the slot [s] in w."""
+        return w[self.w_parts.slice("t")][0]
+
+    def slot_length(self, w: Any) -> Any:
+        """The length of the slot [s] in w."""
+        return w[self.w_parts.slice("h")][0]
+
     def rk4_slot(self, substeps: int = 1) -> ca.Function:
         """``slot(zd, w, p) -> zd⁺``: the instant update at the slot's start, then ``substeps`` RK4 steps over h.
 
@@ -416,22 +424,23 @@ class Loop:
         """
         if substeps == 1:
             zd, w, p = ca.SX.sym("zd", self.n_traj), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
-            z, d = zd[: self.nz], zd[self.nz : self.nz + self.nd]
+            z, d, _ = self.split(zd)
+            t0, h = self.slot_start(w), self.slot_length(w)
             d1 = self.instant(z, d, w, p)
-            z_next = rk4_step(lambda zs, s: self.flow(zs, d1, w[0] + s, w, p), z, w[1])
-            return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, w[0], w, p))])
-        zs, ds, t0, ws, ps = (ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1),
+            z_next = rk4_step(lambda zs, s: self.flow(zs, d1, t0 + s, w, p), z, h)
+            return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))])
+        zs, ds, ts, ws, ps = (ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1),
                                                               ("w", self.nw), ("p", self.np)))
-        h = ws[1] / substeps
-        step = ca.Function("substep", [zs, ds, t0, ws, ps],
-                           [rk4_step(lambda zz, s: self.flow(zz, ds, t0 + s, ws, ps), zs, h)])
+        step = ca.Function("substep", [zs, ds, ts, ws, ps],
+                           [rk4_step(lambda zz, s: self.flow(zz, ds, ts + s, ws, ps), zs, self.slot_length(ws) / substeps)])
         zd, w, p = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
-        z, d = zd[: self.nz], zd[self.nz : self.nz + self.nd]
+        z, d, _ = self.split(zd)
+        t0, h = self.slot_start(w), self.slot_length(w)
         d1 = self.instant(z, d, w, p)
         z_next = z
         for k in range(substeps):
-            z_next = step(z_next, d1, w[0] + k * w[1] / substeps, w, p)
-        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, w[0], w, p))])
+            z_next = step(z_next, d1, t0 + k * h / substeps, w, p)
+        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))])
 
     def cvodes_slot(self, rtol: float, atol: float, stiff: bool = False) -> ca.Function:
         """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot).
@@ -442,61 +451,72 @@ class Loop:
         z, tau = ca.SX.sym("z", self.nz), ca.SX.sym("tau")
         par = ca.SX.sym("par", self.nd + self.nw + self.np)
         d, w, p = par[: self.nd], par[self.nd : self.nd + self.nw], par[self.nd + self.nw :]
-        ode = w[1] * self.flow(z, d, w[0] + w[1] * tau, w, p)
+        h = self.slot_length(w)
+        ode = h * self.flow(z, d, self.slot_start(w) + h * tau, w, p)
         opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000, "disable_internal_warnings": True,
                 "linear_multistep_method": "bdf" if stiff else "adams",
                 "nonlinear_solver_iteration": "newton" if stiff else "functional"}
         integ = ca.integrator("slot_cvodes", "cvodes", {"x": z, "p": par, "t": tau, "ode": ode}, 0.0, 1.0, opts)
         zd, wm, pm = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
-        zm, dm = zd[: self.nz], zd[self.nz : self.nz + self.nd]
+        zm, dm, _ = self.split(zd)
         d1 = self.instant(zm, dm, wm, pm)
         xf = integ(x0=zm, p=ca.vertcat(d1, wm, pm))["xf"]
-        return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1, self.monitor(zm, d1, wm[0], wm, pm))])
+        return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1, self.monitor(zm, d1, self.slot_start(wm), wm, pm))])
 
-    def initial_state(self, x0: np.ndarray, environment: Sequence[np.ndarray]) -> np.ndarray:
-        """A trajectory column at t = 0: the aircraft state, the environment's filter states (turbulence,
-        ILS noise, in that order), the blocks' initial states, the discrete states and a clear monitor."""
-        return np.r_[x0, *environment, self.initial_blocks(), self.initial_discrete(), 0.0, 0.0]
+    def initial_state(self, x0: np.ndarray, turbulence: np.ndarray | None = None,
+                      ils_noise: np.ndarray | None = None) -> np.ndarray:
+        """A trajectory column at t = 0: the aircraft state, the turbulence and ILS-noise filter states (zero
+        if not given), the blocks' initial states, the discrete states and a clear monitor."""
+        sizes = self.z_parts.sizes
+        z = self.z_parts.pack({"x": x0, "turbulence": np.zeros(sizes["turbulence"]) if turbulence is None else turbulence,
+                               "ils_noise": np.zeros(sizes["ils_noise"]) if ils_noise is None else ils_noise,
+                               **{f"block:{b.name}": b.initial for b in self.continuous}})
+        return self.traj_parts.pack({"z": z, "d": self.initial_discrete(), "monitor": np.zeros(2)})
 
-    def split(self, traj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def split(self, traj: Any) -> tuple[Any, Any, Any]:
         """Trajectory columns (`n_traj`, n) as z (nz, n), d (nd, n) and the monitor (2, n): inputs outside the
         model's domain, stop conditions that hold (`Loop.monitor`, for the slot that starts at the column)."""
-        return traj[: self.nz], traj[self.nz : self.nz + self.nd], traj[self.nz + self.nd :]
+        parts = self.traj_parts.unpack(traj)
+        return parts["z"], parts["d"], parts["monitor"]
+
+    def slot_inputs(self, T: np.ndarray, flags: Sequence[np.ndarray], noise: Sequence[np.ndarray],
+                    coefficients: Mapping[str, np.ndarray]) -> np.ndarray:
+        """W (nw, len(T)): w at every grid point T [s] (the last one ends the run: h = 0), with the sample
+        flags of every discrete period, the held noise of every source (rows of each, one column per
+        point) and the local-form coefficients of every input signal (zeros for one a run leaves out)."""
+        n = T.size
+        return self.w_parts.pack({"t": T[None, :], "h": np.r_[np.diff(T), 0.0][None, :],
+                                  **{_flag(rate): row[None, :] for rate, row in zip(self.rates, flags, strict=True)},
+                                  **{f"noise:{src.name}": rows for src, rows in zip(self.noise_sources, noise, strict=True)},
+                                  **{f"coef:{ch}": coefficients.get(ch, np.zeros((self.n_coef, n)))
+                                     for ch in self.cfg.channels}})
 
     def run_parameters(self, x0: np.ndarray, u0: np.ndarray) -> np.ndarray:
-        """The per-run parameters p = [u0, x0, trim outputs, trim nav signals, V_ref] of an operating point."""
+        """The per-run parameters p (`p_parts`) of an operating point."""
         with self._lock:
             if self._at_point is None:
                 xs, us = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U)
                 self._at_point = FastFunction(ca.Function("at_point", [xs, us], [self.model.outputs(xs, us),
                                                                                  self.nav_function(xs)[0]]))  # fmt: skip
         y0, nav0 = self._at_point(x0, u0)
-        return np.r_[u0, x0, y0.ravel(), nav0.ravel(), x0[X.index("V")]]
+        return self.p_parts.pack({"u0": u0, "x0": x0, "y0": y0.ravel(), "nav0": nav0.ravel(),
+                                  "V_ref": x0[X.index("V")]})
 
     def initial_discrete(self) -> np.ndarray:
         """Discrete states before the first sample: initial states, zero held outputs, t = 0."""
-        parts = [np.r_[b.initial, np.zeros(len(b.outputs)), 0.0] for b in self.discrete]
-        return np.concatenate(parts) if parts else np.zeros(0)
-
-    def initial_blocks(self) -> np.ndarray:
-        """Initial continuous block states."""
-        parts = [np.asarray(b.initial) for b in self.continuous]
-        return np.concatenate(parts) if parts else np.zeros(0)
+        return self.d_parts.pack({f"{b.name}:{part}": value for b in self.discrete for part, value in
+                                  (("state", b.initial), ("held", np.zeros(len(b.outputs))), ("time", 0.0))})
 
     def discrete_state_index(self) -> dict[str, int]:
         """Row of d of each discrete block state, by ``<block>_<state>`` (held outputs and times excluded)."""
-        out, k = {}, 0
-        for b in self.discrete:
-            for i, name in enumerate(b.states):
-                out[f"{b.name}_{name}"] = k + i
-            k += len(b.states) + len(b.outputs) + 1
-        return out
+        return {f"{b.name}_{name}": self.d_parts.slice(f"{b.name}:state").start + i
+                for b in self.discrete for i, name in enumerate(b.states)}
 
     def state_names(self) -> list[str]:
         """Names of z: the aircraft states, ``turbulence_i``, ``ils_noise_i``, ``<block>_<state>``."""
         names = list(self.model.state_names)
-        names += [f"turbulence_{i}" for i in range(self.sizes["env"])]
-        names += [f"ils_noise_{i}" for i in range(self.sizes["ils"])]
+        names += [f"turbulence_{i}" for i in range(self.z_parts.sizes["turbulence"])]
+        names += [f"ils_noise_{i}" for i in range(self.z_parts.sizes["ils_noise"])]
         names += [f"{b.name}_{s}" for b in self.continuous for s in b.states]
         return names
 
@@ -557,11 +577,11 @@ def linear_loop(
     cfg = LoopConfig(tuple(float(v) for v in xfix), env, tuple(lin), navs, None, limits, channels, 0)
     loop = Loop(model, cfg)
     z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))
-    coef = [ca.vertcat(r[i], 0.0) for i in range(len(channels))]
-    w = ca.vertcat(0.0, 0.0, ca.SX.zeros(loop.n_noise), *coef)
+    w = loop.w_parts.stack({"t": 0.0, "h": 0.0, **{f"noise:{src.name}": ca.SX.zeros(src.count) for src in
+                                                   loop.noise_sources},
+                            **{f"coef:{ch}": ca.vertcat(r[i], 0.0) for i, ch in enumerate(channels)}})
     p_run = loop.run_parameters(x0, u0)
-    y0 = p_run[N_U + N_X : N_U + N_X + loop.ny]
-    nav0 = p_run[N_U + N_X + loop.ny : N_U + N_X + loop.ny + len(loop.nav_names)]
+    y0, nav0 = (loop.p_parts.unpack(p_run)[part] for part in ("y0", "nav0"))
     p = ca.DM(p_run)
     zdot = loop.flow(z, ca.DM.zeros(0, 1), 0.0, w, p)
     sig = dict(zip(SIGNALS, loop.signals(z, ca.DM.zeros(0, 1), w, p)))
@@ -572,17 +592,16 @@ def linear_loop(
     named.update({n: sig["u"][i] - u0[i] for i, n in enumerate(model.input_names) if n not in named})
     z_names = loop.state_names()
     named.update({n: z[i] for i, n in enumerate(z_names) if i >= N_X})
+    blocks_at = loop.z_parts.slice("ils_noise").stop  # the block states follow the environment's
     aircraft = list(model.state_names) if states is None else _names("states", states, model.state_names)
     output_list = aircraft if outputs is None else _names("outputs", outputs, tuple(named))
-    keep = [model.state_names.index(n) for n in aircraft] + list(range(N_X + loop.sizes["env"] + loop.sizes["ils"],
-                                                                       loop.nz))  # fmt: skip
+    keep = [model.state_names.index(n) for n in aircraft] + list(range(blocks_at, loop.nz))
     index = [channels.index(n) for n in input_list]
     y = ca.vertcat(*(named[n] for n in output_list))
     jac = ca.Function("closed_loop_jacobians", [z, r], [ca.jacobian(zdot, z), ca.jacobian(zdot, r),
                                                           ca.jacobian(y, z), ca.jacobian(y, r)])  # fmt: skip
-    z0 = np.r_[x0, loop.initial_blocks()]
+    z0 = loop.split(loop.initial_state(x0))[0]
     A, B, C, D = (np.asarray(m) for m in jac(z0, np.zeros(len(channels))))
-    z_names = loop.state_names()
     rates = [f"{n}_dot" for n in z_names]
     for label, matrix, rows, cols in (("A", A, rates, z_names), ("B", B, rates, channels),
                                       ("C", C, output_list, z_names), ("D", D, output_list, channels)):

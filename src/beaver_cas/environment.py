@@ -59,11 +59,6 @@ class Environment:
         """Number of environment states (the turbulence filters)."""
         return Dryden.n_states if self.turbulence is not None else 0
 
-    @property
-    def n_noise(self) -> int:
-        """Number of white-noise inputs (one per turbulence axis)."""
-        return 3 if self.turbulence is not None else 0
-
     def model_inputs(
         self,
         model: BeaverModel,

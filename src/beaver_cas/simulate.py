@@ -594,21 +594,20 @@ def _plan(
     p = loop.run_parameters(x0, u0)
     V0 = float(x0[X.index("V")])
     W_list, zd0 = [], []
-    fixed = np.vstack([T, np.r_[np.diff(T), 0.0], *flags])
     for sigs, seed in zip(signals_list, seeds):
         rng = np.random.default_rng(seed)
-        z_env: list[np.ndarray] = []
-        if env.turbulence is not None:
+        turbulence = None
+        if env.turbulence is not None:  # the filters start in their stationary distribution
             factor = _turbulence_factor(env.turbulence, V0)
-            z_env.append(factor @ rng.standard_normal(factor.shape[0]))
-        z_env += [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop.cfg.ils_noise)]
+            turbulence = factor @ rng.standard_normal(factor.shape[0])
+        ils = [factor @ rng.standard_normal(factor.shape[0]) for factor in _noise_factors(loop.cfg.ils_noise)]
         noise_rows = []
         for src, times, index in zip(loop.noise_sources, noise_times, held):
             samples = rng.standard_normal((times.size, src.count)) / math.sqrt(src.sample_time)
             noise_rows.append(samples[index].T)
-        coef = [_coefficients(T, sigs[ch], n_sines) if ch in sigs else np.zeros((loop.n_coef, n)) for ch in channels]
-        W_list.append(np.vstack([fixed, *noise_rows, *coef]))
-        zd0.append(loop.initial_state(x0, z_env))
+        coefficients = {ch: _coefficients(T, sig, n_sines) for ch, sig in sigs.items()}
+        W_list.append(loop.slot_inputs(T, flags, noise_rows, coefficients))
+        zd0.append(loop.initial_state(x0, turbulence, np.concatenate(ils) if ils else None))
     P = np.tile(p, (len(W_list), 1))
     step = _choose_step(sim, zd0[0], W_list[0], P[0], float(np.max(np.diff(T))), method,
                         _fastest_sine(signals_list))
@@ -653,8 +652,8 @@ def _fastest_sine(signals_list: Sequence[Mapping[str, Signal]]) -> tuple[float, 
 
 def _state_owners(loop: Loop) -> list[str]:
     """What each row of the continuous state z belongs to: the aircraft, the environment or a block."""
-    names = {"x": "aircraft", "env": "turbulence", "ils": "ILS noise"}
-    return [names.get(key, key.removeprefix("block:")) for key, size in loop.sizes.items() for _ in range(size)]
+    names = {"x": "aircraft", "turbulence": "turbulence", "ils_noise": "ILS noise"}
+    return [names.get(key, key.removeprefix("block:")) for key, size in loop.z_parts.sizes.items() for _ in range(size)]
 
 
 def _fastest_mode(loop: Loop, zd0: np.ndarray, w0: np.ndarray, p0: np.ndarray) -> tuple[float, str]:
@@ -662,7 +661,7 @@ def _fastest_mode(loop: Loop, zd0: np.ndarray, w0: np.ndarray, p0: np.ndarray) -
     (the owner with the largest modal participation |lᵢ rᵢ|); (0, '') if the Jacobian is not finite."""
     z0, d0, _ = loop.split(zd0)
     d1 = np.asarray(loop.instant(z0, d0, w0, p0)).ravel()
-    J = np.asarray(loop.flow_jacobian()(z0, d1, w0[0], w0, p0))
+    J = np.asarray(loop.flow_jacobian()(z0, d1, loop.slot_start(w0), w0, p0))
     if not np.all(np.isfinite(J)):
         return 0.0, ""
     owners = _state_owners(loop)

@@ -8,7 +8,10 @@ import operator
 import sys
 from collections.abc import Iterable, Mapping
 from types import MappingProxyType
-from typing import SupportsIndex, overload
+from typing import Any, SupportsIndex, overload
+
+import casadi as ca
+import numpy as np
 
 from .errors import ParameterError, ParameterTypeError
 
@@ -170,6 +173,60 @@ class Layout:
             raise ValueError(f"part: unknown part {part!r}; valid: {', '.join(self.parts)}")
         first, last = self.parts[part]
         return slice(self.index(first), self.index(last) + 1)
+
+
+@dataclasses.dataclass(frozen=True)
+class Parts:
+    """A vector made of named parts of given sizes, in order: where each part sits, and packing and unpacking.
+
+    The loops of `beaver_cas.closedloop` describe their state, discrete-state, per-slot and per-run
+    vectors this way, so that whoever packs a vector and whoever reads it use one definition.
+
+    Attributes
+    ----------
+    sizes : Mapping[str, int]
+        The parts' lengths by name, in the vector's order.
+    """
+
+    sizes: Mapping[str, int]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sizes", MappingProxyType(dict(self.sizes)))
+
+    @property
+    def size(self) -> int:
+        """Length of the vector."""
+        return sum(self.sizes.values())
+
+    def slice(self, part: str) -> slice:
+        """The positions of ``part``; `ParameterError` listing the parts if unknown."""
+        start = 0
+        for name, size in self.sizes.items():
+            if name == part:
+                return slice(start, start + size)
+            start += size
+        raise ParameterError("part", part, f"part: unknown part {part!r}; valid: {', '.join(self.sizes)}")
+
+    def unpack(self, vector: Any) -> dict[str, Any]:
+        """Every part of ``vector`` (rows of a column vector, a CasADi expression or a 1-D/2-D array) by name."""
+        return {name: vector[self.slice(name)] for name in self.sizes}
+
+    def pack(self, parts: Mapping[str, Any]) -> np.ndarray:
+        """The numpy vector of ``parts``, one entry per part: 1-D parts give a vector, 2-D parts (rows of
+        the part, one column per slot or run) a matrix; a missing, unknown or mis-sized part is refused."""
+        missing = [name for name in self.sizes if name not in parts]
+        extra = [name for name in parts if name not in self.sizes]
+        if missing or extra:
+            raise ParameterError("parts", sorted(parts), f"parts: missing {missing}, unknown {extra}")
+        blocks = [np.atleast_1d(np.asarray(parts[name], dtype=float)) for name in self.sizes]
+        for (name, size), block in zip(self.sizes.items(), blocks):
+            if block.shape[0] != size:
+                raise ParameterError("parts", name, f"parts[{name!r}] has {block.shape[0]} rows, expected {size}")
+        return np.concatenate(blocks, axis=0) if blocks else np.zeros(0)
+
+    def stack(self, parts: Mapping[str, Any]) -> ca.SX:
+        """The CasADi column vector of ``parts`` (expressions or numbers), in the vector's order."""
+        return ca.vertcat(*(parts[name] for name in self.sizes)) if self.sizes else ca.SX(0, 1)
 
 
 X = Layout(STATES, MappingProxyType({
