@@ -42,7 +42,7 @@ from ._build import find_compiler, load_external
 from ._checks import _real, require_bool, require_finite, require_range, require_seed
 from ._fastcall import FastFunction
 from .blocks import as_controllers
-from .closedloop import SIGNALS, Loop, LoopConfig, noise_filters
+from .closedloop import Loop, LoopConfig, noise_filters
 from .environment import Environment
 from .errors import ParameterError, ParameterTypeError, SimulationStoppedWarning
 from .model import BeaverModel, domain_violation, xfix_vector
@@ -144,6 +144,11 @@ class _Simulator:
             return FastFunction(run.map(runs, "thread", 2) if runs > 1 else run)
 
         return self._cached(("run", method, n_slots, runs, plan.rtol, plan.atol, step.substeps, step.stiff), build)
+
+    def evaluate_one(self, key: str, z: np.ndarray, d_prev: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """One group of the loop's signals at one grid point (a diagnosis, not a whole run)."""
+        fn = self._cached(("signal one", key), lambda: FastFunction(self.loop.signal[key]))
+        return fn(z, d_prev, w, p)[0].ravel()
 
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
         """One group of the loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points."""
@@ -783,19 +788,24 @@ def _checked_end(plan: _Plan, run: int, cols: np.ndarray, failed: str | None) ->
 def _stop_reason(plan: _Plan, run: int, col: np.ndarray, j: int) -> str:
     """The reason of the first stop condition that holds at grid point ``j`` (its own, or the condition)."""
     loop = plan.sim.loop
-    sig = dict(zip(SIGNALS, (_signals_at(plan, run, col, j, key) for key in SIGNALS)))
-    values = {**dict(zip(loop.model.state_names, col[:N_X])), **dict(zip(loop.model.output_names, sig["y"])),
-              **dict(zip(loop.nav_names, sig["nav"])), **dict(zip(loop.labels, sig["labels"]))}
+    groups = {"y": loop.model.output_names, "nav": loop.nav_names, "labels": loop.labels}
+
+    def value_of(name: str) -> float:
+        if name in loop.model.state_names:
+            return float(col[loop.model.state_names.index(name)])
+        key = next(k for k, names in groups.items() if name in names)
+        return float(_signals_at(plan, run, col, j, key)[list(groups[key]).index(name)])
+
     for (name, op, value), reason in zip(loop.cfg.stops, plan.reasons):
-        if (values[name] <= value) if op == "<=" else (values[name] >= value):
+        if (value_of(name) <= value) if op == "<=" else (value_of(name) >= value):
             return reason or f"{name} {op} {value:g} at t = {plan.T[j]:.4g} s"
     return f"a stop condition holds at t = {plan.T[j]:.4g} s"
 
 
 def _signals_at(plan: _Plan, run: int, col: np.ndarray, j: int, key: str) -> np.ndarray:
     """The signal group ``key`` at grid point ``j`` of a run, from its trajectory column there."""
-    z, d, _ = plan.sim.loop.split(col[:, None])
-    return plan.sim.evaluate(key, z, d, plan.W[run][:, j : j + 1], plan.p[run])[:, 0]
+    z, d, _ = plan.sim.loop.split(col)
+    return plan.sim.evaluate_one(key, z, d, plan.W[run][:, j], plan.p[run])
 
 
 def _non_finite(plan: _Plan, run: int, col: np.ndarray, j: int) -> str:
