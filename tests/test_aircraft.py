@@ -461,3 +461,23 @@ def test_from_dict_inverts_to_dict_and_revalidates() -> None:
         bc.Aircraft.from_dict({**data, "limits": {**data["limits"], "n_min": 2400.0}})
     with pytest.raises(TypeError, match="wingspan"):
         bc.Aircraft.from_dict({**data, "wingspan": 14.63})
+
+
+def test_a_deeply_nested_or_oversized_file_is_an_aircraft_data_error(tmp_path: Path) -> None:
+    """The audit's toml-deep (a raw RecursionError) and a file above `MAX_FILE_BYTES` (read whole before)."""
+    from beaver_cas.aircraft import MAX_FILE_BYTES
+
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 200_000 + "]" * 200_000)
+    with pytest.raises(bc.AircraftDataError, match=rf"^{re.escape(str(deep))}: not valid TOML: nested too deeply"):
+        bc.Aircraft.from_toml(deep)
+    assert MAX_FILE_BYTES == 1 << 20
+    big = tmp_path / "big.toml"
+    big.write_text(BUNDLED + "#" * MAX_FILE_BYTES)  # valid TOML (a comment), but above the limit
+    limit = r"its .* bytes .* exceed the limit of 1048576 bytes \(1 MiB\)"
+    with pytest.raises(bc.AircraftDataError, match=rf"big\.toml: cannot read the aircraft data file: {limit}"):
+        bc.Aircraft.from_toml(big)
+    exact = tmp_path / "exact.toml"
+    exact.write_text(BUNDLED + "#" * (MAX_FILE_BYTES - len(BUNDLED.encode()) - 1) + "\n")
+    assert exact.stat().st_size == MAX_FILE_BYTES
+    assert bc.Aircraft.from_toml(exact).fingerprint == bc.Aircraft.beaver().fingerprint

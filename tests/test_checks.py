@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -128,9 +129,53 @@ def test_flight_conditions_use_the_shared_checks() -> None:
         bc.WingsLevel(True, 1000.0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"^WingsLevel\.H = None must be a finite number$"):
         bc.WingsLevel(45.0, None)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=r"^PullUp\.n = 0\.0 is outside the valid range \(0, inf\) RPM$"):
+    with pytest.raises(ValueError, match=r"^PullUp\.n = 0\.0 is outside the valid range \(0, 5000\] RPM$"):
         bc.PullUp(45.0, 1000.0, n=0.0)
     with pytest.raises(ValueError, match=r"^SteadyTurn\.phi = 1\.6 is outside the valid range \(-1\.5708, 1\.5708\)"):
         bc.SteadyTurn(45.0, 1000.0, turn_rate=0.1, coordinated=False, phi=1.6)
     with pytest.raises(TypeError, match=r"^SteadyTurn\.coordinated = 'yes' must be True or False$"):
         bc.SteadyTurn(45.0, 1000.0, turn_rate=0.1, coordinated="yes")  # type: ignore[arg-type]
+
+
+# -- the one reader of the files a user names (beaver_cas._files) ------------------------------------------------
+@given(size=st.integers(0, 64), limit=st.integers(0, 64))
+def test_read_regular_file_returns_the_bytes_up_to_exactly_the_limit(
+    tmp_path_factory: pytest.TempPathFactory, size: int, limit: int
+) -> None:
+    from beaver_cas._files import read_regular_file
+
+    path = tmp_path_factory.mktemp("read") / "f.bin"
+    data = bytes(range(size))
+    path.write_bytes(data)
+    if size <= limit:
+        assert read_regular_file(path, "a test file", limit, bc.TrimFileError) == data
+    else:
+        refused = rf"f\.bin: cannot read a test file: its {size} bytes exceed the limit of {limit} bytes for a test"
+        with pytest.raises(bc.TrimFileError, match=refused):
+            read_regular_file(path, "a test file", limit, bc.TrimFileError)
+
+
+def test_read_regular_file_follows_a_symlink_to_a_file_only(tmp_path: Path) -> None:
+    from beaver_cas._files import read_regular_file
+
+    target = tmp_path / "target.txt"
+    target.write_bytes(b"abc")
+    (tmp_path / "to_file").symlink_to(target)
+    (tmp_path / "to_zero").symlink_to("/dev/zero")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    assert read_regular_file(tmp_path / "to_file", "a file", 10, bc.AircraftDataError) == b"abc"
+    with pytest.raises(bc.AircraftDataError, match=r"to_zero: cannot read a file: it is a character device"):
+        read_regular_file(tmp_path / "to_zero", "a file", 10, bc.AircraftDataError)
+    with pytest.raises(bc.AircraftDataError, match=r"dangling: cannot read a file: No such file or directory$"):
+        read_regular_file(tmp_path / "dangling", "a file", 10, bc.AircraftDataError)
+    with pytest.raises(bc.errors.ParameterTypeError, match=r"^path = b'x' must be a str or a path"):
+        read_regular_file(b"x", "a file", 10, bc.AircraftDataError)  # type: ignore[arg-type]
+
+
+def test_brief_is_one_bounded_line() -> None:
+    from beaver_cas._files import brief
+
+    assert brief(np.zeros((3, 4))) == "array of dtype float64 and shape (3, 4)"
+    assert brief([np.float64(1.5), np.True_]) == "[1.5, True]"
+    long = brief({"x": "y" * 10_000, "list": list(range(10_000))})
+    assert len(long) < 200 and "\n" not in brief("a\nb" * 50)

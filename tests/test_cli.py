@@ -563,3 +563,166 @@ def test_a_bad_codegen_prefix_names_the_option(tmp_path: Path) -> None:
     line = error_line(invoke("codegen", "--out", tmp_path / "c", "--prefix", "9x"), 2)
     assert line.startswith("Error: Invalid value for '--prefix':") and "'9x'" in line and "C identifier" in line
     assert not (tmp_path / "c").exists()
+
+
+# -- files that are not regular files, forged trims, ranges, units (issue 17, audit class 7) -------------------
+_NON_REGULAR_CLI = """
+import json, sys
+from click.testing import CliRunner
+from beaver_cas.cli import main
+fifo = sys.argv[1]
+out = []
+for args in (["tour", "--aircraft", fifo], ["tour", "--aircraft", "/dev/zero"], ["linearize", "--trim", fifo],
+             ["linearize", "--trim", "/dev/zero"], ["simulate", "--trim", fifo], ["batch", "--trim", "/dev/zero",
+             "--out", fifo + ".parquet"], ["model", "--aircraft", fifo]):
+    result = CliRunner().invoke(main, args)
+    out.append([args, result.exit_code, result.output])
+print(json.dumps(out))
+"""
+
+
+def test_a_fifo_or_a_device_given_as_a_file_is_a_usage_error(tmp_path: Path) -> None:
+    """The audit's tour/linearize with --aircraft or --trim a FIFO (hung) or /dev/zero (MemoryError traceback)."""
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    child = [sys.executable, "-c", _NON_REGULAR_CLI, str(fifo)]
+    done = subprocess.run(child, capture_output=True, text=True, timeout=120, check=True)
+    for args, exit_code, output in json.loads(done.stdout):
+        option, path = args[1], args[2]
+        kind = "a character device" if path == "/dev/zero" else "a FIFO (named pipe)"
+        errors = [line for line in output.splitlines() if line.startswith("Error:")]
+        assert exit_code == 2 and "Traceback" not in output, (args, output)
+        assert errors == [f"Error: Invalid value for '{option}': '{path}' is {kind}, not a regular file"], output
+
+
+def test_a_real_process_refuses_a_fifo_at_once(tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "fifo.json")
+    argv = [sys.executable, "-m", "beaver_cas", "linearize", "--trim", "fifo.json"]
+    out = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    expected = "Error: Invalid value for '--trim': 'fifo.json' is a FIFO (named pipe), not a regular file"
+    assert out.stderr.splitlines()[-1] == expected
+
+
+def _forged(folder: Path, trim_file: Path, name: str, edit) -> Path:  # type: ignore[no-untyped-def]
+    """A copy of ``trim_file`` edited by ``edit`` with its checksum recomputed, as anyone can."""
+    import hashlib
+
+    data = json.loads(trim_file.read_text())
+    del data["sha256"]
+    edit(data)
+    data["sha256"] = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+    path = folder / name
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("name", "edit", "reason"),
+    [
+        ("nofp.json", lambda d: d.pop("aircraft_fingerprint"), "missing key(s) 'aircraft_fingerprint'"),
+        ("fpint.json", lambda d: d.__setitem__("aircraft_fingerprint", 123),
+         "aircraft_fingerprint = 123 must be a string of 64 hex digits"),
+        ("itinf.json", lambda d: d.__setitem__("iterations", math.inf), "iterations = inf must be an int >= 0"),
+        ("kind.json", lambda d: d["condition"].__setitem__("kind", "Nope"), "unknown condition kind 'Nope'; valid:"),
+    ],
+)
+def test_a_forged_trim_file_is_one_line_naming_the_field(  # type: ignore[no-untyped-def]
+    trim_file: Path, tmp_path: Path, name: str, edit, reason: str
+) -> None:
+    path = _forged(tmp_path, trim_file, name, edit)
+    for command in ("linearize", "simulate", "batch"):
+        extra = ["--out", tmp_path / "b.parquet"] if command == "batch" else []
+        line = error_line(invoke(command, "--trim", path, *extra), 2)
+        assert line.startswith(f"Error: Invalid value for '--trim': {path}: {reason}"), line
+
+
+@pytest.mark.parametrize(
+    ("args", "option", "text"),
+    [
+        (["--V", "1e308"], "--V", "WingsLevel.V = 1e+308 is outside the valid range [1, 200] m/s"),
+        (["--gamma-deg", "57.3"], "--gamma-deg", "WingsLevel.gamma = 57.3 deg is outside the valid range [-30, 30]"),
+        (["--flaps-deg", "573"], "--flaps-deg", "WingsLevel.df = 573.0 deg is outside the valid range [-90, 90] deg"),
+        (["--flaps-deg", "80"], "--flaps-deg", "WingsLevel.df = 80.0 deg is outside the aircraft's limits [0, 40] deg"),
+        (["--n", "2500"], "--n", "WingsLevel.n = 2500.0 RPM is outside the aircraft's limits [1500, 2300] RPM"),
+        (["--pz", "40"], "--pz", 'WingsLevel.pz = 40.0 "Hg is outside the aircraft\'s limits [10, 36] "Hg'),
+        (["--turn-rate-deg", "3600"], "--turn-rate-deg", "SteadyTurn.turn_rate = 3600.0 deg/s is outside the "
+         "valid range [-572.958, 572.958] deg/s"),
+        (["--radius", "1"], "--radius", "SteadyTurn.radius = 1.0 m is too small"),
+        (["--out", ""], "--out", "'' is empty: give a file name"),
+    ],
+)
+def test_trim_values_out_of_range_are_one_line_in_the_options_unit(
+    args: list[str], option: str, text: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(cli, "trim", _must_not_run)  # refused before any solve
+    line = error_line(invoke("trim", *args), 2)
+    assert line.startswith(f"Error: Invalid value for '{option}': {text}"), line
+
+
+def test_trim_out_a_folder_is_a_usage_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cli, "trim", _must_not_run)
+    for out in (str(tmp_path), f"{tmp_path}/new/"):
+        line = error_line(invoke("trim", "--out", out), 2)
+        assert line.startswith("Error: Invalid value for '--out':"), line
+
+
+def test_the_trim_is_echoed_in_the_units_typed_and_help_names_the_solver() -> None:
+    result = invoke("trim", "--H", "1000", "--gamma-deg", "2", "--flaps-deg", "5")
+    assert result.exit_code == 0, result.output
+    assert "Trim: WingsLevel(V=45, H=1000, gamma=2 deg, df=5 deg, n=1800, psi=0 deg)" in result.output
+    turn = invoke("trim", "--H", "1000", "--turn-rate-deg", "3")
+    echoed = "Trim: SteadyTurn(V=45, H=1000, df=0 deg, n=1800, psi=0 deg, turn_rate=3 deg/s, coordinated=True)"
+    assert echoed in " ".join(turn.output.split())  # rich wraps long lines
+    failed = error_line(invoke("trim", "--V", "35", "--gamma-deg", "20"), 1)
+    assert failed.startswith("Error: TrimError: cannot trim WingsLevel(V=35, H=0, gamma=20 deg, df=0 deg"), failed
+    text = " ".join(invoke("trim", "--help").output.split())
+    assert "Newton's method on the exact model graph solves the trim; IPOPT on the same graph is the fallback" in text
+    assert "--gamma-deg FLOAT Flight-path angle, p_z solved for (0 unless --pz is given) [deg], within [-30, 30]" in (
+        text
+    )
+
+
+def test_optimize_refuses_a_turn_outside_its_documented_range(trim_file: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from beaver_cas.optimize import BANK_MAX, TURN_MAX
+
+    assert (math.degrees(TURN_MAX), math.degrees(BANK_MAX)) == (360.0, 90.0)
+    monkeypatch.setattr(cli, "heading_change", _must_not_run)
+    for turn in ("3600", "-360.001", "0", "nan"):
+        line = error_line(invoke("optimize", "--trim", trim_file, "--turn-deg", turn), 2)
+        assert line.startswith("Error: Invalid value for '--turn-deg':"), line
+        assert ("must be a finite number" if turn == "nan" else "outside the valid range (0, 360] deg") in line
+    line = error_line(invoke("optimize", "--trim", trim_file, "--bank-max-deg", "90"), 2)
+    assert line == "Error: Invalid value for '--bank-max-deg': bank_max = 90.0 is outside the valid range (0, 90) deg"
+    assert "0 < |turn| <= 360" in " ".join(invoke("optimize", "--help").output.split())
+
+
+def test_a_wind_beyond_the_models_domain_is_refused_naming_it(trim_file: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cli, "simulate", _must_not_run)
+    line = error_line(invoke("simulate", "--trim", trim_file, "--t-final", "5", "--wind", "500@270"), 2)
+    assert line.startswith("Error: Invalid value for '--wind': 500@270:") and "100 m/s" in line, line
+
+
+def test_a_batch_too_large_for_memory_is_refused_before_it_starts(
+    trim_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(bc.batch, "memory_limit", lambda: 8e9)  # any machine: 100000 runs need about 69 GB
+    out = tmp_path / "b.parquet"
+    line = error_line(invoke("batch", "--trim", trim_file, "--runs", "100000", "--out", out), 2)
+    assert line.startswith("Error: Invalid value for '--runs':") and "100000 runs" in line, line
+    assert not out.exists()
+
+
+def test_a_structured_error_names_its_option_whatever_its_message(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refused(cond: bc.Condition, model: bc.BeaverModel) -> None:
+        raise bc.errors.ParameterError("WingsLevel.H", cond.H, "an altitude this test refuses")
+
+    monkeypatch.setattr(cli, "trim", refused)
+    line = error_line(invoke("trim", "--H", "123"), 2)
+    assert line == "Error: Invalid value for '--H': 123.0: an altitude this test refuses"
+
+    def unnamed(cond: bc.Condition, model: bc.BeaverModel) -> None:
+        raise bc.errors.ParameterTypeError("no_such_option", None, "no option gave this")
+
+    monkeypatch.setattr(cli, "trim", unnamed)
+    assert error_line(invoke("trim"), 2) == "Error: no option gave this"

@@ -125,3 +125,66 @@ def test_the_fields_declare_their_command_line_options() -> None:
     assert fields["phi"].metadata["needs"] == ("turn_rate", "radius")
     assert fields["axis"].metadata["needs"] == ("roll_rate",)
     assert fields["axis"].metadata["choices"] == ("stability", "body")
+
+
+# -- absurd values are refused by range when a condition is built (issue 17, audit wingslevel-V-1e308) -----------
+@pytest.mark.parametrize(
+    ("make", "parameter", "message"),
+    [
+        (lambda: bc.WingsLevel(V=1e308, H=1000.0), "WingsLevel.V", r"^WingsLevel\.V = 1e\+308 .* \[1, 200\] m/s$"),
+        (lambda: bc.WingsLevel(200.001, 0.0), "WingsLevel.V", r"\[1, 200\] m/s"),
+        (lambda: bc.WingsLevel(0.5, 0.0), "WingsLevel.V", r"\[1, 200\] m/s"),
+        (lambda: bc.WingsLevel(45.0, 11000.5), "WingsLevel.H", r"\[0, 11000\] m"),
+        (lambda: bc.WingsLevel(45.0, 0.0, gamma=1.0), "WingsLevel.gamma", r"= 1\.0 .* \[-0\.523599, 0\.523599\] rad"),
+        (lambda: bc.PullUp(45.0, 0.0, gamma=-0.6), "PullUp.gamma", r"\[-0\.523599, 0\.523599\] rad"),
+        (lambda: bc.WingsLevel(45.0, 0.0, df=10.0), "WingsLevel.df", r"df = 10\.0 .* \[-1\.5708, 1\.5708\] rad"),
+        (lambda: bc.WingsLevel(45.0, 0.0, pz=1e9), "WingsLevel.pz", r'\(0, 60\] "Hg'),
+        (lambda: bc.WingsLevel(45.0, 0.0, n=1e6), "WingsLevel.n", r"\(0, 5000\] RPM"),
+        (lambda: bc.WingsLevel(45.0, 0.0, psi=1e7), "WingsLevel.psi", r"\[-1e\+06, 1e\+06\] rad"),
+        (lambda: bc.SteadyTurn(45.0, 0.0, turn_rate=100.0), "SteadyTurn.turn_rate", r"\[-10, 10\] rad/s"),
+        (lambda: bc.SteadyTurn(45.0, 0.0, radius=1e8), "SteadyTurn.radius", r"\[-1e\+07, 1e\+07\] m"),
+        (lambda: bc.SteadyTurn(45.0, 0.0, radius=1e-3), "SteadyTurn.radius",
+         r"radius = 0\.001 m is too small: at V = 45\.0 m/s it turns at 45000 rad/s.*\|radius\| must be >= 4\.5 m"),
+        (lambda: bc.PullUp(45.0, 0.0, pitch_rate=20.0), "PullUp.pitch_rate", r"\[-10, 10\] rad/s"),
+        (lambda: bc.SteadyRoll(45.0, 0.0, roll_rate=-20.0), "SteadyRoll.roll_rate", r"\[-10, 10\] rad/s"),
+        (lambda: bc.SteadySideslip(45.0, 0.0, beta=1.6), "SteadySideslip.beta", r"\(-1\.5708, 1\.5708\) rad"),
+        (lambda: bc.WingsLevel(45.0, 0.0, gamma=0.0, pz=20.0), "WingsLevel.pz", "not both"),
+        (lambda: bc.SteadyTurn(45.0, 0.0), "SteadyTurn.turn_rate", "exactly one"),
+        (lambda: bc.SteadyTurn(45.0, 0.0, turn_rate=0.1, coordinated=False), "SteadyTurn.phi", "phi is required"),
+        (lambda: bc.SteadyRoll(45.0, 0.0, axis=["body"]), "SteadyRoll.axis", "must be one of"),  # type: ignore[arg-type]
+    ],
+)
+def test_absurd_values_are_refused_at_construction_naming_the_field(make, parameter: str, message: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(bc.errors.ParameterError, match=message) as info:
+        make()
+    assert info.value.parameter == parameter
+
+
+def test_the_ranges_are_the_models_domain() -> None:
+    """The common fields and the body rates take `model.DOMAIN`'s ranges (γ: the trim's ±30°), ends as there."""
+    from beaver_cas._checks import Interval
+    from beaver_cas.conditions import GAMMA_MAX, field_range
+    from beaver_cas.model import DOMAIN
+
+    fields = {f.name: f for kind in KINDS for f in dataclasses.fields(kind)}
+    signals = {"V": "V", "H": "H", "pz": "pz", "df": "df", "n": "n", "psi": "psi", "turn_rate": "r",
+               "pitch_rate": "q", "roll_rate": "p", "beta": "beta"}
+    for name, signal in signals.items():
+        assert field_range(fields[name]) == DOMAIN[signal], name
+    assert GAMMA_MAX == math.radians(30.0)
+    # the ends, by hand: 1 and 200 m/s are valid airspeeds, 60 "Hg and 5000 RPM too, 0 of either is not
+    assert bc.WingsLevel(1.0, 0.0, pz=60.0, n=5000.0).V == 1.0 and bc.WingsLevel(200.0, 11000.0).V == 200.0
+    assert bc.WingsLevel(45.0, 0.0, gamma=math.radians(30.0)).gamma == math.radians(30.0)
+    assert bc.SteadyTurn(45.0, 0.0, radius=4.5).radius == 4.5  # 45 m/s on 4.5 m: 10 rad/s, the domain's end
+    for bad in ({"pz": 0.0}, {"n": 0.0}, {"gamma": math.radians(30.001)}):
+        with pytest.raises(bc.errors.ParameterError):
+            bc.WingsLevel(45.0, 0.0, **bad)
+    # a declared (lo, hi, open) tuple is a range too (a condition of one's own, as BankedStraight above)
+    phi = dataclasses.fields(BankedStraight)[-1]
+    assert field_range(phi) == Interval(-math.pi / 2, math.pi / 2, "rad", open_lo=True, open_hi=True)
+
+
+def test_the_audits_absurd_condition_never_reaches_the_trim() -> None:
+    # audit: trim(WingsLevel(V=1e308, H=1000)) failed inside IPOPT with NaN residuals
+    with pytest.raises(bc.errors.ParameterError, match=r"WingsLevel\.V = 1e\+308 is outside the valid range"):
+        bc.trim(bc.WingsLevel(**{"V": 1e308, "H": 1000.0}))

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import zipfile
 from pathlib import Path
 
 import casadi as ca
@@ -378,3 +380,112 @@ def test_a_point_of_other_aircraft_is_refused(lin_point) -> None:  # type: ignor
     np.testing.assert_array_equal(bc.linearize(point, model=heavy).A, A)
     with pytest.raises(TypeError, match=r"^model = 'beaver' must be a BeaverModel"):
         bc.linearize(lin_point, model="beaver")  # type: ignore[arg-type]
+
+
+# -- bounded reading of linear model files (issue 17, audit lin-zip-bomb*, lin-text) -----------------------------
+def _npy_header(shape: tuple[int, ...], descr: str = "<f8") -> bytes:
+    """The .npy header of an array of ``shape``, as numpy writes it (format 1.0)."""
+    out = io.BytesIO()
+    np.lib.format.write_array_header_1_0(out, {"descr": descr, "fortran_order": False, "shape": shape})
+    return out.getvalue()
+
+
+def _archive(path: Path, members: dict[str, bytes], compression: int = zipfile.ZIP_STORED) -> Path:
+    with zipfile.ZipFile(path, "w", compression=compression) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return path
+
+
+def _encrypted(path: Path) -> Path:
+    """``path`` with the "encrypted" flag set on every member in the archive's central directory."""
+    data = bytearray(path.read_bytes())
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:
+        data[at + 8] |= 0x1
+        at = data.find(b"PK\x01\x02", at + 4)
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _peak_bytes(call) -> int:  # type: ignore[no-untyped-def]
+    """Peak of the memory Python and numpy allocate during ``call()`` (tracemalloc)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        call()
+    except bc.errors.LinearModelFileError:
+        pass
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak
+
+
+def test_a_zip_bomb_is_refused_before_anything_is_inflated(saved: dict[str, np.ndarray], tmp_path: Path) -> None:
+    from beaver_cas.linearize import MAX_ARRAY_BYTES, MAX_FILE_BYTES
+
+    assert MAX_FILE_BYTES == MAX_ARRAY_BYTES == 64 << 20
+    # a header declaring A as 20000 x 20000 float64 (3.2 GB) over a few bytes of data (the audit's file was 3 MB)
+    bomb = _archive(tmp_path / "bomb.npz", {"A.npy": _npy_header((20000, 20000)) + bytes(64)})
+    declared = r"A declares shape \(20000, 20000\) of float64 \(3200000000 bytes \(2\.98 GiB\)\), beyond"
+    with pytest.raises(bc.errors.LinearModelFileError, match=declared):
+        bc.load_linear(bomb)
+    # a deflated member that would inflate to 100 MiB from 100 KiB: its declared size is refused first
+    inflated = {"A.npy": _npy_header((100 << 17,)) + bytes(100 << 20)}
+    deflated = _archive(tmp_path / "deflated.npz", inflated, zipfile.ZIP_DEFLATED)
+    assert deflated.stat().st_size < 1 << 20
+    declared = r"its arrays declare 104857728 bytes \(100 MiB\) in all, more than the limit of 67108864 bytes"
+    with pytest.raises(bc.errors.LinearModelFileError, match=declared):
+        bc.load_linear(deflated)
+    # the audit's bomb-extra: a valid model plus a huge array 'evil'; the unknown member is refused unread
+    members = {f"{k}.npy": _npy_bytes(v) for k, v in saved.items()}
+    extra = _archive(tmp_path / "extra.npz", {**members, "evil.npy": _npy_header((20000, 20000)) + bytes(64)})
+    listed = r"arrays \['A', 'B', 'C', 'D', 'evil', 'meta', 'u', 'x'\], expected A, B, C, D, meta \(and x, u\)"
+    with pytest.raises(bc.errors.LinearModelFileError, match=listed):
+        bc.load_linear(extra)
+    for path in (bomb, deflated, extra):  # nothing near the declared sizes is ever allocated
+        assert _peak_bytes(lambda p=path: bc.load_linear(p)) < 4 << 20
+
+
+def _npy_bytes(array: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    np.save(out, array)
+    return out.getvalue()
+
+
+def test_damaged_or_foreign_archives_are_linear_model_file_errors(saved: dict[str, np.ndarray], tmp_path: Path) -> None:
+    members = {f"{k}.npy": _npy_bytes(v) for k, v in saved.items()}
+    good = _archive(tmp_path / "good.npz", members)
+    assert bc.load_linear(good)[0].state_labels == ["V", "alpha"]
+    squeezed = tmp_path / "squeezed.npz"
+    np.savez_compressed(squeezed, **saved)  # a deflated archive is read too
+    assert bc.load_linear(squeezed)[0].output_labels == ["V", "alpha", "nz"]
+    garbled = {**members, "A.npy": b"\x93NUMPY\x01\x00" + (16).to_bytes(2, "little") + b"{'descr': '<f8', ("}
+    cases = {
+        "encrypted": (_encrypted(_archive(tmp_path / "enc.npz", members)), r"A\.npy is encrypted"),
+        "bzip2": (_archive(tmp_path / "bz2.npz", members, zipfile.ZIP_BZIP2), r"uses compression method 12; only"),
+        "garbled header": (_archive(tmp_path / "garbled.npz", garbled), r"file .*: A has no readable \.npy header"),
+        "format 3.0": (_archive(tmp_path / "v3.npz", {**members, "A.npy": b"\x93NUMPY\x03\x00" + bytes(64)}),
+                       r"A is an \.npy array of format \(3, 0\); formats 1\.0 and 2\.0 are read"),
+        "short data": (_archive(tmp_path / "short.npz", {**members, "A.npy": _npy_header((2, 2)) + bytes(8)}),
+                       r"A holds 8 bytes of data where its header declares 32"),
+        "long data": (_archive(tmp_path / "long.npz", {**members, "A.npy": _npy_bytes(saved["A"]) + bytes(8)}),
+                      r"A holds 33 bytes of data where its header declares 32"),
+        "structured": (_archive(tmp_path / "rec.npz", {**members, "A.npy": _npy_bytes(np.zeros(2, "f8,f8"))}),
+                       r"A has the structured dtype"),
+        "not .npy": (_archive(tmp_path / "name.npz", {**members, "readme.txt": b"hello"}), r"'readme\.txt'"),
+    }
+    for path, message in cases.values():
+        with pytest.raises(bc.errors.LinearModelFileError, match=message):
+            bc.load_linear(path)
+
+
+def test_a_text_file_is_not_called_pickled_data(tmp_path: Path) -> None:
+    text = tmp_path / "lin_text.npz"
+    text.write_text("A B C D\n1 2 3 4\n")
+    with pytest.raises(bc.errors.LinearModelFileError) as info:
+        bc.load_linear(text)
+    reason = "not a beaver_cas linear model file (an .npz of save_linear): a text file, not an .npz archive"
+    assert str(info.value) == f"{text}: {reason}"
+    assert "pickle" not in str(info.value)

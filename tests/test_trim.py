@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -189,7 +190,7 @@ def test_settings_outside_the_aircraft_limits_are_refused() -> None:
     ("make", "message"),
     [
         (lambda: bc.WingsLevel(45.0, 1000.0, gamma=0.0, pz=20.0), "not both"),
-        (lambda: bc.WingsLevel(0.0, 1000.0), r"WingsLevel\.V = 0\.0 is outside the valid range \(0, inf\) m/s"),
+        (lambda: bc.WingsLevel(0.0, 1000.0), r"WingsLevel\.V = 0\.0 is outside the valid range \[1, 200\] m/s"),
         (lambda: bc.WingsLevel(45.0, 12000.0), r"WingsLevel\.H = 12000\.0 is outside the valid range \[0, 11000\] m"),
         (lambda: bc.WingsLevel(45.0, math.nan), r"WingsLevel\.H = nan must be a finite number"),
         (lambda: bc.WingsLevel(45.0, 1000.0, gamma=2.0), r"gamma = 2\.0 is outside"),
@@ -589,3 +590,194 @@ def test_a_foreign_aircraft_trim_is_refused(tmp_path: Path) -> None:
     with pytest.raises(bc.TrimFileError, match="trimmed for aircraft data"):
         bc.TrimPoint.load(path)
     assert bc.TrimPoint.load(path, model=heavy).condition == heavy_point.condition
+
+
+# -- every field of a trim file is checked; bounded reading (issue 17, audit class 6) ---------------------------
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d.pop("aircraft_fingerprint"), r"missing key\(s\) 'aircraft_fingerprint'; a trim file has the"),
+        (lambda d: d.__setitem__("aircraft_fingerprint", 123), r"aircraft_fingerprint = 123 must be a string of 64"),
+        (lambda d: d.__setitem__("aircraft_fingerprint", None), r"aircraft_fingerprint = None must be a string"),
+        (lambda d: d.__setitem__("iterations", math.inf), r"iterations = inf must be an int >= 0"),
+        (lambda d: d.__setitem__("iterations", 3.0), r"iterations = 3\.0 must be an int >= 0"),
+        (lambda d: d.__setitem__("iterations", True), r"iterations = True must be an int >= 0"),
+        (lambda d: d.__setitem__("active_bounds", "abc"), r"active_bounds = 'abc' must be a list of strings"),
+        (lambda d: d.pop("status"), r"missing key\(s\) 'status'"),
+        (lambda d: d.__setitem__("status", 7), r"status = 7 must be a non-empty string"),
+        (lambda d: d.__setitem__("solve_time", -1.0), r"solve_time = -1\.0 must be a finite number >= 0 \[s\]"),
+        (lambda d: d.__setitem__("residual", "small"), r"residual = 'small' must be a finite number >= 0"),
+        (lambda d: d.__setitem__("schema_version", True), r"schema_version True, expected 1"),
+        (lambda d: d.__setitem__("padding", "x" * 1000), r"unknown key\(s\) 'padding'; a trim file has the keys"),
+        (lambda d: d["condition"].__setitem__("kind", "Nope"),
+         r"unknown condition kind 'Nope'; valid: WingsLevel, SteadyTurn, PullUp, SteadyRoll, SteadySideslip"),
+        (lambda d: d["condition"].pop("kind"), r"unknown condition kind None; valid: WingsLevel"),
+        (lambda d: d.__setitem__("condition", 5), r"condition = 5 must be a JSON object of a kind and its fields"),
+        (lambda d: d["condition"].__setitem__("foo", 1), r"condition WingsLevel: unknown field\(s\) 'foo'; its fields"),
+        (lambda d: d["condition"].pop("V"), r"condition WingsLevel: missing field\(s\) 'V'"),
+        (lambda d: d["condition"].__setitem__("V", 1e308), r"condition: WingsLevel\.V = 1e\+308 is outside the valid"),
+        (lambda d: d["condition"].__setitem__("V", "45"), r"condition: WingsLevel\.V = '45' must be a finite number"),
+        (lambda d: _set(d, "x", 0, "45"), r"x\[0\] = '45' is not a number \(x is 12 numbers\)"),
+        (lambda d: _set(d, "u", 3, True), r"u\[3\] = True is not a number"),
+        (lambda d: d["xdot"].pop(), r"xdot = \[.*\] must be a list of 12 numbers"),
+        (lambda d: d.__setitem__("x", {"V": 45.0}), r"x = \{'V': 45\.0\} must be a list of 12 numbers"),
+    ],
+)
+def test_every_field_of_a_forged_trim_file_is_checked(tmp_path: Path, edit, message: str) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "forged.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(path)
+    _forge(path, edit)
+    with pytest.raises(bc.TrimFileError, match=rf"^{re.escape(str(path))}: {message}") as info:
+        bc.TrimPoint.load(path)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 400  # one line, the value shown briefly
+
+
+def test_a_trim_file_above_the_size_limit_is_refused_before_it_is_parsed(tmp_path: Path) -> None:
+    from beaver_cas.trimpoint import MAX_FILE_BYTES
+
+    assert MAX_FILE_BYTES == 1 << 20
+    big = tmp_path / "big.json"
+    big.write_bytes(b"{" + b" " * MAX_FILE_BYTES)  # not valid JSON: a parse would say so, the size check comes first
+    limit = r"its 1048577 bytes .* exceed the limit of 1048576 bytes \(1 MiB\) for a trim file"
+    with pytest.raises(bc.TrimFileError, match=rf"big\.json: cannot read a trim file: {limit}"):
+        bc.TrimPoint.load(big)
+    # the audit's padded file, checksum recomputed: refused by its size (the unknown key would be refused too)
+    padded = tmp_path / "padded.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(padded)
+    _forge(padded, lambda d: d.__setitem__("padding", "x" * (2 << 20)))
+    with pytest.raises(bc.TrimFileError, match="exceed the limit"):
+        bc.TrimPoint.load(padded)
+
+
+def test_a_deeply_nested_trim_file_is_a_trim_file_error(tmp_path: Path) -> None:
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 200_000 + "]" * 200_000)
+    with pytest.raises(bc.TrimFileError, match=r"deep\.json: cannot read a trim file: nested too deeply to parse"):
+        bc.TrimPoint.load(deep)
+
+
+def test_loading_leaves_no_file_open(tmp_path: Path) -> None:
+    import gc
+    import warnings
+
+    good, bad = tmp_path / "good.json", tmp_path / "bad.json"
+    bc.trim(bc.WingsLevel(45.0, 1000.0)).save(good)
+    bad.write_text('{"schema": "beaver_cas.trim"}')
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        bc.TrimPoint.load(good)
+        for path in (bad, tmp_path / "missing.json", tmp_path):
+            with pytest.raises(bc.TrimFileError):
+                bc.TrimPoint.load(path)
+        gc.collect()
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
+
+
+def test_a_path_that_is_not_a_path_is_a_parameter_type_error() -> None:
+    with pytest.raises(bc.errors.ParameterTypeError, match=r"^path = 5 must be a str or a path") as info:
+        bc.TrimPoint.load(5)  # type: ignore[arg-type]
+    assert info.value.parameter == "path"
+
+
+_NON_REGULAR_CHILD = """
+import json, os, sys
+import beaver_cas as bc
+fifo = sys.argv[1]
+out = {}
+for name, load in (("trim", bc.TrimPoint.load), ("toml", bc.Aircraft.from_toml), ("lin", bc.load_linear)):
+    for label, path in (("fifo", fifo), ("zero", "/dev/zero"), ("folder", os.path.dirname(fifo))):
+        try:
+            load(path)
+            out[name + "-" + label] = "accepted"
+        except Exception as exc:
+            out[name + "-" + label] = type(exc).__name__ + ": " + str(exc)
+print(json.dumps(out))
+"""
+
+
+def test_fifos_devices_and_folders_are_refused_before_they_are_read(tmp_path: Path) -> None:
+    """The audit's trim-fifo, trim-dev-zero, toml-dev-zero: a FIFO with no writer hung, /dev/zero ran out of memory."""
+    import os
+    import subprocess
+    import sys
+
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    child = [sys.executable, "-c", _NON_REGULAR_CHILD, str(fifo)]
+    done = subprocess.run(child, capture_output=True, text=True, timeout=120, check=True)
+    found = json.loads(done.stdout)
+    kinds = {"fifo": "a FIFO (named pipe)", "zero": "a character device", "folder": "a directory"}
+    errors = {
+        "trim": ("TrimFileError", "a trim file"),
+        "toml": ("AircraftDataError", "the aircraft data file"),
+        "lin": ("LinearModelFileError", "a linear model file"),
+    }
+    for name, (error, what) in errors.items():
+        for label, path in (("fifo", str(fifo)), ("zero", "/dev/zero"), ("folder", str(tmp_path))):
+            expected = f"{error}: {path}: cannot read {what}: it is {kinds[label]}, not a regular file"
+            assert found[f"{name}-{label}"] == expected
+
+
+# -- operating_point: a point given as (x, u) (audit class 9, x-* and point-dict) -------------------------------
+@pytest.fixture(scope="module")
+def level() -> bc.TrimPoint:
+    return bc.trim(bc.WingsLevel(45.0, 1000.0))
+
+
+@pytest.mark.parametrize(
+    ("make", "parameter", "message"),
+    [
+        (lambda p: (["a"] * 12, p.u), "x", r"^x = \['a', 'a', .*\] must be 12 real numbers \(states.*holds strings$"),
+        (lambda p: (["45"] * 12, p.u), "x", r"it holds strings"),  # numeric strings too
+        (lambda p: ([True] * 12, p.u), "x", r"^x = \[True, True, .* it holds booleans$"),
+        (lambda p: (np.ones(12, dtype=bool), p.u), "x", r"x = array of dtype bool and shape \(12,\) .* booleans"),
+        (lambda p: ([True, *p.x[1:]], p.u), "x", r"it holds True \(bool\)$"),  # numpy would read it as 1.0
+        (lambda p: ([np.True_, *p.x[1:]], p.u), "x", r"it holds True \(bool\)$"),
+        (lambda p: (p.x, [False] * 12), "u", r"^u = \[False, .* must be 12 real numbers \(inputs.*booleans$"),
+        (lambda p: (p.x.astype(complex), p.u), "x", r"complex128 .* it holds complex numbers$"),
+        (lambda p: ([complex(v) for v in p.x], p.u), "x", r"it holds complex numbers$"),
+        (lambda p: ("abcdefghijkl", p.u), "x", r"^x = 'abcdefghijkl' must be 12 real numbers .*, got str$"),
+        (lambda p: ([[1.0, 2.0], [3.0]], p.u), "x", r"got list$"),
+        (lambda p: (None, p.u), "x", r"^x = None must be 12 real numbers"),
+        (lambda p: (np.array(["a"] * 12, dtype=object), p.u), "x", r"it holds 'a' \(str\)$"),
+        (lambda p: {"x": p.x, "u": p.u}, "point",
+         r"^point = \{.*\} must be a TrimPoint or an \(x, u\) pair .*, got dict \(a mapping is not unpacked: give "
+         r"\(point\['x'\], point\['u'\]\)\)$"),
+        (lambda p: (p.x, p.u, p.u), "point", r"got tuple$"),
+        (lambda p: 5, "point", r"^point = 5 must be a TrimPoint or an \(x, u\) pair"),
+        (lambda p: "xu", "point", r"got str$"),
+    ],
+)
+def test_a_point_that_is_not_real_numbers_is_refused_naming_it(  # type: ignore[no-untyped-def]
+    level: bc.TrimPoint, model: bc.BeaverModel, make, parameter: str, message: str
+) -> None:
+    from beaver_cas.trimpoint import operating_point
+
+    point = make(level)
+    with pytest.raises(bc.errors.ParameterTypeError, match=message) as info:
+        operating_point(point, model)
+    assert info.value.parameter == parameter and "\n" not in str(info.value)
+
+
+def test_a_point_of_the_wrong_size_is_a_parameter_error(level: bc.TrimPoint, model: bc.BeaverModel) -> None:
+    from beaver_cas.trimpoint import operating_point
+
+    with pytest.raises(bc.errors.ParameterError, match=r"x = .* \(shape \(12,\), got shape \(11,\)\)") as info:
+        operating_point((level.x[:11], level.u), model)
+    assert info.value.parameter == "x"
+    # what a pair may be: lists, arrays, one row of shape (1, 12), or the two rows of one array
+    for pair in ((list(level.x), list(level.u)), (level.x[None], level.u), np.stack([level.x, level.u])):
+        x, u = operating_point(pair, model)  # type: ignore[arg-type]
+        np.testing.assert_array_equal(x, level.x)
+        np.testing.assert_array_equal(u, level.u)
+
+
+def test_simulate_and_linearize_refuse_the_audits_points(level: bc.TrimPoint) -> None:
+    with pytest.raises(bc.errors.ParameterTypeError, match=r"^x = \[True"):
+        bc.simulate(([True] * 12, level.u), 2.0)
+    with pytest.raises(bc.errors.ParameterTypeError, match=r"^x = \['45'"):
+        bc.simulate((["45"] * 12, level.u), 2.0)
+    with pytest.raises(bc.errors.ParameterTypeError, match=r"^point = \{"):
+        bc.linearize({"x": level.x, "u": level.u})  # type: ignore[arg-type]
+    with pytest.raises(bc.errors.ParameterTypeError, match=r"complex"):
+        bc.linearize((level.x + 0j, level.u))

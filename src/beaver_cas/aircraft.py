@@ -32,10 +32,13 @@ from typing import Any
 
 import numpy as np
 
+from ._files import decode_text, parse_toml, read_regular_file
 from .errors import AircraftDataError
 
 SCHEMA_VERSION = 1
 """Version of the aircraft data file layout read by `Aircraft.from_toml` (the file's ``schema_version``)."""
+MAX_FILE_BYTES = 1 << 20
+"""Largest aircraft data file read by `Aircraft.from_toml` [bytes] (1 MiB; the Beaver's takes about 4 KiB)."""
 
 AERO_COEFFICIENTS: tuple[str, ...] = (
     "CX0", "CXa", "CXa2", "CXa3", "CXq", "CXdr", "CXdf", "CXadf",
@@ -386,19 +389,16 @@ class Aircraft:
     def from_toml(cls, path: str | Path) -> Aircraft:
         """Load and validate an aircraft data file (layout of ``data/beaver.toml``, `SCHEMA_VERSION`).
 
-        Raises `AircraftDataError` naming the file for a file that cannot be read, is not UTF-8 text,
-        is not valid TOML, or holds data that are missing, unknown or outside `VALID_RANGES`.
+        Only a regular file of at most `MAX_FILE_BYTES` is read (a FIFO or a device such as
+        ``/dev/zero`` is refused before it is opened).
+
+        Raises `AircraftDataError` naming the file for a file that cannot be read, is not a regular
+        file, is too large, is not UTF-8 text, is not valid TOML (or is nested too deeply to parse),
+        or holds data that are missing, unknown or outside `VALID_RANGES`; `ParameterTypeError` if
+        ``path`` is not a str or path.
         """
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise AircraftDataError(f"{path}: cannot read the aircraft data file: {exc.strerror or exc}") from exc
-        except UnicodeDecodeError as exc:
-            raise AircraftDataError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason})") from exc
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise AircraftDataError(f"{path}: not valid TOML: {exc}") from exc
+        raw = read_regular_file(path, "the aircraft data file", MAX_FILE_BYTES, AircraftDataError)
+        data = parse_toml(decode_text(raw, path, AircraftDataError), path, AircraftDataError)
         return cls._from_mapping(data, str(path))
 
     @classmethod

@@ -21,19 +21,31 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ._checks import require_finite
+from ._checks import Interval, require_finite, require_range
+from ._files import not_regular
 from .aircraft import Aircraft
 from .autopilot import ApproachResult, ils_approach
 from .batch import CHUNK, GATE_HEIGHT, approach_metrics, simulate_batch
 from .codegen import DEFAULT_PREFIX, EXAMPLE_CONDITION, FUNCTIONS, export
-from .conditions import CONDITION_TYPES, Condition, WingsLevel
-from .errors import BeaverError
+from .conditions import CONDITION_TYPES, Condition, WingsLevel, field_range
+from .errors import (
+    AircraftDataError,
+    AircraftMismatchError,
+    BatchFileError,
+    BeaverError,
+    LinearModelFileError,
+    ModelInputError,
+    ParameterError,
+    ParameterTypeError,
+    TrimError,
+    TrimFileError,
+)
 from .linearize import linearize as linearize_model
 from .linearize import save_linear
 from .model import BeaverModel
 from .modes import modes
 from .nav import ILS
-from .optimize import METHODS, heading_change
+from .optimize import BANK_MAX, METHODS, TURN_MAX, heading_change
 from .signals import Signal, doublet, parse
 from .simulate import SimResult, simulate
 from .trim import NEWTON, TrimPoint, trim
@@ -50,10 +62,32 @@ CALM_LIMITS = (10.0, 5.0)
 DISTURBED_LIMITS = (20.0, 10.0)
 """Largest |yf| and |d_gs| [m] 60 m above the threshold with turbulence or ILS noise."""
 
+
+class _InputFile(click.Path):
+    """A file that a command reads: it must exist and be a regular file (not a FIFO, a device or a folder).
+
+    Checked before any computation, so that a FIFO never blocks and a device such as ``/dev/zero`` is
+    never read; the library's readers refuse them too (`beaver_cas._files.read_regular_file`).
+    """
+
+    def __init__(self) -> None:
+        super().__init__(exists=True, dir_okay=False, path_type=Path)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Path:
+        path = Path(super().convert(value, param, ctx))
+        try:
+            kind = not_regular(os.stat(path).st_mode)
+        except OSError as exc:  # removed since click looked
+            self.fail(f"{str(path)!r}: {exc.strerror or exc}", param, ctx)
+        if kind is not None:
+            self.fail(f"{str(path)!r} is {kind}, not a regular file", param, ctx)
+        return path
+
+
 _aircraft_option = click.option(
     "--aircraft",
     "aircraft_path",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    type=_InputFile(),
     default=None,
     help="Aircraft data file (TOML, layout of the bundled beaver.toml); the Beaver by default.",
 )
@@ -72,6 +106,10 @@ class _OutputPath(click.Path):
         self.plot = plot
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Path:
+        if isinstance(value, str) and not value.strip():
+            self.fail(f"{value!r} is empty: give a {'folder' if self.folder else 'file'} name", param, ctx)
+        if not self.folder and isinstance(value, str) and value.endswith(("/", os.sep)):
+            self.fail(f"{value!r} names a folder: give a file name", param, ctx)
         path = Path(super().convert(value, param, ctx))
         base = path if self.folder else path.parent
         while self.folder and not base.exists():
@@ -116,15 +154,13 @@ def _bad(name: str, message: str) -> click.BadParameter:
 
 @contextmanager
 def _user_value(name: str) -> Iterator[None]:
-    """Report a ``ValueError``, ``TypeError``, ``OSError`` or ``RecursionError`` as a bad value of option ``name``.
+    """Report a ``ValueError``, ``TypeError`` or ``OSError`` as a bad value of option ``name``.
 
     ``name`` is the option's Python name (e.g. ``'trim_file'``); the error exits 2 with one line naming
-    the option, e.g. for a file that cannot be read or is nested too deeply to parse.
+    the option, e.g. for a file that cannot be read.
     """
     try:
         yield
-    except RecursionError as exc:
-        raise _bad(name, "nested too deeply to read") from exc
     except (ValueError, TypeError, OSError) as exc:
         raise _bad(name, _one_line(exc)) from exc
 
@@ -171,14 +207,22 @@ def _data_tables(ac: Aircraft) -> list[Table]:
 
 
 _NAMED = re.compile(r"(?:(\w+)\.)?(\w+)(?:\[[^\]]*\])?(?: =|:) ")
-"""The parameter an error message starts with: ``WingsLevel.df = ...``, ``t_final = ...``, ``xfix: ...``."""
-_FIELD_OPTIONS = {"inputs": "input_specs", "turn": "turn_deg", "bank_max": "bank_max_deg"}
+"""The parameter a message of a check not yet converted to `ParameterError` starts with (`_unconverted_check`)."""
+_FIELD_OPTIONS = {
+    "inputs": "input_specs", "turn": "turn_deg", "bank_max": "bank_max_deg", "seeds": "runs", "signals": "signal_list"
+}
 """Option (Python name) of each library argument whose name differs (flight-condition fields: `ConditionOption`)."""
+_USER_ERRORS = (
+    TrimFileError, AircraftDataError, LinearModelFileError, BatchFileError, ModelInputError, AircraftMismatchError
+)
+"""The library's errors, besides `ParameterError`, that are a user's mistake (exit 2)."""
 _NEEDS = (("seed", ("turbulence", "ils_noise")),)
 """(option, the options of which at least one must be given, or it would be ignored); those of the
 flight-condition fields are `ConditionOption.needs`."""
 _DEGREES = {"rad": "deg", "rad/s": "deg/s"}
 """Units of the fields whose options take degrees, and the unit on the command line."""
+_LIMITED = ("df", "n", "pz")
+"""The common condition fields that the aircraft's limits bound too (`Limits.input_bounds`, `_check_settings`)."""
 _COMMON_DEFAULTS = {"V": 45.0, "H": 0.0}
 """Command-line defaults of the common condition fields that have none in `Condition` [m/s, m]."""
 
@@ -221,13 +265,38 @@ def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any
         attrs.update(type=click.Choice(field.metadata["choices"]), help=f"{field.metadata['help']}. "
                      f"Default: {field.default}.")  # fmt: skip
     else:
-        attrs.update(type=float, help=f"{field.metadata['help']} [{_DEGREES.get(unit, unit)}].")
+        attrs.update(type=float, help=f"{field.metadata['help']} [{_DEGREES.get(unit, unit)}]{_range_text(field)}.")
     if kind is None:
         default = _COMMON_DEFAULTS.get(field.name, field.default)
         if default is not None:
             attrs.update(default=math.degrees(default) if unit in _DEGREES else default, show_default=True)
     return ConditionOption([f"--{option}", option.replace("-", "_")], kind=kind, field=field.name,
                            needs=tuple(names[n] for n in field.metadata["needs"]), **attrs)  # fmt: skip
+
+
+def _range_text(field: dataclasses.Field[Any]) -> str:
+    """The valid range of a condition field as its option's help states it (in degrees for an angle), or ''."""
+    interval = field_range(field)
+    if interval is None:
+        return ""
+    scale = math.degrees(1.0) if field.metadata["unit"] in _DEGREES else 1.0
+    shown = Interval(interval.lo * scale, interval.hi * scale, "", interval.open_lo, interval.open_hi)
+    return f", within {shown}{' and the aircraft limits' if field.name in _LIMITED else ''}"
+
+
+def _condition_text(condition: Condition) -> str:
+    """A flight condition as the command line echoes it: like ``str(condition)``, angles in degrees."""
+    parts = []
+    for field in dataclasses.fields(condition):
+        value = getattr(condition, field.name)
+        if value is None:
+            continue
+        unit = field.metadata.get("unit")
+        if isinstance(value, float) and unit in _DEGREES:
+            parts.append(f"{field.name}={math.degrees(value):.6g} {_DEGREES[unit]}")
+        else:
+            parts.append(f"{field.name}={value:.6g}" if isinstance(value, float) else f"{field.name}={value!r}")
+    return f"{type(condition).__name__}({', '.join(parts)})"
 
 
 def condition_options() -> list[ConditionOption]:
@@ -275,33 +344,76 @@ def _refuse_ignored_options(ctx: click.Context) -> None:
             raise click.UsageError(f"{option} only acts together with {other}: give {other} too, or drop {option}", ctx)
 
 
-def _raised_by_beaver_cas(exc: BaseException) -> bool:
-    """Whether ``exc`` comes from a ``raise`` statement in beaver_cas (a check of a value), not from a bug.
+def _option_of(ctx: click.Context, parameter: str) -> str | None:
+    """The option (Python name) of the command that gave the library's argument ``parameter``, if any.
 
-    A numpy or CasADi error inside beaver_cas code (e.g. a failed broadcast) is not a check and keeps
-    its traceback.
+    ``parameter`` is a `ParameterError`'s: a flight-condition field (``'WingsLevel.V'``) is the option
+    generated from it (`ConditionOption`); another argument (``'t_final'``, ``"inputs['de']"``) is the
+    option of the same name or of `_FIELD_OPTIONS`.
+    """
+    owner, _, field = parameter.split("[", 1)[0].rpartition(".")
+    names = {p.name for p in ctx.command.params}
+    fields = [p.name for p in ctx.command.params if _is_option_of(p, owner, field)]
+    return next((n for n in (*fields, field, _FIELD_OPTIONS.get(field)) if n in names), None)
+
+
+def _is_option_of(param: click.Parameter, owner: str, field: str) -> bool:
+    """Whether ``param`` is the option of the field ``field`` of the condition class named ``owner``."""
+    if not isinstance(param, ConditionOption) or param.field != field or owner not in CONDITION_TYPES:
+        return False
+    return param.kind is None or param.kind.__name__ == owner
+
+
+def _in_option_unit(ctx: click.Context, name: str, exc: Exception, parameter: str) -> str:
+    """The message of ``exc`` (about ``parameter``, given by option ``name``), in degrees for a range of a field
+    whose option is in degrees."""
+    param = _param(ctx, name)
+    message = _one_line(exc)
+    if not isinstance(param, ConditionOption) or not param.opts[0].endswith("-deg"):
+        return message
+    field = _condition_field(param)
+    interval = field_range(field)
+    typed = ctx.params.get(name)
+    if interval is None or not isinstance(typed, float) or not math.isfinite(typed):
+        return message
+    if interval.contains(math.radians(typed)):
+        return message
+    unit = _DEGREES[field.metadata["unit"]]
+    shown = Interval(math.degrees(interval.lo), math.degrees(interval.hi), unit, interval.open_lo, interval.open_hi)
+    return f"{parameter} = {typed!r} {unit} is outside the valid range {shown}"
+
+
+def _condition_field(param: ConditionOption) -> dataclasses.Field[Any]:
+    """The dataclass field of a condition option."""
+    return next(f for f in dataclasses.fields(param.kind or Condition) if f.name == param.field)
+
+
+def _usage_error(ctx: click.Context, exc: Exception, parameter: str) -> click.UsageError:
+    """A usage error of the option that gave ``parameter`` (see `_option_of`), else of the command."""
+    name = _option_of(ctx, parameter)
+    if name is None:
+        return click.UsageError(_one_line(exc), ctx)
+    return _bad(name, _in_option_unit(ctx, name, exc, parameter))
+
+
+def _unconverted_check(exc: BaseException) -> str | None:
+    """The parameter a plain ``ValueError``/``TypeError`` of a beaver_cas check names, or None for a bug.
+
+    A stopgap for the checks that do not raise a `ParameterError` yet (e.g. codegen's ``functions`` and
+    ``prefix``, simulate's ``inputs`` names, trim's aircraft limits through the API): the error must come
+    from a ``raise`` statement in beaver_cas (a numpy or CasADi error inside beaver_cas code, e.g. a
+    failed broadcast, is a bug and keeps its traceback), and the parameter is the name its message
+    starts with (``'prefix = ...'``, ``'functions: ...'``; '' if none).
     """
     tb = exc.__traceback__
     while tb is not None and tb.tb_next is not None:
         tb = tb.tb_next
     if tb is None or not str(tb.tb_frame.f_globals.get("__name__", "")).startswith("beaver_cas."):
-        return False
-    return linecache.getline(tb.tb_frame.f_code.co_filename, tb.tb_lineno).lstrip().startswith("raise ")
-
-
-def _usage_error(ctx: click.Context, exc: Exception) -> click.UsageError:
-    """A usage error of the option the message of ``exc`` names, else of the command."""
-    message = _one_line(exc)
-    found = _NAMED.match(message)
-    names = {p.name for p in ctx.command.params}
-    if found:
-        owner, field = found.groups()
-        fields = [p.name for p in ctx.command.params if isinstance(p, ConditionOption) and p.field == field
-                  and (p.kind is None or p.kind.__name__ == owner)]  # fmt: skip
-        for name in (*fields, field, _FIELD_OPTIONS.get(field)):
-            if name in names:
-                return _bad(name, message)  # type: ignore[arg-type]
-    return click.UsageError(message, ctx)
+        return None
+    if not linecache.getline(tb.tb_frame.f_code.co_filename, tb.tb_lineno).lstrip().startswith("raise "):
+        return None
+    found = _NAMED.match(_one_line(exc))
+    return ".".join(filter(None, found.groups())) if found else ""
 
 
 def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -313,10 +425,13 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
 class _Command(click.Command):
     """A command that reports a user's mistake as one line and an exit status, never as a traceback.
 
-    Before it runs, options that the chosen mode would ignore are refused. A ``ValueError`` or
-    ``TypeError`` raised by beaver_cas is a usage error (exit 2), naming the option when the message
-    starts with a parameter name; any other beaver_cas error (a condition that cannot be trimmed) and
-    a failed write exit 1. Warnings print as one line.
+    Before it runs, options that the chosen mode would ignore are refused. The library's refusals of a
+    value, `ParameterError` and `ParameterTypeError`, are usage errors (exit 2) naming the option that
+    gave the parameter (`_option_of`), in degrees for an option in degrees; so are a bad file and a
+    point outside the model's domain (`_USER_ERRORS`). Any other beaver_cas error (a condition that
+    cannot be trimmed, an optimisation that fails) and a failed write exit 1. A plain ``ValueError``
+    or ``TypeError`` of a beaver_cas check not yet converted to `ParameterError` is a usage error too
+    (`_unconverted_check`); any other is a bug and keeps its traceback. Warnings print as one line.
     """
 
     def invoke(self, ctx: click.Context) -> Any:
@@ -325,12 +440,20 @@ class _Command(click.Command):
             warnings.showwarning = _show_warning
             try:
                 return super().invoke(ctx)
-            except (ValueError, TypeError) as exc:
-                if not _raised_by_beaver_cas(exc):
-                    raise
-                raise _usage_error(ctx, exc) from exc
+            except (ParameterError, ParameterTypeError) as exc:
+                raise _usage_error(ctx, exc, exc.parameter) from exc
+            except _USER_ERRORS as exc:
+                raise click.UsageError(_one_line(exc), ctx) from exc
+            except TrimError as exc:
+                message = _one_line(exc).replace(str(exc.condition), _condition_text(exc.condition))
+                raise click.ClickException(f"TrimError: {message}") from exc
             except BeaverError as exc:
                 raise click.ClickException(f"{type(exc).__name__}: {_one_line(exc)}") from exc
+            except (ValueError, TypeError) as exc:
+                parameter = _unconverted_check(exc)
+                if parameter is None:
+                    raise
+                raise _usage_error(ctx, exc, parameter) from exc
             except OSError as exc:
                 raise click.ClickException(_one_line(exc)) from exc
 
@@ -381,7 +504,7 @@ def _display(name: str) -> tuple[float, str]:
 
 def _print_trim(console: Console, point: TrimPoint, model: BeaverModel) -> None:
     """The trimmed state and inputs, angles in degrees."""
-    console.print(f"Trim: {point.condition}")
+    console.print(f"Trim: {_condition_text(point.condition)}")
     table = Table()
     for col in ("name", "value", "unit"):
         table.add_column(col, justify="right" if col == "value" else "left", no_wrap=True)
@@ -443,7 +566,11 @@ def condition_from_options(options: Mapping[str, Any], params: Iterable[click.Pa
 @_aircraft_option
 @click.option("--out", type=_OutputPath(), default=None, help="Write the trim as JSON.")
 def trim_command(aircraft_path: Path | None, out: Path | None, **options: object) -> None:
-    """Trim a flight condition (IPOPT on the exact model graph) and print the result."""
+    """Trim a flight condition and print the result (angles in degrees).
+
+    Newton's method on the exact model graph solves the trim; IPOPT on the same graph is the fallback
+    when Newton does not converge within the bounds.
+    """
     m = _model(aircraft_path)
     point = _point(m, None, options)
     _print_trim(Console(), point, m)
@@ -463,7 +590,7 @@ _SUBSYSTEM_NAMES = ("symmetric", "symmetric+H", "asymmetric", "asymmetric+psi")
 
 
 @main.command(name="linearize")
-@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--trim", "trim_file", type=_InputFile(), default=None,
               help="Operating point: a trim file from `beaver-cas trim --out`. Otherwise the trim options below "
                    "define a condition that is trimmed first.")
 @click.option("--states", default=None, help="Comma-separated states, or symmetric, symmetric+H, asymmetric, "
@@ -483,7 +610,7 @@ def linearize_command(
     console = Console()
     point = _point(m, trim_file, options)
     sys = linearize_model(point, _names(states), _names(inputs), _names(outputs), model=m)  # type: ignore[arg-type]
-    console.print(f"Operating point: {point.condition}")
+    console.print(f"Operating point: {_condition_text(point.condition)}")
     console.print(f"A {sys.A.shape}, B {sys.B.shape}, C {sys.C.shape}, D {sys.D.shape}")
     console.print(f"states:  {', '.join(sys.state_labels)}")
     console.print(f"inputs:  {', '.join(sys.input_labels)}")
@@ -563,7 +690,7 @@ def _check_grid(t_final: float, dt: float) -> None:
 
 
 @main.command(name="simulate")
-@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--trim", "trim_file", type=_InputFile(), default=None,
               help="Initial trim (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
 @click.option("--t-final", type=float, default=60.0, show_default=True, help="End time [s].")
 @click.option("--dt", type=float, default=0.01, show_default=True, help="Output spacing [s].")
@@ -617,7 +744,7 @@ def simulate_command(
     result = simulate(point, t_final, signals, dt=dt, wind=winds or None, turbulence=turb, xfix=held, seed=seed,
                       model=m, nav=ILS() if ils_noise else None, ils_noise=ils_noise, limits=not no_limits,
                       method=method)  # fmt: skip
-    console.print(f"Initial trim: {point.condition}")
+    console.print(f"Initial trim: {_condition_text(point.condition)}")
     _print_run(console, result)
     written: list[Path] = []
     if plot is not None:
@@ -632,7 +759,7 @@ def simulate_command(
 
 
 @main.command(name="batch")
-@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--trim", "trim_file", type=_InputFile(), default=None,
               help="Initial trim (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
 @click.option("--t-final", type=float, default=60.0, show_default=True, help="End time of every run [s].")
 @click.option("--dt", type=float, default=0.1, show_default=True, help="Output spacing [s].")
@@ -681,7 +808,7 @@ def batch_command(
                                 dt=dt, wind=winds, turbulence=turb, model=m, signals=keep, client=client, chunk=chunk,
                                 progress=True)  # fmt: skip
     result.to_parquet(out)
-    console.print(f"Initial trim: {point.condition}")
+    console.print(f"Initial trim: {_condition_text(point.condition)}")
     table = Table()
     for col in ("status", "cause", "runs"):
         table.add_column(col, justify="right" if col == "runs" else "left")
@@ -713,7 +840,29 @@ def _point(m: BeaverModel, trim_file: Path | None, options: dict) -> TrimPoint:
     if trim_file is not None:
         with _user_value("trim_file"):
             return TrimPoint.load(trim_file, m)
-    return trim(condition_from_options(options, click.get_current_context().command.params), m)
+    params = click.get_current_context().command.params
+    condition = condition_from_options(options, params)
+    _check_settings(condition, m, params)
+    return trim(condition, m)
+
+
+def _check_settings(condition: Condition, m: BeaverModel, params: Iterable[click.Parameter]) -> None:
+    """Refuse, in the option's unit, a flap, engine-speed or manifold-pressure setting beyond the aircraft's limits.
+
+    `trim` refuses them too (in SI units); this names the option and speaks its unit before any solve.
+    """
+    bounds = m.aircraft.limits.input_bounds()
+    for p in params:
+        if not isinstance(p, ConditionOption) or p.kind is not None or p.field not in _LIMITED:
+            continue
+        value = getattr(condition, p.field)
+        lo, hi = bounds[p.field]
+        if value is None or lo <= value <= hi:
+            continue
+        unit = _condition_field(p).metadata["unit"]
+        scale, shown = (math.degrees(1.0), _DEGREES[unit]) if p.opts[0].endswith("-deg") else (1.0, unit)
+        where = f"{type(condition).__name__}.{p.field} = {click.get_current_context().params[p.name]!r} {shown}"
+        raise _bad(p.name, f"{where} is outside the aircraft's limits [{lo * scale:g}, {hi * scale:g}] {shown}")
 
 
 @main.command(name="codegen")
@@ -846,10 +995,12 @@ def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: 
 
 
 @main.command(name="optimize")
-@click.option("--trim", "trim_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--trim", "trim_file", type=_InputFile(), default=None,
               help="Start (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
-@click.option("--turn-deg", type=float, default=90.0, show_default=True, help="Heading change [deg], + right.")
-@click.option("--bank-max-deg", type=float, default=45.0, show_default=True, help="Largest |phi| on the way [deg].")
+@click.option("--turn-deg", type=float, default=90.0, show_default=True,
+              help=f"Heading change [deg], + right; 0 < |turn| <= {math.degrees(TURN_MAX):g}.")
+@click.option("--bank-max-deg", type=float, default=45.0, show_default=True,
+              help=f"Largest |phi| on the way [deg]; 0 < bank < {math.degrees(BANK_MAX):g}.")
 @click.option("--dh-max", "dH_max", type=float, default=10.0, show_default=True,
               help="Largest altitude excursion [m]; the end is at the start's altitude.")
 @click.option("--nz-max", type=float, default=2.0, show_default=True, help="Largest load factor n_z [g].")
@@ -869,12 +1020,16 @@ def optimize_command(
 
     Exits 1 with IPOPT's status and the violated constraints when no optimum is found.
     """
+    with _user_value("turn_deg"):
+        require_range("|turn|", abs(require_finite("turn", turn_deg)), 0.0, math.degrees(TURN_MAX), "deg", open_lo=True)
+    with _user_value("bank_max_deg"):
+        require_range("bank_max", bank_max_deg, 0.0, math.degrees(BANK_MAX), "deg", open_lo=True, open_hi=True)
     m = _model(aircraft_path)
     point = _point(m, trim_file, options)
     traj = heading_change(point, math.radians(turn_deg), math.radians(bank_max_deg), dH_max=dH_max, nz_max=nz_max,
                           n_intervals=n_intervals, method=method, model=m)  # fmt: skip
     console = Console()
-    console.print(f"Start: {point.condition}")
+    console.print(f"Start: {_condition_text(point.condition)}")
     table = Table(title=f"Minimum-time heading change of {turn_deg:g} deg ({method}, {n_intervals} intervals)",
                   title_justify="left")  # fmt: skip
     for col in ("quantity", "value", "unit"):

@@ -8,7 +8,10 @@ pressure ``pz`` (γ is solved for); giving neither means γ = 0.
 
 Each condition declares what trim needs of it, so a new condition is one new class:
 
-- its own fields, each with its unit (and valid range) in the field's metadata;
+- its own fields, each with its unit and valid range in the field's metadata (an `Interval`, or
+  ``(lo, hi, open)``; the ranges of the common fields and of the body rates are the model's own
+  domain `beaver_cas.model.DOMAIN`, so an absurd value is refused when the condition is built, not by
+  the trim);
 - `Condition.trim_parameters`: the names of its numbers that enter the trim equations, and
   `Condition.own_values` their values;
 - `Condition.lateral_unknown`: the lateral unknown of its trim (β, or φ when β is given);
@@ -30,15 +33,18 @@ from collections.abc import Mapping
 from typing import Any, ClassVar, Literal, NamedTuple
 
 import casadi as ca
+import numpy as np
 
 from . import kinematics
-from ._checks import require_finite, require_range
+from ._checks import Interval, require_finite, require_range
 from ._types import Scalar
-from .atmosphere import H_MAX, atmosphere
+from .atmosphere import atmosphere
+from .errors import ParameterError, ParameterTypeError
+from .model import DOMAIN
 from .variables import U, X
 
 _HALF_PI = 0.5 * math.pi
-_OPEN_HALF_TURN = (-_HALF_PI, _HALF_PI, True)
+_OPEN_HALF_TURN = Interval(-_HALF_PI, _HALF_PI, "rad", open_lo=True, open_hi=True)
 
 CONDITION_TYPES: dict[str, type[Condition]] = {}
 """Condition classes by class name (used to read saved trims); every subclass adds itself."""
@@ -46,13 +52,19 @@ CONDITION_TYPES: dict[str, type[Condition]] = {}
 _STATE_FUNCTIONS: dict[tuple[Any, ...], ca.Function] = {}
 _STATE_LOCK = threading.Lock()
 
+GAMMA_MAX = math.radians(30.0)
+"""Largest |γ| of a condition, and the bound of γ when it is a trim unknown [rad] (a steady climb or
+descent of the Beaver is within about ±10°)."""
+_GAMMA = Interval(-GAMMA_MAX, GAMMA_MAX, "rad")
+_RADIUS = Interval(DOMAIN["xe"].lo, DOMAIN["xe"].hi, "m")
+
 COMMON_PARAMETERS: tuple[str, ...] = ("V", "H", "psi", "df", "n", "power")
 """Names of the numbers every condition gives the trim equations (``power`` is γ [rad] or p_z ["Hg])."""
 
 
-def _number(unit: str, default: Any = None, valid: tuple[float, float, bool] | None = None, *, option: str | None = None,
+def _number(unit: str, default: Any = None, valid: Interval | None = None, *, option: str | None = None,
             help: str = "", needs: tuple[str, ...] = ()) -> Any:  # fmt: skip
-    """A numeric dataclass field in ``unit``, optionally with a valid range (lo, hi, both ends open).
+    """A numeric dataclass field in ``unit``, optionally with a valid range.
 
     ``option`` is its command-line option without the dashes (given in degrees, and ending in ``-deg``,
     for a field in rad or rad/s), ``help`` what the option does, and ``needs`` the fields of the same
@@ -67,6 +79,18 @@ def _choice(choices: tuple[str, ...], default: str, *, option: str | None = None
     """A dataclass field that takes one of ``choices``; ``option``, ``help`` and ``needs`` as for `_number`."""
     return dataclasses.field(default=default, metadata={"choices": choices, "option": option, "help": help,
                                                         "needs": needs})  # fmt: skip
+
+
+def field_range(field: dataclasses.Field[Any]) -> Interval | None:
+    """The valid range of a numeric condition field (its metadata's ``valid``), or None for any finite number.
+
+    ``valid`` is an `Interval`, or ``(lo, hi, open)`` with both ends open or closed, in the field's unit.
+    """
+    valid = field.metadata.get("valid")
+    if valid is None or isinstance(valid, Interval):
+        return valid
+    lo, hi, open_ = valid
+    return Interval(lo, hi, field.metadata.get("unit", ""), open_lo=open_, open_hi=open_)
 
 
 class TrimVariables(NamedTuple):
@@ -108,29 +132,34 @@ class Condition:
 
     Parameters
     ----------
-    V : true airspeed [m/s].
-    H : altitude [m].
-    gamma : flight-path angle [rad], keyword-only; or give ``pz``. Neither means γ = 0.
-    pz : manifold pressure ["Hg], keyword-only; γ is then solved for.
-    df : flap deflection [rad], keyword-only.
-    n : engine speed [RPM], keyword-only.
-    psi : heading [rad], keyword-only.
+    V : true airspeed [m/s], within the model's domain [1, 200] m/s.
+    H : altitude [m], within [0, 11000] m.
+    gamma : flight-path angle [rad], keyword-only, within ±`GAMMA_MAX` (±30°); or give ``pz``.
+        Neither means γ = 0.
+    pz : manifold pressure ["Hg], keyword-only, within (0, 60] "Hg; γ is then solved for.
+    df : flap deflection [rad], keyword-only, within ±90° (the trim refuses a setting beyond the
+        aircraft's limits).
+    n : engine speed [RPM], keyword-only, within (0, 5000] RPM.
+    psi : heading [rad], keyword-only, within ±1e6 rad.
+
+    Every range is that of `beaver_cas.model.DOMAIN` but γ's; a value outside it raises
+    `ParameterError` naming the field (``'WingsLevel.V'``), a value that is not a number
+    `ParameterError` too.
     """
 
     kind: ClassVar[str]
     trim_parameters: ClassVar[tuple[str, ...]] = ()
     lateral_unknown: ClassVar[Literal["beta", "phi"]] = "beta"
 
-    V: float = _number("m/s", dataclasses.MISSING, (0.0, math.inf, True), option="V", help="True airspeed")
-    H: float = _number("m", dataclasses.MISSING, (0.0, H_MAX, False), option="H", help="Altitude")
+    V: float = _number("m/s", dataclasses.MISSING, DOMAIN["V"], option="V", help="True airspeed")
+    H: float = _number("m", dataclasses.MISSING, DOMAIN["H"], option="H", help="Altitude")
     _: dataclasses.KW_ONLY
-    gamma: float | None = _number("rad", None, _OPEN_HALF_TURN, option="gamma-deg",
+    gamma: float | None = _number("rad", None, _GAMMA, option="gamma-deg",
                                   help="Flight-path angle, p_z solved for (0 unless --pz is given)")
-    pz: float | None = _number('"Hg', None, (0.0, math.inf, True), option="pz",
-                               help="Manifold pressure, gamma solved for")
-    df: float = _number("rad", 0.0, option="flaps-deg", help="Flap deflection")
-    n: float = _number("RPM", 1800.0, (0.0, math.inf, True), option="n", help="Engine speed")
-    psi: float = _number("rad", 0.0, option="psi-deg", help="Heading")
+    pz: float | None = _number('"Hg', None, DOMAIN["pz"], option="pz", help="Manifold pressure, gamma solved for")
+    df: float = _number("rad", 0.0, DOMAIN["df"], option="flaps-deg", help="Flap deflection")
+    n: float = _number("RPM", 1800.0, DOMAIN["n"], option="n", help="Engine speed")
+    psi: float = _number("rad", 0.0, DOMAIN["psi"], option="psi-deg", help="Heading")
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -143,24 +172,28 @@ class Condition:
             raise TypeError("Condition is the base of the flight conditions: use WingsLevel, SteadyTurn, ...")
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
+            label = f"{cls}.{field.name}"
             choices = field.metadata.get("choices")
-            if choices is not None and value not in choices:
-                raise ValueError(f"{cls}.{field.name} = {value!r} must be one of {', '.join(map(repr, choices))}")
+            if choices is not None and (not isinstance(value, str) or value not in choices):
+                valid = ", ".join(map(repr, choices))
+                raise ParameterError(label, value, f"{label} = {value!r} must be one of {valid}")
             if "unit" not in field.metadata:
                 continue
             if value is None and field.default is None:
                 continue
-            label = f"{cls}.{field.name}"
-            valid = field.metadata["valid"]
-            if valid is None:
+            interval = field_range(field)
+            if interval is None:
                 number = require_finite(label, value)
             else:
-                lo, hi, open_ = valid
-                number = require_range(label, value, lo, hi, field.metadata["unit"], open_lo=open_, open_hi=open_)
+                lo, hi, unit = interval.lo, interval.hi, field.metadata["unit"]
+                number = require_range(label, value, lo, hi, unit, open_lo=interval.open_lo, open_hi=interval.open_hi)
             object.__setattr__(self, field.name, number)
         if self.gamma is not None and self.pz is not None:
-            raise ValueError(
-                f"{cls}: give gamma = {self.gamma!r} rad or pz = {self.pz!r} \"Hg, not both (the other one is solved for)"
+            raise ParameterError(
+                f"{cls}.pz",
+                self.pz,
+                f"{cls}: give gamma = {self.gamma!r} rad or pz = {self.pz!r} \"Hg, not both "
+                "(the other one is solved for)",
             )
 
     @classmethod
@@ -282,12 +315,14 @@ class SteadyTurn(Condition):
     Parameters
     ----------
     V, H, gamma, pz, df, n, psi : as for `Condition`.
-    turn_rate : ψ̇ [rad/s], positive to the right; or give ``radius``.
-    radius : radius of the flight path's horizontal projection [m], positive for a right turn;
+    turn_rate : ψ̇ [rad/s], positive to the right, within the model's body-rate domain ±10 rad/s;
+        or give ``radius``.
+    radius : radius of the flight path's horizontal projection [m], positive for a right turn,
+        0 < |radius| <= 1e7 m (the model's distance domain) and V / |radius| <= 10 rad/s;
         ψ̇ = V cos γ / radius (FDC uses V / radius).
     coordinated : True for a coordinated turn (φ solved for, lateral load factor zero);
         False for an uncoordinated turn at the bank angle ``phi`` (β solved for).
-    phi : roll angle [rad] of an uncoordinated turn.
+    phi : roll angle [rad] of an uncoordinated turn, |phi| < 90°.
 
     A coordinated turn uses the local g(H) in G = ψ̇V/g, so that the lateral load factor is
     exactly zero (FDC uses g₀).
@@ -296,8 +331,10 @@ class SteadyTurn(Condition):
     kind: ClassVar[str] = "steady turn"
     trim_parameters: ClassVar[tuple[str, ...]] = ("turn_rate", "radius_inv", "phi")
 
-    turn_rate: float | None = _number("rad/s", option="turn-rate-deg", help="Steady turn at this yaw rate")
-    radius: float | None = _number("m", option="radius", help="Steady turn of this radius (+ right)")
+    turn_rate: float | None = _number(
+        "rad/s", None, DOMAIN["r"], option="turn-rate-deg", help="Steady turn at this yaw rate"
+    )
+    radius: float | None = _number("m", None, _RADIUS, option="radius", help="Steady turn of this radius (+ right)")
     coordinated: bool = True
     phi: float | None = _number("rad", None, _OPEN_HALF_TURN, option="phi-deg", needs=("turn_rate", "radius"),
                                 help="Uncoordinated turn at this roll angle")  # fmt: skip
@@ -305,20 +342,38 @@ class SteadyTurn(Condition):
     def __post_init__(self) -> None:
         super().__post_init__()
         if (self.turn_rate is None) == (self.radius is None):
-            raise ValueError(
+            raise ParameterError(
+                "SteadyTurn.turn_rate",
+                self.turn_rate,
                 f"SteadyTurn: give turn_rate or radius, exactly one (got turn_rate = {self.turn_rate!r}, "
-                f"radius = {self.radius!r})"
+                f"radius = {self.radius!r})",
             )
-        if self.radius is not None and self.radius == 0.0:
-            raise ValueError("SteadyTurn.radius = 0.0 is invalid: |radius| must be > 0 m")
-        if not isinstance(self.coordinated, bool):
-            raise TypeError(f"SteadyTurn.coordinated = {self.coordinated!r} must be True or False")
+        if self.radius is not None:
+            if self.radius == 0.0:
+                message = "SteadyTurn.radius = 0.0 is invalid: |radius| must be > 0 m"
+                raise ParameterError("SteadyTurn.radius", 0.0, message)
+            rate_max = DOMAIN["r"].hi
+            if self.V / abs(self.radius) > rate_max:
+                raise ParameterError(
+                    "SteadyTurn.radius",
+                    self.radius,
+                    f"SteadyTurn.radius = {self.radius!r} m is too small: at V = {self.V!r} m/s it turns at "
+                    f"{self.V / abs(self.radius):.6g} rad/s, beyond the model's body-rate domain of {rate_max:g} "
+                    f"rad/s; |radius| must be >= {self.V / rate_max:.6g} m",
+                )
+        if not isinstance(self.coordinated, (bool, np.bool_)):
+            message = f"SteadyTurn.coordinated = {self.coordinated!r} must be True or False"
+            raise ParameterTypeError("SteadyTurn.coordinated", self.coordinated, message)
+        object.__setattr__(self, "coordinated", bool(self.coordinated))
         if self.coordinated and self.phi is not None:
-            raise ValueError(
-                f"SteadyTurn.phi = {self.phi!r} is only for coordinated=False (a coordinated turn solves for phi)"
+            raise ParameterError(
+                "SteadyTurn.phi",
+                self.phi,
+                f"SteadyTurn.phi = {self.phi!r} is only for coordinated=False (a coordinated turn solves for phi)",
             )
         if not self.coordinated and self.phi is None:
-            raise ValueError("SteadyTurn.phi is required when coordinated=False (the roll angle of the turn, rad)")
+            message = "SteadyTurn.phi is required when coordinated=False (the roll angle of the turn, rad)"
+            raise ParameterError("SteadyTurn.phi", None, message)
 
     @classmethod
     def from_options(cls, common: Mapping[str, Any], own: Mapping[str, Any]) -> Condition:
@@ -354,13 +409,14 @@ class SteadyTurn(Condition):
 class PullUp(Condition):
     """Steady pull-up: wings level at the instant θ̇ = ``pitch_rate`` [rad/s].
 
-    Only ẋ₁…₆ = 0 holds, at that instant. Other parameters as for `Condition`.
+    Only ẋ₁…₆ = 0 holds, at that instant. ``pitch_rate`` is within the model's body-rate domain
+    ±10 rad/s. Other parameters as for `Condition`.
     """
 
     kind: ClassVar[str] = "pull-up"
     trim_parameters: ClassVar[tuple[str, ...]] = ("pitch_rate",)
 
-    pitch_rate: float = _number("rad/s", 0.0, option="pull-up-rate-deg", help="Pull-up at this pitch rate")
+    pitch_rate: float = _number("rad/s", 0.0, DOMAIN["q"], option="pull-up-rate-deg", help="Pull-up at this pitch rate")
 
     def own_values(self) -> tuple[float, ...]:
         """θ̇."""
@@ -377,13 +433,13 @@ class SteadyRoll(Condition):
 
     For ``axis='stability'`` (FDC's default) the rate is about the stability x axis
     (p = φ̇ cos α, r = φ̇ sin α); for ``'body'`` p = φ̇. Only ẋ₁…₆ = 0 holds, at that instant.
-    Other parameters as for `Condition`.
+    ``roll_rate`` is within the model's body-rate domain ±10 rad/s. Other parameters as for `Condition`.
     """
 
     kind: ClassVar[str] = "steady roll"
     trim_parameters: ClassVar[tuple[str, ...]] = ("roll_rate",)
 
-    roll_rate: float = _number("rad/s", 0.0, option="roll-rate-deg", help="Steady roll at this rate")
+    roll_rate: float = _number("rad/s", 0.0, DOMAIN["p"], option="roll-rate-deg", help="Steady roll at this rate")
     axis: Literal["stability", "body"] = _choice(("stability", "body"), "stability", option="roll-axis",
                                                  needs=("roll_rate",), help="Axis of the steady roll")  # fmt: skip
 
@@ -408,15 +464,15 @@ class SteadyRoll(Condition):
 class SteadySideslip(Condition):
     """Steady straight flight at a given sideslip ``beta`` [rad] (e.g. a crosswind approach).
 
-    The roll angle, aileron and rudder are solved for; not in FDC. Other parameters as for
-    `Condition`.
+    The roll angle, aileron and rudder are solved for; not in FDC. ``beta`` is within the model's
+    domain |β| < 90°. Other parameters as for `Condition`.
     """
 
     kind: ClassVar[str] = "steady sideslip"
     trim_parameters: ClassVar[tuple[str, ...]] = ("beta",)
     lateral_unknown: ClassVar[Literal["beta", "phi"]] = "phi"
 
-    beta: float = _number("rad", 0.0, _OPEN_HALF_TURN, option="sideslip-deg", help="Steady straight sideslip")
+    beta: float = _number("rad", 0.0, DOMAIN["beta"], option="sideslip-deg", help="Steady straight sideslip")
 
     def own_values(self) -> tuple[float, ...]:
         """β."""

@@ -11,9 +11,6 @@ from __future__ import annotations
 
 import io
 import json
-import struct
-import zipfile
-import zlib
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,10 +22,11 @@ import numpy as np
 from ._build import write_atomically
 from ._checks import names_in
 from ._fastcall import FastFunction
+from ._files import read_npz, read_regular_file
 from .blocks import as_controllers
 from .closedloop import linear_loop
 from .environment import Environment
-from .errors import LinearModelFileError
+from .errors import LinearModelFileError, ParameterError, ParameterTypeError
 from .model import BeaverModel, xfix_vector
 from .nav import Navaid, nav_function, navaids
 from .trimpoint import TrimPoint, operating_point, resolve_model
@@ -102,7 +100,7 @@ def _resolve(
         output_list = names_in(outputs, model.state_names + model.output_names + nav_names, "outputs")
     for kind, names in (("states", state_list), ("inputs", input_list), ("outputs", output_list)):
         if len(set(names)) != len(names) or not names:
-            raise ValueError(f"{kind} = {names!r} must be non-empty and without repeats")
+            raise ParameterError(kind, names, f"{kind} = {names!r} must be non-empty and without repeats")
     return state_list, input_list, output_list
 
 
@@ -197,8 +195,13 @@ def linearize(
 
 _SCHEMA = "beaver_cas.linear"
 _SCHEMA_VERSION = 1
-_FILE_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, struct.error)
-"""What reading a damaged or foreign ``.npz`` can raise (numpy, zipfile and zlib)."""
+MAX_FILE_BYTES = 64 << 20
+"""Largest linear model file read by `load_linear` [bytes] (64 MiB: A of about 2900 states)."""
+MAX_ARRAY_BYTES = 64 << 20
+"""Largest total size of the arrays of a linear model file [bytes], as its archive and its arrays' headers
+declare it; checked before any array is inflated."""
+_ARRAYS = ("A", "B", "C", "D", "meta", "x", "u")
+"""The arrays a linear model file may hold (x and u, the operating point, are optional)."""
 
 
 def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | None = None) -> None:
@@ -210,21 +213,21 @@ def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | No
 
     Raises
     ------
-    TypeError
+    ParameterTypeError
         ``sys`` is not a `control.StateSpace` or ``point`` not a `TrimPoint`.
-    ValueError
+    ParameterError
         A matrix of ``sys`` holds NaN or inf.
     OSError
         The folder is missing or not writable; the message names ``path``.
     """
     if not isinstance(sys, control.StateSpace):
-        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+        raise ParameterTypeError("sys", sys, f"sys must be a control.StateSpace, got {type(sys).__name__}")
     if point is not None and not isinstance(point, TrimPoint):
-        raise TypeError(f"point must be a TrimPoint or None, got {type(point).__name__}")
+        raise ParameterTypeError("point", point, f"point must be a TrimPoint or None, got {type(point).__name__}")
     matrices = {k: np.asarray(getattr(sys, k), dtype=float) for k in "ABCD"}
     for k, m in matrices.items():
         if not np.all(np.isfinite(m)):
-            raise ValueError(f"sys.{k} holds NaN or inf; only finite linear models can be saved")
+            raise ParameterError("sys", sys, f"sys.{k} holds NaN or inf; only finite linear models can be saved")
     meta: dict[str, Any] = {
         "schema": _SCHEMA, "schema_version": _SCHEMA_VERSION,
         "states": list(sys.state_labels), "inputs": list(sys.input_labels), "outputs": list(sys.output_labels),
@@ -239,15 +242,11 @@ def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | No
 
 
 def _read_npz(path: str | Path) -> dict[str, np.ndarray]:
-    """Every array of an ``.npz`` file (no pickles); ValueError for anything unreadable."""
-    try:
-        data = np.load(path, allow_pickle=False)
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise ValueError("a single .npy array, not an .npz archive")
-        with data:
-            return {k: data[k] for k in data.files}
-    except _FILE_ERRORS as exc:
-        raise LinearModelFileError(f"{path}: not a beaver_cas linear model: {exc}") from exc
+    """Every array of a linear model file, read within the limits (no pickles); else `LinearModelFileError`."""
+    data = read_regular_file(path, "a linear model file", MAX_FILE_BYTES, LinearModelFileError)
+    where = f"{path}: not a beaver_cas linear model file (an .npz of save_linear)"
+    expected = "A, B, C, D, meta (and x, u)"
+    return read_npz(data, _ARRAYS, expected, MAX_ARRAY_BYTES, where, LinearModelFileError)
 
 
 def _labels(meta: dict[str, Any], key: str, path: str | Path) -> list[str]:
@@ -261,32 +260,43 @@ def _labels(meta: dict[str, Any], key: str, path: str | Path) -> list[str]:
 def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
     """Load a model saved by `save_linear`: the system and its metadata (``meta['trim']``, if saved).
 
+    Only a regular file of at most `MAX_FILE_BYTES` is read (a FIFO or a device such as
+    ``/dev/zero`` is refused before it is opened), and only if its arrays declare at most
+    `MAX_ARRAY_BYTES` in all, checked before any array is inflated.
+
     Raises
     ------
-    ValueError
-        The file is missing, unreadable, truncated or corrupted, not an ``.npz`` of this schema
-        (another archive, a text file, pickled objects), or inconsistent: arrays missing or
-        extra, matrices not finite real numbers or of shapes that do not fit the numbers of
-        state, input and output names, metadata that is not a JSON object.
+    LinearModelFileError
+        (a ``ValueError``) The file is missing, not a regular file, too large, unreadable,
+        truncated or corrupted, not an ``.npz`` of this schema (another archive, a text file,
+        pickled objects, an array of another name), declares arrays beyond the limit, or is
+        inconsistent: arrays missing, matrices not finite real numbers or of shapes that do not
+        fit the numbers of state, input and output names, metadata that is not a JSON object.
+    ParameterTypeError
+        ``path`` is not a str or path.
     """
     arrays = _read_npz(path)
-    expected = {"A", "B", "C", "D", "meta"}
-    missing, extra = expected - set(arrays), set(arrays) - expected - {"x", "u"}
-    if missing or extra:
-        raise LinearModelFileError(f"{path}: not a beaver_cas linear model: arrays {sorted(arrays)}, "
-                         f"expected A, B, C, D, meta (and x, u)")  # fmt: skip
+    missing = {"A", "B", "C", "D", "meta"} - set(arrays)
+    if missing:
+        raise LinearModelFileError(
+            f"{path}: not a beaver_cas linear model: arrays {sorted(arrays)}, expected A, B, C, D, meta (and x, u)"
+        )
     raw = arrays["meta"]
     if raw.dtype.kind != "U" or raw.ndim != 0:
-        raise LinearModelFileError(f"{path}: meta must be one JSON string, got a {raw.dtype} array of shape {raw.shape}")
+        got = f"a {raw.dtype} array of shape {raw.shape}"
+        raise LinearModelFileError(f"{path}: meta must be one JSON string, got {got}")
     try:
         meta = json.loads(str(raw))
     except json.JSONDecodeError as exc:
         raise LinearModelFileError(f"{path}: meta is not valid JSON: {exc}") from exc
+    except RecursionError as exc:
+        raise LinearModelFileError(f"{path}: meta is nested too deeply to parse") from exc
     if not isinstance(meta, dict):
         raise LinearModelFileError(f"{path}: meta must be a JSON object, got {type(meta).__name__}")
     if meta.get("schema") != _SCHEMA or meta.get("schema_version") != _SCHEMA_VERSION:
         found = f"schema {meta.get('schema')!r}, version {meta.get('schema_version')!r}"
-        raise LinearModelFileError(f"{path}: not a beaver_cas linear model ({found}; expected {_SCHEMA!r}, {_SCHEMA_VERSION})")
+        expected = f"expected {_SCHEMA!r}, {_SCHEMA_VERSION}"
+        raise LinearModelFileError(f"{path}: not a beaver_cas linear model ({found}; {expected})")
     states, inputs, outputs = (_labels(meta, key, path) for key in ("states", "inputs", "outputs"))
     if "trim" in meta and not isinstance(meta["trim"], dict):
         raise LinearModelFileError(f"{path}: meta['trim'] must be a JSON object, got {type(meta['trim']).__name__}")

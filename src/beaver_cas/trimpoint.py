@@ -14,15 +14,18 @@ import dataclasses
 import hashlib
 import json
 import math
+import numbers
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ._build import write_atomically
+from ._files import brief, decode_text, parse_json, read_regular_file
 from .aircraft import Aircraft
-from .conditions import CONDITION_TYPES, Condition
-from .errors import AircraftMismatchError, ModelInputError, TrimFileError
+from .conditions import CONDITION_TYPES, GAMMA_MAX, Condition
+from .errors import AircraftMismatchError, ModelInputError, ParameterError, ParameterTypeError, TrimFileError
 from .model import BeaverModel, default_model
 from .variables import N_U, N_X, U, X
 
@@ -36,8 +39,13 @@ BETA_MAX = math.radians(30.0)
 """Sideslip bound of the trim unknowns [rad]."""
 PHI_MAX = math.radians(80.0)
 """Roll-angle bound when φ is an unknown (steady sideslip) [rad]."""
-GAMMA_MAX = math.radians(30.0)
-"""Flight-path-angle bound when γ is an unknown [rad]."""
+MAX_FILE_BYTES = 1 << 20
+"""Largest trim file read [bytes] (1 MiB; a saved trim takes about 2 KiB)."""
+FILE_KEYS: tuple[str, ...] = (
+    "schema", "schema_version", "aircraft_fingerprint", "condition", "x", "u", "xdot", "residual", "iterations",
+    "solve_time", "status", "active_bounds",
+)
+"""The keys of a trim file besides its checksum ``sha256``, each required; any other key is refused."""
 _STATE_MATCH = 1e-9
 """Largest difference (relative to 1 + |value|) between a file's state and its condition's flight state."""
 TRIM_EQUATIONS = X.slice("dynamic")
@@ -69,12 +77,12 @@ def shown_bound(name: str, bound: float) -> str:
 
 
 def resolve_model(model: BeaverModel | None) -> BeaverModel:
-    """``model``, or the bundled Beaver for None; a TypeError naming ``model`` for anything else."""
+    """``model``, or the bundled Beaver for None; a `ParameterTypeError` naming ``model`` for anything else."""
     if model is None:
         return default_model()
     if not isinstance(model, BeaverModel):
-        raise TypeError(f"model = {model!r} must be a BeaverModel (or None for the bundled Beaver), "
-                        f"got {type(model).__name__}")  # fmt: skip
+        valid = "a BeaverModel (or None for the bundled Beaver)"
+        raise ParameterTypeError("model", model, f"model = {brief(model)} must be {valid}, got {type(model).__name__}")
     return model
 
 
@@ -161,43 +169,54 @@ class TrimPoint:
     def load(cls, path: str | Path, model: BeaverModel | None = None) -> TrimPoint:
         """Read a saved trim and verify it with ``model`` (the bundled Beaver by default).
 
+        Only a regular file of at most `MAX_FILE_BYTES` is read (a FIFO or a device such as
+        ``/dev/zero`` is refused before it is opened). Every field is checked: the file holds exactly
+        the keys of `FILE_KEYS` and its checksum, each of its type, and the condition is one of
+        `CONDITION_TYPES` with the fields of that class.
+
         Raises
         ------
         TrimFileError
-            The file cannot be read, is corrupted (checksum), of another schema, made for other
-            aircraft data, or its numbers do not trim: a state or input outside the model's domain
-            or the trim bounds, a state that is not the flight state of its condition, or
-            max |ẋ₁…₆| above `RESIDUAL_TOL`. The message names the quantity, its value and what is valid.
-        TypeError
-            ``model`` is not a `BeaverModel`.
+            The file cannot be read, is not a regular file, is too large, is not JSON (or nested too
+            deeply to parse), is corrupted (checksum), of another schema, has a missing, unknown or
+            mistyped field, was made for other aircraft data, or its numbers do not trim: a state or
+            input outside the model's domain or the trim bounds, a state that is not the flight state
+            of its condition, or max |ẋ₁…₆| above `RESIDUAL_TOL`. The message names the file, the
+            field or quantity, its value and what is valid.
+        ParameterTypeError
+            ``path`` is not a str or path, or ``model`` is not a `BeaverModel`.
         """
         model = resolve_model(model)
-        try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise TrimFileError(f"{path}: cannot read a trim file: {exc}") from exc
+        raw = read_regular_file(path, "a trim file", MAX_FILE_BYTES, TrimFileError)
+        data = parse_json(decode_text(raw, path, TrimFileError), path, "a trim file", TrimFileError)
         if not isinstance(data, dict) or data.get("schema") != SCHEMA:
             raise TrimFileError(f"{path}: not a {SCHEMA} file")
-        if data.get("schema_version") != SCHEMA_VERSION:
-            raise TrimFileError(f"{path}: schema_version {data.get('schema_version')!r}, expected {SCHEMA_VERSION}")
+        version = data.get("schema_version")
+        if type(version) is not int or version != SCHEMA_VERSION:
+            raise TrimFileError(f"{path}: schema_version {brief(version)}, expected {SCHEMA_VERSION}")
         stored = data.pop("sha256", None)
-        if stored != _checksum(data):
-            raise TrimFileError(f"{path}: checksum mismatch, the file is corrupted or was edited")
-        if data["aircraft_fingerprint"] != model.aircraft.fingerprint:
-            raise TrimFileError(
-                f"{path}: trimmed for aircraft data {data['aircraft_fingerprint'][:12]}, "
-                f"not for this model's {model.aircraft.fingerprint[:12]}"
-            )
         try:
-            fields = dict(data["condition"])
-            condition = CONDITION_TYPES[fields.pop("kind")](**fields)
-            x, u = (np.array(data[k], dtype=float) for k in ("x", "u"))
-            if x.shape != (N_X,) or u.shape != (N_U,):
-                raise ValueError(f"x and u must be {N_X} and {N_U} numbers, got shapes {x.shape} and {u.shape}")
-            meta = {"iterations": int(data["iterations"]), "solve_time": float(data["solve_time"]),
-                    "status": str(data["status"]), "active_bounds": tuple(data["active_bounds"])}  # fmt: skip
-        except (KeyError, TypeError, ValueError) as exc:
-            raise TrimFileError(f"{path}: invalid trim file: {exc}") from exc
+            intact = stored == _checksum(data)
+        except RecursionError as exc:
+            raise TrimFileError(f"{path}: cannot read a trim file: nested too deeply to parse") from exc
+        if not intact:
+            raise TrimFileError(f"{path}: checksum mismatch, the file is corrupted or was edited")
+        problem = _unknown_or_missing("key", data, FILE_KEYS, FILE_KEYS)
+        if problem:
+            raise TrimFileError(f"{path}: {problem}; a trim file has the keys {', '.join(FILE_KEYS)} and sha256")
+        fingerprint = _field(path, data, "aircraft_fingerprint", _is_fingerprint, "a string of 64 hex digits")
+        if fingerprint != model.aircraft.fingerprint:
+            ours = model.aircraft.fingerprint[:12]
+            raise TrimFileError(f"{path}: trimmed for aircraft data {fingerprint[:12]}, not for this model's {ours}")
+        condition = _condition(path, data["condition"])
+        x, u, _ = (_numbers(path, data, key, size) for key, size in (("x", N_X), ("u", N_U), ("xdot", N_X)))
+        _field(path, data, "residual", _is_non_negative, "a finite number >= 0 (max |xdot_1..6|)")
+        meta = {
+            "iterations": _field(path, data, "iterations", _is_count, "an int >= 0"),
+            "solve_time": float(_field(path, data, "solve_time", _is_non_negative, "a finite number >= 0 [s]")),
+            "status": _field(path, data, "status", _is_text, "a non-empty string (the solver's status)"),
+            "active_bounds": tuple(_field(path, data, "active_bounds", _is_texts, "a list of strings")),
+        }
         xdot = _verify(path, condition, x, u, model)
         return cls(condition, x, u, xdot, trim_residual(xdot), aircraft_fingerprint=model.aircraft.fingerprint, **meta)
 
@@ -208,6 +227,76 @@ class TrimPoint:
         for name, value in self.values().items():
             lines.append(f"  {name:6s} {value: .10g}")
         return "\n".join(lines)
+
+
+def _field(path: str | Path, data: dict[str, Any], key: str, valid: Callable[[Any], bool], what: str) -> Any:
+    """``data[key]`` if ``valid`` accepts it, else a `TrimFileError` naming the file, key, value and ``what``."""
+    value = data[key]
+    if not valid(value):
+        raise TrimFileError(f"{path}: {key} = {brief(value)} must be {what}")
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _numbers(path: str | Path, data: dict[str, Any], key: str, size: int) -> np.ndarray:
+    """``data[key]`` as an array if it is a list of ``size`` numbers (NaN and inf too: the model's check names
+    them), else a `TrimFileError` naming the file, the key and the first value that is not a number."""
+    values = _field(path, data, key, lambda v: isinstance(v, list) and len(v) == size, f"a list of {size} numbers")
+    bad = next((i for i, v in enumerate(values) if not _is_number(v)), None)
+    if bad is not None:
+        raise TrimFileError(f"{path}: {key}[{bad}] = {brief(values[bad])} is not a number ({key} is {size} numbers)")
+    return np.array(values, dtype=float)
+
+
+def _is_non_negative(value: Any) -> bool:
+    return _is_number(value) and math.isfinite(value) and value >= 0
+
+
+def _is_count(value: Any) -> bool:
+    return type(value) is int and value >= 0
+
+
+def _is_text(value: Any) -> bool:
+    return isinstance(value, str) and value != ""
+
+
+def _is_texts(value: Any) -> bool:
+    return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+
+def _is_fingerprint(value: Any) -> bool:
+    return isinstance(value, str) and len(value) == 64 and all(c in "0123456789abcdef" for c in value)
+
+
+def _unknown_or_missing(noun: str, data: Mapping[str, Any], valid: Sequence[str], required: Sequence[str]) -> str:
+    """What is wrong with the keys of ``data`` ("unknown key(s) 'a'; missing key(s) 'b'"), or '' if nothing."""
+    unknown = [str(k) for k in data if k not in valid]
+    missing = [k for k in required if k not in data]
+    found = [(what, keys) for what, keys in (("unknown", unknown), ("missing", missing)) if keys]
+    return "; ".join(f"{what} {noun}(s) {', '.join(map(repr, keys))}" for what, keys in found)
+
+
+def _condition(path: str | Path, fields: Any) -> Condition:
+    """The condition of a file's ``condition`` object: a known kind with the fields of its class, each valid."""
+    if not isinstance(fields, dict):
+        raise TrimFileError(f"{path}: condition = {brief(fields)} must be a JSON object of a kind and its fields")
+    kind = fields.get("kind")
+    if not isinstance(kind, str) or kind not in CONDITION_TYPES:
+        raise TrimFileError(f"{path}: unknown condition kind {brief(kind)}; valid: {', '.join(CONDITION_TYPES)}")
+    cls = CONDITION_TYPES[kind]
+    init = [f for f in dataclasses.fields(cls) if f.init]
+    given = {k: v for k, v in fields.items() if k != "kind"}
+    required = [f.name for f in init if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    problem = _unknown_or_missing("field", given, [f.name for f in init], required)
+    if problem:
+        raise TrimFileError(f"{path}: condition {kind}: {problem}; its fields are {', '.join(f.name for f in init)}")
+    try:
+        return cls(**given)
+    except (ValueError, TypeError) as exc:  # the condition's own checks (ParameterError, ParameterTypeError)
+        raise TrimFileError(f"{path}: condition: {exc}") from exc
 
 
 def _verify(path: str | Path, condition: Condition, x: np.ndarray, u: np.ndarray, model: BeaverModel) -> np.ndarray:
@@ -250,15 +339,25 @@ def operating_point(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(x, u) of a `TrimPoint` or an (x, u) pair, validated by the model, shape (12,) each.
 
+    ``x`` and ``u`` are sequences or arrays of 12 real numbers each (a shape (1, 12) is one point too);
+    strings (numeric ones too), booleans, complex numbers and other objects are refused, and so is a
+    mapping: a dict such as ``{'x': x, 'u': u}`` is not an (x, u) pair.
+
     Raises
     ------
     AircraftMismatchError
         ``point`` is a `TrimPoint` trimmed for other aircraft data than ``model``'s.
-    TypeError
-        ``model`` is not a `BeaverModel`, or ``point`` is neither a `TrimPoint` nor a pair.
+    ParameterTypeError
+        ``model`` is not a `BeaverModel`; ``point`` is neither a `TrimPoint` nor a pair; ``x`` or ``u``
+        holds something that is not a real number.
+    ParameterError
+        ``x`` or ``u`` is not 12 numbers.
+    ModelInputError
+        A state or input is non-finite or outside the model's domain.
     """
     if not isinstance(model, BeaverModel):
-        raise TypeError(f"model = {model!r} must be a BeaverModel, got {type(model).__name__}")
+        shown = f"model = {brief(model)} must be a BeaverModel, got {type(model).__name__}"
+        raise ParameterTypeError("model", model, shown)
     if isinstance(point, TrimPoint):
         if point.aircraft_fingerprint != model.aircraft.fingerprint:
             raise AircraftMismatchError(
@@ -267,14 +366,48 @@ def operating_point(
             )
         x, u = point.x, point.u
     else:
-        try:
-            x, u = point
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"point must be a TrimPoint or an (x, u) pair, got {type(point).__name__}") from exc
+        x, u = _pair(point)
     xs, us = model.check(x, u)
-    if xs.shape[0] != 1 or us.shape[0] != 1:
-        raise ValueError(f"point must be one operating point: x of shape ({N_X},) and u of shape ({N_U},)")
     return xs[0], us[0]
+
+
+def _pair(point: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The (x, u) of a point given as a pair, each as 12 floats, or a typed error naming ``point``, ``x`` or ``u``."""
+    pair = isinstance(point, Sequence) or (isinstance(point, np.ndarray) and point.ndim >= 1)
+    if not pair or isinstance(point, (str, bytes)) or len(point) != 2:
+        valid = f"a TrimPoint or an (x, u) pair of {N_X} states and {N_U} inputs"
+        hint = " (a mapping is not unpacked: give (point['x'], point['u']))" if isinstance(point, Mapping) else ""
+        message = f"point = {brief(point)} must be {valid}, got {type(point).__name__}{hint}"
+        raise ParameterTypeError("point", point, message)
+    return _real_vector("x", point[0], N_X), _real_vector("u", point[1], N_U)
+
+
+def _real_vector(name: str, value: Any, size: int) -> np.ndarray:
+    """``value`` as a float array of shape (``size``,) if it is ``size`` real numbers, else an error naming ``name``."""
+    what = f"{size} real numbers ({'states' if name == 'x' else 'inputs'}, SI units and radians)"
+    try:
+        arr = None if isinstance(value, (str, bytes, Mapping)) else np.asarray(value)
+    except (ValueError, TypeError):  # ragged nesting
+        arr = None
+    if arr is None or arr.ndim == 0:
+        raise ParameterTypeError(name, value, f"{name} = {brief(value)} must be {what}, got {type(value).__name__}")
+    if arr.dtype.kind not in "iufO":
+        kind = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}.get(arr.dtype.kind, "")
+        raise ParameterTypeError(name, value, f"{name} = {brief(value)} must be {what}; it holds {kind or arr.dtype}")
+    if arr.dtype.kind == "O" or not isinstance(value, np.ndarray):  # a bool among numbers would become 0 or 1
+        bad = next((v for v in np.asarray(value, dtype=object).ravel() if not _is_real(v)), None)
+        if bad is not None:
+            found = f"{brief(bad)} ({type(bad).__name__})"
+            raise ParameterTypeError(name, value, f"{name} = {brief(value)} must be {what}; it holds {found}")
+    if arr.shape not in ((size,), (1, size)):
+        shape = f"shape ({size},), got shape {arr.shape}"
+        raise ParameterError(name, value, f"{name} = {brief(value)} must be {what} ({shape})")
+    return np.asarray(arr, dtype=float).reshape(size)
+
+
+def _is_real(value: Any) -> bool:
+    """A real number: int, float or a numpy one, not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
 def _checksum(payload: dict[str, Any]) -> str:
