@@ -584,3 +584,8 @@ def test_the_approach_run_ends_where_the_approach_stops(calm: apm.ApproachResult
     fig = run.plot()
     assert max(line.get_xdata().max() for ax in fig.axes for line in ax.get_lines()) == run.t[-1]
     plt.close(fig)
+
+
+def test_approach_repr_is_one_line(calm: apm.ApproachResult) -> None:
+    text = repr(calm)
+    assert "\n" not in text and "GS coupled at" in text and "stopped='15 m above the threshold'" in text

@@ -481,3 +481,8 @@ def test_climb_and_glide_refuse_values_outside_their_ranges(cruise: bc.TrimPoint
         opt.glide_path_capture(cruise, 31 * DEG)
     with pytest.raises(ParameterError, match="t_final"):
         opt.glide_path_capture(cruise, -3 * DEG, 1e6)
+
+
+def test_trajectory_repr_is_one_line(turns: dict[str, opt.Trajectory]) -> None:
+    text = repr(turns["collocation"])
+    assert "\n" not in text and text.startswith("Trajectory(t = 0 … ") and "status='Solve_Succeeded'" in text

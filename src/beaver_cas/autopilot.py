@@ -527,6 +527,10 @@ class ApproachResult:
     run: SimResult
     stopped: str | None
 
+    def __repr__(self) -> str:
+        events = ", ".join(f"{name} at {t:.4g} s" for t, name in self.events) or "no mode change"
+        return f"ApproachResult(t = 0 … {self.t[-1]:.4g} s, {events}, stopped={self.stopped!r})"
+
     @property
     def completed(self) -> bool:
         """Whether the approach came down to `STOP_HEIGHT` above the threshold."""

@@ -141,6 +141,10 @@ class Trajectory:
     _problem: TrajectoryProblem = dataclasses.field(repr=False)
     _w: np.ndarray = dataclasses.field(repr=False)
 
+    def __repr__(self) -> str:
+        return (f"Trajectory(t = 0 … {self.t_final:.4g} s, {self.t.size} points, {self.method}, status={self.status!r}, "
+                f"cost={self.cost:.6g})")
+
     @property
     def t_final(self) -> float:
         """Duration of the trajectory [s]."""
