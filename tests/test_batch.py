@@ -82,7 +82,7 @@ def test_aircraft_variants_are_labelled_with_their_own_names() -> None:
 
 
 def test_failed_runs_are_rows_with_their_reason() -> None:
-    points = [bc.WingsLevel(V=45.0, H=30.0), bc.WingsLevel(V=45.0, H=1000.0, gamma=40.0 * DEG)]
+    points = [bc.WingsLevel(V=45.0, H=30.0), bc.WingsLevel(V=45.0, H=1000.0, gamma=25.0 * DEG)]
     b = batch.simulate_batch(None, 20.0, points=points, inputs=[None, {"de": sig.step(5.0 * DEG, 0.0)}], dt=0.1,
                              progress=False)  # fmt: skip
     assert list(b.runs["status"]) == ["ok", "stopped", "trim refused", "trim refused"]
@@ -167,7 +167,7 @@ def test_bad_arguments_raise_clear_errors(cruise: bc.TrimPoint, kwargs: dict, er
 
 def test_trim_sweep_in_chunks_keeps_order_and_failures() -> None:
     conditions = [bc.WingsLevel(V=v, H=500.0) for v in (38.0, 42.0, 46.0, 50.0)]
-    conditions.insert(2, bc.WingsLevel(V=45.0, H=500.0, gamma=40.0 * DEG))
+    conditions.insert(2, bc.WingsLevel(V=45.0, H=500.0, gamma=25.0 * DEG))
     frame = batch.trim_sweep(conditions, chunk=2, progress=False)
     assert list(frame.index) == [0, 1, 2, 3, 4]
     assert list(frame["success"]) == [True, True, False, True, True]
@@ -312,3 +312,442 @@ def test_bad_approach_arguments_raise_clear_errors(kwargs: dict, error: type, me
     monkeypatch.setattr(batch, "ils_approach", must_not_run)
     with pytest.raises(error, match=message):
         batch.approach_batch(**{"seeds": [1], **kwargs}, progress=False)
+
+
+# -- arguments as strict as simulate's (audit class 5) ---------------------------------------------
+def _never(*args: object, **kwargs: object) -> None:
+    raise AssertionError("a chunk ran before the arguments were checked")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "parameter"),
+    [
+        ({"t_final": True}, "t_final"),
+        ({"t_final": "60"}, "t_final"),
+        ({"t_final": math.inf}, "t_final"),
+        ({"dt": True}, "dt"),
+        ({"max_step": False}, "max_step"),
+        ({"rtol": True}, "rtol"),
+        ({"atol": "1e-8"}, "atol"),
+        ({"limits": 1}, "limits"),
+        ({"compiled": 0}, "compiled"),
+        ({"chunk": True}, "chunk"),
+        ({"chunk": 2.0}, "chunk"),
+        ({"progress": 1}, "progress"),
+        ({"max_memory": True}, "max_memory"),
+        ({"max_memory": 0.0}, "max_memory"),
+        ({"worker_timeout": True}, "worker_timeout"),
+        ({"worker_timeout": -1.0}, "worker_timeout"),
+        ({"seeds": np.array([1.5])}, "seed"),
+        ({"seeds": np.array([True, False])}, "seed"),
+        ({"seeds": np.arange(4).reshape(2, 2)}, "seeds"),
+        ({"seeds": 3}, "seeds"),
+        ({"signals": "V"}, "signals"),
+        ({"inputs": [None, 3.0]}, "inputs[1]"),
+        ({"point": "cruise"}, "point"),
+        ({"point": (1.0, 2.0, 3.0)}, "point"),
+    ],
+)
+def test_every_argument_is_checked_before_a_run(
+    cruise: bc.TrimPoint, monkeypatch: pytest.MonkeyPatch, kwargs: dict, parameter: str
+) -> None:
+    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    args = {"point": cruise, "t_final": 1.0, "dt": 0.5, "progress": False, **kwargs}
+    with pytest.raises((bc.ParameterError, bc.ParameterTypeError)) as info:
+        batch.simulate_batch(args.pop("point"), args.pop("t_final"), **args)
+    assert info.value.parameter == parameter and f"{parameter} = " in str(info.value)
+
+
+@pytest.mark.parametrize("t_final", [True, "60"])
+def test_t_final_refused_as_simulate_refuses_it(cruise: bc.TrimPoint, t_final: object) -> None:
+    """The audit's t_final-bool (a 1 s batch) and t_final-string (a 60 s batch): simulate refuses both."""
+    with pytest.raises(bc.ParameterError) as single:
+        bc.simulate(cruise, t_final)
+    with pytest.raises(bc.ParameterError) as many:
+        batch.simulate_batch(cruise, t_final, dt=0.5, progress=False)
+    assert (
+        (many.value.parameter, many.value.value) == (single.value.parameter, single.value.value) == ("t_final", t_final)
+    )
+
+
+def test_a_numpy_array_of_seeds_is_the_list_of_its_seeds(cruise: bc.TrimPoint) -> None:
+    kw = {"dt": 0.5, "turbulence": TURB, "signals": ["V", "H"], "progress": False}
+    from_array = batch.simulate_batch(cruise, 1.0, seeds=np.arange(3), **kw)
+    from_list = batch.simulate_batch(cruise, 1.0, seeds=[0, 1, 2], **kw)
+    assert from_array.runs.equals(from_list.runs) and _same(from_array.values("V"), from_list.values("V"))
+    assert [type(s) for s in from_array.runs["seed"].tolist()] == [int] * 3
+
+
+def test_point_none_without_points_names_point(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    with pytest.raises(bc.ParameterTypeError, match=r"^point = None: give the operating point") as info:
+        batch.simulate_batch(None, 1.0, progress=False)
+    assert info.value.parameter == "point" and "points[0]" not in str(info.value)
+    with pytest.raises(bc.ParameterTypeError, match=r"points\[1\] = 'x' must be a TrimPoint"):
+        batch.simulate_batch(None, 1.0, points=[bc.WingsLevel(V=45.0, H=500.0), "x"], progress=False)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "parameter"),
+    [
+        ({"t_final": True}, "t_final"),
+        ({"t_final": "60"}, "t_final"),
+        ({"intercept_heading_deg": True}, "intercept_heading_deg"),
+        ({"progress": 2}, "progress"),
+        ({"chunk": 1.0}, "chunk"),
+        ({"seeds": np.array([0.5])}, "seeds"),
+        ({"worker_timeout": "1"}, "worker_timeout"),
+    ],
+)
+def test_approach_batch_refuses_a_bool_or_str_for_a_number(
+    monkeypatch: pytest.MonkeyPatch, kwargs: dict, parameter: str
+) -> None:
+    monkeypatch.setattr(batch, "ils_approach", _never)
+    with pytest.raises((bc.ParameterError, bc.ParameterTypeError)) as info:
+        batch.approach_batch(**{"seeds": [1], "progress": False, **kwargs})
+    assert info.value.parameter == parameter
+
+
+def test_approach_batch_takes_a_numpy_array_of_seeds(monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: list[object] = []
+
+    def refused(**kwargs: object) -> None:
+        seen.append(kwargs["seed"])
+        raise bc.TrimError(bc.WingsLevel(V=45.0, H=400.0), "Infeasible_Problem_Detected", {"V": 0.1}, ())
+
+    monkeypatch.setattr(batch, "ils_approach", refused)
+    b = batch.approach_batch(np.arange(2), progress=False)
+    assert seen == [0, 1] and list(b.runs["seed"]) == [0, 1] and all(type(s) is int for s in seen)
+
+
+@pytest.mark.parametrize(
+    ("conditions", "kwargs", "error", "parameter"),
+    [
+        (bc.WingsLevel(V=45.0, H=500.0), {}, bc.ParameterTypeError, "conditions"),
+        ("WingsLevel", {}, bc.ParameterTypeError, "conditions"),
+        ([], {}, bc.ParameterError, "conditions"),
+        ([bc.WingsLevel(V=45.0, H=500.0)], {"chunk": True}, bc.ParameterTypeError, "chunk"),
+        ([bc.WingsLevel(V=45.0, H=500.0)], {"progress": 1.0}, bc.ParameterTypeError, "progress"),
+        ([bc.WingsLevel(V=45.0, H=500.0)], {"client": "tcp://h:1"}, bc.ParameterTypeError, "client"),
+    ],
+)
+def test_trim_sweep_arguments(conditions: object, kwargs: dict, error: type, parameter: str) -> None:
+    with pytest.raises(error) as info:
+        batch.trim_sweep(conditions, **kwargs)
+    assert info.value.parameter == parameter
+
+
+def test_statistics_refuse_bools_and_unknown_signals(cruise: bc.TrimPoint) -> None:
+    b = batch.simulate_batch(cruise, 1.0, seeds=[1, 2], dt=0.5, signals=["V"], progress=False)
+    for bad, error in (([True], bc.ParameterTypeError), ("0.5", bc.ParameterTypeError), ([1.5], bc.ParameterError)):
+        with pytest.raises(error, match="must be numbers in"):
+            b.quantiles(bad)
+    with pytest.raises(bc.ParameterError, match="'H' is not a kept signal") as info:
+        b.quantiles(0.5, ["H"])
+    assert info.value.parameter == "signal"
+    with pytest.raises(bc.ParameterTypeError, match="the level must be a number"):
+        b.at(V=True)
+
+
+# -- batch files: forged metadata and atomic writes ------------------------------------------------
+@pytest.fixture(scope="module")
+def small_batch(cruise: bc.TrimPoint) -> batch.BatchResult:
+    """Three turbulent 1 s runs, V and H kept."""
+    return batch.simulate_batch(
+        cruise, 1.0, seeds=[1, 2, 3], dt=0.5, turbulence=TURB, signals=["V", "H"], progress=False
+    )
+
+
+def _forge(source: Path, target: Path, change: object) -> Path:
+    """``source`` with its batch metadata replaced: ``change(meta)`` edits the parsed JSON, or bytes replace it."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(source)
+    raw = table.schema.metadata[batch._PARQUET_KEY]
+    if isinstance(change, bytes):
+        raw = change
+    else:
+        meta = json.loads(raw)
+        change(meta)
+        raw = json.dumps(meta).encode()
+    pq.write_table(table.replace_schema_metadata({batch._PARQUET_KEY: raw}), target)
+    return target
+
+
+def _runs(n: int) -> object:
+    def edit(meta: dict) -> None:
+        rows = meta["runs"]["data"]
+        meta["runs"]["data"] = [[k, *rows[k % len(rows)][1:]] for k in range(n)]  # run numbers 0 .. n-1
+
+    return edit
+
+
+def _set(key: str, value: object) -> object:
+    return lambda meta: meta.__setitem__(key, value)
+
+
+def _cell(row: int, column: str, value: object) -> object:
+    def edit(meta: dict) -> None:
+        meta["runs"]["data"][row][meta["runs"]["columns"].index(column)] = value
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (b"garbage", "metadata is not JSON"),
+        (b"[1, 2]", "metadata is not a JSON object"),
+        (lambda meta: meta.pop("runs"), "has no run table"),
+        (_set("runs", {"columns": ["run"], "data": [[0]]}), "are not unique names with 'run', 'status'"),
+        (_set("version", 2), "batch layout version 2; this beaver_cas reads version 1"),
+        (lambda meta: meta["units"].update(ghost="m"), "units name 'ghost', which is not a signal column"),
+        (lambda meta: meta["units"].pop("H"), "data column 'H' has no unit"),
+        (_runs(1), r"data hold run 2 but its run table has 1 runs \(0 .. 0\)"),
+        (_runs(5), "run 3 is 'ok' in its run table but has 0 samples"),
+        (_cell(1, "status", "trim refused"), "run 1 is 'trim refused' in its run table but has 3 samples"),
+        (_cell(0, "status", "fine"), "status 'fine'"),
+        (_cell(2, "t_end", 60.0), r"run 2 ends at t_end = 60.0 s in its run table but its last sample is at t = 1.0"),
+        (_cell(0, "run", 7), "runs are not numbered 0 .. 2"),
+        (lambda meta: meta["runs"]["data"][0].pop(), "row 0 of its run table is not a list of"),
+        (lambda meta: meta["dtypes"].update(seed="no-such-dtype"), "does not have the dtypes it declares"),
+        (_set("units", ["V", "H"]), "'units' is not a mapping"),
+    ],
+)
+def test_a_forged_batch_file_is_refused_naming_it(
+    tmp_path: Path, small_batch: batch.BatchResult, change: object, message: str
+) -> None:
+    source = tmp_path / "good.parquet"
+    small_batch.to_parquet(source)
+    forged = _forge(source, tmp_path / "forged.parquet", change)
+    with pytest.raises(bc.BatchFileError, match=message) as info:
+        batch.BatchResult.load(forged)
+    assert str(forged) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_files_that_are_not_batch_files_are_refused(tmp_path: Path) -> None:
+    (tmp_path / "text.parquet").write_text("not parquet")
+    os.mkfifo(tmp_path / "fifo.parquet")  # reading it would block for ever
+    cases = {
+        tmp_path / "missing.parquet": "cannot be read: No such file",
+        tmp_path: "is not a regular file",
+        tmp_path / "fifo.parquet": "is not a regular file",
+        Path("/dev/zero"): "is not a regular file",
+        tmp_path / "text.parquet": "is not a readable Parquet file",
+    }
+    for path, message in cases.items():
+        with pytest.raises(bc.BatchFileError, match=message) as info:
+            batch.BatchResult.load(path)
+        assert str(path) in str(info.value)
+    with pytest.raises(bc.ParameterTypeError, match="path = 3 must be a file name"):
+        batch.BatchResult.load(3)  # type: ignore[arg-type]
+
+
+def test_a_refused_trim_round_trips(tmp_path: Path) -> None:
+    """Runs without samples ('trim refused', t_end NaN) are consistent with the data and load back."""
+    b = batch.simulate_batch(
+        None,
+        1.0,
+        points=[bc.WingsLevel(V=45.0, H=500.0, gamma=25.0 * DEG), bc.WingsLevel(V=45.0, H=500.0)],
+        dt=0.5,
+        signals=["V"],
+        progress=False,
+    )
+    b.to_parquet(tmp_path / "b.parquet")
+    back = batch.BatchResult.load(tmp_path / "b.parquet")
+    assert list(back.runs["status"]) == ["trim refused", "ok"] and back.runs.equals(b.runs)
+    assert _same(back.values("V"), b.values("V"))
+
+
+def _others(folder: Path, keep: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p != keep)
+
+
+@pytest.mark.parametrize("failure", [OSError(28, "No space left on device"), KeyboardInterrupt()])
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(
+    tmp_path: Path, small_batch: batch.BatchResult, monkeypatch: pytest.MonkeyPatch, failure: BaseException
+) -> None:
+    import pyarrow.parquet as pq
+
+    target = tmp_path / "runs.parquet"
+    old = small_batch
+    old.to_parquet(target)
+    os.chmod(target, 0o640)
+    before = target.read_bytes()
+    write = pq.ParquetWriter.write_table
+    calls: list[int] = []
+
+    def fail_halfway(self: object, table: object, *args: object, **kwargs: object) -> None:
+        calls.append(1)
+        if len(calls) == 2:
+            raise failure
+        write(self, table, *args, **kwargs)
+
+    monkeypatch.setattr(batch, "_ROW_GROUP_BYTES", 1)  # a row group per run: three writes
+    monkeypatch.setattr(pq.ParquetWriter, "write_table", fail_halfway)
+    new = batch.simulate_batch(
+        bc.trim(bc.WingsLevel(V=40.0, H=500.0)), 1.0, seeds=[4, 5, 6], dt=0.5, signals=["V", "H"], progress=False
+    )
+    with pytest.raises(type(failure)) as info:
+        new.to_parquet(target)
+    assert len(calls) == 2 and target.read_bytes() == before and _others(tmp_path, target) == []
+    if isinstance(failure, OSError):
+        assert "cannot write the batch file" in str(info.value) and str(target) in str(info.value)
+    monkeypatch.setattr(pq.ParquetWriter, "write_table", write)
+    new.to_parquet(target)  # the same write without the failure replaces the file, keeping its permission bits
+    back = batch.BatchResult.load(target)
+    assert _same(back.values("V"), new.values("V")) and (target.stat().st_mode & 0o777) == 0o640
+    assert _others(tmp_path, target) == [] and pq.ParquetFile(target).num_row_groups == 3
+
+
+def test_a_writer_killed_mid_write_leaves_the_old_file(tmp_path: Path, small_batch: batch.BatchResult) -> None:
+    """The audit's crash-during-parquet-write: SIGKILL while a batch is written over an existing file."""
+    import signal
+    import subprocess
+    import sys
+
+    target, source = tmp_path / "runs.parquet", tmp_path / "source.parquet"
+    small_batch.to_parquet(target)
+    small_batch.to_parquet(source)
+    before = target.read_bytes()
+    script = f"""
+import sys, time
+import pyarrow.parquet as pq
+from beaver_cas import batch
+write = pq.ParquetWriter.write_table
+def slow(self, table, *args, **kwargs):
+    write(self, table, *args, **kwargs)
+    print("writing", flush=True)
+    time.sleep(120)
+pq.ParquetWriter.write_table = slow
+batch._ROW_GROUP_BYTES = 1
+runs = batch.BatchResult.load({str(source)!r})
+runs.runs["reason"] = "rewritten"
+runs.to_parquet({str(target)!r})
+"""
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "writing"
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.kill()
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL and target.read_bytes() == before
+    back = batch.BatchResult.load(target)
+    assert back.runs.equals(small_batch.runs) and _same(back.values("H"), small_batch.values("H"))
+    left = [p.name for p in tmp_path.iterdir() if p not in (target, source)]
+    assert len(left) == 1 and left[0].startswith(".runs.parquet.") and left[0].endswith(".tmp")  # only a kill leaves it
+
+
+def test_a_symlinked_batch_file_is_written_through(tmp_path: Path, small_batch: batch.BatchResult) -> None:
+    real = tmp_path / "real.parquet"
+    small_batch.to_parquet(real)
+    link = tmp_path / "link.parquet"
+    link.symlink_to(real)
+    small_batch.to_parquet(link)
+    assert link.is_symlink() and batch.BatchResult.load(real).runs.equals(small_batch.runs)
+    with pytest.raises(OSError, match="cannot write the batch file") as info:
+        small_batch.to_parquet(tmp_path / "no-such-folder" / "b.parquet")
+    assert "no-such-folder" in str(info.value)
+
+
+# -- memory: refused before it starts --------------------------------------------------------------
+def test_the_memory_estimate_is_runs_times_outputs_times_signals(
+    cruise: bc.TrimPoint, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """3 runs × 3 output times (0, 0.5, 1 s) × (2 signals × 8 bytes + 1 byte of presence), times the overhead."""
+    need = 3 * 3 * (2 * 8 + 1) * batch.MEMORY_OVERHEAD
+    kw = {"seeds": [1, 2, 3], "dt": 0.5, "signals": ["V", "H"], "progress": False}
+    assert len(batch.simulate_batch(cruise, 1.0, max_memory=need, **kw)) == 3
+    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    with pytest.raises(bc.ParameterError) as info:
+        batch.simulate_batch(cruise, 1.0, max_memory=need * (1 - 1e-9), **kw)
+    assert info.value.parameter == "seeds" and info.value.value == [1, 2, 3]
+    message = str(info.value)
+    assert message.startswith("seeds: a batch of 3 runs × 3 output times × 2 signals needs about")
+    assert "more than the limit" in message and "max_memory" in message and "signals=[...]" in message
+    assert "a larger dt" in message and "fewer runs per batch (at most 2)" in message
+
+
+def test_the_estimate_is_checked_again_with_the_first_chunk(
+    cruise: bc.TrimPoint, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Turbulence adds 5 state signals to the 95 the estimate counts before the start: the first chunk shows it."""
+    model = bc.default_model()
+    counted = len(model.state_names) + len(model.input_names) + len(model.output_names)
+    before, after = (2 * 3 * (8 * n + 1) * batch.MEMORY_OVERHEAD for n in (counted, counted + 5))
+    ran: list[object] = []
+    chunk = batch._simulate_chunk
+
+    def counting(*args: object) -> object:
+        ran.append(args)
+        return chunk(*args)
+
+    monkeypatch.setattr(batch, "_simulate_chunk", counting)
+    with pytest.raises(bc.ParameterError, match=f"3 output times × {counted + 5} signals"):
+        batch.simulate_batch(
+            cruise, 1.0, seeds=[1, 2], dt=0.5, turbulence=TURB, chunk=1, max_memory=(before + after) / 2, progress=False
+        )
+    assert len(ran) == 1  # refused after the first of two chunks
+
+
+def test_a_batch_of_100000_runs_is_refused_before_it_starts(
+    cruise: bc.TrimPoint, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The audit's memory-1000-runs-default and cli-runs-100000, with a limit of 4 GB whatever the machine."""
+    monkeypatch.setattr(batch, "memory_limit", lambda: 4e9)
+    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    monkeypatch.setattr(batch, "ils_approach", _never)
+    with pytest.raises(bc.ParameterError, match=r"^seeds: a batch of 1000 runs × 6001 output times × 95 signals"):
+        batch.simulate_batch(cruise, 60.0, seeds=range(1000), turbulence=TURB)
+    with pytest.raises(bc.ParameterError, match=r"^seeds: a batch of 100000 runs × 18000 output times"):
+        batch.approach_batch(range(100_000))
+    trim_file = tmp_path / "t.json"
+    cruise.save(trim_file)
+    out = tmp_path / "huge.parquet"
+    args = ["batch", "--trim", trim_file, "--turbulence", "1", "--runs", "100000", "--out", out]
+    result = CliRunner().invoke(main, [str(a) for a in args])
+    assert result.exit_code == 2 and "Traceback" not in result.output and not out.exists()
+    assert "a batch of 100000 runs × 601 output times" in result.output and "max_memory" in result.output
+
+
+def test_the_memory_limit_is_a_share_of_what_the_process_may_take(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Half the available memory; under an address-space limit (ulimit -v) half of what is left below it."""
+    import resource
+
+    import psutil
+
+    low = psutil.virtual_memory().available
+    limit = batch.memory_limit()
+    high = psutil.virtual_memory().available
+    assert batch.MEMORY_FRACTION * min(low, high) * 0.9 <= limit <= batch.MEMORY_FRACTION * max(low, high) * 1.1
+    vms = psutil.Process().memory_info().vms
+    monkeypatch.setattr(resource, "getrlimit", lambda kind: (vms + 2_000_000_000, resource.RLIM_INFINITY))
+    assert 0.95e9 <= batch.memory_limit() <= 1.0e9  # half of the 2 GB left below the limit
+
+
+# -- Dask: a cluster without workers ----------------------------------------------------------------
+@pytest.mark.cluster
+def test_a_cluster_without_workers_is_refused_after_the_timeout(cruise: bc.TrimPoint) -> None:
+    """The audit's dask-no-workers (waited for ever): refused after worker_timeout, its tasks cancelled."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+        ThreadPoolExecutor(1) as pool,
+    ):
+        for call in (
+            lambda: batch.simulate_batch(
+                cruise, 1.0, seeds=[1, 2], dt=0.5, client=client, worker_timeout=0.5, progress=False
+            ),
+            lambda: batch.trim_sweep([bc.WingsLevel(V=45.0, H=500.0)], client=client, worker_timeout=0.0),
+        ):
+            with pytest.raises(bc.ParameterError, match=r"has had no worker for .* s \(worker_timeout = ") as info:
+                pool.submit(call).result(timeout=120)  # a guard against a hang only
+            assert info.value.parameter == "client" and "worker_timeout=None" in str(info.value)
+            assert not client.futures  # nothing left waiting on the cluster
