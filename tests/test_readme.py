@@ -19,7 +19,7 @@ def test_readme_python_examples_run(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     script = tmp_path / "examples.py"
     script.write_text("\n".join(blocks), encoding="utf-8")
     monkeypatch.chdir(tmp_path)
-    namespace = runpy.run_path(str(script))
+    namespace = runpy.run_path(str(script), run_name="__main__")  # as a script: the Dask recipe's main guard runs
     assert (tmp_path / "turn.json").exists() and (tmp_path / "turn.png").stat().st_size > 10_000
     assert namespace["point"].residual <= 1e-10 and namespace["run"].stopped is None
     assert [name for _, name in namespace["approach"].events] == ["GS coupled", "LOC coupled"]

@@ -31,14 +31,17 @@ class _Buffers:
 
 
 class FastFunction:
-    """A dense-input, dense-output CasADi Function called on numpy arrays; safe across threads."""
+    """A dense-input, dense-output CasADi Function called on numpy arrays; safe across threads.
+
+    A Function with a sparse input or output is a bug of the package (it builds only dense ones): a ``RuntimeError``.
+    """
 
     def __init__(self, function: ca.Function) -> None:
         for kind, n, sparsity in (("input", function.n_in(), function.sparsity_in),
                                   ("output", function.n_out(), function.sparsity_out)):  # fmt: skip
             for i in range(n):
                 if not sparsity(i).is_dense():
-                    raise ValueError(f"{kind} {i} of {function.name()} is not dense")
+                    raise RuntimeError(f"{kind} {i} of {function.name()} is not dense")
         self.function = function
         self._local = threading.local()
 

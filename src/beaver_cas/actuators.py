@@ -32,7 +32,8 @@ _RATES = {"de": "qcV", "da": "pb2V", "dr": "rb2V"}
 
 def _control(signal: str) -> str:
     if signal not in _CONTROLS:
-        raise ValueError(f"signal = {signal!r} is not a control input; valid: {', '.join(_CONTROLS)}")
+        valid = ", ".join(_CONTROLS)
+        raise ParameterError("signal", signal, f"signal = {signal!r} is not a control input; valid: {valid}")
     return signal
 
 

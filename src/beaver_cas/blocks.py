@@ -138,23 +138,24 @@ class Controller:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _LABEL.match(self.name):
-            raise ValueError(f"Controller.name = {self.name!r} must be an identifier")
+            raise ParameterError("Controller.name", self.name, f"Controller.name = {self.name!r} must be an identifier")
         owner = f"Controller {self.name!r}"
         set_ = object.__setattr__
         set_(self, "states", _labels(owner, "state", self.states))
         set_(self, "inputs", _labels(owner, "input", self.inputs))
         set_(self, "outputs", _labels(owner, "output", self.outputs))
         if not self.outputs:
-            raise ValueError(f"{owner}: needs at least one output label")
-        if set(self.inputs) & set(self.outputs):
-            raise ValueError(f"{owner}: labels {sorted(set(self.inputs) & set(self.outputs))} are both input and "
-                             "output (use e.g. de_cmd -> de)")  # fmt: skip
+            raise ParameterError(f"{owner}.outputs", self.outputs, f"{owner}: needs at least one output label")
+        both = sorted(set(self.inputs) & set(self.outputs))
+        if both:
+            raise ParameterError(f"{owner}.outputs", both, f"{owner}: labels {both} are both input and output (use "
+                                 "e.g. de_cmd -> de)")
         if self.dt is not None:
             set_(self, "dt", require_finite(f"{owner}.dt", self.dt, positive=True))
         if self.hold is not None and self.dt is None:
-            raise ValueError(f"{owner}: hold is only for discrete blocks (give dt)")
+            raise ParameterError(f"{owner}.hold", self.hold, f"{owner}: hold is only for discrete blocks (give dt)")
         if not isinstance(self.noise, int) or isinstance(self.noise, bool) or self.noise < 0:
-            raise ValueError(f"{owner}.noise = {self.noise!r} must be an int >= 0")
+            raise ParameterError(f"{owner}.noise", self.noise, f"{owner}.noise = {self.noise!r} must be an int >= 0")
         if self.noise:
             set_(self, "noise_sample_time", require_finite(f"{owner}.noise_sample_time", self.noise_sample_time,
                                                              positive=True))  # fmt: skip
@@ -162,12 +163,14 @@ class Controller:
         init = _initial(f"{owner}.initial", self.initial, nx)
         set_(self, "initial", tuple(float(v) for v in init))
         if nx and self.dynamics is None:
-            raise ValueError(f"{owner}: has states {list(self.states)} but no dynamics")
+            raise ParameterError(f"{owner}.dynamics", None, f"{owner}: has states {list(self.states)} but no dynamics")
         if self.linear is not None:
             if not isinstance(self.linear, Controller) or self.linear.dt is not None:
-                raise TypeError(f"{owner}.linear must be a continuous Controller")
+                raise ParameterTypeError(f"{owner}.linear", self.linear, f"{owner}.linear must be a continuous "
+                                         "Controller")
             if self.linear.inputs != self.inputs or self.linear.outputs != self.outputs:
-                raise ValueError(f"{owner}.linear must have the same input and output labels")
+                raise ParameterError(f"{owner}.linear", self.linear, f"{owner}.linear must have the same input and "
+                                     "output labels")
         x = ca.SX.sym(f"{self.name}_x", nx)
         u = ca.SX.sym(f"{self.name}_u", len(self.inputs) + self.noise)
         what = f"{owner}"
@@ -223,11 +226,13 @@ class Controller:
         import control
 
         if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
-            raise TypeError(f"controller {sys!r} is not a python-control StateSpace or TransferFunction")
+            raise ParameterTypeError("sys", sys, f"controller {sys!r} is not a python-control StateSpace or "
+                                     "TransferFunction")
         ss = control.ss(sys) if isinstance(sys, control.TransferFunction) else sys
         dt = ss.dt
         if dt is True:
-            raise ValueError(f"controller {sys.name!r}: dt=True (unspecified sample time); give the period in seconds")
+            raise ParameterError(f"controller {sys.name!r}", dt, f"controller {sys.name!r}: dt=True (unspecified "
+                                 "sample time); give the period in seconds")
         for kind, labels, count in (("input", sys.input_labels, ss.ninputs), ("output", sys.output_labels, ss.noutputs)):
             if len(labels) != count:
                 raise ParameterError(f"controller {sys.name!r}", labels, f"controller {sys.name!r}: {count} {kind}s but "
@@ -235,7 +240,8 @@ class Controller:
                                      f"each {kind} its own label")
         A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
         if not all(np.all(np.isfinite(m)) for m in (A, B, C, D)):
-            raise ValueError(f"controller {sys.name!r}: its matrices must be finite")
+            raise ParameterError(f"controller {sys.name!r}", sys, f"controller {sys.name!r}: its matrices must be "
+                                 "finite")
         label = name or re.sub(r"\W", "_", sys.name)
         states = [f"x{i}" for i in range(A.shape[0])] if not ss.state_labels or any(
             not _LABEL.match(s) for s in ss.state_labels) else list(ss.state_labels)  # fmt: skip
@@ -261,7 +267,8 @@ def as_controller(item: Any) -> Controller:
     control = sys.modules.get("control")  # an LTI system exists only if python-control was imported
     if control is not None and isinstance(item, (control.StateSpace, control.TransferFunction)):
         return Controller.from_lti(item)
-    raise TypeError(f"controllers: {item!r} is not a Controller or a python-control StateSpace/TransferFunction")
+    raise ParameterTypeError("controllers", item, f"controllers: {item!r} is not a Controller or a python-control "
+                             "StateSpace/TransferFunction")
 
 
 def require_shift_register(parameter: str, value: object, samples: int, advice: str) -> None:

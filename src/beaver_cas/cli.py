@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import linecache
 import math
 import os
 import re
@@ -206,8 +205,6 @@ def _data_tables(ac: Aircraft) -> list[Table]:
     return [general, coeffs]
 
 
-_NAMED = re.compile(r"(?:(\w+)\.)?(\w+)(?:\[[^\]]*\])?(?: =|:) ")
-"""The parameter a message of a check not yet converted to `ParameterError` starts with (`_unconverted_check`)."""
 _FIELD_OPTIONS = {
     "inputs": "input_specs", "turn": "turn_deg", "bank_max": "bank_max_deg", "seeds": "runs", "signals": "signal_list"
 }
@@ -255,11 +252,13 @@ def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any
     """
     option, unit = field.metadata["option"], field.metadata.get("unit")
     if (unit in _DEGREES) != option.endswith("-deg"):
-        raise TypeError(f"{where}: its option --{option} must end in -deg exactly when the field is in rad or rad/s "
-                        f"(the option takes degrees), but the field is in {unit or 'no unit'}")  # fmt: skip
+        raise ParameterTypeError(where, option, f"{where}: its option --{option} must end in -deg exactly when the "
+                                 "field is in rad or rad/s (the option takes degrees), but the field is in "
+                                 f"{unit or 'no unit'}")
     missing = [n for n in field.metadata["needs"] if n not in names]
     if missing:
-        raise TypeError(f"{where} needs {', '.join(missing)}, which declare no option: valid: {', '.join(names)}")
+        raise ParameterTypeError(where, missing, f"{where} needs {', '.join(missing)}, which declare no option: "
+                                 f"valid: {', '.join(names)}")
     attrs: dict[str, Any] = {"default": None}
     if "choices" in field.metadata:
         attrs.update(type=click.Choice(field.metadata["choices"]), help=f"{field.metadata['help']}. "
@@ -303,7 +302,8 @@ def condition_options() -> list[ConditionOption]:
     """The trim options, from the fields' declarations: the common ones, then those of each class in `CONDITION_TYPES`.
 
     A class gets an option for each of its own fields that declares one (``option`` in the field's
-    metadata); its `Condition.from_options` builds the condition. Raises TypeError for a declaration
+    metadata); its `Condition.from_options` builds the condition. Raises `ParameterTypeError` (a
+    ``TypeError`` naming the field, e.g. ``'WingLow.bank'``) for a declaration
     the command line cannot take: an option two fields declare, a ``-deg`` option of a field not in
     rad or rad/s (or an angle's option without it), or ``needs`` naming a field without an option.
     """
@@ -317,7 +317,8 @@ def condition_options() -> list[ConditionOption]:
             where = f"{(kind or Condition).__name__}.{field.name}"
             option = _condition_option(kind, field, where, names)
             if option.opts[0] in owners:
-                raise TypeError(f"{where}: the option {option.opts[0]} is already that of {owners[option.opts[0]]}")
+                raise ParameterTypeError(where, option.opts[0], f"{where}: the option {option.opts[0]} is already "
+                                         f"that of {owners[option.opts[0]]}")
             owners[option.opts[0]] = where
             options.append(option)
     return options
@@ -396,26 +397,6 @@ def _usage_error(ctx: click.Context, exc: Exception, parameter: str) -> click.Us
     return _bad(name, _in_option_unit(ctx, name, exc, parameter))
 
 
-def _unconverted_check(exc: BaseException) -> str | None:
-    """The parameter a plain ``ValueError``/``TypeError`` of a beaver_cas check names, or None for a bug.
-
-    A stopgap for the checks that do not raise a `ParameterError` yet (e.g. codegen's ``functions`` and
-    ``prefix``, simulate's ``inputs`` names, trim's aircraft limits through the API): the error must come
-    from a ``raise`` statement in beaver_cas (a numpy or CasADi error inside beaver_cas code, e.g. a
-    failed broadcast, is a bug and keeps its traceback), and the parameter is the name its message
-    starts with (``'prefix = ...'``, ``'functions: ...'``; '' if none).
-    """
-    tb = exc.__traceback__
-    while tb is not None and tb.tb_next is not None:
-        tb = tb.tb_next
-    if tb is None or not str(tb.tb_frame.f_globals.get("__name__", "")).startswith("beaver_cas."):
-        return None
-    if not linecache.getline(tb.tb_frame.f_code.co_filename, tb.tb_lineno).lstrip().startswith("raise "):
-        return None
-    found = _NAMED.match(_one_line(exc))
-    return ".".join(filter(None, found.groups())) if found else ""
-
-
 def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
                   file: object = None, line: str | None = None) -> None:  # fmt: skip
     """Print a warning as one line on stderr (no source line)."""
@@ -429,9 +410,9 @@ class _Command(click.Command):
     value, `ParameterError` and `ParameterTypeError`, are usage errors (exit 2) naming the option that
     gave the parameter (`_option_of`), in degrees for an option in degrees; so are a bad file and a
     point outside the model's domain (`_USER_ERRORS`). Any other beaver_cas error (a condition that
-    cannot be trimmed, an optimisation that fails) and a failed write exit 1. A plain ``ValueError``
-    or ``TypeError`` of a beaver_cas check not yet converted to `ParameterError` is a usage error too
-    (`_unconverted_check`); any other is a bug and keeps its traceback. Warnings print as one line.
+    cannot be trimmed, an optimisation that fails) and a failed write exit 1. Any other exception, a
+    plain ``ValueError`` or ``TypeError`` included, is a bug and keeps its traceback. Warnings print as
+    one line.
     """
 
     def invoke(self, ctx: click.Context) -> Any:
@@ -449,11 +430,6 @@ class _Command(click.Command):
                 raise click.ClickException(f"TrimError: {message}") from exc
             except BeaverError as exc:
                 raise click.ClickException(f"{type(exc).__name__}: {_one_line(exc)}") from exc
-            except (ValueError, TypeError) as exc:
-                parameter = _unconverted_check(exc)
-                if parameter is None:
-                    raise
-                raise _usage_error(ctx, exc, parameter) from exc
             except OSError as exc:
                 raise click.ClickException(_one_line(exc)) from exc
 
@@ -638,20 +614,20 @@ def _inputs(input_specs: tuple[str, ...]) -> dict[str, Signal]:
     return signals
 
 
-def _wind(text: str, kind: type[Wind]) -> Wind:
-    """The wind of a ``SPEED@FROM_DEG`` option value (m/s, the direction it blows from in degrees)."""
+def _wind(option: str, text: str, kind: type[Wind]) -> Wind:
+    """The wind of a ``SPEED@FROM_DEG`` value (m/s, from degrees) of the option whose Python name is ``option``."""
     try:
         speed, direction = (float(v) for v in text.split("@"))
     except ValueError as exc:
-        raise ValueError(f"{text!r}: expected SPEED@FROM_DEG, e.g. 10@270") from exc
+        raise ParameterError(option, text, f"{text!r}: expected SPEED@FROM_DEG, e.g. 10@270") from exc
     return kind(speed, direction)  # type: ignore[call-arg]
 
 
 def _gust(text: str) -> Gust:
-    """The gust of an ``AMP@START[:LENGTH[:AXIS]]`` option value."""
+    """The gust of an ``AMP@START[:LENGTH[:AXIS]]`` value of ``--gust``."""
     match = re.fullmatch(r"\s*([-+0-9.eE]+)\s*@\s*([-+0-9.eE]+)\s*(?::\s*([-+0-9.eE]+)\s*)?(?::\s*(\w+)\s*)?", text)
     if match is None:
-        raise ValueError(f"{text!r}: expected AMP@START[:LENGTH[:AXIS]], e.g. 3@5 or 3@5:120:w")
+        raise ParameterError("gust_specs", text, f"{text!r}: expected AMP@START[:LENGTH[:AXIS]], e.g. 3@5 or 3@5:120:w")
     amplitude, start, length, axis = match.groups()
     return Gust(float(amplitude), float(length) if length else 120.0, float(start), axis or "w")
 
@@ -732,7 +708,7 @@ def simulate_command(
     for option, spec, kind in (("wind_spec", wind_spec, ConstantWind), ("shear_spec", shear_spec, BoundaryLayerWind)):
         if spec is not None:
             with _user_value(option):
-                winds.append(_wind(spec, kind))
+                winds.append(_wind(option, spec, kind))
     with _user_value("gust_specs"):
         winds += [_gust(spec) for spec in gust_specs]
     with _user_value("turbulence"):
@@ -796,7 +772,7 @@ def batch_command(
     winds = None
     if wind_spec is not None:
         with _user_value("wind_spec"):
-            winds = _wind(wind_spec, ConstantWind)
+            winds = _wind("wind_spec", wind_spec, ConstantWind)
     with _user_value("turbulence"):
         turb = Dryden(sigma=turbulence) if turbulence is not None else None
     keep = _names(signal_list) if signal_list is not None else None

@@ -126,12 +126,13 @@ class Loop:
         self.nav_function, self.nav_names = nav_function(cfg.navs)
         self.ils = _ils(cfg.navs)
         if cfg.ils_noise is not None and self.ils is None:
-            raise ValueError("ils_noise needs an ILS in nav")
+            raise ParameterError("ils_noise", cfg.ils_noise, "ils_noise needs an ILS in nav")
         self.noise_filters = noise_filters(cfg.ils_noise) if cfg.ils_noise else None
         blocks = cfg.blocks
         names = [b.name for b in blocks]
         if len(set(names)) != len(names):
-            raise ValueError(f"controllers: block names {names} repeat a name; give each block its own name")
+            raise ParameterError("controllers", names, f"controllers: block names {names} repeat a name; give each "
+                                 "block its own name")
         self.continuous = [b for b in blocks if not b.discrete]
         self.discrete = [b for b in blocks if b.discrete]
         self.rates = tuple(sorted({b.dt for b in self.discrete}))  # type: ignore[type-var]
@@ -203,13 +204,15 @@ class Loop:
                     raise ParameterError("nav", None, f"controller {b.name!r} reads the nav signal {lab!r}, but no "
                                          "navaid that gives it was passed: pass nav=ILS(...) or nav=VOR(...)")
                 if lab not in available:
-                    raise ValueError(f"controller {b.name!r}: input label {lab!r} is not wired: it is no block "
-                                     f"output, state, model output or nav signal, and no input signal of that name "
-                                     f"was given; available: {', '.join(sorted(available))}")  # fmt: skip
+                    raise ParameterError("controllers", lab, f"controller {b.name!r}: input label {lab!r} is not "
+                                         "wired: it is no block output, state, model output or nav signal, and no "
+                                         "input signal of that name was given; available: "
+                                         f"{', '.join(sorted(available))}")
             for lab in b.outputs:
                 if lab in physical:
-                    raise ValueError(f"controller {b.name!r}: output label {lab!r} names a state, model output or "
-                                     "nav signal; outputs drive model inputs or other blocks")  # fmt: skip
+                    raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} names a "
+                                         "state, model output or nav signal; outputs drive model inputs or other "
+                                         "blocks")
                 if lab in WIND_LABELS:
                     raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} would write "
                                          "the wind, whose rate (the wind force) only the environment derives; give the "
@@ -219,9 +222,10 @@ class Loop:
         for b in self.cfg.blocks:
             for lab in b.outputs:
                 if lab not in read and lab not in m.input_names:
-                    raise ValueError(f"controller {b.name!r}: output label {lab!r} is read by nothing; outputs drive "
-                                     f"a model input ({', '.join(U.names[U.slice('controls')])}) or a block input; block "
-                                     f"inputs: {', '.join(sorted(read)) or 'none'}")  # fmt: skip
+                    controls = ", ".join(U.names[U.slice("controls")])
+                    raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} is read by "
+                                         f"nothing; outputs drive a model input ({controls}) or a block input; block "
+                                         f"inputs: {', '.join(sorted(read)) or 'none'}")
         stoppable = (*m.state_names, *m.output_names, *self.nav_names, *self.labels)
         for name, _, _ in self.cfg.stops:
             if name not in stoppable:
@@ -229,7 +233,8 @@ class Loop:
                                      "block output label of this run")
         for ch in self.cfg.channels:
             if ch.endswith("_dot") and ch in m.input_names:
-                raise ValueError(f"inputs: {ch!r} is derived from {ch[:-4]!r} by differentiation; give {ch[:-4]!r}")
+                raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} is derived from {ch[:-4]!r} by "
+                                     f"differentiation; give {ch[:-4]!r}")
 
     def _check_state_names(self) -> None:
         """Every state of the loop has its own name, distinct from every signal a result holds."""
@@ -344,9 +349,9 @@ class Loop:
             vals = ca.substitute(vals, syms, vals)
         if ca.depends_on(ca.vertcat(*vals), sym_vec):
             looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
-            raise ValueError(f"controllers: algebraic loop through the labels {', '.join(looped) or 'u'}: a chain of "
-                             "direct feedthrough (D != 0) returns to its start; add dynamics (e.g. an actuator or a "
-                             "sensor delay) or remove the feedthrough")  # fmt: skip
+            raise ParameterError("controllers", looped, f"controllers: algebraic loop through the labels "
+                                 f"{', '.join(looped) or 'u'}: a chain of direct feedthrough (D != 0) returns to its "
+                                 "start; add dynamics (e.g. an actuator or a sensor delay) or remove the feedthrough")
         xdot = m.f_fixed(x, u_in, xfix)
         exprs = {
             "zdot": self.z_parts.stack({"x": xdot, "turbulence": xt_dot, "ils_noise": ils_dot, **block_dot}),
@@ -558,8 +563,8 @@ def linear_loop(
     for b in blocks:
         stand_in = b.linear or b
         if stand_in.discrete:
-            raise ValueError(f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and has no continuous stand-in; "
-                             "linearise the continuous design")  # fmt: skip
+            raise ParameterError("controllers", b.name, f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and "
+                                 "has no continuous stand-in; linearise the continuous design")
         lin.append(stand_in)
         origin[stand_in.name] = b.name
     limits = require_bool("limits", limits)
@@ -573,7 +578,7 @@ def linear_loop(
     input_list = list(free) if inputs is None else _names("inputs", inputs, (*read, *disturbances))
     channels = tuple(dict.fromkeys([*free, *input_list]))
     if env.turbulence is not None:
-        raise ValueError("turbulence is noise, not part of a linearisation; linearise without it")
+        raise RuntimeError("turbulence is noise, not part of a linearisation; linearise without it")
     cfg = LoopConfig(tuple(float(v) for v in xfix), env, tuple(lin), navs, None, limits, channels, 0)
     loop = Loop(model, cfg)
     z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))

@@ -38,7 +38,7 @@ from ._build import CodegenError, build_library, cache_dir, compile_library, loa
 from ._rk4 import rk4_step
 from .aircraft import Aircraft
 from .conditions import WingsLevel
-from .errors import AircraftMismatchError, ParameterError, TrimFileError
+from .errors import AircraftMismatchError, ParameterError, ParameterTypeError, TrimFileError
 from .model import BeaverModel
 from .trimpoint import TrimPoint, operating_point, resolve_model
 from .variables import N_U, N_X, U, X
@@ -80,24 +80,25 @@ def _select(functions: str | Sequence[str] | None) -> list[str]:
         try:
             names = list(functions)
         except TypeError as exc:
-            raise TypeError(f"functions = {functions!r} must be a function name or a sequence of them "
-                            f"({', '.join(FUNCTIONS)})") from exc  # fmt: skip
+            raise ParameterTypeError("functions", functions, f"functions = {functions!r} must be a function name or "
+                                     f"a sequence of them ({', '.join(FUNCTIONS)})") from exc
     for name in names:
         if name not in FUNCTIONS:
-            raise ValueError(f"functions: unknown function {name!r}; valid: {', '.join(FUNCTIONS)}")
+            raise ParameterError("functions", name, f"functions: unknown function {name!r}; valid: "
+                                 f"{', '.join(FUNCTIONS)}")
     if not names:
-        raise ValueError("functions must name at least one function")
+        raise ParameterError("functions", functions, "functions must name at least one function")
     if len(set(names)) != len(names):
-        raise ValueError(f"functions = {names!r} names a function more than once")
+        raise ParameterError("functions", names, f"functions = {names!r} names a function more than once")
     return names
 
 
 def _check_prefix(prefix: str) -> str:
     if not isinstance(prefix, str):
-        raise TypeError(f"prefix = {prefix!r} must be a str, got {type(prefix).__name__}")
+        raise ParameterTypeError("prefix", prefix, f"prefix = {prefix!r} must be a str, got {type(prefix).__name__}")
     if prefix and not _C_PREFIX.fullmatch(prefix):
-        raise ValueError(f"prefix = {prefix!r} is not the start of a C identifier: use ASCII letters, digits and "
-                         "'_', not starting with a digit (or '' for none)")  # fmt: skip
+        raise ParameterError("prefix", prefix, f"prefix = {prefix!r} is not the start of a C identifier: use ASCII "
+                             "letters, digits and '_', not starting with a digit (or '' for none)")
     return prefix
 
 

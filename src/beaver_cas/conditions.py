@@ -169,7 +169,8 @@ class Condition:
         """Store every numeric field as a float, finite and within its range; check γ and p_z."""
         cls = type(self).__name__
         if type(self) is Condition:
-            raise TypeError("Condition is the base of the flight conditions: use WingsLevel, SteadyTurn, ...")
+            raise ParameterTypeError("Condition", Condition, "Condition is the base of the flight conditions: use "
+                                     "WingsLevel, SteadyTurn, ...")
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             label = f"{cls}.{field.name}"

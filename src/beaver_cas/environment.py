@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import casadi as ca
 
 from . import kinematics
+from .errors import ParameterTypeError
 from .model import BeaverModel
 from .variables import X
 from .wind import Dryden, Gust, Wind
@@ -45,13 +46,14 @@ class Environment:
         """Normalise the ``wind`` and ``turbulence`` arguments of the public functions."""
         winds = () if wind is None else ((wind,) if isinstance(wind, Wind) else wind)
         if isinstance(winds, (str, bytes)) or not isinstance(winds, Sequence):
-            raise TypeError(f"wind = {wind!r} is not a wind model or a sequence of them (ConstantWind, "
-                            "BoundaryLayerWind, Gust)")  # fmt: skip
+            raise ParameterTypeError("wind", wind, f"wind = {wind!r} is not a wind model or a sequence of them "
+                                     "(ConstantWind, BoundaryLayerWind, Gust)")
         for w in winds:
             if not isinstance(w, Wind):
-                raise TypeError(f"wind = {w!r} is not a wind model (ConstantWind, BoundaryLayerWind, Gust)")
+                raise ParameterTypeError("wind", w, f"wind = {w!r} is not a wind model (ConstantWind, "
+                                         "BoundaryLayerWind, Gust)")
         if turbulence is not None and not isinstance(turbulence, Dryden):
-            raise TypeError(f"turbulence = {turbulence!r} is not a Dryden model")
+            raise ParameterTypeError("turbulence", turbulence, f"turbulence = {turbulence!r} is not a Dryden model")
         return cls(tuple(winds), turbulence)
 
     @property

@@ -28,6 +28,7 @@ import numpy as np
 from ._checks import require_finite, require_range
 from ._ops import saturate, wrap
 from ._types import Scalar
+from .errors import ParameterError, ParameterTypeError
 from .variables import N_X, SignalInfo, X
 
 if TYPE_CHECKING:
@@ -117,9 +118,11 @@ class ILSErrors:
     def __post_init__(self) -> None:
         category = self.category
         if isinstance(category, (bool, np.bool_)) or not isinstance(category, (int, np.integer)):
-            raise TypeError(f"ILSErrors.category = {category!r} must be the int 1, 2 or 3 (the ICAO category)")
+            raise ParameterTypeError("ILSErrors.category", category, f"ILSErrors.category = {category!r} must be the "
+                                     "int 1, 2 or 3 (the ICAO category)")
         if category not in self._TABLE:
-            raise ValueError(f"ILSErrors.category = {category!r} must be 1, 2 or 3 (the ICAO category)")
+            raise ParameterError("ILSErrors.category", category, f"ILSErrors.category = {category!r} must be 1, 2 or 3 "
+                                 "(the ICAO category)")
         object.__setattr__(self, "category", int(category))
         for name in ("sensitivity_percent", "misalignment_percent"):
             object.__setattr__(self, name, require_range(f"ILSErrors.{name}", getattr(self, name), -100.0, 100.0, "%"))
@@ -170,13 +173,16 @@ class ILS:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         if self.errors is not None and not isinstance(self.errors, ILSErrors):
-            raise TypeError(f"ILS.errors = {self.errors!r} must be None or an ILSErrors")
+            raise ParameterTypeError("ILS.errors", self.errors, f"ILS.errors = {self.errors!r} must be None or an "
+                                     "ILSErrors")
         try:
             thr = () if isinstance(self.threshold, (str, bytes)) else tuple(self.threshold)
         except TypeError:
-            raise TypeError(f"ILS.threshold = {self.threshold!r} must be a sequence (x_e, y_e, H) [m]") from None
+            raise ParameterTypeError("ILS.threshold", self.threshold, f"ILS.threshold = {self.threshold!r} must be a "
+                                     "sequence (x_e, y_e, H) [m]") from None
         if len(thr) != 3:
-            raise ValueError(f"ILS.threshold = {self.threshold!r} must be (x_e, y_e, H) [m], 3 numbers")
+            raise ParameterError("ILS.threshold", self.threshold, f"ILS.threshold = {self.threshold!r} must be "
+                                 "(x_e, y_e, H) [m], 3 numbers")
         set_(self, "threshold", tuple(require_finite(f"ILS.threshold[{i}]", v) for i, v in enumerate(thr)))
         set_(self, "runway_heading", require_finite("ILS.runway_heading", self.runway_heading))
         loc_distance = require_range("ILS.loc_distance", self.loc_distance, 0.0, 20_000.0, "m", open_lo=True)
@@ -185,7 +191,8 @@ class ILS:
         set_(self, "gs_offset", require_range("ILS.gs_offset", self.gs_offset, -1000.0, 1000.0, "m"))
         glideslope = require_finite("ILS.glideslope", self.glideslope)
         if not 0.0 < abs(glideslope) < math.radians(20.0):
-            raise ValueError(f"ILS.glideslope = {glideslope!r} rad must be within (0, 20 deg) in magnitude")
+            raise ParameterError("ILS.glideslope", self.glideslope, f"ILS.glideslope = {glideslope!r} rad must be "
+                                 "within (0, 20 deg) in magnitude")
         set_(self, "glideslope", glideslope)
 
     @property
@@ -351,10 +358,10 @@ def ils_noise_filters(
             "gs": control.tf([3.9875], [1.0, 0.25]),
         }
     if kind != "agard":
-        raise ValueError(f"kind = {kind!r} must be 'agard' or 'nasa'")
+        raise ParameterError("kind", kind, f"kind = {kind!r} must be 'agard' or 'nasa'")
     for name, v in (("V", V), ("loc_sigma", loc_sigma), ("loc_L", loc_L), ("gs_sigma", gs_sigma), ("gs_L", gs_L)):
         if not math.isfinite(v) or v <= 0.0:
-            raise ValueError(f"{name} = {v!r} must be > 0")
+            raise ParameterError(name, v, f"{name} = {v!r} must be > 0")
 
     def first_order(sigma: float, L: float) -> control.TransferFunction:
         return control.tf([sigma * math.sqrt(2 * L / V)], [L / V, 1.0])
@@ -377,8 +384,9 @@ def ils_noise(
     """
     from scipy.signal import cont2discrete, lfilter
 
-    if not (math.isfinite(t_final) and t_final > 0 and math.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"t_final = {t_final!r} and sample_time = {sample_time!r} must be > 0")
+    for name, value in (("t_final", t_final), ("sample_time", sample_time)):
+        if not (math.isfinite(value) and value > 0):
+            raise ParameterError(name, value, f"t_final = {t_final!r} and sample_time = {sample_time!r} must be > 0")
     filters = filters or ils_noise_filters()
     rng = np.random.default_rng(seed)
     n = int(math.floor(t_final / sample_time)) + 1
@@ -406,7 +414,7 @@ def ils_noise_model(value: bool | str) -> str | None:
         return ILS_NOISE_MODELS[0]
     if value in ILS_NOISE_MODELS:
         return str(value)
-    raise ValueError(f"ils_noise = {value!r} must be False, True (NASA), 'nasa' or 'agard'")
+    raise ParameterError("ils_noise", value, f"ils_noise = {value!r} must be False, True (NASA), 'nasa' or 'agard'")
 
 
 Navaid = ILS | VOR
@@ -415,15 +423,16 @@ Navaid = ILS | VOR
 def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
     """Normalise a nav argument to a tuple, refusing non-navaids and repeated signal names."""
     if nav is not None and not isinstance(nav, (ILS, VOR, Sequence)) or isinstance(nav, (str, bytes)):
-        raise TypeError(f"nav = {nav!r} is not an ILS or VOR, or a sequence of them")
+        raise ParameterTypeError("nav", nav, f"nav = {nav!r} is not an ILS or VOR, or a sequence of them")
     items = () if nav is None else ((nav,) if isinstance(nav, (ILS, VOR)) else tuple(nav))
     names: list[str] = []
     for item in items:
         if not isinstance(item, (ILS, VOR)):
-            raise TypeError(f"nav = {item!r} is not an ILS or VOR")
+            raise ParameterTypeError("nav", item, f"nav = {item!r} is not an ILS or VOR")
         names += item.output_names
     if len(set(names)) != len(names):
-        raise ValueError("nav: two navaids of the same kind would give the same signal names; use one of each")
+        raise ParameterError("nav", nav, "nav: two navaids of the same kind would give the same signal names; use one "
+                             "of each")
     return items
 
 

@@ -68,7 +68,7 @@ def noise(signal: str, sigma: float, sample_time: float = 0.01, output: str | No
     """
     sigma = require_finite("sigma", sigma)
     if sigma < 0.0:
-        raise ValueError(f"sigma = {sigma!r} must be >= 0")
+        raise ParameterError("sigma", sigma, f"sigma = {sigma!r} must be >= 0")
     sample_time = require_finite("sample_time", sample_time, positive=True)
     out = _out(signal, output)
     scale = sigma * sample_time**0.5  # unit-PSD noise has variance 1/Ts
@@ -96,7 +96,8 @@ def fdc(signals: Sequence[str] = ("H", "Hdot", "V"), altitude_filter: str | None
     """
     names = names_in(signals, tuple(FDC_DELAYS), "signals")
     if altitude_filter not in (None, "quantizer", "moving_average"):
-        raise ValueError(f"altitude_filter = {altitude_filter!r} must be None, 'quantizer' or 'moving_average'")
+        raise ParameterError("altitude_filter", altitude_filter, f"altitude_filter = {altitude_filter!r} must be "
+                             "None, 'quantizer' or 'moving_average'")
     blocks: list[Controller] = []
     for name in names:
         if name == "H" and altitude_filter is not None:

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._checks import require_finite
+from .errors import ParameterError
 from .variables import INPUTS
 
 
@@ -153,7 +154,7 @@ def multistep(amplitudes: Sequence[float], start: float, step_duration: float) -
     """
     levels = [require_finite(f"amplitudes[{i}]", a) for i, a in enumerate(amplitudes)]
     if not levels:
-        raise ValueError("amplitudes = [] must hold at least one level")
+        raise ParameterError("amplitudes", amplitudes, "amplitudes = [] must hold at least one level")
     require_finite("start", start)
     require_finite("step_duration", step_duration, positive=True)
     times = [start + i * step_duration for i in range(len(levels) + 1)]
@@ -185,11 +186,14 @@ def sampled(times: Sequence[float], values: Sequence[float]) -> Signal:
     t = np.asarray(times, dtype=float)
     v = np.asarray(values, dtype=float)
     if t.ndim != 1 or t.size < 2 or v.shape != t.shape:
-        raise ValueError(f"times and values must be 1-D of equal length >= 2, got {t.shape} and {v.shape}")
+        bad, value = ("times", times) if t.ndim != 1 or t.size < 2 else ("values", values)
+        raise ParameterError(bad, value, f"times and values must be 1-D of equal length >= 2, got {t.shape} and "
+                             f"{v.shape}")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
-        raise ValueError("times and values must be finite")
+        bad, value = ("times", times) if not np.all(np.isfinite(t)) else ("values", values)
+        raise ParameterError(bad, value, "times and values must be finite")
     if np.any(np.diff(t) <= 0.0):
-        raise ValueError(f"times = {t.tolist()} must be strictly increasing")
+        raise ParameterError("times", times, f"times = {t.tolist()} must be strictly increasing")
     slopes = np.diff(v) / np.diff(t)
     c0 = np.r_[v[0], v[:-1] - slopes * t[:-1], v[-1]]
     c1 = np.r_[0.0, slopes, 0.0]
@@ -212,38 +216,40 @@ def parse(text: str) -> tuple[str, Signal]:
     """
     match = re.fullmatch(r"\s*(\w+)\s*=\s*(\w+)\s*:(.*)", text)
     if not match:
-        raise ValueError(f"signal {text!r}: expected name=kind:amplitude:start[:duration]")
+        raise ParameterError("text", text, f"signal {text!r}: expected name=kind:amplitude:start[:duration]")
     name, kind, rest = match.groups()
     if kind not in (*_KINDS, "3211"):
-        raise ValueError(f"signal {text!r}: unknown kind {kind!r}; valid: {', '.join([*_KINDS, '3211'])}")
+        raise ParameterError("text", text, f"signal {text!r}: unknown kind {kind!r}; valid: "
+                             f"{', '.join([*_KINDS, '3211'])}")
     parts = [p.strip() for p in rest.split(":")]
     amp = re.fullmatch(r"([-+0-9.eE]+)\s*(deg|rad)?", parts[0])
     if not amp:
-        raise ValueError(f"signal {text!r}: amplitude {parts[0]!r} is not a number (with deg or rad for an angle)")
+        raise ParameterError("text", text, f"signal {text!r}: amplitude {parts[0]!r} is not a number (with deg or "
+                             "rad for an angle)")
     try:
         number = float(amp.group(1))
         numbers = [float(p) for p in parts[1:]]
     except ValueError as exc:
-        raise ValueError(f"signal {text!r}: {exc}") from exc
+        raise ParameterError("text", text, f"signal {text!r}: {exc}") from exc
     unit = amp.group(2)
     if name in ANGLE_INPUTS and unit is None:
-        raise ValueError(
-            f"signal {text!r}: {name} is an angle, so its amplitude needs a unit: {amp.group(1)}deg or "
+        raise ParameterError(
+            "text", text, f"signal {text!r}: {name} is an angle, so its amplitude needs a unit: {amp.group(1)}deg or "
             f"{math.radians(number):.2g}rad ({amp.group(1)} rad would be {math.degrees(number):.4g} deg)"
         )
     if name not in ANGLE_INPUTS and unit is not None:
         own = next((s.unit for s in INPUTS if s.name == name), f"{name}'s unit")
-        raise ValueError(
-            f"signal {text!r}: {name} is not an angle input ({', '.join(ANGLE_INPUTS)}), so its amplitude "
-            f"{parts[0]!r} takes no {unit}; give a bare number in {own}"
+        raise ParameterError(
+            "text", text, f"signal {text!r}: {name} is not an angle input ({', '.join(ANGLE_INPUTS)}), so its "
+            f"amplitude {parts[0]!r} takes no {unit}; give a bare number in {own}"
         )
     amplitude = number * _UNITS[unit] if unit else number
     if kind == "3211":
         if len(numbers) != 2:
-            raise ValueError(f"signal {text!r}: 3211 takes amplitude:start:step_duration")
+            raise ParameterError("text", text, f"signal {text!r}: 3211 takes amplitude:start:step_duration")
         a = amplitude
         return name, multistep([a, a, a, -a, -a, a, -a], numbers[0], numbers[1])
     make, n_args = _KINDS[kind]
     if len(numbers) != n_args - 1:
-        raise ValueError(f"signal {text!r}: {kind} takes {n_args} numbers separated by ':'")
+        raise ParameterError("text", text, f"signal {text!r}: {kind} takes {n_args} numbers separated by ':'")
     return name, make(amplitude, *numbers)  # type: ignore[operator]

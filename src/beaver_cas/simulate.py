@@ -402,8 +402,8 @@ def _signal(name: str, value: Signal | float) -> Signal:
         return value
     if _real(value) is not None:
         return _constant(require_finite(f"inputs[{name!r}]", value))
-    raise TypeError(f"inputs[{name!r}] = {value!r} is not a signal (see beaver_cas.signals) or a number; "
-                    "for feedback, give a controller")  # fmt: skip
+    raise ParameterTypeError(f"inputs[{name!r}]", value, f"inputs[{name!r}] = {value!r} is not a signal (see "
+                             "beaver_cas.signals) or a number; for feedback, give a controller")
 
 
 def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndarray]
@@ -538,9 +538,9 @@ def _plan(
     for name, tol in (("rtol", rtol), ("atol", atol)):
         tol = require_finite(name, tol, positive=True)
         if tol > 1e-3:
-            raise ValueError(f"{name} = {tol!r} is outside the valid range (0, 1e-3]")
+            raise ParameterError(name, tol, f"{name} = {tol!r} is outside the valid range (0, 1e-3]")
     if method not in METHODS:
-        raise ValueError(f"method = {method!r}; valid: {', '.join(METHODS)}")
+        raise ParameterError("method", method, f"method = {method!r}; valid: {', '.join(METHODS)}")
     limits = require_bool("limits", limits)
     if compiled is not None:
         compiled = require_bool("compiled", compiled)
@@ -553,7 +553,8 @@ def _plan(
     signals_list = []
     for inputs in inputs_list:
         if inputs is not None and not isinstance(inputs, Mapping):
-            raise TypeError(f"inputs = {inputs!r} must be a mapping of signal name -> Signal or number")
+            raise ParameterTypeError("inputs", inputs, f"inputs = {inputs!r} must be a mapping of signal name -> "
+                                     "Signal or number")
         signals_list.append({str(k): _signal(str(k), v) for k, v in (inputs or {}).items()})
     read = {lab for b in blocks for lab in b.inputs}
     written = {lab: b.name for b in blocks for lab in b.outputs}
@@ -562,16 +563,19 @@ def _plan(
     channels = sorted({k for s in signals_list for k in s})
     for ch in channels:
         if ch in written:
-            raise ValueError(f"inputs: {ch!r} is an output of controller {written[ch]!r}; give the signal its own name "
-                             f"(e.g. {ch + '_ref'!r}) and add it in a controller")  # fmt: skip
+            raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} is an output of controller "
+                                 f"{written[ch]!r}; give the signal its own name (e.g. {ch + '_ref'!r}) and add it in "
+                                 "a controller")
         if ch in model.input_names:
             continue
         if ch in physical:
-            raise ValueError(f"inputs: {ch!r} names a state, model output or nav signal, which controllers read from "
-                             f"the aircraft; name the reference signal differently (e.g. {ch + '_ref'!r})")  # fmt: skip
+            raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} names a state, model output or nav signal, "
+                                 "which controllers read from the aircraft; name the reference signal differently "
+                                 f"(e.g. {ch + '_ref'!r})")
         if ch not in read:
-            raise ValueError(f"inputs: {ch!r} is neither a model input ({', '.join(model.input_names)}) nor an input "
-                             f"label of a controller ({', '.join(sorted(read)) or 'none given'})")  # fmt: skip
+            raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} is neither a model input "
+                                 f"({', '.join(model.input_names)}) nor an input label of a controller "
+                                 f"({', '.join(sorted(read)) or 'none given'})")
     n_sines = max((len(s.piece(float(b)).sines) for sigs in signals_list for s in sigs.values()
                    for b in (0.0, *s.breakpoints(), t_final) if math.isfinite(b)), default=0)  # fmt: skip
     stops, reasons = _stop_conditions(stop_when)

@@ -41,7 +41,7 @@ import numpy as np
 
 from ._fastcall import FastFunction
 from .conditions import COMMON_PARAMETERS, Condition, WingsLevel
-from .errors import AircraftMismatchError, TrimError
+from .errors import AircraftMismatchError, ParameterError, ParameterTypeError, TrimError
 from .model import BeaverModel
 from .trimpoint import (
     ALPHA_RANGE,
@@ -207,9 +207,9 @@ def _check_settings(cond: Condition, model: BeaverModel) -> None:
     ):
         value = getattr(cond, name)
         if value is not None and not lo <= value <= hi:
-            raise ValueError(
-                f"{type(cond).__name__}.{name} = {value!r} is outside the aircraft's limits [{lo:g}, {hi:g}] {unit}"
-            )
+            where = f"{type(cond).__name__}.{name}"
+            raise ParameterError(where, value, f"{where} = {value!r} is outside the aircraft's limits [{lo:g}, {hi:g}] "
+                                 f"{unit}")
 
 
 def _failure(cond: Condition, status: str, xdot: np.ndarray, active: tuple[str, ...]) -> TrimError:
@@ -272,13 +272,14 @@ def _solve(
 
 def _require_condition(cond: object) -> Condition:
     if not isinstance(cond, Condition):
-        raise TypeError(f"condition = {cond!r} is not a flight condition (WingsLevel, SteadyTurn, ...)")
+        raise ParameterTypeError("condition", cond, f"condition = {cond!r} is not a flight condition (WingsLevel, "
+                                 "SteadyTurn, ...)")
     return cond
 
 
 def _require_method(method: object) -> Method:
     if method not in ("auto", "newton", "ipopt"):
-        raise ValueError(f"method = {method!r} must be 'auto', 'newton' or 'ipopt'")
+        raise ParameterError("method", method, f"method = {method!r} must be 'auto', 'newton' or 'ipopt'")
     return method  # type: ignore[return-value]
 
 
@@ -433,7 +434,8 @@ def _performance(
     if V_range is not None:
         lo, hi = (float(v) for v in V_range)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
-            raise ValueError(f"V_range = {V_range!r} must be two finite speeds 0 < low < high [m/s]")
+            raise ParameterError("V_range", V_range, f"V_range = {V_range!r} must be two finite speeds 0 < low < high "
+                                 "[m/s]")
         V_range = (lo, hi)
     problem = _problem(model, cond, objective)
     P = np.array(cond.parameter_values())
@@ -484,6 +486,6 @@ def best_climb(
     V_range : airspeeds to search [m/s], as for `min_power_speed`.
     """
     if objective not in ("rate", "angle"):
-        raise ValueError(f"objective = {objective!r} must be 'rate' or 'angle'")
+        raise ParameterError("objective", objective, f"objective = {objective!r} must be 'rate' or 'angle'")
     cond = WingsLevel(45.0, H, pz=pz, n=n, df=df)
     return _performance("climb_" + objective, cond, resolve_model(model), V_range)

@@ -161,16 +161,16 @@ class Layout:
         return tuple(s.name for s in self.signals)
 
     def index(self, name: str) -> int:
-        """Position of the signal ``name``; ``ValueError`` listing the valid names if unknown."""
+        """Position of the signal ``name``; a `ParameterError` listing the valid names if unknown."""
         names = self.names
         if name not in names:
-            raise ValueError(f"name: unknown signal {name!r}; valid: {', '.join(names)}")
+            raise ParameterError("name", name, f"name: unknown signal {name!r}; valid: {', '.join(names)}")
         return names.index(name)
 
     def slice(self, part: str) -> slice:
-        """The positions of a named part, e.g. ``U.slice('wind')``; ``ValueError`` if unknown."""
+        """The positions of a named part, e.g. ``U.slice('wind')``; a `ParameterError` if unknown."""
         if part not in self.parts:
-            raise ValueError(f"part: unknown part {part!r}; valid: {', '.join(self.parts)}")
+            raise ParameterError("part", part, f"part: unknown part {part!r}; valid: {', '.join(self.parts)}")
         first, last = self.parts[part]
         return slice(self.index(first), self.index(last) + 1)
 

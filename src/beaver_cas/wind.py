@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from ._checks import require_finite
+from ._checks import _real, require_finite
 from ._types import Scalar
-from .errors import ParameterError
+from .errors import ParameterError, ParameterTypeError
 from .model import DOMAIN
 
 if TYPE_CHECKING:
@@ -67,7 +67,8 @@ class ConstantWind(Wind):
         object.__setattr__(self, "from_deg", require_finite("ConstantWind.from_deg", self.from_deg))
         object.__setattr__(self, "down", require_finite("ConstantWind.down", self.down))
         if self.speed < 0.0:
-            raise ValueError(f"ConstantWind.speed = {self.speed!r} must be >= 0 m/s")
+            raise ParameterError("ConstantWind.speed", self.speed, f"ConstantWind.speed = {self.speed!r} must be >= 0 "
+                                 "m/s")
         _within_domain("ConstantWind.speed", self.speed, math.hypot(self.speed, self.down))
         _within_domain("ConstantWind.down", self.down, math.hypot(self.speed, self.down))
 
@@ -110,7 +111,8 @@ class BoundaryLayerWind(Wind):
         object.__setattr__(self, "from_deg", require_finite("BoundaryLayerWind.from_deg", self.from_deg))
         object.__setattr__(self, "ground", require_finite("BoundaryLayerWind.ground", self.ground))
         if self.speed_ref < 0.0:
-            raise ValueError(f"BoundaryLayerWind.speed_ref = {self.speed_ref!r} must be >= 0 m/s")
+            raise ParameterError("BoundaryLayerWind.speed_ref", self.speed_ref, "BoundaryLayerWind.speed_ref = "
+                                 f"{self.speed_ref!r} must be >= 0 m/s")
         peak = float(self.profile(300.0))
         _within_domain("BoundaryLayerWind.speed_ref", self.speed_ref, peak * self.speed_ref, peak)
 
@@ -158,17 +160,19 @@ class Gust(Wind):
         object.__setattr__(self, "start", require_finite("Gust.start", self.start))
         _within_domain("Gust.amplitude", self.amplitude, abs(self.amplitude))
         if self.length <= 0.0:
-            raise ValueError(f"Gust.length = {self.length!r} must be > 0 m")
+            raise ParameterError("Gust.length", self.length, f"Gust.length = {self.length!r} must be > 0 m")
         if self.start < 0.0:
-            raise ValueError(f"Gust.start = {self.start!r} must be >= 0 s")
+            raise ParameterError("Gust.start", self.start, f"Gust.start = {self.start!r} must be >= 0 s")
         if isinstance(self.direction, str):
             if self.direction not in _AXES:
-                raise ValueError(f"Gust.direction = {self.direction!r}; valid: {', '.join(_AXES)} or a unit vector")
+                raise ParameterError("Gust.direction", self.direction, f"Gust.direction = {self.direction!r}; valid: "
+                                     f"{', '.join(_AXES)} or a unit vector")
         else:
             vec = _triple("Gust", "direction", self.direction)
             norm = math.sqrt(sum(v * v for v in vec))
             if abs(norm - 1.0) > 1e-9:
-                raise ValueError(f"Gust.direction = {self.direction!r} must be a unit vector (its norm is {norm:g})")
+                raise ParameterError("Gust.direction", self.direction, f"Gust.direction = {self.direction!r} must be "
+                                     f"a unit vector (its norm is {norm:g})")
             object.__setattr__(self, "direction", vec)
 
     @property
@@ -185,9 +189,18 @@ class Gust(Wind):
 
 
 def _triple(owner: str, name: str, value: float | Sequence[float]) -> tuple[float, float, float]:
-    values = (value,) * 3 if isinstance(value, (int, float)) else tuple(value)
+    """``value`` as three floats: one number (numpy scalars and 0-d arrays too) for all three, or three numbers."""
+    where = f"{owner}.{name}"
+    message = f"{where} = {value!r} must be one number or three (u, v, w)"
+    if isinstance(value, (bool, np.bool_)) or _real(value) is not None:
+        values = (value,) * 3
+    else:
+        try:
+            values = tuple(value)  # type: ignore[arg-type]
+        except TypeError:
+            raise ParameterTypeError(where, value, message) from None
     if len(values) != 3:
-        raise ValueError(f"{owner}.{name} = {value!r} must be one number or three (u, v, w)")
+        raise ParameterError(where, value, message)
     return tuple(require_finite(f"{owner}.{name}[{i}]", v) for i, v in enumerate(values))  # type: ignore[return-value]
 
 
@@ -216,12 +229,13 @@ class Dryden:
         object.__setattr__(self, "sigma", _triple("Dryden", "sigma", self.sigma))
         object.__setattr__(self, "L", _triple("Dryden", "L", self.L))
         if min(self.sigma) < 0.0:  # type: ignore[arg-type]
-            raise ValueError(f"Dryden.sigma = {self.sigma!r} must be >= 0 m/s")
+            raise ParameterError("Dryden.sigma", self.sigma, f"Dryden.sigma = {self.sigma!r} must be >= 0 m/s")
         if min(self.L) <= 0.0:  # type: ignore[arg-type]
-            raise ValueError(f"Dryden.L = {self.L!r} must be > 0 m")
+            raise ParameterError("Dryden.L", self.L, f"Dryden.L = {self.L!r} must be > 0 m")
         object.__setattr__(self, "sample_time", require_finite("Dryden.sample_time", self.sample_time))
         if self.sample_time <= 0.0:
-            raise ValueError(f"Dryden.sample_time = {self.sample_time!r} must be > 0 s")
+            raise ParameterError("Dryden.sample_time", self.sample_time, f"Dryden.sample_time = {self.sample_time!r} "
+                                 "must be > 0 s")
 
     @classmethod
     def mil_low_altitude(cls, h: float, W20: float, sample_time: float = 0.1) -> Dryden:
@@ -233,9 +247,9 @@ class Dryden:
         h = require_finite("Dryden.h", h)
         W20 = require_finite("Dryden.W20", W20)
         if not 10.0 <= h <= 300.0:
-            raise ValueError(f"h = {h!r} is outside the low-altitude model's range [10, 300] m")
+            raise ParameterError("Dryden.h", h, f"h = {h!r} is outside the low-altitude model's range [10, 300] m")
         if W20 < 0.0:
-            raise ValueError(f"W20 = {W20!r} must be >= 0 m/s")
+            raise ParameterError("Dryden.W20", W20, f"W20 = {W20!r} must be >= 0 m/s")
         h_ft = h / 0.3048
         k = 0.177 + 0.000823 * h_ft
         L_uv = h_ft / k**1.2 * 0.3048
