@@ -1,4 +1,4 @@
-"""Aircraft data: the bundled file, derived inertia parameters and refusal of bad data."""
+"""Aircraft data: the bundled file, derived inertia parameters, actuator models and refusal of bad data."""
 
 from __future__ import annotations
 
@@ -14,12 +14,17 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import casadi as ca
 import numpy as np
 import pytest
+from conftest import REFERENCE
 from hypothesis import given
 from hypothesis import strategies as st
 
 import beaver_cas as bc
+from beaver_cas import actuators, signals
+from beaver_cas.aircraft import ActuatorModel, ActuatorSet
+from beaver_cas.autopilot import Autopilot
 
 DEG = math.pi / 180.0
 BUNDLED = resources.files("beaver_cas").joinpath("data/beaver.toml").read_text(encoding="utf-8")
@@ -305,6 +310,15 @@ def _expected_fingerprint(text: str) -> str:
         "prop": {k: v for k, v in data["propulsion"].items() if k != "power"}, "power": data["propulsion"]["power"],
         "limits": limits,
     }  # fmt: skip
+    if data.get("actuators"):  # the [[actuators]] tables sorted by speed, every number a float
+
+        def surface(table: dict[str, list[list[float]]]) -> dict[str, list[list[float]]]:
+            return {key: [[float(v) for v in row] for row in rows] for key, rows in table.items()}
+
+        numbers["actuators"] = [
+            {"V": float(t["V"]), **{s: surface(t[s]) for s in ("elevator", "aileron", "rudder")}}
+            for t in sorted(data["actuators"], key=lambda t: t["V"])
+        ]
     return hashlib.sha256(json.dumps(numbers, sort_keys=True).encode()).hexdigest()
 
 
@@ -481,3 +495,347 @@ def test_a_deeply_nested_or_oversized_file_is_an_aircraft_data_error(tmp_path: P
     exact.write_text(BUNDLED + "#" * (MAX_FILE_BYTES - len(BUNDLED.encode()) - 1) + "\n")
     assert exact.stat().st_size == MAX_FILE_BYTES
     assert bc.Aircraft.from_toml(exact).fingerprint == bc.Aircraft.beaver().fingerprint
+
+
+# -- the [[actuators]] tables: the aircraft file owns its actuator models --------------------------
+SURFACE_KEYS = {"elevator": "elv", "aileron": "ail", "rudder": "rud"}
+"""The surfaces of an ActuatorSet and the matrix suffixes of FDC's actmod*.dat."""
+SPEC_DC_GAINS = {"de": (1.848, 1.900, 1.963), "da": (1.662, 1.429, 1.196), "dr": (0.784, 0.661, 0.582)}
+"""DC gain command -> deflection at 35, 45 and 55 m/s (spec autopilot.md §7.5)."""
+PRE_ACTUATOR_FINGERPRINT = "c7dda1498d3b22899e115679a08761d36fb5737a843d0c4e3eb02ded683d586f"
+"""The bundled Beaver's fingerprint before the file held actuators (the old example_point.json's)."""
+LAG = ActuatorModel(A=[[-20.0]], B=[[20.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]])
+"""A first-order lag 20/(s + 20) on the command, blind to the rate: DC gain 1, pole -20 rad/s."""
+WITHOUT_ACTUATORS = BUNDLED[: BUNDLED.index("\n[[actuators]]")] + "\n"
+"""The bundled file cut before its [[actuators]] tables."""
+
+
+def _linear(block: bc.Controller) -> tuple[np.ndarray, ...]:
+    """A, B, C, D of a block at the origin, from the Jacobians of its CasADi expressions."""
+    x, u = ca.SX.sym("x", len(block.states)), ca.SX.sym("u", len(block.inputs))
+    f, g = block.function(x, u)
+    xu, zero = ca.vertcat(x, u), ca.DM.zeros(x.numel() + u.numel())
+    pairs = ((f, x), (f, u), (g, x), (g, u))
+    return tuple(
+        np.asarray(ca.evalf(ca.substitute(ca.jacobian(e, v), xu, zero))).reshape(e.numel(), v.numel()) for e, v in pairs
+    )
+
+
+def _dc_gain(block: bc.Controller) -> float:
+    A, B, C, D = _linear(block)
+    return float((D - C @ np.linalg.solve(A, B))[0, 0])
+
+
+def _tables(entries: list[dict[str, Any]]) -> str:
+    """``Aircraft.to_dict()['actuators']`` as TOML [[actuators]] tables (JSON arrays are TOML arrays)."""
+    lines = []
+    for entry in entries:
+        lines += ["[[actuators]]", f"V = {entry['V']!r}"]
+        for surface in SURFACE_KEYS:
+            lines.append(f"[actuators.{surface}]")
+            lines += [f"{key} = {json.dumps(rows)}" for key, rows in entry[surface].items()]
+    return "\n".join(lines) + "\n"
+
+
+def test_the_bundled_actuator_models_are_fdcs_stored_ones() -> None:
+    assert list(AC.actuators) == [35.0, 45.0, 55.0]
+    for V, models in AC.actuators.items():
+        stored = REFERENCE["actuator_models"][f"actmod{V:.0f}.dat"]
+        for surface, key in SURFACE_KEYS.items():
+            for m in "ABCD":
+                expected = tuple(tuple(float(v) for v in row) for row in stored[f"{m}{key}"])
+                assert getattr(getattr(models, surface), m) == expected, (V, surface, m)
+
+
+@pytest.mark.parametrize(("index", "V"), [(0, 35), (1, 45), (2, 55.0)])
+def test_the_bundled_actuator_blocks_have_fdcs_dc_gains_at_every_speed(index: int, V: float) -> None:
+    """The blocks `actuators.fdc` builds from the file, the aileron output doubled, against spec §7.5."""
+    gains = {block.outputs[0]: _dc_gain(block) for block in actuators.fdc(V)}
+    assert {s: round(g, 3) for s, g in gains.items()} == {s: g[index] for s, g in SPEC_DC_GAINS.items()}
+
+
+def test_the_actuator_section_round_trips(tmp_path: Path) -> None:
+    plain = AC.to_dict()["actuators"]
+    assert plain == tomllib.loads(BUNDLED)["actuators"]  # the file's tables, number for number
+    assert json.loads(json.dumps(plain)) == plain
+    assert bc.Aircraft.from_dict(AC.to_dict()).actuators == AC.actuators
+    assert bc.Aircraft.from_dict({**AC.to_dict(), "actuators": AC.actuators}) == AC
+    assert bc.Aircraft(**{**AC.to_dict(), "limits": AC.limits}) == AC  # the constructor takes the list too
+    copied = pickle.loads(pickle.dumps(AC))
+    assert copied.actuators == AC.actuators and copied.fingerprint == AC.fingerprint
+    written = _load(tmp_path, WITHOUT_ACTUATORS + _tables(plain))
+    assert written == AC and written.fingerprint == AC.fingerprint
+    # the tables in another order, integers for the zeros: the same models, sorted by speed, the same fingerprint
+    shuffled = _tables([plain[2], plain[0], plain[1]]).replace("[0.0, 0.0]]", "[0, 0]]")
+    assert "[0, 0]]" in shuffled
+    other = _load(tmp_path, WITHOUT_ACTUATORS + shuffled)
+    assert list(other.actuators) == [35.0, 45.0, 55.0] and other.actuators == AC.actuators
+    assert other.fingerprint == AC.fingerprint
+    assert type(other.actuators[45.0].elevator.D[0][0]) is float
+    with pytest.raises(TypeError):
+        other.actuators[40.0] = other.actuators[45.0]  # type: ignore[index]  # read-only
+
+
+def test_the_fingerprint_covers_the_actuator_models(tmp_path: Path) -> None:
+    assert AC.fingerprint == _expected_fingerprint(BUNDLED) != PRE_ACTUATOR_FINGERPRINT
+    # without actuator models: the fingerprint the data had before the file held them
+    without = _load(tmp_path, WITHOUT_ACTUATORS)
+    assert without.actuators == {} and without.fingerprint == PRE_ACTUATOR_FINGERPRINT
+    assert dataclasses.replace(AC, actuators={}).fingerprint == PRE_ACTUATOR_FINGERPRINT
+    # one number of one model changed, in the file or by replace
+    text = _edit(r"^C = \[\[0\.0, 83\.87529162920121, 0\.0\]\]$", "C = [[0.0, 80.0, 0.0]]")  # the 45 m/s aileron
+    models = AC.actuators[45.0]
+    aileron = dataclasses.replace(models.aileron, C=[[0.0, 80.0, 0.0]])
+    replaced = dataclasses.replace(AC, actuators={**AC.actuators, 45.0: dataclasses.replace(models, aileron=aileron)})
+    assert _load(tmp_path, text).fingerprint == replaced.fingerprint == _expected_fingerprint(text) != AC.fingerprint
+    assert replaced.actuators[45.0].aileron.C == ((0.0, 80.0, 0.0),)
+
+
+FIRST_A_ROW = r"^    \[-10\.950988937452216, 7\.724574326492542, 22\.099426571460153\],$"
+"""The first row of the first model's A (the elevator at 35 m/s)."""
+MIDDLE_ROW = r"^    \[0\.0, 0\.0, 1\.0\],$"
+"""The middle row of that A."""
+AT_35 = r"\[\[actuators\]\] #1 \(V = 35 m/s\): "
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            _edit(r"^D = \[\[0\.0, 0\.0\]\]$", "D = [[0.0, 0.0, 0.0]]"),
+            AT_35 + r"elevator\.D has shape 1x3; expected 1x2 \(A n x n, B n x 2, C 1 x n, D 1 x 2 for n = 3 states",
+        ),
+        (
+            _edit(r"^C = \[\[0\.0, 57\.29577951308232, 0\.0\]\]$", "C = [[0.0, 57.3, 0.0], [0.0, 0.0, 0.0]]"),
+            AT_35 + r"elevator\.C has shape 2x3; expected 1x3 ",
+        ),
+        (_edit(MIDDLE_ROW + r"\n", ""), AT_35 + r"elevator\.A has shape 2x3; expected 2x2 "),
+        (
+            _edit(r"^    \[25\.156772968805655, 0\.0025143963433869195\],$", "    [25.2, 0.0025, 1.0],"),
+            AT_35
+            + r"elevator\.B = \[\[25\.2, 0\.0025, 1\.0\], \[0\.0, 0\.0\], .*\]\] is not a matrix: its rows differ",
+        ),
+        (
+            _edit(r"^C = \[\[0\.0, 57\.29577951308232, 0\.0\]\]$", "C = [0.0, 57.3, 0.0]"),
+            AT_35 + r"elevator\.C = \[0\.0, 57\.3, 0\.0\] is not a matrix \(a non-empty array of non-empty rows\)$",
+        ),
+        (
+            _edit(r"^D = \[\[0\.0, 0\.0\]\]$", "D = [[0.0, 0.0]]\nE = [[1.0]]"),
+            AT_35 + r"\[actuators\.elevator\]: unknown key\(s\) E; valid keys: A, B, C, D$",
+        ),
+        (
+            _edit(r"^D = \[\[0\.0, 0\.0\]\]$", ""),
+            AT_35 + r"\[actuators\.elevator\]: missing key\(s\) D; valid keys: A, ",
+        ),
+        (
+            _edit(r"^V = 35\.0 .*$", "V = 35.0\ntau = 0.1"),
+            r"\[\[actuators\]\] #1: unknown key\(s\) tau; valid keys: V, elevator, aileron, rudder$",
+        ),
+        (
+            _edit(r"^\[actuators\.rudder\]", "[actuators.rudder_]"),
+            r"\[\[actuators\]\] #1: unknown key\(s\) rudder_; missing key\(s\) rudder; valid keys: V, elevator, ",
+        ),
+        (_edit(r"^V = 35\.0 .*$", ""), r"\[\[actuators\]\] #1: missing key\(s\) V; valid keys: V, elevator, aileron, "),
+        (
+            _edit(FIRST_A_ROW, "    [5.0, 0.0, 0.0],"),
+            AT_35 + r"elevator\.A has the eigenvalue 5\+0j, whose real part is not negative: the .* is not stable$",
+        ),
+        (_edit(MIDDLE_ROW, "    [0.0, nan, 1.0],"), AT_35 + r"elevator\.A\[1\]\[1\] = nan is not finite$"),
+        (_edit(MIDDLE_ROW, "    [0.0, -inf, 1.0],"), AT_35 + r"elevator\.A\[1\]\[1\] = -inf is not finite$"),
+        (_edit(MIDDLE_ROW, '    [0.0, "0", 1.0],'), AT_35 + r"elevator\.A\[1\]\[1\] = '0' is not a number$"),
+        (_edit(MIDDLE_ROW, "    [0.0, true, 1.0],"), AT_35 + r"elevator\.A\[1\]\[1\] = True is not a number$"),
+        (
+            _edit(r"^V = 55\.0 .*$", "V = 45.0"),
+            r"\[\[actuators\]\] #3: actuators\.V = 45\.0 m/s repeats the speed of \[\[actuators\]\] #2; give each",
+        ),
+        (_edit(r"^V = 55\.0 .*$", "V = 45"), r"\[\[actuators\]\] #3: actuators\.V = 45\.0 m/s repeats the speed of "),
+        (
+            _edit(r"^V = 35\.0 .*$", "V = 0.0"),
+            r"\[\[actuators\]\] #1: actuators\.V = 0\.0 is outside the valid range \[1, 300\] m/s$",
+        ),
+        (_edit(r"^V = 35\.0 .*$", "V = -35.0"), r"\[\[actuators\]\] #1: actuators\.V = -35\.0 is outside the valid "),
+        (_edit(r"^V = 35\.0 .*$", 'V = "35"'), r"\[\[actuators\]\] #1: actuators\.V = '35' is not a number"),
+        (
+            WITHOUT_ACTUATORS.replace("\n[geometry]", "actuators = 5\n[geometry]", 1),
+            r"actuators = 5 is not an array of tables \(\[\[actuators\]\], one per speed\)$",
+        ),
+        (
+            WITHOUT_ACTUATORS.replace("\n[geometry]", "actuators = [5]\n[geometry]", 1),
+            r"\[\[actuators\]\] #1 = 5 is not a table$",
+        ),
+    ],
+)
+def test_bad_actuator_tables_are_refused_naming_the_file_table_and_field(
+    tmp_path: Path, text: str, message: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(bc.AircraftDataError, match=message) as info:
+        bc.Aircraft.from_toml(path)
+    assert str(info.value).startswith(f"{path}: ")
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (
+            lambda: ActuatorModel(A=[[0.0]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]]),
+            r"^A has the eigenvalue 0\+0j, whose real part is not negative: the actuator model is not stable$",
+        ),
+        (
+            lambda: ActuatorModel(A=[[-1.0, 0.0], [0.0, 1e-9]], B=[[1.0, 0.0]] * 2, C=[[1.0, 0.0]], D=[[0.0, 0.0]]),
+            r"^A has the eigenvalue 1e-09\+0j, whose real part is not negative",
+        ),
+        (lambda: ActuatorModel(A=[[-1.0]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0]]), r"^D has shape 1x1; expected 1x2 "),
+        (lambda: ActuatorModel(A=[[-1.0]], B=[[1.0]], C=[[1.0]], D=[[0.0, 0.0]]), r"^B has shape 1x1; expected 1x2 "),
+        (
+            lambda: ActuatorModel(A=[[-1.0]], B=[[1.0, 0.0]], C=[[1.0, 0.0]], D=[[0.0, 0.0]]),
+            r"^C has shape 1x2; expected 1x1 ",
+        ),
+        (lambda: ActuatorModel(A=[], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]]), r"^A = \[\] is not a matrix"),
+        (lambda: ActuatorModel(A=[[]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]]), r"^A = \[\[\]\] is not a matrix"),
+        (lambda: ActuatorModel(A="-1", B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]]), r"^A = '-1' is not a matrix"),
+        (
+            lambda: ActuatorModel(A=np.array([-1.0]), B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]]),
+            r"^A = \[-1\.0\] is not a matrix",
+        ),
+        (
+            lambda: ActuatorModel(A=[[-1.0]], B=[[1.0, np.nan]], C=[[1.0]], D=[[0.0, 0.0]]),
+            r"^B\[0\]\[1\] = nan is not finite$",
+        ),
+        (
+            lambda: ActuatorModel(A=[[-(10**400)]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]]),
+            r"^A\[0\]\[0\] = -1000.* is not finite$",
+        ),
+        (
+            lambda: ActuatorModel(A=[[-1.0]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 1j]]),
+            r"^D\[0\]\[1\] = 1j is not a num",
+        ),
+        (
+            lambda: ActuatorModel(
+                A=[[-1e308, 1e308], [1e308, -1e308]], B=[[1.0, 0.0]] * 2, C=[[1.0, 0.0]], D=[[0.0] * 2]
+            ),
+            r"^A = \(\(-1e\+308, 1e\+308\), \(1e\+308, -1e\+308\)\): its eigenvalues overflow \(\[",
+        ),
+        (lambda: ActuatorSet(LAG, LAG, "lag"), r"^rudder = 'lag' is not an ActuatorModel$"),
+        (lambda: dataclasses.replace(AC, actuators={45.0: "lags"}), r"^actuators\[45\.0\] = 'lags' is not an Actuat"),
+        (
+            lambda: dataclasses.replace(AC, actuators={0.5: AC.actuators[45.0]}),
+            r"^actuators\.V = 0\.5 is outside the valid range \[1, 300\] m/s$",
+        ),
+        (lambda: dataclasses.replace(AC, actuators={math.nan: AC.actuators[45.0]}), r"^actuators\.V = nan is not fin"),
+        (lambda: dataclasses.replace(AC, actuators={True: AC.actuators[45.0]}), r"^actuators\.V = True is not a num"),
+        (
+            lambda: dataclasses.replace(AC, actuators=[AC.actuators[45.0]]),
+            r"^\[\[actuators\]\] #1 = ActuatorSet\(elevator=ActuatorModel\(.* is not a table$",
+        ),
+        (
+            lambda: dataclasses.replace(AC, actuators="lags"),
+            r"^actuators = 'lags' is not a mapping of airspeed \[m/s\] to ActuatorSet, nor a list of tables$",
+        ),
+        (
+            lambda: bc.Aircraft.from_dict(
+                {**AC.to_dict(), "actuators": [{**AC.to_dict()["actuators"][1], "elevator": 5}]}
+            ),
+            r"^\[\[actuators\]\] #1 \(V = 45 m/s\): elevator = 5 is not a table of A, B, C, D$",
+        ),
+        (
+            lambda: bc.Aircraft.from_dict({**AC.to_dict(), "actuators": [{"V": 45.0}]}),
+            r"^\[\[actuators\]\] #1: missing key\(s\) elevator, aileron, rudder; valid keys: V, elevator, aileron, rud",
+        ),
+        (lambda: dataclasses.replace(LAG, A=[[1.0]]), r"^A has the eigenvalue 1\+0j, whose real part is not negative"),
+    ],
+)
+def test_building_or_replacing_actuator_models_refuses_bad_data(build: Any, message: str) -> None:
+    with pytest.raises(bc.AircraftDataError, match=message):
+        build()
+
+
+@given(st.floats(-1e6, 1e6))
+def test_a_first_order_actuator_is_accepted_exactly_when_its_pole_is_negative(pole: float) -> None:
+    def lag() -> ActuatorModel:
+        return ActuatorModel(A=[[pole]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]])
+
+    if pole < 0.0:
+        assert lag().A == ((pole,),)
+    else:
+        with pytest.raises(bc.AircraftDataError, match="not stable"):
+            lag()
+
+
+def test_actuator_models_take_arrays_and_are_frozen_comparable_and_hashable() -> None:
+    arrays = ActuatorModel(A=np.array([[-20.0]]), B=np.array([[20, 0]]), C=np.eye(1), D=np.zeros((1, 2)))
+    assert arrays == LAG and hash(arrays) == hash(LAG) and type(arrays.B[0][0]) is float
+    assert [m.tolist() for m in LAG.arrays()] == [[[-20.0]], [[20.0, 0.0]], [[1.0]], [[0.0, 0.0]]]
+    assert ActuatorSet(LAG, LAG, LAG) == ActuatorSet(arrays, arrays, arrays)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        LAG.A = ((-1.0,),)  # type: ignore[misc]
+
+
+@pytest.fixture(scope="module")
+def lagged() -> bc.BeaverModel:
+    """The Beaver with first-order actuators (`LAG`) at 40 m/s only."""
+    return bc.BeaverModel(dataclasses.replace(AC, name="lagged Beaver", actuators={40.0: ActuatorSet(LAG, LAG, LAG)}))
+
+
+def test_other_actuator_numbers_give_other_actuator_blocks(lagged: bc.BeaverModel) -> None:
+    blocks = actuators.fdc(40, aircraft=lagged.aircraft)
+    assert [(b.name, b.inputs, b.outputs, len(b.states)) for b in blocks] == [
+        ("de_actuator", ("de_cmd", "qcV"), ("de",), 1),
+        ("da_actuator", ("da_cmd", "pb2V"), ("da",), 1),
+        ("dr_actuator", ("dr_cmd", "rb2V"), ("dr",), 1),
+    ]
+    for block in blocks:
+        A, B, C, D = _linear(block)
+        assert A.tolist() == [[-20.0]] and B.tolist() == [[20.0, 0.0]] and D.tolist() == [[0.0, 0.0]]
+        assert C.tolist() == [[2.0 if block.outputs == ("da",) else 1.0]]  # FDC's aileron output doubled
+    assert [b.key for b in actuators.fdc(40.0, aircraft=lagged)] == [b.key for b in blocks]  # a model: its aircraft
+    assert [len(b.states) for b in actuators.fdc(45)] == [3, 3, 3]  # the bundled Beaver's by default
+    assert [b.key for b in actuators.fdc(45, aircraft=bc.default_model())] == [b.key for b in actuators.fdc(45)]
+
+
+def test_a_speed_the_aircraft_holds_no_actuators_for_is_refused_listing_its_speeds(lagged: bc.BeaverModel) -> None:
+    held = r"^V = 45 m/s must be a speed of the actuator models of 'lagged Beaver': 40 m/s$"
+    with pytest.raises(bc.ParameterError, match=held) as info:
+        actuators.fdc(45, aircraft=lagged)
+    assert (info.value.parameter, info.value.value) == ("V", 45)
+    with pytest.raises(bc.ParameterError, match=r"^V = 40 m/s must be a speed of .*'DHC-2 Beaver PH-VTH': 35, 45, 55"):
+        actuators.fdc(40)
+    bare = dataclasses.replace(AC, actuators={})
+    with pytest.raises(bc.ParameterError, match=r"^V = 45 m/s: the aircraft data 'DHC-2 Beaver PH-VTH' hold no actuat"):
+        actuators.fdc(45, aircraft=bare)
+    for bad in ("45", True, math.nan):
+        with pytest.raises(bc.ParameterError, match="^V = "):
+            actuators.fdc(bad, aircraft=lagged)  # type: ignore[arg-type]
+    kinds = r"^aircraft = 'beaver.toml' must be an Aircraft, a BeaverModel"
+    with pytest.raises(bc.ParameterTypeError, match=kinds) as err:
+        actuators.fdc(45, aircraft="beaver.toml")  # type: ignore[arg-type]
+    assert err.value.parameter == "aircraft"
+
+
+def test_the_autopilot_flies_the_actuators_of_its_points_aircraft(lagged: bc.BeaverModel) -> None:
+    condition = bc.WingsLevel(45.0, 1000.0)
+    point, bundled = bc.trim(condition, model=lagged), bc.trim(condition)
+    assert np.array_equal(point.x, bundled.x) and np.array_equal(point.u, bundled.u)  # actuators do not change trims
+    ap = Autopilot(point, ("PAH", "RAH"), actuator_speed=40, model=lagged)
+    assert ap.model is lagged and ap.actuator_speed == 40
+    fitted = [b for b in ap.controllers() if b.name.endswith("_actuator")]
+    assert [b.key for b in fitted] == [b.key for b in actuators.fdc(40, aircraft=lagged)]
+    stock = [b for b in Autopilot(bundled, ("PAH", "RAH")).controllers() if b.name.endswith("_actuator")]
+    assert [len(b.states) for b in fitted] == [1, 1, 1] and [len(b.states) for b in stock] == [3, 3, 3]
+    # simulate runs the point's model (another model refuses the point): other actuators, another elevator
+    step = {"theta_ref": signals.step(0.01, 0.0)}
+    de_lagged = ap.simulate(0.5, inputs=step)["de"]
+    de_stock = Autopilot(bundled, ("PAH", "RAH")).simulate(0.5, inputs=step)["de"]
+    assert np.max(np.abs(de_lagged - de_stock)) > 1e-4
+    held = r"^actuator_speed = 45 m/s must be a speed of the actuator models of 'lagged Beaver': 40 m/s$"
+    with pytest.raises(bc.ParameterError, match=held) as info:
+        Autopilot(point, ("PAH", "RAH"), model=lagged)
+    assert info.value.parameter == "actuator_speed"
+    with pytest.raises(bc.AircraftMismatchError, match="pass model=BeaverModel"):
+        Autopilot(point, ("PAH", "RAH"), actuator_speed=40)  # the bundled model: not the point's
+    with pytest.raises(bc.AircraftMismatchError, match="pass model=BeaverModel"):
+        Autopilot(bundled, ("PAH", "RAH"), actuator_speed=40, model=lagged)
+    with pytest.raises(bc.ParameterTypeError, match="^model = ") as wrong:
+        Autopilot(point, ("PAH", "RAH"), model=lagged.aircraft)  # type: ignore[arg-type]
+    assert wrong.value.parameter == "model"

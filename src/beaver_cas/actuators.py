@@ -9,20 +9,18 @@ which `simulate` applies last, at the model input).
 
 from __future__ import annotations
 
-import functools
-import json
-from importlib import resources
-
 from collections.abc import Sequence
 
 import casadi as ca
 import control
-import numpy as np
 
 from ._checks import require_finite
+from ._files import brief
 from ._ops import saturate
+from .aircraft import Aircraft
 from .blocks import Controller, Expression, transport_delay
 from .errors import ParameterError, ParameterTypeError
+from .model import BeaverModel, default_model
 from .variables import INPUTS
 
 _CONTROLS = tuple(s.name for s in INPUTS[:6])
@@ -146,37 +144,73 @@ def delay(signal: str, delay: float, command: str | None = None, output: str | N
                            else "")  # fmt: skip
 
 
-FDC_SPEEDS = (35, 45, 55)
-"""Airspeeds [m/s] of FDC's stored actuator-and-cable models."""
+_SURFACES = {"de": "elevator", "da": "aileron", "dr": "rudder"}
+"""The `beaver_cas.aircraft.ActuatorSet` surface of each control input."""
+_OUTPUT_SCALE = {"de": 1.0, "da": 2.0, "dr": 1.0}
+"""FDC's actuator block doubles the aileron model's output (C·2); the data file keeps the stored C."""
 
 
-@functools.lru_cache(maxsize=None)
-def _stored(V: int) -> dict[str, np.ndarray]:
-    text = resources.files("beaver_cas").joinpath("data/actuators.json").read_text(encoding="utf-8")
-    data = json.loads(text)[f"actmod{V}.dat"]
-    return {k: np.array(v, dtype=float) for k, v in data.items()}
+def _aircraft_of(aircraft: Aircraft | BeaverModel | None, parameter: str = "aircraft") -> Aircraft:
+    """The `Aircraft` of ``aircraft``: itself, a model's aircraft, or the bundled Beaver for None.
 
-
-def fdc(V: int = 45, commands: tuple[str, str, str] = ("de_cmd", "da_cmd", "dr_cmd")) -> list[Controller]:
-    """FDC's actuator-and-cable models for δe, δa, δr at ``V`` = 35, 45 or 55 m/s.
-
-    Third-order state-space blocks with inputs [command, dimensionless rate] (qc̄/V for the
-    elevator, pb/2V for the ailerons, rb/2V for the rudder) and the deflection increment [rad]
-    as output, from FDC's stored ``actmod35|45|55.dat``; the aileron output matrix is doubled, as
-    FDC's block does. DC gains command → deflection at 45 m/s: 1.900, 1.429, 0.661.
+    A `ParameterTypeError` naming ``parameter`` for anything else.
     """
-    speed = require_finite("V", V)
-    if speed not in FDC_SPEEDS:
-        raise ParameterError("V", V, f"V = {V!r} must be one of {FDC_SPEEDS} m/s (the stored actuator models)")
+    if aircraft is None:
+        return default_model().aircraft
+    if isinstance(aircraft, BeaverModel):
+        return aircraft.aircraft
+    if isinstance(aircraft, Aircraft):
+        return aircraft
+    valid = "an Aircraft, a BeaverModel (its aircraft) or None for the bundled Beaver"
+    message = f"{parameter} = {brief(aircraft)} must be {valid}, got {type(aircraft).__name__}"
+    raise ParameterTypeError(parameter, aircraft, message)
+
+
+def stored_speed(V: float, aircraft: Aircraft | BeaverModel | None = None, parameter: str = "V") -> float:
+    """The airspeed [m/s] of ``aircraft``'s actuator models that ``V`` equals (45 is 45.0).
+
+    A `ParameterError` naming ``parameter`` lists the speeds the aircraft data hold if ``V`` is
+    none of them (or is not a finite number); ``aircraft`` as in `fdc`.
+    """
+    data = _aircraft_of(aircraft)
+    speed = require_finite(parameter, V)
+    if speed not in data.actuators:
+        held = ", ".join(f"{v:g}" for v in data.actuators)
+        if held:
+            message = f"{parameter} = {V!r} m/s must be a speed of the actuator models of {data.name!r}: {held} m/s"
+        else:
+            message = f"{parameter} = {V!r} m/s: the aircraft data {data.name!r} hold no actuator models"
+        raise ParameterError(parameter, V, message)
+    return speed
+
+
+def fdc(
+    V: float = 45,
+    commands: tuple[str, str, str] = ("de_cmd", "da_cmd", "dr_cmd"),
+    aircraft: Aircraft | BeaverModel | None = None,
+) -> list[Controller]:
+    """The aircraft's actuator models for δe, δa, δr at ``V`` [m/s] (FDC's at 35, 45 or 55 m/s by default).
+
+    State-space blocks from ``aircraft.actuators[V]`` (`beaver_cas.aircraft.ActuatorSet`) with
+    inputs [command, dimensionless rate] (qc̄/V for the elevator, pb/2V for the ailerons, rb/2V
+    for the rudder) and the deflection increment [rad] as output; the aileron output matrix is
+    doubled, as FDC's block does (the data file keeps FDC's stored C). ``aircraft`` is an
+    `Aircraft`, a `BeaverModel` (its aircraft: the one of the point you simulate) or None for the
+    bundled Beaver, whose models are FDC's stored ``actmod35|45|55.dat``, third order; DC gains
+    command → deflection at 45 m/s: 1.900, 1.429, 0.661. A ``V`` the aircraft data hold no
+    models for is a `ParameterError` listing the speeds they hold.
+    """
+    data = _aircraft_of(aircraft)
+    speed = stored_speed(V, data)
     if isinstance(commands, (str, bytes)) or not isinstance(commands, Sequence) or len(commands) != 3:
         raise ParameterError("commands", commands, f"commands = {commands!r} must be three labels: the δe, δa and δr "
                              "commands")
-    data = _stored(int(speed))
+    models = data.actuators[speed]
     blocks = []
-    for signal, key, cmd in zip(("de", "da", "dr"), ("elv", "ail", "rud"), commands, strict=True):
-        C = data[f"C{key}"] * (2.0 if key == "ail" else 1.0)
-        sys = control.ss(data[f"A{key}"], data[f"B{key}"], C, data[f"D{key}"], inputs=[cmd, _RATES[signal]],
-                         outputs=[signal], name=f"{signal}_actuator")  # fmt: skip
+    for (signal, surface), cmd in zip(_SURFACES.items(), commands, strict=True):
+        A, B, C, D = getattr(models, surface).arrays()
+        labels = {"inputs": [cmd, _RATES[signal]], "outputs": [signal], "name": f"{signal}_actuator"}
+        sys = control.ss(A, B, _OUTPUT_SCALE[signal] * C, D, **labels)
         blocks.append(Controller.from_lti(sys))
     return blocks
 

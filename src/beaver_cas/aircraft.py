@@ -1,4 +1,4 @@
-"""Aircraft data (FDC's MODBUILD): geometry, mass, inertia, aerodynamic and engine coefficients.
+"""Aircraft data (FDC's MODBUILD): geometry, mass, inertia, aerodynamic and engine coefficients, actuators.
 
 The bundled DHC-2 Beaver data live in ``beaver_cas/data/beaver.toml``; `Aircraft.beaver()` loads
 them and `Aircraft.from_toml` loads any file of the same layout (`SCHEMA_VERSION`).  Every field is
@@ -13,6 +13,11 @@ pressure 1–100 "Hg; validity range of α within ±90° and of |β| 0.1–90°;
 coefficients within ±1e4 (the Beaver's largest is |C2| = 191); engine power constants as listed in
 `VALID_RANGES` (e.g. ρ_ref 0.01–2 kg/m³, and P_pn > 0 so that power rises with manifold pressure and
 engine speed).
+
+The file also owns the flight-control system's actuators (JSBSim's rule): the optional
+``[[actuators]]`` tables hold linear actuator models of the elevator, ailerons and rudder by
+airspeed (`ActuatorModel`, `ActuatorSet`, `Aircraft.actuators`); the bundled file holds FDC's
+stored actuator-and-cable models at 35, 45 and 55 m/s, which `beaver_cas.actuators.fdc` reads.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from ._files import decode_text, parse_toml, read_regular_file
+from ._files import brief, decode_text, parse_toml, read_regular_file
 from .errors import AircraftDataError
 
 SCHEMA_VERSION = 1
@@ -73,6 +78,10 @@ small-sideslip region of the flight tests, where the polynomials are fitted.
 
 COEFFICIENT_MAX = 1e4
 """Largest magnitude accepted for an aerodynamic or engine coefficient."""
+ACTUATOR_SURFACES: tuple[str, ...] = ("elevator", "aileron", "rudder")
+"""The surfaces of an `ActuatorSet` (the keys of an ``[[actuators]]`` table besides ``V``): δe, δa, δr."""
+ACTUATOR_MATRICES: tuple[str, ...] = ("A", "B", "C", "D")
+"""The keys of one surface's actuator model in a data file (see `ActuatorModel`)."""
 
 _SCALAR_SECTIONS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "geometry": ("cbar", "b", "S"),
@@ -100,6 +109,7 @@ VALID_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
     "propulsion.power.rho_ref": (0.01, 2.0, "kg/m^3"),
     "envelope.V_min": (1.0, 300.0, "m/s"),
     "envelope.V_max": (1.0, 300.0, "m/s"),
+    "actuators.V": (1.0, 300.0, "m/s"),
     "validity.alpha_min": (-math.pi / 2, math.pi / 2, "rad"),
     "validity.alpha_max": (-math.pi / 2, math.pi / 2, "rad"),
     "validity.beta_max": (math.radians(0.1), math.pi / 2, "rad"),
@@ -156,6 +166,172 @@ def _coefficients(section: str, table: Any, names: tuple[str, ...]) -> Mapping[s
         raise AircraftDataError(f"{section} = {table!r} is not a mapping of {', '.join(names)}")
     _check_keys(section, table, names)
     return MappingProxyType({k: _checked(f"{section}.{k}", table[k]) for k in names})
+
+
+Matrix = tuple[tuple[float, ...], ...]
+"""A matrix as a tuple of rows of floats (immutable, comparable and hashable)."""
+
+
+def _matrix(name: str, value: Any) -> Matrix:
+    """``value`` (rows of real numbers, or a 2-D array) as a `Matrix`, or an `AircraftDataError` naming ``name``."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+
+    def is_array(v: Any) -> bool:
+        return isinstance(v, Sequence) and not isinstance(v, (str, bytes))
+
+    if not is_array(value) or not value or not all(is_array(row) and row for row in value):
+        raise AircraftDataError(f"{name} = {brief(value)} is not a matrix (a non-empty array of non-empty rows)")
+    if len({len(row) for row in value}) != 1:
+        raise AircraftDataError(f"{name} = {brief(value)} is not a matrix: its rows differ in length")
+    rows = []
+    for i, row in enumerate(value):
+        numbers_ = []
+        for j, v in enumerate(row):
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+                raise AircraftDataError(f"{name}[{i}][{j}] = {brief(v)} is not a number")
+            try:
+                number = float(v)
+            except OverflowError:  # an int beyond the float range
+                number = math.inf
+            if not math.isfinite(number):
+                raise AircraftDataError(f"{name}[{i}][{j}] = {v!r} is not finite")
+            numbers_.append(number)
+        rows.append(tuple(numbers_))
+    return tuple(rows)
+
+
+@dataclasses.dataclass(frozen=True)
+class ActuatorModel:
+    """A linear actuator model: ẋ = A x + B [command, rate], deflection = C x + D [command, rate].
+
+    Attributes
+    ----------
+    A, B, C, D : tuple of tuples of float
+        The state-space matrices, rows of floats: A n×n, B n×2, C 1×n, D 1×2 for n ≥ 1 states.
+        The inputs are the surface's command [rad] and the dimensionless rate whose hinge moment
+        stretches its cable (qc̄/V for the elevator, pb/2V for the ailerons, rb/2V for the
+        rudder); the output is the deflection increment [rad]. Any rows of real numbers (a 2-D
+        array too) are stored as such tuples.
+
+    The numbers must be finite, the shapes consistent and the model stable (every eigenvalue of A
+    with a negative real part); else an `AircraftDataError` names the matrix.
+    """
+
+    A: Matrix
+    B: Matrix
+    C: Matrix
+    D: Matrix
+
+    def __post_init__(self) -> None:
+        matrices = {key: _matrix(key, getattr(self, key)) for key in ACTUATOR_MATRICES}
+        n = len(matrices["A"])
+        expected = {"A": (n, n), "B": (n, 2), "C": (1, n), "D": (1, 2)}
+        for key, shape in expected.items():
+            got = (len(matrices[key]), len(matrices[key][0]))
+            if got != shape:
+                raise AircraftDataError(
+                    f"{key} has shape {got[0]}x{got[1]}; expected {shape[0]}x{shape[1]} (A n x n, B n x 2, C 1 x n, "
+                    f"D 1 x 2 for n = {n} states and the inputs [command, rate])"
+                )
+            object.__setattr__(self, key, matrices[key])
+        try:
+            poles = np.linalg.eigvals(np.array(self.A))
+        except np.linalg.LinAlgError as exc:
+            raise AircraftDataError(f"A = {brief(self.A)}: its eigenvalues cannot be computed ({exc})") from exc
+        if not np.all(np.isfinite(poles)):
+            raise AircraftDataError(f"A = {brief(self.A)}: its eigenvalues overflow ({poles.tolist()})")
+        if not np.all(poles.real < 0.0):
+            worst = complex(poles[np.argmax(poles.real)])
+            raise AircraftDataError(
+                f"A has the eigenvalue {worst:.6g}, whose real part is not negative: the actuator model is not stable"
+            )
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D) as float arrays, shapes (n, n), (n, 2), (1, n), (1, 2)."""
+        A, B, C, D = (np.array(getattr(self, key), dtype=float) for key in ACTUATOR_MATRICES)
+        return A, B, C, D
+
+    def to_dict(self) -> dict[str, list[list[float]]]:
+        """The matrices as lists of rows (the layout of a data file's surface table)."""
+        return {key: [list(row) for row in getattr(self, key)] for key in ACTUATOR_MATRICES}
+
+
+@dataclasses.dataclass(frozen=True)
+class ActuatorSet:
+    """The actuator models of the three control surfaces at one airspeed (one ``[[actuators]]`` table).
+
+    Attributes
+    ----------
+    elevator, aileron, rudder : ActuatorModel
+        The models driving δe, δa and δr. `beaver_cas.actuators.fdc` doubles the aileron model's
+        output to give δa, as FDC's actuator block does (its C·2): the file keeps FDC's stored C.
+    """
+
+    elevator: ActuatorModel
+    aileron: ActuatorModel
+    rudder: ActuatorModel
+
+    def __post_init__(self) -> None:
+        for surface in ACTUATOR_SURFACES:
+            value = getattr(self, surface)
+            if not isinstance(value, ActuatorModel):
+                raise AircraftDataError(f"{surface} = {brief(value)} is not an ActuatorModel")
+
+
+def _actuator_mapping(value: Any) -> Mapping[float, ActuatorSet]:
+    """``Aircraft.actuators`` checked: speeds [m/s] in `VALID_RANGES` as floats, sorted, each with an `ActuatorSet`.
+
+    ``value`` is a mapping of speed to `ActuatorSet` or the list of tables of `Aircraft.to_dict`.
+    """
+    if isinstance(value, Sequence) and not isinstance(value, (str, bytes)):
+        value = _actuator_tables(value)
+    if not isinstance(value, Mapping):
+        message = f"actuators = {brief(value)} is not a mapping of airspeed [m/s] to ActuatorSet, nor a list of tables"
+        raise AircraftDataError(message)
+    out: dict[float, ActuatorSet] = {}
+    for speed, models in value.items():
+        V = _checked("actuators.V", speed)
+        if not isinstance(models, ActuatorSet):
+            raise AircraftDataError(f"actuators[{speed!r}] = {brief(models)} is not an ActuatorSet")
+        out[V] = models
+    return MappingProxyType(dict(sorted(out.items())))
+
+
+def _actuator_tables(entries: Any) -> dict[float, ActuatorSet]:
+    """The actuator models of a file's ``[[actuators]]`` tables (or of `Aircraft.to_dict`'s list), by speed."""
+    if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
+        message = f"actuators = {brief(entries)} is not an array of tables ([[actuators]], one per speed)"
+        raise AircraftDataError(message)
+    out: dict[float, ActuatorSet] = {}
+    seen: dict[float, int] = {}
+    for number, entry in enumerate(entries, start=1):
+        where = f"[[actuators]] #{number}"
+        if not isinstance(entry, Mapping):
+            raise AircraftDataError(f"{where} = {brief(entry)} is not a table")
+        _check_keys(where, entry, ("V", *ACTUATOR_SURFACES))
+        try:
+            V = _checked("actuators.V", entry["V"])
+        except AircraftDataError as exc:
+            raise AircraftDataError(f"{where}: {exc}") from exc
+        if V in seen:
+            raise AircraftDataError(
+                f"{where}: actuators.V = {V!r} m/s repeats the speed of [[actuators]] #{seen[V]}; give each speed once"
+            )
+        seen[V] = number
+        where = f"{where} (V = {V:g} m/s)"
+        models = {}
+        for surface in ACTUATOR_SURFACES:
+            table = entry[surface]
+            if not isinstance(table, Mapping):
+                raise AircraftDataError(f"{where}: {surface} = {brief(table)} is not a table of A, B, C, D")
+            _check_keys(f"{where}: [actuators.{surface}]", table, ACTUATOR_MATRICES)
+            try:
+                models[surface] = ActuatorModel(**{key: table[key] for key in ACTUATOR_MATRICES})
+            except AircraftDataError as exc:
+                raise AircraftDataError(f"{where}: {surface}.{exc}") from exc
+        out[V] = ActuatorSet(**models)
+    return out
 
 
 def _limit_file_key(name: str) -> str:
@@ -240,6 +416,11 @@ class Aircraft:
     alpha_min, alpha_max, beta_max : float
         Range of α and largest |β| in which the aerodynamic data are valid [rad] (`DEFAULT_VALIDITY`
         unless given; trajectory optimisation keeps to them).
+    actuators : Mapping[float, ActuatorSet]
+        The actuator models of the elevator, ailerons and rudder by airspeed [m/s] (read-only,
+        sorted by speed; none unless given), read by `beaver_cas.actuators.fdc` and the autopilot;
+        given as such a mapping or as the list of tables of `to_dict`. The bundled Beaver holds
+        FDC's stored actuator-and-cable models at 35, 45 and 55 m/s.
 
     Every number must lie in its `VALID_RANGES` entry, V_min below V_max, alpha_min below alpha_max,
     and the inertia tensor must
@@ -266,6 +447,7 @@ class Aircraft:
     alpha_min: float = DEFAULT_VALIDITY["alpha_min"]
     alpha_max: float = DEFAULT_VALIDITY["alpha_max"]
     beta_max: float = DEFAULT_VALIDITY["beta_max"]
+    actuators: Mapping[float, ActuatorSet] = dataclasses.field(default_factory=lambda: MappingProxyType({}))
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -287,6 +469,7 @@ class Aircraft:
             )
         if not isinstance(self.limits, Limits):
             raise AircraftDataError(f"limits = {self.limits!r} is not a Limits instance")
+        set_(self, "actuators", _actuator_mapping(self.actuators))
         self._check_inertia()
 
     def _check_inertia(self) -> None:
@@ -349,18 +532,29 @@ class Aircraft:
         return np.array([row(I1, I2, I3), row(I2, I4, I5), row(I3, I5, I6)]) / det
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form of every field (limits in SI units); `Aircraft.from_dict` is its inverse."""
+        """Plain-data form of every field (limits in SI units); `Aircraft.from_dict` is its inverse.
+
+        The actuators are a list in the layout of the file's ``[[actuators]]`` tables:
+        ``[{'V': 35.0, 'elevator': {'A': [[...], ...], 'B': ..., 'C': ..., 'D': ...}, ...}, ...]``.
+        """
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         for key in ("aero", "prop", "power"):
             out[key] = dict(out[key])
         out["limits"] = dataclasses.asdict(self.limits)
+        out["actuators"] = [
+            {"V": V, **{surface: getattr(models, surface).to_dict() for surface in ACTUATOR_SURFACES}}
+            for V, models in self.actuators.items()
+        ]
         return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Aircraft:
         """The `Aircraft` of a `to_dict` form (limits as a mapping of `Limits` fields), validated.
 
-        Raises `AircraftDataError` for a value outside `VALID_RANGES`, `TypeError` for missing or unknown fields.
+        The actuators may be `to_dict`'s list or a mapping of speed to `ActuatorSet`.
+
+        Raises `AircraftDataError` for a value outside `VALID_RANGES` or a bad actuator model,
+        `TypeError` for missing or unknown fields.
         """
         fields = dict(data)
         if isinstance(fields.get("limits"), Mapping):
@@ -377,12 +571,15 @@ class Aircraft:
 
         Not of the name, nor of the validity range (``alpha_min``, ``alpha_max``, ``beta_max``): these
         change neither the model's equations nor its trims, so files saved before the data gained
-        them stay valid. Computed on first use and kept: the instance is frozen
-        (`dataclasses.replace` builds a new one).
+        them stay valid. The actuator models are covered (the `to_dict` list), unless there are
+        none: data without actuators keep the fingerprint they had before the section existed.
+        Computed on first use and kept: the instance is frozen (`dataclasses.replace` builds a new one).
         """
         data = self.to_dict()
         for key in ("name", *VALIDITY_FIELDS):
             del data[key]
+        if not data["actuators"]:
+            del data["actuators"]
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     @classmethod
@@ -394,8 +591,9 @@ class Aircraft:
 
         Raises `AircraftDataError` naming the file for a file that cannot be read, is not a regular
         file, is too large, is not UTF-8 text, is not valid TOML (or is nested too deeply to parse),
-        or holds data that are missing, unknown or outside `VALID_RANGES`; `ParameterTypeError` if
-        ``path`` is not a str or path.
+        or holds data that are missing, unknown or outside `VALID_RANGES`, or a bad actuator model
+        (shape, non-finite number, unstable model, repeated speed); `ParameterTypeError` if ``path``
+        is not a str or path.
         """
         raw = read_regular_file(path, "the aircraft data file", MAX_FILE_BYTES, AircraftDataError)
         data = parse_toml(decode_text(raw, path, AircraftDataError), path, AircraftDataError)
@@ -427,7 +625,7 @@ class Aircraft:
                 f"schema_version = {version!r} is not supported; the supported version is {SCHEMA_VERSION}"
             )
         sections = (*_SCALAR_SECTIONS, "aerodynamics", "propulsion", "limits")
-        valid = ("schema_version", "name", *sections, "validity")
+        valid = ("schema_version", "name", *sections, "validity", "actuators")
         unknown = [str(k) for k in data if k not in valid]
         if unknown:
             raise AircraftDataError(f"unknown top-level key(s) {', '.join(unknown)}; valid keys: {', '.join(valid)}")
@@ -471,5 +669,6 @@ class Aircraft:
             prop=prop,
             power=table("propulsion.power", POWER_CONSTANTS),
             limits=limits,
+            actuators=_actuator_tables(data["actuators"]) if "actuators" in data else {},
         )
 

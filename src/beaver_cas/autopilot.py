@@ -34,10 +34,12 @@ from .atmosphere import G0
 from .blocks import Controller
 from .conditions import WingsLevel
 from .errors import ParameterError, ParameterTypeError
+from .model import BeaverModel
 from .nav import I_MAX, ILS, VOR
 from .signals import Signal
 from .simulate import SimResult, simulate
 from .trim import TrimPoint, trim
+from .trimpoint import operating_point, resolve_model
 from .variables import X
 from .wind import Dryden
 
@@ -145,13 +147,10 @@ def course_deviation(qdr: Any, course: float) -> Any:
     return saturate(ca.if_else(ca.fabs(from_) <= 0.5 * math.pi, from_, to), -VOR.GAMMA_MAX, VOR.GAMMA_MAX)
 
 
-def _actuator_speed(value: object) -> int:
-    """``value`` as the int of `beaver_cas.actuators.FDC_SPEEDS` it equals (45.0 is 45), else a `ParameterError`."""
-    speed = require_finite("actuator_speed", value)
-    if speed not in actuators.FDC_SPEEDS:
-        message = f"actuator_speed = {value!r} must be one of {actuators.FDC_SPEEDS} m/s (FDC's stored actuator models)"
-        raise ParameterError("actuator_speed", value, message)
-    return int(speed)
+def _actuator_speed(value: float, model: BeaverModel) -> float:
+    """``value`` as the speed of one of the model's actuator models (45.0 is the int 45), else a `ParameterError`."""
+    speed = actuators.stored_speed(value, model, "actuator_speed")
+    return int(speed) if speed.is_integer() else speed
 
 
 class _Signals:
@@ -188,13 +187,18 @@ class Autopilot:
         The VOR of NAV (required for NAV); its ``course`` is the course datum.
     altitude_filter : None, ``'quantizer'`` or ``'moving_average'``
         After the H sensor delay (FDC's APILOT3 options).
-    actuator_speed : 35, 45 or 55
-        Which of FDC's stored actuator models to use (45 m/s by default); a number equal to one
-        of them (45.0) is stored as that int.
+    actuator_speed : float
+        The airspeed [m/s] of the aircraft's actuator models to use (``model.aircraft.actuators``;
+        the bundled Beaver's are FDC's at 35, 45 and 55 m/s; 45 by default); a whole number (45.0)
+        is stored as that int.
     autothrottle : bool
         Hold the airspeed of the operating point with the manifold pressure (a PI law,
         `AUTOTHROTTLE_GAINS`; not in FDC, whose approach flies at constant throttle and speeds up
         beyond the model's validity on the glideslope).
+    model : BeaverModel, optional
+        The model ``point`` was trimmed with (the bundled Beaver's by default; stored resolved): its
+        aircraft's actuator models are the loop's, and `simulate` runs it. A point of other
+        aircraft data is a `beaver_cas.errors.AircraftMismatchError`.
     """
 
     point: TrimPoint
@@ -203,12 +207,15 @@ class Autopilot:
     ils: ILS | None = None
     vor: VOR | None = None
     altitude_filter: str | None = None
-    actuator_speed: int = 45
+    actuator_speed: float = 45
     autothrottle: bool = False
+    model: BeaverModel | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.point, TrimPoint):
             raise ParameterTypeError("point", self.point, f"point = {self.point!r} is not a TrimPoint")
+        object.__setattr__(self, "model", resolve_model(self.model))
+        operating_point(self.point, self.model)
         modes = self.modes
         pair = f"modes = {modes!r} must be a pair (symmetric, asymmetric), e.g. ('ALH', 'HH')"
         if not isinstance(modes, (str, tuple, list)):
@@ -229,7 +236,7 @@ class Autopilot:
             raise ParameterTypeError("vor", self.vor, f"vor = {self.vor!r} is not a VOR")
         if asym == "NAV" and self.vor is None:
             raise ParameterError("vor", None, "modes: NAV needs a vor")
-        object.__setattr__(self, "actuator_speed", _actuator_speed(self.actuator_speed))
+        object.__setattr__(self, "actuator_speed", _actuator_speed(self.actuator_speed, self.model))
         if self.altitude_filter not in (None, "quantizer", "moving_average"):
             message = f"altitude_filter = {self.altitude_filter!r} must be None, 'quantizer' or 'moving_average'"
             raise ParameterError("altitude_filter", self.altitude_filter, message)
@@ -267,7 +274,7 @@ class Autopilot:
         the blocks) and shared; building them costs about 20 ms.
         """
         key = (self.point.x.tobytes(), self.point.u.tobytes(), self.modes, self.ils, self.vor, self.altitude_filter,
-               self.actuator_speed, self.autothrottle)  # fmt: skip
+               self.actuator_speed, self.autothrottle, self.model.aircraft.fingerprint)  # fmt: skip
         with _BLOCKS_LOCK:
             if key not in _BLOCKS:
                 if len(_BLOCKS) >= 64:
@@ -286,12 +293,13 @@ class Autopilot:
         if self.autothrottle:
             blocks.append(self._autothrottle())
         blocks += actuators.fdc_delays()
-        blocks += actuators.fdc(self.actuator_speed)
+        blocks += actuators.fdc(self.actuator_speed, aircraft=self.model)
         return blocks
 
     def simulate(self, t_final: float, **kwargs: Any) -> SimResult:
-        """`simulate` the point with this autopilot (``inputs``, ``controllers`` and ``nav`` filled in)."""
+        """`simulate` the point with this autopilot (``inputs``, ``controllers``, ``nav`` and ``model`` filled in)."""
         inputs = {**self.inputs, **kwargs.pop("inputs", {})}
+        kwargs.setdefault("model", self.model)
         return simulate(self.point, t_final, inputs, controllers=self.controllers(), nav=self.nav, **kwargs)
 
     # -- structure ----------------------------------------------------------------------------
