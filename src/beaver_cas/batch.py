@@ -55,14 +55,16 @@ import numpy as np
 import pandas as pd
 from rich.progress import Progress
 
-from ._checks import require_bool, require_finite, require_range, require_seed
+from ._checks import require_finite, require_range, require_seed
 from .aircraft import Aircraft
 from .autopilot import ApproachResult, ils_approach
 from .conditions import Condition
 from .errors import BatchFileError, ParameterError, ParameterTypeError, TrimError
 from .model import BeaverModel, default_model
 from .nav import ILS, ils_noise_model
-from .simulate import SimResult, _plan, _run
+from .engine import Plan, RunOptions
+from .results import SimResult
+from .timeresponse import TimeResponse
 from .trim import TrimPoint
 from .trim import trim as _trim_point
 from .trim import trim_sweep as _trim_sweep
@@ -124,7 +126,7 @@ class _Job:
     """Everything a process needs to compute any run of a batch (picklable)."""
 
     t_final: float
-    options: dict[str, Any]
+    options: RunOptions
     aircraft: tuple[Aircraft, ...]
     points: tuple[Any, ...]
     inputs: tuple[Mapping[str, Any] | None, ...]
@@ -200,8 +202,8 @@ def _simulate_chunk(job: _Job, runs: Sequence[int]) -> _Chunk:
             refused = _Record(np.zeros(0), {}, _REFUSED, _one_line(exc))
             return _Chunk([refused] * len(runs), {}, {})
     seeds = [job.run(k)[3] for k in runs]
-    plan = _plan(model, point, job.t_final, [job.inputs[i]] * len(runs), seeds, **job.options)
-    results = _run(plan, list(range(len(runs))), model)
+    plan = Plan.build(model, point, job.t_final, [job.inputs[i]] * len(runs), seeds, job.options)
+    results = plan.run(range(len(runs)))
     units, groups = _names(results[0], job.signals)
     names = job.signals if job.signals is not None else tuple(units)
     kept = _kept([{name: res[name] for name in names} for res in results])
@@ -585,13 +587,9 @@ def simulate_batch(
     worker_timeout = _check_worker_timeout(worker_timeout)
     signals = _signal_names(signals)
     t_final = require_finite("t_final", t_final, positive=True)
-    dt, max_step, rtol, atol = (
-        require_finite(name, value, positive=True)
-        for name, value in (("dt", dt), ("max_step", max_step), ("rtol", rtol), ("atol", atol))
-    )
-    limits = require_bool("limits", limits)
-    compiled = None if compiled is None else require_bool("compiled", compiled)
-    ils_noise_model(ils_noise)
+    options = RunOptions.of(dt=dt, max_step=max_step, wind=wind, turbulence=turbulence, xfix=xfix,
+                            controllers=controllers, nav=nav, ils_noise=ils_noise, limits=limits, method=method,
+                            rtol=rtol, atol=atol, compiled=compiled)
     if points is not None and point is not None:
         raise ParameterError(
             "points",
@@ -633,15 +631,12 @@ def simulate_batch(
                 item,
                 f"inputs[{k}] = {item!r} must be a mapping of signal name -> Signal or number, or None",
             )
-    options = {"dt": dt, "max_step": max_step, "wind": wind, "turbulence": turbulence, "xfix": xfix,
-               "controllers": controllers, "nav": nav, "ils_noise": ils_noise, "limits": limits, "method": method,
-               "rtol": rtol, "atol": atol, "compiled": compiled}  # fmt: skip
     job = _Job(t_final, options, tuple(variants), tuple(point_list), tuple(input_list), tuple(seed_list), signals,
                local)  # fmt: skip
     guard = _MemoryGuard(job.size, max_memory, seeds, "keep fewer signals (signals=[...]), use a larger dt")
     m = local[0]
     guard.expect(
-        math.floor(t_final / dt + 1e-9) + 1,
+        math.floor(t_final / options.dt + 1e-9) + 1,
         len(signals) if signals is not None else len(m.state_names) + len(m.input_names) + len(m.output_names),
     )
     if client is not None:
@@ -673,7 +668,8 @@ def _dry_plan(job: _Job) -> None:
                 pt = _trim_point(pt, model)
             except (TrimError, ValueError):
                 continue
-        _plan(model, pt, job.t_final, list(job.inputs), [None] * len(job.inputs), **{**job.options, "compiled": False})
+        Plan.build(model, pt, job.t_final, list(job.inputs), [None] * len(job.inputs),
+                   dataclasses.replace(job.options, compiled=False))
         return
 
 
@@ -863,8 +859,8 @@ def approach_batch(
 
 # -- results ----------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False)
-class BatchRun:
-    """One run of a batch: its times, kept signals, status and labels.
+class BatchRun(TimeResponse):
+    """One run of a batch: its times, kept signals, status and labels (a `beaver_cas.timeresponse.TimeResponse`).
 
     Attributes
     ----------
@@ -886,11 +882,16 @@ class BatchRun:
     _groups: dict[str, tuple[str, ...]] = dataclasses.field(repr=False)
     _units: dict[str, str] = dataclasses.field(repr=False)
 
-    def __getitem__(self, name: str) -> np.ndarray:
-        """A kept signal by name, (N,)."""
-        if name not in self._values:
-            raise KeyError(f"{name!r} is not a kept signal of this batch; kept: {', '.join(self._values)}")
-        return self._values[name]
+    @property
+    def _what(self) -> str:  # type: ignore[override]
+        return f"a kept signal of this batch; kept: {', '.join(self._values)}"
+
+    def units(self) -> dict[str, str]:
+        """Unit of every kept signal ('' where none is declared)."""
+        return {n: self._units.get(n, "") for n in self._values}
+
+    def _signal(self, name: str) -> np.ndarray | None:
+        return self._values.get(name)
 
     def _group(self, key: str) -> dict[str, np.ndarray]:
         return {n: self._values[n] for n in self._groups.get(key, ()) if n in self._values}
@@ -927,11 +928,6 @@ class BatchRun:
     def states(self) -> dict[str, np.ndarray]:
         """Kept environment and block states by name."""
         return self._group("states")
-
-    def to_frame(self, units: bool = True) -> pd.DataFrame:
-        """The kept signals as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``)."""
-        data = {(f"{n} [{self._units[n]}]" if units and self._units.get(n) else n): v for n, v in self._values.items()}
-        return pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
 
 
 class BatchResult:

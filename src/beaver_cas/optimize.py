@@ -37,11 +37,10 @@ import math
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import casadi as ca
 import numpy as np
-import pandas as pd
 
 from ._checks import require_bool, require_finite, require_int, require_range
 from ._rk4 import rk4_step
@@ -50,11 +49,16 @@ from .environment import Environment
 from .errors import OptimizationError, ParameterError, ParameterTypeError
 from .model import BeaverModel
 from .signals import Piecewise
-from .simulate import SimResult, simulate
+from .results import SimResult
+from .simulate import simulate
+from .timeresponse import MOTION, TimeResponse
 from .trim import TrimPoint, operating_point
 from .trimpoint import resolve_model
-from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S, N_U, N_X, U, X
+from .variables import N_U, N_X, U, X
 from .wind import BoundaryLayerWind, ConstantWind, Wind
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 METHODS = ("collocation", "multiple_shooting")
 """Transcriptions of `TrajectoryProblem`."""
@@ -100,8 +104,8 @@ _IPOPT_OPTIONS: dict[str, Any] = {
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Trajectory:
-    """An optimal trajectory on the grid of its problem.
+class Trajectory(TimeResponse):
+    """An optimal trajectory on the grid of its problem (a `beaver_cas.timeresponse.TimeResponse`).
 
     Attributes
     ----------
@@ -140,6 +144,7 @@ class Trajectory:
     method: str
     _problem: TrajectoryProblem = dataclasses.field(repr=False)
     _w: np.ndarray = dataclasses.field(repr=False)
+    _what: ClassVar[str] = "a state, input or output of the model"
 
     def __repr__(self) -> str:
         return (f"Trajectory(t = 0 … {self.t_final:.4g} s, {self.t.size} points, {self.method}, status={self.status!r}, "
@@ -150,26 +155,18 @@ class Trajectory:
         """Duration of the trajectory [s]."""
         return float(self.t[-1])
 
-    def __getitem__(self, name: str) -> np.ndarray:
-        """A state, input or output at the grid times by name."""
+    def units(self) -> dict[str, str]:
+        """Unit of every state, input and output, in the order of `to_frame`'s columns."""
+        model = self._problem.model
+        return {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *model.output_names)}
+
+    def _signal(self, name: str) -> np.ndarray | None:
         model = self._problem.model
         if name in model.state_names:
             return self.x[:, model.state_names.index(name)]
         if name in model.input_names:
             return self.u[:, model.input_names.index(name)]
-        if name in self.y:
-            return self.y[name]
-        raise KeyError(f"{name!r} is not a state, input or output of the model")
-
-    def to_frame(self, units: bool = True) -> pd.DataFrame:
-        """States, inputs and outputs as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``)."""
-        model = self._problem.model
-        names = (*model.state_names, *model.input_names, *model.output_names)
-        data = {}
-        for name in names:
-            unit = model.signal(name).unit
-            data[f"{name} [{unit}]" if units and unit else name] = self[name]
-        return pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
+        return self.y.get(name)
 
     def replay(self, dt: float = 0.05, rtol: float = 1e-8, atol: float = 1e-8) -> SimResult:
         """Fly the optimal controls open loop through `beaver_cas.simulate` with CVODES.
@@ -197,44 +194,15 @@ class Trajectory:
         return simulate(prob.start, self.t_final, inputs, dt=dt, wind=prob.wind, model=prob.model, rtol=rtol,
                         atol=atol, method="cvodes")  # fmt: skip
 
-    def plot(self, path: str | None = None, signals: Sequence[str] = ()):  # type: ignore[no-untyped-def]
+    def plot(self, path: str | None = None, signals: Sequence[str] = ()) -> Figure:
         """Panels of V, α, β, p, q, r, ψ, θ, φ, H, the free controls, then ``signals``.
 
         Angles in degrees, controls as steps. Saves a PNG when ``path`` is given; returns the
         matplotlib Figure.
         """
-        import matplotlib
-
-        if path is not None:
-            matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        model = self._problem.model
-        names = ["V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "H", *self._problem.controls, *signals]
-        cols = 4
-        rows = math.ceil(len(names) / cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.4 * rows), sharex=True, squeeze=False)
-        for ax, name in zip(axes.flat, names):
-            values, unit = self[name], model.signal(name).unit
-            if name in DISPLAY_DEGREES or unit == "rad":
-                values, unit = np.degrees(values), "deg"
-            elif name in DISPLAY_DEGREES_PER_S or unit == "rad/s":
-                values, unit = np.degrees(values), "deg/s"
-            if name in self._problem.controls:
-                ax.step(self.t, values, where="post", lw=1.2)
-            else:
-                ax.plot(self.t, values, lw=1.2, marker=".", ms=3)
-            ax.set_title(f"{name} [{unit}]" if unit and unit != "-" else name, fontsize=10)
-            ax.grid(True, alpha=0.3)
-        for ax in axes.flat[len(names) :]:
-            ax.set_visible(False)
-        for ax in axes[-1]:
-            ax.set_xlabel("t [s]")
-        fig.suptitle(f"{self.method}: cost {self.cost:.4g}, {self.iterations} IPOPT iterations")
-        fig.tight_layout()
-        if path is not None:
-            fig.savefig(path, dpi=110)
-        return fig
+        controls = self._problem.controls
+        return self._panels([*MOTION, *controls, *signals], path, steps=controls, markers=True,
+                            title=f"{self.method}: cost {self.cost:.4g}, {self.iterations} IPOPT iterations")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,203 @@
+"""The result of a simulation: `SimResult`, with how it was integrated (`Integration`).
+
+A run holds its times and aircraft states; everything else (the model's inputs and outputs, nav
+signals, block labels and states, saturation) is evaluated from the loop's graph on first use.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from .timeresponse import MOTION, TimeResponse
+from .variables import N_X
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+
+@dataclasses.dataclass(frozen=True)
+class Integration:
+    """How a run was integrated: the method and the step chosen from the loop's fastest dynamics.
+
+    Attributes
+    ----------
+    method : str
+        ``'rk4'`` or ``'cvodes'``.
+    step : float
+        Longest internal RK4 step [s] (a slot of the grid divided into ``substeps``); for
+        CVODES, the longest slot between restarts.
+    substeps : int
+        RK4 steps per slot (1 unless a fast block or input needs more).
+    fastest : float
+        |λ| of the loop's fastest mode at the operating point, or the fastest input sine ω [1/s].
+    fastest_in : str
+        What carries it: ``'aircraft'``, ``'turbulence'``, ``'ILS noise'``, a block name, or an input
+        signal (``"inputs['de']"``).
+    stiff : bool
+        CVODES used BDF with Newton iterations (the loop is much faster than the slot).
+    """
+
+    method: str
+    step: float
+    substeps: int
+    fastest: float
+    fastest_in: str
+    stiff: bool
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SimResult(TimeResponse):
+    """A simulation run (a `beaver_cas.timeresponse.TimeResponse`: ``run["alpha"]``, ``to_frame()``, ``plot()``).
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output times (N,) [s].
+    x : numpy.ndarray
+        Aircraft states (N, 12), SI units and radians.
+    stopped : str or None
+        Why the run ended before ``t_final`` (it left the model's domain, or the integrator
+        failed); None for a complete run.
+    u : numpy.ndarray
+        Inputs the model saw (N, 12): limited controls, wind and turbulence (evaluated on first use).
+    y : dict[str, numpy.ndarray]
+        Every model output by name, (N,) each.
+    nav : dict[str, numpy.ndarray]
+        Signals of the navaids given to `simulate` (with ILS noise when it was on).
+    signals : dict[str, numpy.ndarray]
+        Every block output label (controller commands, actuator positions, measured signals) and
+        every exogenous input signal, by name.
+    states : dict[str, numpy.ndarray]
+        Environment and block states by name (``turbulence_0``, ``<block>_<state>``); a discrete
+        block's state is the one its output holds at each time (before that instant's update).
+    saturation : dict[str, float]
+        The time [s] each limit acted, sampled at the output points: per control input (``'de'``
+        …), its command outside the aircraft's limits (all zeros with ``limits=False``); per
+        block limit (``'<block>.<name>'``: rate limits, actuator stops, a block's own output
+        limits, see `beaver_cas.blocks.Controller`), the time it was active.
+    integration : Integration
+        The method and the internal step the run used.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    stopped: str | None
+    _derived: Derived = dataclasses.field(repr=False)
+    _what: ClassVar[str] = "a state, input, output, nav signal, label or block state of this run"
+
+    def __repr__(self) -> str:
+        span = f"t = {self.t[0]:g} … {self.t[-1]:g} s" if self.t.size else "no samples"
+        return f"SimResult({span}, {self.t.size} samples, stopped={self.stopped!r})"
+
+    @property
+    def integration(self) -> Integration:
+        return self._derived.integration
+
+    @property
+    def stopped_on_request(self) -> bool:
+        """True when the run ended at one of its ``stop_when`` conditions (``stopped`` gives which)."""
+        return self._derived.requested
+
+    @property
+    def u(self) -> np.ndarray:
+        return self._derived.value("u").T
+
+    @property
+    def y(self) -> dict[str, np.ndarray]:
+        return self._derived.named("y", self._derived.loop.model.output_names)
+
+    @property
+    def nav(self) -> dict[str, np.ndarray]:
+        return self._derived.named("nav", self._derived.loop.nav_names)
+
+    @property
+    def signals(self) -> dict[str, np.ndarray]:
+        d = self._derived
+        return {**d.named("labels", d.loop.labels), **d.named("exo", d.loop.cfg.channels)}
+
+    @property
+    def states(self) -> dict[str, np.ndarray]:
+        d = self._derived
+        continuous = {n: d.z[N_X + i] for i, n in enumerate(d.loop.state_names()[N_X:])}
+        d_prev = d.d_prev
+        return {**continuous, **{n: d_prev[i] for n, i in d.loop.discrete_state_index().items()}}
+
+    @property
+    def saturation(self) -> dict[str, float]:
+        return self._derived.saturation(self.t)
+
+    def _signal(self, name: str) -> np.ndarray | None:
+        model = self._derived.loop.model
+        if name in model.state_names:
+            return self.x[:, model.state_names.index(name)]
+        if name in model.input_names:
+            return self.u[:, model.input_names.index(name)]
+        for group in (self.y, self.nav, self.signals, self.states):
+            if name in group:
+                return group[name]
+        return None
+
+    def units(self) -> dict[str, str]:
+        """Unit of every column of `to_frame` ('' where a block did not declare one)."""
+        d = self._derived
+        model = d.loop.model
+        out = {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *model.output_names)}
+        for item in d.loop.cfg.navs:
+            out.update(item.units)
+        block_units = {k: v for b in d.loop.cfg.blocks for k, v in b.units.items()}
+        for name in self.signals:
+            out[name] = block_units.get(name, model.signal(name).unit if name in model.input_names else "")
+        out.update(dict.fromkeys(self.states, ""))
+        return out
+
+    def plot(self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz"),
+             signals: Sequence[str] = ()) -> Figure:
+        """FDC RESULTS-style panels (V, α, β, p, q, r, ψ, θ, φ, H, the inputs, then ``signals``).
+
+        Angles in degrees. Saves a PNG when ``path`` is given; returns the matplotlib Figure.
+        """
+        return self._panels([*MOTION, *inputs, *signals], path,
+                            title=f"stopped early: {self.stopped}" if self.stopped else None, alarm=True)
+
+
+class Derived:
+    """Everything of a run beyond t and x, each group evaluated in mapped calls on first use.
+
+    ``sim`` is the run's simulator (`beaver_cas.engine.Simulator`): its loop and its ``evaluate``.
+    """
+
+    def __init__(self, sim: Any, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray,
+                 integration: Integration, requested: bool = False) -> None:
+        self.sim, self.loop, self.integration, self.requested = sim, sim.loop, integration, requested
+        self.z, self.d_prev, self._args = z, d_prev, (z, d_prev, W, p)
+        self._values: dict[str, np.ndarray] = {}
+        self._lock = threading.Lock()
+
+    def value(self, key: str) -> np.ndarray:
+        """The group ``key`` of `beaver_cas.closedloop.SIGNALS` at every point, evaluated once on first use."""
+        with self._lock:
+            if key not in self._values:
+                self._values[key] = self.sim.evaluate(key, *self._args)
+            return self._values[key]
+
+    def named(self, key: str, names: Sequence[str]) -> dict[str, np.ndarray]:
+        values = self.value(key)
+        return {name: values[i] for i, name in enumerate(names)}
+
+    def saturation(self, t: np.ndarray) -> dict[str, float]:
+        model = self.loop.model
+        cmd = self.value("cmd")
+        h = np.diff(t)
+        out = {}
+        for i, (name, (lo, hi)) in enumerate(model.aircraft.limits.input_bounds().items()):
+            active = (cmd[i, :-1] < lo) | (cmd[i, :-1] > hi) if self.loop.cfg.limits else np.zeros(h.size, bool)
+            out[name] = float(np.sum(h[active]))
+        if self.loop.saturation_names:
+            blocks = self.value("active")[:, :-1] != 0.0
+            out.update({name: float(np.sum(h[blocks[i]])) for i, name in enumerate(self.loop.saturation_names)})
+        return out
