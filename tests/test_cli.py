@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import math
 import os
@@ -76,6 +77,73 @@ def test_model_tables_and_tour(tmp_path: Path) -> None:
 def test_python_dash_m_entry_point() -> None:
     out = subprocess.run([sys.executable, "-m", "beaver_cas", "--help"], capture_output=True, text=True, check=True)
     assert "tour" in out.stdout and "model" in out.stdout
+
+
+_IMPORTED = """
+import json, runpy, sys
+sys.argv = ["beaver-cas", *sys.argv[1:]]
+code = None
+try:
+    runpy.run_module("beaver_cas", run_name="__main__")
+except SystemExit as exc:
+    code = exc.code
+print(json.dumps([code, sorted({name.split(".")[0] for name in sys.modules})]))
+"""
+"""Run ``python -m beaver_cas`` with the arguments given, then print its exit code and the top-level modules loaded."""
+_HEAVY = ("control", "pandas", "matplotlib", "dask", "distributed", "xarray", "pyarrow")
+"""What the help must not import (issue 17: python-control alone took 2.5 s of the 3.3 s of ``--help``)."""
+
+
+@pytest.mark.parametrize("args", [["--help"], ["trim", "--help"], ["simulate", "--help"]])
+def test_the_help_imports_neither_control_nor_pandas_nor_matplotlib_nor_dask(args: list[str]) -> None:
+    """Each command imports what it needs when it runs, so the help loads only click and the light modules."""
+    argv = [sys.executable, "-c", _IMPORTED, *args]
+    out = subprocess.run(argv, capture_output=True, text=True, timeout=120, check=True)
+    code, loaded = json.loads(out.stdout.splitlines()[-1])
+    assert code == 0 and "Usage: beaver-cas" in out.stdout and "Options:" in out.stdout
+    assert {"beaver_cas", "click", "casadi"} <= set(loaded)  # the probe sees what is imported
+    assert sorted(set(loaded) & set(_HEAVY)) == []
+
+
+def test_the_options_take_their_choices_and_defaults_from_the_library() -> None:
+    from beaver_cas.batch import CHUNK
+    from beaver_cas.codegen import DEFAULT_PREFIX, FUNCTIONS
+    from beaver_cas.engine import METHODS as INTEGRATIONS
+    from beaver_cas.linearize import SUBSYSTEMS
+    from beaver_cas.model import XFIX_PRESETS
+    from beaver_cas.optimize import BANK_MAX, TURN_MAX
+    from beaver_cas.optimize import METHODS as TRANSCRIPTIONS
+
+    commands = ("simulate", "optimize", "batch", "codegen", "linearize")
+    shown = {c: " ".join(invoke(c, "--help").output.split()) for c in commands}
+    assert f"--method [{'|'.join(INTEGRATIONS)}]" in shown["simulate"]
+    assert f"States to hold: {', '.join(XFIX_PRESETS)} or comma-separated names" in shown["simulate"]
+    assert f"--method [{'|'.join(TRANSCRIPTIONS)}]" in shown["optimize"]
+    assert f"0 < |turn| <= {math.degrees(TURN_MAX):g}" in shown["optimize"]
+    assert f"0 < bank < {math.degrees(BANK_MAX):g}" in shown["optimize"]
+    assert f"Runs per task. [default: {CHUNK}; x>=1]" in shown["batch"]
+    assert f"({', '.join(FUNCTIONS)}). [default: {','.join(FUNCTIONS)}]" in shown["codegen"]
+    assert f"'' for the bare names). [default: {DEFAULT_PREFIX}]" in shown["codegen"]
+    assert f"Comma-separated states, or {', '.join(SUBSYSTEMS)}." in shown["linearize"]
+    line = error_line(invoke("simulate", "--method", "euler"), 2)
+    assert line == f"Error: Invalid value for '--method': 'euler' is not one of {', '.join(map(repr, INTEGRATIONS))}."
+
+
+def test_a_batch_signal_is_a_name_even_if_it_is_a_linearize_subsystem(trim_file: Path, tmp_path: Path) -> None:
+    """``--signals symmetric`` is the signal 'symmetric' (unknown), not a subsystem as for ``linearize --states``."""
+    out = tmp_path / "b.parquet"
+    args = ("--trim", trim_file, "--out", out, "--runs", "1", "--t-final", "0.1", "--signals", "symmetric")
+    line = error_line(invoke("batch", *args), 2)
+    assert line.startswith("Error: Invalid value for '--signals': signals: 'symmetric' is not a signal"), line
+    assert not out.exists()
+
+
+def test_the_library_functions_the_commands_call_are_the_librarys() -> None:
+    """`beaver_cas.cli.LIBRARY` names each function the commands call (imported on first use, replaceable in tests)."""
+    for name, (module, attribute) in cli.LIBRARY.items():
+        assert getattr(cli, name) is getattr(importlib.import_module(f"beaver_cas.{module}"), attribute), name
+    with pytest.raises(AttributeError, match="has no attribute 'no_such_function'"):
+        cli.no_such_function  # noqa: B018
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,31 @@
+"""The commands of ``beaver-cas``, one module per job; each imports the library modules it needs when it runs."""
+
+from __future__ import annotations
+
+from .approach import CALM_LIMITS, DISTURBED_LIMITS, approach_command
+from .batch import batch_command
+from .codegen import codegen_command
+from .linearize import linearize_command
+from .model import model
+from .optimize import optimize_command
+from .simulate import simulate_command
+from .tour import TOUR_CONDITION, TOUR_DOUBLET, tour
+from .trim import trim_command
+
+COMMANDS = (
+    model,
+    trim_command,
+    linearize_command,
+    simulate_command,
+    batch_command,
+    codegen_command,
+    approach_command,
+    optimize_command,
+    tour,
+)
+"""The commands of the ``beaver-cas`` group (its help lists them alphabetically)."""
+
+__all__ = [
+    "CALM_LIMITS", "COMMANDS", "DISTURBED_LIMITS", "TOUR_CONDITION", "TOUR_DOUBLET", "approach_command", "batch_command",
+    "codegen_command", "linearize_command", "model", "optimize_command", "simulate_command", "tour", "trim_command",
+]
