@@ -9,6 +9,7 @@ stated in each test.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import casadi as ca
@@ -17,6 +18,7 @@ import numpy as np
 import pytest
 
 import beaver_cas as bc
+from beaver_cas import approach as apr
 from beaver_cas import autopilot as apm
 from beaver_cas.autopilot import Autopilot
 from beaver_cas.nav import ILS, VOR
@@ -33,7 +35,7 @@ def point() -> bc.TrimPoint:
     return bc.trim(bc.WingsLevel(V=45.0, H=1828.8))
 
 
-def deviation(run: bc.SimResult | apm.ApproachResult, point: bc.TrimPoint, name: str) -> np.ndarray:
+def deviation(run: bc.SimResult | apr.ApproachResult, point: bc.TrimPoint, name: str) -> np.ndarray:
     return run.x[:, STATE[name]] - point.x[STATE[name]]
 
 
@@ -59,23 +61,23 @@ def pah_rah(point: bc.TrimPoint) -> bc.SimResult:
 
 
 @pytest.fixture(scope="module")
-def vor_run() -> apm.ApproachResult:
-    return apm.vor_intercept()
+def vor_run() -> apr.ApproachResult:
+    return apr.vor_intercept()
 
 
 @pytest.fixture(scope="module")
-def calm() -> apm.ApproachResult:
-    return apm.ils_approach()
+def calm() -> apr.ApproachResult:
+    return apr.ils_approach()
 
 
 @pytest.fixture(scope="module")
-def turbulent() -> list[apm.ApproachResult]:
-    return [apm.ils_approach(turbulence=bc.Dryden(1.0), ils_noise=True, seed=s) for s in SEEDS]
+def turbulent() -> list[apr.ApproachResult]:
+    return [apr.ils_approach(turbulence=bc.Dryden(1.0), ils_noise=True, seed=s) for s in SEEDS]
 
 
 @pytest.fixture(scope="module")
-def agard() -> list[apm.ApproachResult]:
-    return [apm.ils_approach(ils_noise="agard", seed=s) for s in (0, 1)]
+def agard() -> list[apr.ApproachResult]:
+    return [apr.ils_approach(ils_noise="agard", seed=s) for s in (0, 1)]
 
 
 # -- gain schedules ------------------------------------------------------------------------------
@@ -256,7 +258,7 @@ def test_rah_holds_phi_coordinated(pah_rah: bc.SimResult, point: bc.TrimPoint) -
     assert np.abs(dbeta[t >= 10.0]).max() < 1.0 * DEG
 
 
-def test_nav_captures_a_vor_radial_through_the_cone_of_silence(vor_run: apm.ApproachResult) -> None:
+def test_nav_captures_a_vor_radial_through_the_cone_of_silence(vor_run: apr.ApproachResult) -> None:
     # The default VOR is at the origin with course 0 (north): the cross-track distance is y_e.
     # Measured: NAV coupled at 45.6 s, in the cone from 114 to 167 s, |y_e| ≤ 3.4 m after 260 s, 1.3 m after 300 s.
     names = [name for _, name in vor_run.events]
@@ -269,7 +271,7 @@ def test_nav_captures_a_vor_radial_through_the_cone_of_silence(vor_run: apm.Appr
     assert np.abs(vor_run.x[:, STATE["H"]] - 1000.0).max() < 2.0
 
 
-def test_gs_and_loc_capture_and_track_in_calm_air(calm: apm.ApproachResult) -> None:
+def test_gs_and_loc_capture_and_track_in_calm_air(calm: apr.ApproachResult) -> None:
     # Measured: GS coupled at 16.9 s, LOC at 26.6 s (213 m left); then |y_f| ≤ 2.2 m, |d_gs| ≤ 3.5 m after 30 s.
     times = {name: t for t, name in calm.events}
     assert sorted(times) == ["GS coupled", "LOC coupled"]
@@ -284,11 +286,11 @@ def test_gs_and_loc_capture_and_track_in_calm_air(calm: apm.ApproachResult) -> N
 
 
 # -- mode latching --------------------------------------------------------------------------------
-def monotone_flags(res: apm.ApproachResult) -> bool:
+def monotone_flags(res: apr.ApproachResult) -> bool:
     return all(set(np.unique(v)) <= {0.0, 1.0} and np.all(np.diff(v) >= 0.0) for v in res.modes.values())
 
 
-def test_modes_stay_coupled_through_ils_noise(agard: list[apm.ApproachResult], calm: apm.ApproachResult) -> None:
+def test_modes_stay_coupled_through_ils_noise(agard: list[apr.ApproachResult], calm: apr.ApproachResult) -> None:
     # With AGARD's 15 µA noise, |ε_gs| lies outside the 0.005° capture window 95 % of the time after
     # the capture (measured), so only the latch keeps GS coupled.
     for res in [calm, *agard]:
@@ -300,13 +302,13 @@ def test_modes_stay_coupled_through_ils_noise(agard: list[apm.ApproachResult], c
         assert np.mean(np.abs(res.y["eps_gs"][coupled]) >= 0.005 * DEG) > 0.5
 
 
-def test_nav_stays_coupled_through_the_cone(vor_run: apm.ApproachResult) -> None:
+def test_nav_stays_coupled_through_the_cone(vor_run: apr.ApproachResult) -> None:
     assert monotone_flags(vor_run)
     assert vor_run.modes["NAV coupled"][-1] == 1.0
 
 
 # -- the approach limits ---------------------------------------------------------------------------
-def deviations_at_60_m(res: apm.ApproachResult, ils: ILS) -> tuple[float, float]:
+def deviations_at_60_m(res: apr.ApproachResult, ils: ILS) -> tuple[float, float]:
     """(lateral, vertical) deviation [m] from the beams at 60 m above the threshold, from the states by hand.
 
     The runway points north from the threshold; the glide path rises at 3° from the glideslope
@@ -321,7 +323,7 @@ def deviations_at_60_m(res: apm.ApproachResult, ils: ILS) -> tuple[float, float]
     return lateral, vertical
 
 
-def test_calm_approach_meets_the_limits_at_60_m(calm: apm.ApproachResult) -> None:
+def test_calm_approach_meets_the_limits_at_60_m(calm: apr.ApproachResult) -> None:
     # Measured: y_f = 1.98 m, d_gs = −0.05 m at 60 m.
     lateral, vertical = deviations_at_60_m(calm, ILS())
     assert abs(lateral) <= 10.0
@@ -330,7 +332,7 @@ def test_calm_approach_meets_the_limits_at_60_m(calm: apm.ApproachResult) -> Non
     assert calm.at(60.0)["d_gs"] == pytest.approx(vertical, abs=0.05)
 
 
-def test_turbulent_noisy_approaches_meet_the_limits_at_60_m(turbulent: list[apm.ApproachResult]) -> None:
+def test_turbulent_noisy_approaches_meet_the_limits_at_60_m(turbulent: list[apr.ApproachResult]) -> None:
     # Measured over seeds 0–3: |y_f| ≤ 6.6 m, |d_gs| ≤ 4.2 m. Over 50 seeds (notebook 03) d_gs at 60 m has a
     # standard deviation of 4.8 m, mostly from the turbulence, and about one seed in 50 lies beyond 10 m.
     for res in turbulent:
@@ -343,8 +345,8 @@ def test_turbulent_noisy_approaches_meet_the_limits_at_60_m(turbulent: list[apm.
     assert len(set(np.round(at60, 6))) == len(SEEDS)
 
 
-def test_approaches_stop_15_m_above_the_threshold(calm: apm.ApproachResult,
-                                                  turbulent: list[apm.ApproachResult]) -> None:  # fmt: skip
+def test_approaches_stop_15_m_above_the_threshold(calm: apr.ApproachResult,
+                                                  turbulent: list[apr.ApproachResult]) -> None:  # fmt: skip
     for res in [calm, *turbulent]:
         assert res.stopped == "15 m above the threshold"
         hf = res.x[:, STATE["H"]] - ILS().threshold[2]
@@ -352,7 +354,7 @@ def test_approaches_stop_15_m_above_the_threshold(calm: apm.ApproachResult,
         assert res.y["hf"].size == res.t.size
 
 
-def test_at_refuses_a_height_that_is_not_crossed(calm: apm.ApproachResult) -> None:
+def test_at_refuses_a_height_that_is_not_crossed(calm: apr.ApproachResult) -> None:
     with pytest.raises(ValueError, match="hf"):
         calm.at(5.0)
 
@@ -491,7 +493,7 @@ def test_a_bad_altitude_filter_is_refused(point: bc.TrimPoint) -> None:
 
 def test_vor_intercept_refuses_a_heading_outside_0_90() -> None:
     with pytest.raises(ValueError, match="intercept_heading_deg"):
-        apm.vor_intercept(intercept_heading_deg=95.0)
+        apr.vor_intercept(intercept_heading_deg=95.0)
 
 
 
@@ -534,38 +536,38 @@ def test_an_actuator_speed_equal_to_a_stored_one_is_that_speed(point: bc.TrimPoi
 def test_an_approach_refuses_an_ils_that_is_no_ils(ils: object) -> None:
     # Only None means the default ILS: a falsy 0 or '' is refused, not replaced.
     with pytest.raises(bc.ParameterTypeError, match=r"ils = .* must be an ILS, or None") as info:
-        apm.ils_approach(ils=ils)  # type: ignore[arg-type]
+        apr.ils_approach(ils=ils)  # type: ignore[arg-type]
     assert info.value.parameter == "ils" and info.value.value is ils
 
 
 @pytest.mark.parametrize("vor", ["VOR1", ILS(), 0])
 def test_an_intercept_refuses_a_vor_that_is_no_vor(vor: object) -> None:
     with pytest.raises(bc.ParameterTypeError, match=r"vor = .* must be a VOR, or None") as info:
-        apm.vor_intercept(vor=vor)  # type: ignore[arg-type]
+        apr.vor_intercept(vor=vor)  # type: ignore[arg-type]
     assert info.value.parameter == "vor" and info.value.value is vor
 
 
 @pytest.mark.parametrize("hf", ["60", None, math.nan])
-def test_at_refuses_a_height_that_is_no_number(calm: apm.ApproachResult, hf: object) -> None:
+def test_at_refuses_a_height_that_is_no_number(calm: apr.ApproachResult, hf: object) -> None:
     with pytest.raises(bc.ParameterError, match="hf") as info:
         calm.at(hf)  # type: ignore[arg-type]
     assert info.value.parameter == "hf"
 
 
-def test_at_on_a_vor_intercept_names_the_missing_ils(vor_run: apm.ApproachResult) -> None:
+def test_at_on_a_vor_intercept_names_the_missing_ils(vor_run: apr.ApproachResult) -> None:
     with pytest.raises(bc.ParameterError, match="no ILS"):
         vor_run.at(60.0)
 
 
 # -- issue 17: the approach's run ends at the approach's end ------------------------------------------
-def test_the_approach_run_ends_where_the_approach_stops(calm: apm.ApproachResult) -> None:
+def test_the_approach_run_ends_where_the_approach_stops(calm: apr.ApproachResult) -> None:
     # The stop: the first output at or below 15 m above the threshold, found here from the states
     # (H minus the threshold's elevation), not from the nav signals the result cut with.
     run = calm.run
     hf = run.x[:, STATE["H"]] - ILS().threshold[2]
-    assert hf[-1] <= apm.STOP_HEIGHT < hf[:-1].min()
+    assert hf[-1] <= apr.STOP_HEIGHT < hf[:-1].min()
     step = np.diff(run.t).max()
-    crossing = np.interp(apm.STOP_HEIGHT, hf[::-1][:2], run.t[::-1][:2])  # between the last two outputs
+    crossing = np.interp(apr.STOP_HEIGHT, hf[::-1][:2], run.t[::-1][:2])  # between the last two outputs
     assert run.t[-1] - step <= crossing <= run.t[-1]
     assert run.stopped == calm.stopped == "15 m above the threshold"
     n = run.t.size
@@ -586,6 +588,19 @@ def test_the_approach_run_ends_where_the_approach_stops(calm: apm.ApproachResult
     plt.close(fig)
 
 
-def test_approach_repr_is_one_line(calm: apm.ApproachResult) -> None:
+def test_approach_repr_is_one_line(calm: apr.ApproachResult) -> None:
     text = repr(calm)
     assert "\n" not in text and "GS coupled at" in text and "stopped='15 m above the threshold'" in text
+
+
+def test_approach_metrics_and_plot_use_the_runs_own_ils(calm: apr.ApproachResult) -> None:
+    gate = calm.at(apr.GATE_HEIGHT)
+    metrics = calm.metrics()
+    assert metrics["completed"] and metrics["yf_60"] == gate["yf"] and metrics["d_gs_60"] == gate["d_gs"]
+    assert calm.limits() == apr.CALM_LIMITS and isinstance(calm.navaid, ILS)
+    other = dataclasses.replace(calm.navaid, gs_distance=calm.navaid.gs_distance + 500.0)
+    fig = dataclasses.replace(calm, navaid=other).plot()
+    profile = fig.axes[1]
+    glide = next(line for line in profile.get_lines() if line.get_linestyle() == "--")
+    assert glide.get_xdata()[-1] == other.gs_distance  # the glide path from this ILS's GS antenna
+    assert calm["V"] is calm.run["V"] or np.array_equal(calm["V"], calm.run["V"])  # signals by name, from the run

@@ -239,7 +239,7 @@ def test_approach_batch_equals_single_approaches_bit_for_bit() -> None:
     b = batch.approach_batch([2, 1], turbulence=turb, ils_noise=True, chunk=1, progress=False)
     assert list(b.runs["seed"]) == [2, 1] and list(b.runs["status"]) == ["ok", "ok"] and b.coords == ("seed",)
     for k, seed in enumerate([2, 1]):
-        single = bc.autopilot.ils_approach(turbulence=turb, ils_noise=True, seed=seed)
+        single = bc.ils_approach(turbulence=turb, ils_noise=True, seed=seed)
         run, row = b[k], b.runs.iloc[k]
         assert np.array_equal(run.t, single.t) and np.array_equal(run.x, single.x)
         assert all(np.array_equal(run[n], single.y[n]) for n in ("hf", "yf", "d_gs", "eps_gs", "Gamma_loc"))

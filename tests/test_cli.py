@@ -493,8 +493,8 @@ def _deviations(output: str) -> dict[str, float]:
 
 
 @pytest.fixture(scope="module")
-def calm_approach() -> bc.autopilot.ApproachResult:
-    return bc.autopilot.ils_approach()
+def calm_approach() -> bc.ApproachResult:
+    return bc.ils_approach()
 
 
 def test_approach_prints_events_and_deviations_within_the_calm_limits(tmp_path: Path) -> None:
@@ -516,11 +516,11 @@ def test_approach_prints_events_and_deviations_within_the_calm_limits(tmp_path: 
 
 
 def test_approach_passes_its_options_and_uses_the_disturbed_limits(
-    calm_approach: bc.autopilot.ApproachResult, monkeypatch: pytest.MonkeyPatch
+    calm_approach: bc.ApproachResult, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     calls: list[dict] = []
 
-    def recorder(**kwargs: object) -> bc.autopilot.ApproachResult:
+    def recorder(**kwargs: object) -> bc.ApproachResult:
         calls.append(kwargs)
         return calm_approach
 
@@ -537,7 +537,7 @@ def test_approach_passes_its_options_and_uses_the_disturbed_limits(
 
 def test_an_approach_that_does_not_reach_the_threshold_exits_1(tmp_path: Path,
                                                                monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
-    real = bc.autopilot.ils_approach
+    real = bc.ils_approach
     monkeypatch.setattr(cli, "ils_approach", lambda **kwargs: real(**kwargs, t_final=60.0))
     csv = tmp_path / "short.csv"
     line = error_line(invoke("approach", "--csv", csv), 1)

@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, Any
 __version__ = version("beaver_cas")
 
 _EXPORTS: dict[str, tuple[str, ...]] = {
-    "aircraft": ("Aircraft", "Limits"),
+    "aircraft": ("ActuatorModel", "ActuatorSet", "Aircraft", "Limits"),
+    "approach": ("ApproachResult", "ils_approach", "vor_intercept"),
     "batch": ("BatchResult", "approach_batch", "simulate_batch"),
     "blocks": ("Controller",),
     "codegen": ("CompiledModel", "compiled_model", "export"),
@@ -33,17 +34,18 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "nav": ("ILS", "VOR", "ILSErrors", "ils_noise", "ils_noise_filters"),
     "optimize": ("Trajectory", "TrajectoryProblem"),
     "signals": ("Signal",),
-    "simulate": ("Integration", "SimResult", "simulate"),
+    "simulate": ("simulate",),
+    "results": ("Integration", "SimResult"),
     "trim": ("TrimPoint", "best_climb", "min_power_speed", "trim", "trim_sweep"),
     "variables": ("INPUT_NAMES", "INPUTS", "STATE_NAMES", "STATES", "SignalInfo", "Signals"),
     "wind": ("BoundaryLayerWind", "ConstantWind", "Dryden", "Gust", "Wind"),
 }
 """The public names, by the module that defines them."""
 
-_MODULES = ("actuators", "aerodynamics", "aircraft", "atmosphere", "autopilot", "batch", "blocks", "cli",
-            "closedloop", "codegen", "conditions", "environment", "eom", "errors", "forces", "kinematics",
-            "linearize", "model", "modes", "nav", "optimize", "propulsion", "sensors", "signals", "simulate", "trim",
-            "trimpoint", "variables", "wind")
+_MODULES = ("actuators", "aerodynamics", "aircraft", "approach", "atmosphere", "autopilot", "batch", "blocks", "cli",
+            "closedloop", "codegen", "conditions", "engine", "environment", "eom", "errors", "forces", "kinematics",
+            "linearize", "model", "modes", "nav", "optimize", "propulsion", "results", "sensors", "signals",
+            "simulate", "timeresponse", "trim", "trimpoint", "variables", "wind")
 """The package's public modules (attributes of the package, imported on first use)."""
 
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
@@ -81,8 +83,9 @@ sys.modules[__name__].__class__ = _Package
 
 
 if TYPE_CHECKING:
-    from . import actuators, autopilot, batch, blocks, optimize, sensors, signals
-    from .aircraft import Aircraft, Limits
+    from . import actuators, approach, autopilot, batch, blocks, optimize, sensors, signals
+    from .aircraft import ActuatorModel, ActuatorSet, Aircraft, Limits
+    from .approach import ApproachResult, ils_approach, vor_intercept
     from .batch import BatchResult, approach_batch, simulate_batch
     from .blocks import Controller
     from .codegen import CompiledModel, compiled_model, export
@@ -111,7 +114,8 @@ if TYPE_CHECKING:
     from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
     from .optimize import Trajectory, TrajectoryProblem
     from .signals import Signal
-    from .simulate import Integration, SimResult, simulate
+    from .results import Integration, SimResult
+    from .simulate import simulate
     from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
     from .variables import INPUT_NAMES, INPUTS, STATE_NAMES, STATES, SignalInfo, Signals
     from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind

@@ -14,6 +14,9 @@ Units: radians throughout (the glideslope sensitivity is per radian). FDC's GS g
 K_εgs·π/180 multiplies ε_gs in degrees; with ε_gs in radians the same law reads
 (0.00575 V² − 0.63 V + 18.00625)/1000 · ε_gs · R̂_gs. The GS capture threshold |ε_gs| < 0.005
 is in FDC's degrees (8.7e-5 rad).
+
+This module holds the laws and the mode logic; the scenarios that fly them (the automatic ILS
+approach, the VOR intercept, their results and metrics) are in `beaver_cas.approach`.
 """
 
 from __future__ import annotations
@@ -22,26 +25,23 @@ import dataclasses
 import math
 import threading
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
-import numpy as np
 
 from . import actuators, sensors
-from ._checks import require_bool, require_finite, require_range
+from ._checks import require_bool
 from ._ops import saturate, wrap
 from .atmosphere import G0
 from .blocks import Controller
-from .conditions import WingsLevel
 from .errors import ParameterError, ParameterTypeError
 from .model import BeaverModel
 from .nav import I_MAX, ILS, VOR
 from .signals import Signal
-from .simulate import SimResult, simulate
-from .trim import TrimPoint, trim
-from .trimpoint import operating_point, resolve_model
-from .variables import X
-from .wind import Dryden
+from .trimpoint import TrimPoint, operating_point, resolve_model
+
+if TYPE_CHECKING:
+    from .results import SimResult
 
 DEG = math.pi / 180.0
 SYMMETRIC_MODES = ("PAH", "ALH", "ALS", "GS")
@@ -79,7 +79,6 @@ AUTOTHROTTLE_GAINS = (2.2, 0.22)
 """Autothrottle K_p ["Hg/(m/s)] and K_i ["Hg/m]: about an 8 s speed loop at 45 m/s (∂V̇/∂p_z = 0.057 m/s² per "Hg)."""
 
 
-_Navaid = TypeVar("_Navaid", ILS, VOR)
 _BLOCKS: dict[tuple[Any, ...], tuple[Controller, ...]] = {}
 _BLOCKS_LOCK = threading.Lock()
 
@@ -297,7 +296,10 @@ class Autopilot:
         return blocks
 
     def simulate(self, t_final: float, **kwargs: Any) -> SimResult:
-        """`simulate` the point with this autopilot (``inputs``, ``controllers``, ``nav`` and ``model`` filled in)."""
+        """`beaver_cas.simulate.simulate` the point with this autopilot (``inputs``, ``controllers``, ``nav``
+        and ``model`` filled in); the laws themselves do not depend on the simulator."""
+        from .simulate import simulate
+
         inputs = {**self.inputs, **kwargs.pop("inputs", {})}
         kwargs.setdefault("model", self.model)
         return simulate(self.point, t_final, inputs, controllers=self.controllers(), nav=self.nav, **kwargs)
@@ -498,173 +500,3 @@ class Autopilot:
         return Controller("ap_asymmetric", states, names, ["da_ref", "dr_ref"], lambda x, u: law(x, u)[0],
                           lambda x, u: law(x, u)[1], units={"da_ref": "rad", "dr_ref": "rad"},
                           saturations=_saturations(law, len(states), len(names)))
-
-
-# -- scenarios ------------------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True, eq=False)
-class ApproachResult:
-    """An automatic approach or VOR intercept.
-
-    Attributes
-    ----------
-    t : numpy.ndarray
-        Times [s] (N,).
-    x : numpy.ndarray
-        Aircraft states (N, 12).
-    y : dict[str, numpy.ndarray]
-        Navigation signals (``hf``, ``yf``, ``d_gs``, ``eps_gs``, ``Gamma_loc``, ... for an ILS;
-        ``Gamma_vor``, ``qdr``, ... for a VOR); every model output is in ``run.y``.
-    modes : dict[str, numpy.ndarray]
-        The latched mode flags over time (``'GS coupled'``, ``'LOC coupled'``, ``'NAV coupled'``), 0 or 1.
-    events : list of (float, str)
-        Time [s] and name of each mode change, in order.
-    run : SimResult
-        The simulation up to the approach's end: an ILS approach's run (its signals, plots and
-        ``saturation``) ends at the first grid point at or below `STOP_HEIGHT` (the simulator's
-        ``stop_when``), where its ``stopped`` is the approach's.
-    stopped : str or None
-        Why the run ended (``'15 m above the threshold'``, or the simulator's reason; None when it
-        ran to ``t_final``).
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    y: dict[str, np.ndarray]
-    modes: dict[str, np.ndarray]
-    events: list[tuple[float, str]]
-    run: SimResult
-    stopped: str | None
-
-    def __repr__(self) -> str:
-        events = ", ".join(f"{name} at {t:.4g} s" for t, name in self.events) or "no mode change"
-        return f"ApproachResult(t = 0 … {self.t[-1]:.4g} s, {events}, stopped={self.stopped!r})"
-
-    @property
-    def completed(self) -> bool:
-        """Whether the approach came down to `STOP_HEIGHT` above the threshold."""
-        return self.stopped == _STOPPED_AT_THRESHOLD
-
-    def at(self, hf: float) -> dict[str, float]:
-        """Every signal of ``y`` where the height above the threshold first comes down to ``hf`` [m] (interpolated).
-
-        Raises `ParameterError` if ``hf`` is not a finite number or is not crossed from above in this run.
-        """
-        hf = require_finite("hf", hf)
-        if "hf" not in self.y:
-            raise ParameterError("hf", hf, "hf: this run has no ILS, hence no height above the threshold")
-        h = self.y["hf"]
-        below = np.flatnonzero(h <= hf)
-        if below.size == 0 or below[0] == 0:
-            message = f"hf = {hf!r} m is not crossed from above in this run (hf from {h[0]:.1f} to {h.min():.1f} m)"
-            raise ParameterError("hf", hf, message)
-        i = int(below[0])
-        w = (h[i - 1] - hf) / (h[i - 1] - h[i])
-        return {k: float(v[i - 1] + w * (v[i] - v[i - 1])) for k, v in self.y.items()} | {
-            "t": float(self.t[i - 1] + w * (self.t[i] - self.t[i - 1]))}
-
-
-def _result(run: SimResult, flags: Mapping[str, str]) -> ApproachResult:
-    states = run.states
-    modes = {name: states[f"ap_mode_{flag}"] for flag, name in flags.items() if f"ap_mode_{flag}" in states}
-    events = []
-    for name, values in modes.items():
-        on = np.flatnonzero(values > 0.5)
-        if on.size:
-            events.append((float(run.t[on[0]]), name))
-    return ApproachResult(run.t, run.x, run.nav, modes, sorted(events), run, run.stopped)
-
-
-def _check_intercept(heading_deg: float) -> None:
-    require_range("intercept_heading_deg", heading_deg, 0.0, 90.0, "deg", open_lo=True, open_hi=True)
-
-
-def _navaid(name: str, value: object, default: _Navaid) -> _Navaid:
-    """``value`` if of the type of ``default``, ``default`` if None, else a `ParameterTypeError` naming ``name``."""
-    if value is None:
-        return default
-    if not isinstance(value, type(default)):
-        kind = "an ILS" if isinstance(default, ILS) else "a VOR"
-        message = f"{name} = {value!r} must be {kind}, or None for the default one"
-        raise ParameterTypeError(name, value, message)
-    return value
-
-
-def _start(condition: WingsLevel, xe: float, ye: float) -> TrimPoint:
-    """The trim of ``condition`` at the position (x_e, y_e) [m] (a trim does not depend on x_e, y_e)."""
-    start = trim(condition)
-    x = start.x.copy()
-    x[X.index("xe")], x[X.index("ye")] = xe, ye
-    return dataclasses.replace(start, x=x)
-
-
-APPROACH_SPEED = 45.0
-"""Approach airspeed [m/s]."""
-STOP_HEIGHT = 15.0
-"""Height above the threshold [m] where `ils_approach` ends."""
-_STOPPED_AT_THRESHOLD = f"{STOP_HEIGHT:g} m above the threshold"
-"""The reason of an approach run stopped at `STOP_HEIGHT`."""
-
-
-def ils_approach(
-    intercept_heading_deg: float = 30.0,
-    turbulence: Dryden | None = None,
-    ils_noise: bool | str = False,
-    seed: int = 0,
-    ils: ILS | None = None,
-    point: TrimPoint | None = None,
-    t_final: float | None = None,
-) -> ApproachResult:
-    """An automatic ILS approach: LOC and GS armed, captured, tracked down to 15 m above the threshold.
-
-    The autothrottle holds 45 m/s (FDC's approach has none and leaves the model's validity range).
-    ``ils_noise=True`` is the NASA CR-2022 noise model (1.4 µA localiser, 5.6 µA glideslope
-    standard deviation); ``'agard'`` is AGARD R-632's 15 µA on both, against which FDC's LOC law,
-    with its 10 s lead on the noisy beam, commands bank angles at the ±30° limit.
-
-    The Beaver starts trimmed at 45 m/s, 8 km before the threshold along the runway, 400 m above
-    it (below the glideslope) and 800 m left of the centreline, flying ``intercept_heading_deg``
-    [deg] to the right of the runway heading. The asymmetric channel flies LOC (armed as heading
-    hold on the intercept heading), the symmetric one GS (armed as altitude hold). ``point``
-    replaces that start; ``t_final`` [s] ends the run earlier or later than the default
-    (enough to reach the threshold).
-    """
-    _check_intercept(intercept_heading_deg)
-    ils = _navaid("ils", ils, ILS())
-    if point is None:
-        heading = ils.runway_heading + math.radians(intercept_heading_deg)
-        c, s = math.cos(ils.runway_heading), math.sin(ils.runway_heading)
-        along, left = -8000.0, -800.0
-        x0, y0, h0 = ils.threshold
-        point = _start(WingsLevel(V=APPROACH_SPEED, H=h0 + 400.0, psi=heading), x0 + along * c - left * s,
-                       y0 + along * s + left * c)  # fmt: skip
-    if t_final is None:
-        t_final = 8500.0 / APPROACH_SPEED + 60.0
-    ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True)
-    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=ils_noise, seed=seed,
-                      stop_when=("hf", "<=", STOP_HEIGHT, _STOPPED_AT_THRESHOLD))
-    return _result(run, {"gs_coupled": "GS coupled", "loc_coupled": "LOC coupled"})
-
-
-def vor_intercept(
-    vor: VOR | None = None,
-    intercept_heading_deg: float = 30.0,
-    turbulence: Dryden | None = None,
-    seed: int = 0,
-    point: TrimPoint | None = None,
-    t_final: float = 400.0,
-) -> ApproachResult:
-    """NAV armed → coupled on a VOR radial, then tracking it through the cone of silence.
-
-    By default the VOR is at the origin with course 0 (north); the Beaver starts at 1000 m
-    above it, 6 km south and 1 km west, heading ``intercept_heading_deg`` east of the course.
-    """
-    _check_intercept(intercept_heading_deg)
-    vor = _navaid("vor", vor, VOR(0.0, 0.0, 0.0, 0.0))
-    if point is None:
-        c, s = math.cos(vor.course), math.sin(vor.course)
-        condition = WingsLevel(V=APPROACH_SPEED, H=vor.H + 1000.0, psi=vor.course + math.radians(intercept_heading_deg))
-        point = _start(condition, vor.x - 6000.0 * c + 1000.0 * s, vor.y - 6000.0 * s - 1000.0 * c)
-    ap = Autopilot(point, ("ALH", "NAV"), vor=vor, autothrottle=True)
-    run = ap.simulate(t_final, turbulence=turbulence, seed=seed)
-    return _result(run, {"nav_coupled": "NAV coupled"})
-

@@ -57,7 +57,7 @@ from rich.progress import Progress
 
 from ._checks import require_finite, require_range, require_seed
 from .aircraft import Aircraft
-from .autopilot import ApproachResult, ils_approach
+from .approach import ILS_FLAGS, ils_approach
 from .conditions import Condition
 from .errors import BatchFileError, ParameterError, ParameterTypeError, TrimError
 from .model import BeaverModel, default_model
@@ -86,11 +86,9 @@ STATUSES = ("ok", "stopped", "trim refused")
 approach also when it ended before coming down to the threshold), or its operating point could not
 be trimmed (no data)."""
 _OK, _STOPPED, _REFUSED = STATUSES
-GATE_HEIGHT = 60.0
-"""Height above the runway threshold [m] at which an approach's deviations are taken."""
 _COORDINATES = ("aircraft", "aircraft_name", "point", "condition", "inputs", "seed")
 """Columns of a run table that label a run (the others are its outcome)."""
-_APPROACH_FLAGS = ("gs_coupled", "loc_coupled")
+_APPROACH_FLAGS = tuple(ILS_FLAGS)
 """Labels of the approach autopilot's latched mode flags (0 armed, 1 coupled)."""
 _PARQUET_KEY = b"beaver_cas.batch"
 """Key of the batch's metadata (runs, units, groups) in a Parquet file's schema metadata."""
@@ -731,26 +729,6 @@ def _union(times: list[np.ndarray], tol: float) -> np.ndarray:
 
 
 # -- approach batches ------------------------------------------------------------------------------
-def approach_metrics(result: ApproachResult) -> dict[str, Any]:
-    """The outcome of an ILS approach, as the columns it adds to a run table.
-
-    ``completed``: the run came down to the end of the approach (15 m above the threshold);
-    ``t_gs_coupled``, ``t_loc_coupled``: when each mode coupled [s] (NaN if it never did); ``t_60``,
-    ``yf_60``, ``d_gs_60``: where the height above the threshold first comes down to `GATE_HEIGHT`,
-    the time [s], the distance right of the centreline [m] and the distance above the glide path
-    [m] (NaN if the run never came down to it).
-    """
-    events = {name.lower().replace(" ", "_"): t for t, name in result.events}
-    row: dict[str, Any] = {"completed": result.completed}
-    row.update({f"t_{flag}": events.get(flag, math.nan) for flag in _APPROACH_FLAGS})
-    try:
-        gate = result.at(GATE_HEIGHT)
-    except ValueError:  # never came down to the gate
-        gate = {}
-    row.update(t_60=gate.get("t", math.nan), yf_60=gate.get("yf", math.nan), d_gs_60=gate.get("d_gs", math.nan))
-    return row
-
-
 @dataclasses.dataclass(frozen=True)
 class _ApproachJob:
     """The arguments of `beaver_cas.autopilot.ils_approach` but the seed, and the signals to keep (picklable)."""
@@ -776,7 +754,7 @@ def _approach_chunk(job: _ApproachJob, seeds: Sequence[int]) -> _Chunk:
         units, groups = _names(res.run, job.signals if job.signals is not None else default)
         n = res.t.size
         (values,) = _kept([{name: np.asarray(res.run[name][:n]) for name in units}])
-        metrics = approach_metrics(res)
+        metrics = res.metrics()
         if metrics["completed"]:
             status, reason = _OK, ""
         elif res.run.stopped:
@@ -829,8 +807,8 @@ def approach_batch(
     BatchResult
         One row per seed. The run table holds, besides ``seed``, ``status`` (``'stopped'`` also for
         an approach that did not come down to the threshold), ``reason`` and ``t_end``, the
-        columns of `approach_metrics`: ``completed``, ``t_gs_coupled``, ``t_loc_coupled`` [s] and
-        the deviations at `GATE_HEIGHT` ``t_60`` [s], ``yf_60``, ``d_gs_60`` [m].
+        columns of `beaver_cas.approach.ApproachResult.metrics`: ``completed``, ``t_gs_coupled``, ``t_loc_coupled`` [s] and
+        the deviations at `beaver_cas.approach.GATE_HEIGHT` ``t_60`` [s], ``yf_60``, ``d_gs_60`` [m].
     """
     client = _check_client(client)
     chunk = _check_chunk(chunk)
@@ -945,7 +923,7 @@ class BatchResult:
         One row per run (index ``run``): its coordinates (``seed``, ``inputs`` (index of the input
         set), ``point`` and ``condition``, ``aircraft`` and ``aircraft_name``, for the axes the
         batch had), ``status``, ``reason`` ('' when ok), ``t_end`` [s] (NaN without data) and, for
-        an approach batch, the columns of `approach_metrics`.
+        an approach batch, the columns of `beaver_cas.approach.ApproachResult.metrics`.
     units : dict[str, str]
         Unit of every kept signal.
     """

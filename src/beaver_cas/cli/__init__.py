@@ -18,15 +18,15 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from .commands import CALM_LIMITS, COMMANDS, DISTURBED_LIMITS, TOUR_CONDITION, TOUR_DOUBLET
+from .commands import COMMANDS, TOUR_CONDITION, TOUR_DOUBLET
 from .conditions import ConditionOption, condition_from_options, condition_options
 from .errors import Group
 
 LIBRARY: dict[str, tuple[str, str]] = {
-    "approach_metrics": ("batch", "approach_metrics"),
+    "approach_metrics": ("approach", "approach_metrics"),
     "export": ("codegen", "export"),
     "heading_change": ("optimize", "heading_change"),
-    "ils_approach": ("autopilot", "ils_approach"),
+    "ils_approach": ("approach", "ils_approach"),
     "linearize_model": ("linearize", "linearize"),
     "modes": ("modes", "modes"),
     "save_linear": ("linearize", "save_linear"),
@@ -37,7 +37,7 @@ LIBRARY: dict[str, tuple[str, str]] = {
 """The library functions the commands call: name here → (module of beaver_cas, name there)."""
 
 __all__ = [
-    "CALM_LIMITS", "DISTURBED_LIMITS", "LIBRARY", "TOUR_CONDITION", "TOUR_DOUBLET", "ConditionOption",
+    "LIBRARY", "TOUR_CONDITION", "TOUR_DOUBLET", "ConditionOption",
     "approach_metrics", "condition_from_options", "condition_options", "export", "heading_change", "ils_approach",
     "linearize_model", "main", "modes", "save_linear", "simulate", "simulate_batch", "trim",
 ]
@@ -69,8 +69,8 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
-    from ..autopilot import ils_approach
-    from ..batch import approach_metrics, simulate_batch
+    from ..approach import approach_metrics, ils_approach
+    from ..batch import simulate_batch
     from ..codegen import export
     from ..linearize import linearize as linearize_model
     from ..linearize import save_linear

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .approach import CALM_LIMITS, DISTURBED_LIMITS, approach_command
+from .approach import approach_command
 from .batch import batch_command
 from .codegen import codegen_command
 from .linearize import linearize_command
@@ -26,6 +26,6 @@ COMMANDS = (
 """The commands of the ``beaver-cas`` group (its help lists them alphabetically)."""
 
 __all__ = [
-    "CALM_LIMITS", "COMMANDS", "DISTURBED_LIMITS", "TOUR_CONDITION", "TOUR_DOUBLET", "approach_command", "batch_command",
+    "COMMANDS", "TOUR_CONDITION", "TOUR_DOUBLET", "approach_command", "batch_command",
     "codegen_command", "linearize_command", "model", "optimize_command", "simulate_command", "tour", "trim_command",
 ]

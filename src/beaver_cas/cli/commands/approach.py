@@ -4,68 +4,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import click
-import numpy as np
 
 from ... import cli
 from ..._checks import require_finite
-from ...nav import ILS
 from ..errors import Command, user_value
 from ..options import OutputPath, dryden, turbulence_option
-
-if TYPE_CHECKING:
-    from ...autopilot import ApproachResult
-
-CALM_LIMITS = (10.0, 5.0)
-"""Largest |yf| (off the centreline) and |d_gs| (off the glide path) [m] 60 m above the threshold, calm air."""
-DISTURBED_LIMITS = (20.0, 10.0)
-"""Largest |yf| and |d_gs| [m] 60 m above the threshold with turbulence or ILS noise."""
-
-
-def _approach_plot(res: ApproachResult, ils: ILS, limits: tuple[float, float], t_gate: float, path: Path) -> None:
-    """Ground track, vertical profile with the glide path, and the deviations, against the distance along the runway."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ...batch import GATE_HEIGHT
-
-    xf, yf, hf, d_gs = (res.y[n] for n in ("xf", "yf", "hf", "d_gs"))
-    fig, (track, profile, deviation) = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    track.plot(xf, yf, lw=1.3, label="aircraft")
-    track.axhline(0.0, color="k", lw=0.8, ls="--", label="runway centreline")
-    for t, name in res.events:
-        at = (np.interp(t, res.t, xf), np.interp(t, res.t, yf))
-        track.plot(*at, "o", ms=5, label=f"{name} at {t:.0f} s")
-    track.set_ylabel("yf, right of the centreline [m]")
-    track.set_title("Ground track", fontsize=10)
-    gs_line = np.array([xf.min(), ils.gs_distance])
-    profile.plot(xf, hf, lw=1.3, label="aircraft")
-    profile.plot(gs_line, (ils.gs_distance - gs_line) * math.tan(abs(ils.gamma_gs)), "k--", lw=0.8,
-                 label=f"glide path ({math.degrees(abs(ils.gamma_gs)):.3g}°, from the GS antenna)")  # fmt: skip
-    profile.axhline(GATE_HEIGHT, color="tab:red", lw=0.8, ls=":", label=f"{GATE_HEIGHT:g} m gate")
-    profile.set_ylabel("hf, above the threshold [m]")
-    profile.set_title("Vertical profile", fontsize=10)
-    deviation.plot(xf, yf, lw=1.3, label="yf, right of the centreline")
-    deviation.plot(xf, d_gs, lw=1.3, label="d_gs, above the glide path")
-    for limit, color in zip(limits, ("tab:blue", "tab:orange")):
-        deviation.axhspan(-limit, limit, color=color, alpha=0.08)
-    if math.isfinite(t_gate):
-        deviation.axvline(np.interp(t_gate, res.t, xf), color="tab:red", lw=0.8, ls=":",
-                          label=f"{GATE_HEIGHT:g} m gate")  # fmt: skip
-    deviation.set_ylim(-3 * max(limits), 3 * max(limits))
-    deviation.set_ylabel("deviation [m]")
-    deviation.set_xlabel("xf, along the runway from the threshold [m]")
-    deviation.set_title(f"Deviations (bands: the limits ±{limits[0]:g} m, ±{limits[1]:g} m at the gate)", fontsize=10)
-    for ax in (track, profile, deviation):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    fig.savefig(str(path), dpi=110)
-    plt.close(fig)
 
 
 @click.command(name="approach", cls=Command)
@@ -92,7 +37,7 @@ def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: 
     from rich.markup import escape
     from rich.table import Table
 
-    from ...batch import GATE_HEIGHT
+    from ...approach import CALM_LIMITS, DISTURBED_LIMITS, GATE_HEIGHT
 
     with user_value("intercept_deg"):
         require_finite("intercept_deg", intercept_deg)
@@ -122,7 +67,7 @@ def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: 
         console.print(gate)
     written: list[Path] = []
     if plot is not None:
-        _approach_plot(res, ILS(), limits, metrics["t_60"], plot)
+        res.plot(str(plot))
         written.append(plot)
     if csv_path is not None:
         res.run.to_frame().iloc[: res.t.size].to_csv(csv_path)
