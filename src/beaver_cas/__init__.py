@@ -19,7 +19,7 @@ __version__ = version("beaver_cas")
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "aircraft": ("ActuatorModel", "ActuatorSet", "Aircraft", "Limits"),
     "approach": ("ApproachResult", "ils_approach", "vor_intercept"),
-    "batch": ("BatchResult", "approach_batch", "simulate_batch"),
+    "batch": ("BatchResult", "approach_batch", "simulate_batch", "trim_sweep"),
     "blocks": ("Controller",),
     "codegen": ("CompiledModel", "compiled_model", "export"),
     "conditions": ("Condition", "PullUp", "SteadyRoll", "SteadySideslip", "SteadyTurn", "WingsLevel"),
@@ -36,7 +36,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "signals": ("Signal",),
     "simulate": ("simulate",),
     "results": ("Integration", "SimResult"),
-    "trim": ("TrimPoint", "best_climb", "min_power_speed", "trim", "trim_sweep"),
+    "trim": ("TrimPoint", "best_climb", "min_power_speed", "trim"),
     "variables": ("INPUT_NAMES", "INPUTS", "STATE_NAMES", "STATES", "SignalInfo", "Signals"),
     "wind": ("BoundaryLayerWind", "ConstantWind", "Dryden", "Gust", "Wind"),
 }
@@ -86,7 +86,7 @@ if TYPE_CHECKING:
     from . import actuators, approach, autopilot, batch, blocks, optimize, sensors, signals
     from .aircraft import ActuatorModel, ActuatorSet, Aircraft, Limits
     from .approach import ApproachResult, ils_approach, vor_intercept
-    from .batch import BatchResult, approach_batch, simulate_batch
+    from .batch import BatchResult, approach_batch, simulate_batch, trim_sweep
     from .blocks import Controller
     from .codegen import CompiledModel, compiled_model, export
     from .conditions import Condition, PullUp, SteadyRoll, SteadySideslip, SteadyTurn, WingsLevel
@@ -116,6 +116,6 @@ if TYPE_CHECKING:
     from .signals import Signal
     from .results import Integration, SimResult
     from .simulate import simulate
-    from .trim import TrimPoint, best_climb, min_power_speed, trim, trim_sweep
+    from .trim import TrimPoint, best_climb, min_power_speed, trim
     from .variables import INPUT_NAMES, INPUTS, STATE_NAMES, STATES, SignalInfo, Signals
     from .wind import BoundaryLayerWind, ConstantWind, Dryden, Gust, Wind

@@ -67,7 +67,7 @@ from .results import SimResult
 from .timeresponse import TimeResponse
 from .trim import TrimPoint
 from .trim import trim as _trim_point
-from .trim import trim_sweep as _trim_sweep
+from .trim import trim_many
 from .trimpoint import resolve_model
 from .variables import U, X
 from .wind import Dryden
@@ -1354,18 +1354,34 @@ def _check_ends(bad: Callable[[str], BatchFileError], runs: pd.DataFrame, counts
 
 # -- trim sweeps -----------------------------------------------------------------------------------
 def _trim_chunk(model: BeaverModel | Aircraft, conditions: list[Any]) -> pd.DataFrame:
-    """`trim_sweep` of ``conditions`` with ``model``, or on a worker with the model of that aircraft (`_model_of`)."""
-    return _trim_sweep(conditions, model if isinstance(model, BeaverModel) else _model_of(model), progress=False)
+    """`beaver_cas.trim.trim_many` of ``conditions`` with ``model``, or on a worker with the model of that
+    aircraft (`_model_of`)."""
+    return trim_many(conditions, model if isinstance(model, BeaverModel) else _model_of(model), progress=False)
 
 
-def trim_sweep(conditions: Sequence[Any], model: BeaverModel | None = None, client: Client | None = None,
-               chunk: int = TRIM_CHUNK, progress: Progress_ = None,
-               worker_timeout: float | None = WORKER_TIMEOUT) -> pd.DataFrame:  # fmt: skip
-    """`beaver_cas.trim.trim_sweep` over chunks of ``conditions``, here or on a Dask cluster.
+def trim_sweep(conditions: Iterable[Any], model: BeaverModel | None = None, progress: Progress_ = None, *,
+               client: Client | None = None, chunk: int = TRIM_CHUNK,
+               worker_timeout: float | None = WORKER_TIMEOUT) -> pd.DataFrame:
+    """Trim many flight conditions, in this process or on a Dask cluster; failures are rows, not exceptions.
 
-    Each chunk is a sweep of its own (warm starts within a chunk); the frames are concatenated in
-    the order of ``conditions`` (index 0 .. n-1). ``progress`` and ``worker_timeout`` as for
-    `simulate_batch`.
+    The conditions are solved in chunks of ``chunk`` (`beaver_cas.trim.trim_many` each: the conditions
+    of each kind by Newton's method in one mapped call, each that Newton does not settle as by
+    `beaver_cas.trim.trim`, warm-started from the nearest preceding condition of its kind, then once
+    more from the default guess); the chunks run here (``client=None``) or on the workers of
+    ``client``, and the frames are concatenated in the order of ``conditions`` (index 0 .. n-1). An
+    element that is not a flight condition, or whose settings are outside the aircraft's limits, is
+    a failed row too. ``progress`` and ``worker_timeout`` as for `simulate_batch`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per condition: ``condition`` (the object), ``kind``, ``success``, ``message``,
+        ``outside_validity`` (V outside the aircraft's validity range of airspeed,
+        `Aircraft.V_min`–`Aircraft.V_max`), ``residual``, ``iterations``, ``solve_time`` [s], the
+        12 states, ``de da dr df n pz``, the flight-path angle ``gamma`` [rad] and the turn rate
+        ``turn_rate`` (ψ̇) [rad/s]. A failed row keeps the kind, V, H, γ (NaN if p_z was given
+        instead) and ψ̇ that were asked for (NaN for an element that is not a condition); its
+        other numbers are NaN.
     """
     client = _check_client(client)
     chunk = _check_chunk(chunk)

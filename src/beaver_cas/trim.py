@@ -68,7 +68,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ALPHA_RANGE", "BETA_MAX", "GAMMA_MAX", "PHI_MAX", "RESIDUAL_TOL", "SCHEMA", "SCHEMA_VERSION",
     "AircraftMismatchError", "TrimError", "TrimPoint", "best_climb", "min_power_speed", "operating_point", "trim",
-    "trim_sweep",
+    "trim_many",
 ]  # fmt: skip
 
 NEWTON = "Newton_Converged"
@@ -373,10 +373,11 @@ def _sweep_outcomes(conditions: list[Any], model: BeaverModel, show: bool) -> li
     return outcomes  # type: ignore[return-value]
 
 
-def trim_sweep(
+def trim_many(
     conditions: Iterable[Condition], model: BeaverModel | None = None, progress: bool | None = None
 ) -> pd.DataFrame:
-    """Trim many conditions; failures are rows, not exceptions.
+    """Trim many conditions in this process; failures are rows, not exceptions (the work of one chunk of
+    `beaver_cas.batch.trim_sweep`, the public sweep, which spreads chunks over a Dask cluster when asked).
 
     The conditions of each kind (`Condition.trim_key`) are solved by Newton's method in one mapped
     call, from the default guess; each that Newton does not settle (see the module notes) is then
