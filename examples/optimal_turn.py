@@ -14,7 +14,7 @@ from beaver_cas import optimize
 DEG = math.pi / 180.0
 
 point = bc.trim(bc.WingsLevel(V=45.0, H=1828.8))
-for method in optimize.METHODS:
+for method in optimize.TRANSCRIPTIONS:
     traj = optimize.heading_change(point, 90 * DEG, 45 * DEG, method=method)
     print(f"{method:18s} {traj.t_final:.3f} s  cost {traj.cost:.4f}  {traj.iterations} iterations  "
           f"{traj.solve_time:.2f} s solve")  # fmt: skip

@@ -106,13 +106,13 @@ def test_the_help_imports_neither_control_nor_pandas_nor_matplotlib_nor_dask(arg
 
 
 def test_the_options_take_their_choices_and_defaults_from_the_library() -> None:
-    from beaver_cas.batch import CHUNK
+    from beaver_cas.batch import RUNS_PER_TASK
     from beaver_cas.codegen import DEFAULT_PREFIX, FUNCTIONS
-    from beaver_cas.engine import METHODS as INTEGRATIONS
+    from beaver_cas.engine import INTEGRATORS as INTEGRATIONS
     from beaver_cas.linearize import SUBSYSTEMS
     from beaver_cas.model import XFIX_PRESETS
     from beaver_cas.optimize import BANK_MAX, TURN_MAX
-    from beaver_cas.optimize import METHODS as TRANSCRIPTIONS
+    from beaver_cas.optimize import TRANSCRIPTIONS
 
     commands = ("simulate", "optimize", "batch", "codegen", "linearize")
     shown = {c: " ".join(invoke(c, "--help").output.split()) for c in commands}
@@ -121,7 +121,7 @@ def test_the_options_take_their_choices_and_defaults_from_the_library() -> None:
     assert f"--method [{'|'.join(TRANSCRIPTIONS)}]" in shown["optimize"]
     assert f"0 < |turn| <= {math.degrees(TURN_MAX):g}" in shown["optimize"]
     assert f"0 < bank < {math.degrees(BANK_MAX):g}" in shown["optimize"]
-    assert f"Runs per task. [default: {CHUNK}; x>=1]" in shown["batch"]
+    assert f"Runs per task. [default: {RUNS_PER_TASK}; x>=1]" in shown["batch"]
     assert f"({', '.join(FUNCTIONS)}). [default: {','.join(FUNCTIONS)}]" in shown["codegen"]
     assert f"'' for the bare names). [default: {DEFAULT_PREFIX}]" in shown["codegen"]
     assert f"Comma-separated states, or {', '.join(SUBSYSTEMS)}." in shown["linearize"]

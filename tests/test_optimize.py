@@ -31,7 +31,7 @@ def cruise() -> bc.TrimPoint:
 
 @pytest.fixture(scope="module")
 def turns(cruise: bc.TrimPoint) -> dict[str, opt.Trajectory]:
-    return {m: opt.heading_change(cruise, TURN, BANK, n_intervals=24, method=m) for m in opt.METHODS}
+    return {m: opt.heading_change(cruise, TURN, BANK, n_intervals=24, method=m) for m in opt.TRANSCRIPTIONS}
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ def test_collocation_and_multiple_shooting_reach_the_same_cost(turns: dict[str, 
     assert abs(col - ms) <= 0.01 * ms
 
 
-@pytest.mark.parametrize("method", opt.METHODS)
+@pytest.mark.parametrize("method", opt.TRANSCRIPTIONS)
 def test_turn_respects_every_bound_and_final_condition_on_the_grid(
     cruise: bc.TrimPoint, turns: dict[str, opt.Trajectory], method: str
 ) -> None:

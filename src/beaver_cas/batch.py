@@ -77,9 +77,9 @@ if TYPE_CHECKING:
     import xarray as xr
     from distributed import Client
 
-CHUNK = 16
+RUNS_PER_TASK = 16
 """Runs per chunk by default (one task on a cluster; side by side through CasADi's threaded map)."""
-TRIM_CHUNK = 500
+CONDITIONS_PER_TASK = 500
 """Conditions per chunk of `trim_sweep` by default."""
 STATUSES = ("ok", "stopped", "trim refused")
 """Status of a run: complete, stopped early (left the model's domain or the integrator failed; an
@@ -517,7 +517,7 @@ def simulate_batch(
     ils_noise: bool | str = False,
     signals: Sequence[str] | None = None,
     client: Client | None = None,
-    chunk: int = CHUNK,
+    chunk: int = RUNS_PER_TASK,
     progress: Progress_ = None,
     max_memory: float | None = None,
     worker_timeout: float | None = WORKER_TIMEOUT,
@@ -777,7 +777,7 @@ def approach_batch(
     t_final: float | None = None,
     signals: Sequence[str] | None = None,
     client: Client | None = None,
-    chunk: int = CHUNK,
+    chunk: int = RUNS_PER_TASK,
     progress: Progress_ = None,
     max_memory: float | None = None,
     worker_timeout: float | None = WORKER_TIMEOUT,
@@ -1360,7 +1360,7 @@ def _trim_chunk(model: BeaverModel | Aircraft, conditions: list[Any]) -> pd.Data
 
 
 def trim_sweep(conditions: Iterable[Any], model: BeaverModel | None = None, progress: Progress_ = None, *,
-               client: Client | None = None, chunk: int = TRIM_CHUNK,
+               client: Client | None = None, chunk: int = CONDITIONS_PER_TASK,
                worker_timeout: float | None = WORKER_TIMEOUT) -> pd.DataFrame:
     """Trim many flight conditions, in this process or on a Dask cluster; failures are rows, not exceptions.
 

@@ -12,7 +12,7 @@ the exogenous signals in their exact local form c0 + c1 t + Σ a sin(ω t + φ) 
 Two methods share that graph (`beaver_cas.closedloop.Loop`):
 
 - ``'rk4'`` (default): RK4 steps per slot (more than one where the loop's fastest mode needs
-  them, `RK4_ACCURACY`), the whole horizon in one call — slots in chunks of `CHUNK`, generated C
+  them, `RK4_ACCURACY`), the whole horizon in one call — slots in chunks of `SLOTS_PER_CALL`, generated C
   when a compiler is available (built once per configuration and cached on disk), CasADi's VM
   otherwise (`Simulator`, the horizon beside the loop's slot functions).
 - ``'cvodes'``: CVODES over every slot, a fresh start per slot, at ``rtol``/``atol``: the
@@ -52,17 +52,17 @@ from .trimpoint import operating_point
 from .variables import INPUTS, N_X, U, X
 from .wind import Dryden, Gust
 
-MAX_INTERVALS = 2_000_000
+MAX_SLOTS = 2_000_000
 """Largest number of grid slots in one run."""
-CHUNK = 100
+SLOTS_PER_CALL = 100
 """Slots per compiled call of the RK4 method (the horizon is a sequence of such chunks)."""
-EVALUATE_CHUNK = 1000
+POINTS_PER_CALL = 1000
 """Grid points per call when a result's inputs and outputs are evaluated."""
 MIN_T_FINAL = 1e-6
 """Shortest run [s]."""
 GROUND_TOLERANCE = 1e-9
 """Round-off below H = 0 [m] that a run starting on the ground (a trim at H = 0) may show without stopping."""
-METHODS = ("rk4", "cvodes")
+INTEGRATORS = ("rk4", "cvodes")
 """Integration methods of `simulate`."""
 RK4_ACCURACY = 1.0
 """Largest |λ|·h that an RK4 step takes for the loop's fastest mode at the operating point (and ω·h for the
@@ -116,10 +116,10 @@ class Simulator:
         return found
 
     def chunk(self, substeps: int) -> ca.Function:
-        """CHUNK RK4 slots of ``substeps`` steps each, as generated C when ``compiled``."""
+        """SLOTS_PER_CALL RK4 slots of ``substeps`` steps each, as generated C when ``compiled``."""
 
         def build() -> ca.Function:
-            fn = _broadcast(self.loop.rk4_slot(substeps).mapaccum("chunk", CHUNK), "chunk", CHUNK)
+            fn = _broadcast(self.loop.rk4_slot(substeps).mapaccum("chunk", SLOTS_PER_CALL), "chunk", SLOTS_PER_CALL)
             if not self.compiled:
                 return fn
             return load_external(["chunk"], [fn], "beaver_loop")[0]["chunk"]
@@ -132,7 +132,7 @@ class Simulator:
 
         def build() -> FastFunction:
             if method == "rk4":
-                steps, count = self.chunk(step.substeps), math.ceil(n_slots / CHUNK)
+                steps, count = self.chunk(step.substeps), math.ceil(n_slots / SLOTS_PER_CALL)
             else:
                 key = ("cvodes", rtol, atol, step.stiff)
                 steps = self._cached(key, lambda: self.loop.cvodes_slot(rtol, atol, step.stiff))
@@ -148,15 +148,15 @@ class Simulator:
         return fn(z, d_prev, w, p)[0].ravel()
 
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """One group of the loop's signals at n grid points, in calls of `EVALUATE_CHUNK` points."""
-        fn = self._cached(("signal", key), lambda: FastFunction(_broadcast(self.loop.signal[key].map(EVALUATE_CHUNK),
-                                                                           key, EVALUATE_CHUNK)))  # fmt: skip
+        """One group of the loop's signals at n grid points, in calls of `POINTS_PER_CALL` points."""
+        fn = self._cached(("signal", key), lambda: FastFunction(_broadcast(self.loop.signal[key].map(POINTS_PER_CALL),
+                                                                           key, POINTS_PER_CALL)))  # fmt: skip
         n = z.shape[1]
         if n == 0:
             return np.zeros((self.loop.signal[key].size1_out(0), 0))
         parts = []
-        for start in range(0, n, EVALUATE_CHUNK):
-            idx = np.minimum(np.arange(start, start + EVALUATE_CHUNK), n - 1)
+        for start in range(0, n, POINTS_PER_CALL):
+            idx = np.minimum(np.arange(start, start + POINTS_PER_CALL), n - 1)
             parts.append(fn(z[:, idx], d_prev[:, idx], W[:, idx], p)[0])
         return np.hstack(parts)[:, :n]
 
@@ -210,14 +210,14 @@ def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndar
 
 
 def _require_slots(t_final: float, dt: float, max_step: float, periods: Sequence[float], extra: int = 0) -> None:
-    """A `ParameterError` naming t_final if the grid would need more than `MAX_INTERVALS` slots: the base
+    """A `ParameterError` naming t_final if the grid would need more than `MAX_SLOTS` slots: the base
     grid, the samples of every period and ``extra`` instants; checked before anything is allocated."""
     n_base = t_final / (dt / math.ceil(dt / max_step * (1 - 1e-12)))
     count = n_base + extra + sum(t_final / period for period in periods)
-    if count > MAX_INTERVALS:
+    if count > MAX_SLOTS:
         raise ParameterError("t_final", t_final, f"t_final = {t_final!r} s needs {count:.0f} integration slots "
                              f"(dt = {dt!r} s, max_step = {max_step!r} s, noise and controller samples), more than "
-                             f"{MAX_INTERVALS}; shorten the run or enlarge the steps")
+                             f"{MAX_SLOTS}; shorten the run or enlarge the steps")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -434,8 +434,8 @@ class RunOptions:
             tol = require_finite(name, tol, positive=True)
             if tol > 1e-3:
                 raise ParameterError(name, tol, f"{name} = {tol!r} is outside the valid range (0, 1e-3]")
-        if method not in METHODS:
-            raise ParameterError("method", method, f"method = {method!r}; valid: {', '.join(METHODS)}")
+        if method not in INTEGRATORS:
+            raise ParameterError("method", method, f"method = {method!r}; valid: {', '.join(INTEGRATORS)}")
         stops, reasons = _stop_conditions(stop_when)
         return cls(dt, max_step, Environment.of(wind, turbulence), tuple(xfix_vector(xfix)), as_controllers(controllers),
                    navaids(nav), ils_noise_model(ils_noise), require_bool("limits", limits), method, float(rtol),
@@ -532,7 +532,7 @@ def _run(plan: Plan, runs: Sequence[int]) -> list[SimResult]:
     loop = plan.sim.loop
     n_slots = plan.T.size - 1
     if plan.options.method == "rk4":
-        width = math.ceil(n_slots / CHUNK) * CHUNK
+        width = math.ceil(n_slots / SLOTS_PER_CALL) * SLOTS_PER_CALL
         pad = lambda W: np.hstack([W[:, :n_slots], np.repeat(W[:, -1:], width - n_slots, axis=1)])  # noqa: E731
     else:
         width = n_slots

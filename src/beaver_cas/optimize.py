@@ -60,7 +60,7 @@ from .wind import BoundaryLayerWind, ConstantWind, Wind
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-METHODS = ("collocation", "multiple_shooting")
+TRANSCRIPTIONS = ("collocation", "multiple_shooting")
 """Transcriptions of `TrajectoryProblem`."""
 DEGREE = 3
 """Collocation points per interval (Legendre–Radau)."""
@@ -289,9 +289,9 @@ class TrajectoryProblem:
         operating_point(start, self.model)
         self.t_final = None if t_final is None else require_range("t_final", t_final, *T_RANGE, "s")
         self.n_intervals = require_int("n_intervals", n_intervals, 2, MAX_INTERVALS)
-        if not isinstance(method, str) or method not in METHODS:
+        if not isinstance(method, str) or method not in TRANSCRIPTIONS:
             raise ParameterError(
-                "method", method, f"method = {method!r} is not a transcription; valid: {', '.join(METHODS)}"
+                "method", method, f"method = {method!r} is not a transcription; valid: {', '.join(TRANSCRIPTIONS)}"
             )
         self.method = method
         if isinstance(controls, str) or not isinstance(controls, Sequence):

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ._checks import require_seed
-from .engine import METHODS, Plan, RunOptions
+from .engine import INTEGRATORS, Plan, RunOptions
 from .errors import SimulationStoppedWarning
 from .model import BeaverModel
 from .nav import Navaid
@@ -26,7 +26,7 @@ from .signals import Signal
 from .trimpoint import TrimPoint, resolve_model
 from .wind import Dryden, Wind
 
-__all__ = ["METHODS", "Integration", "SimResult", "simulate"]
+__all__ = ["INTEGRATORS", "Integration", "SimResult", "simulate"]
 
 
 def simulate(

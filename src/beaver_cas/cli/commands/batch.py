@@ -31,10 +31,10 @@ from ..options import (
 
 
 def _chunk() -> dict[str, Any]:
-    """The default of ``--chunk``: `beaver_cas.batch.CHUNK` runs per task."""
-    from ...batch import CHUNK
+    """The default of ``--chunk``: `beaver_cas.batch.RUNS_PER_TASK` runs per task."""
+    from ...batch import RUNS_PER_TASK
 
-    return {"default": CHUNK}
+    return {"default": RUNS_PER_TASK}
 
 
 @click.command(name="batch", cls=Command)

@@ -31,10 +31,10 @@ def _bank_help() -> dict[str, Any]:
 
 
 def _methods() -> dict[str, Any]:
-    """The choices of ``--method``: the transcriptions `beaver_cas.optimize.METHODS`."""
-    from ...optimize import METHODS
+    """The choices of ``--method``: the transcriptions `beaver_cas.optimize.TRANSCRIPTIONS`."""
+    from ...optimize import TRANSCRIPTIONS
 
-    return {"type": click.Choice(METHODS)}
+    return {"type": click.Choice(TRANSCRIPTIONS)}
 
 
 @click.command(name="optimize", cls=Command)

@@ -32,10 +32,10 @@ from ..options import (
 
 
 def _methods() -> dict[str, Any]:
-    """The choices of ``--method``: the integrations `beaver_cas.engine.METHODS`."""
-    from ...engine import METHODS
+    """The choices of ``--method``: the integrations `beaver_cas.engine.INTEGRATORS`."""
+    from ...engine import INTEGRATORS
 
-    return {"type": click.Choice(METHODS)}
+    return {"type": click.Choice(INTEGRATORS)}
 
 
 @click.command(name="simulate", cls=Command)
