@@ -440,3 +440,18 @@ def test_the_currents_saturate_at_the_full_scale_constant() -> None:
     assert I_MAX == 150.0
     far = sig(ILS, 15000.0, -100.0 + 3000.0, 2000.0)
     assert far["i_loc"] == I_MAX and far["i_gs"] == I_MAX
+
+
+def test_receiver_noise_adds_before_the_current_saturates() -> None:
+    """The ILS receiver's noise currents shift the currents before the ±150 µA stop and the angles by noise/S."""
+    ils = bc.ILS()
+    x0, y0, h0 = ils.threshold
+    on_beam = ils.signals(x0 - 5000.0, y0, h0 + 5000.0 * math.tan(abs(ils.gamma_gs)))
+    noisy = ils.signals(x0 - 5000.0, y0, h0 + 5000.0 * math.tan(abs(ils.gamma_gs)), noise=(3.0, -2.0))
+    assert noisy["i_loc"] == pytest.approx(on_beam["i_loc"] + 3.0)
+    assert noisy["i_gs"] == pytest.approx(on_beam["i_gs"] - 2.0)
+    assert noisy["Gamma_loc"] == pytest.approx(on_beam["Gamma_loc"] + 3.0 / ils.S_loc)
+    assert noisy["eps_gs"] == pytest.approx(on_beam["eps_gs"] - 2.0 / ils.S_gs)
+    far_right = ils.signals(x0 - 5000.0, y0 + 3000.0, h0 + 300.0, noise=(-5.0, 0.0))
+    assert far_right["i_loc"] == pytest.approx(150.0)  # a needle at its stop does not jitter with the noise
+    assert noisy["d_gs"] == on_beam["d_gs"]  # the geometry is not noisy

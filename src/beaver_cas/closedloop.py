@@ -42,7 +42,7 @@ from .blocks import Controller
 from .environment import Environment
 from .errors import ParameterError
 from .model import DOMAIN, BeaverModel
-from .nav import I_MAX, ILS, VOR, Navaid, ils_noise_filters, nav_function
+from .nav import ILS, VOR, Navaid, ils_noise_filters, nav_function
 from .variables import N_U, N_X, U, Parts, X
 
 if TYPE_CHECKING:
@@ -270,24 +270,16 @@ class Loop:
         L = {lab: ca.SX.sym(f"label_{lab}") for lab in self.labels}
         u_in = ca.SX.sym("u", N_U)
         y_model = m.outputs_fixed(x, u_in, xfix)
-        nav = {}
-        for item in cfg.navs:
-            nav.update(item.expressions(x))
-        ils_dot = ca.SX(0, 1)
-        if self.noise_filters is not None and self.ils is not None:
+        ils_dot, receiver = ca.SX(0, 1), None
+        if self.noise_filters is not None:  # the ILS receiver's noise currents, filter states in the graph
             loc, gs = self.noise_filters
             n_loc = loc.nstates
             parts = [(loc, xi[:n_loc], noise["ils"][0]), (gs, xi[n_loc:], noise["ils"][1])]
-            derivs, currents = [], []
-            for sys, xs, wn in parts:
-                derivs.append(ca.mtimes(sys.A, xs) + ca.mtimes(sys.B, wn))
-                currents.append(ca.mtimes(sys.C, xs))
-            ils_dot = ca.vertcat(*derivs)
-            i_loc, i_gs = currents
-            nav["Gamma_loc"] = nav["Gamma_loc"] + i_loc / self.ils.S_loc
-            nav["eps_gs"] = nav["eps_gs"] + i_gs / self.ils.S_gs
-            nav["i_loc"] = saturate(nav["i_loc"] + i_loc, -I_MAX, I_MAX)
-            nav["i_gs"] = saturate(nav["i_gs"] + i_gs, -I_MAX, I_MAX)
+            ils_dot = ca.vertcat(*(ca.mtimes(sys.A, xs) + ca.mtimes(sys.B, wn) for sys, xs, wn in parts))
+            receiver = tuple(ca.mtimes(sys.C, xs) for sys, xs, _ in parts)
+        nav = {}
+        for item in cfg.navs:
+            nav.update(item.expressions(x, noise=receiver) if item is self.ils else item.expressions(x))
         nav_vec = ca.vertcat(*(nav[n] for n in self.nav_names)) if self.nav_names else ca.SX(0, 1)
 
         deviation = {}  # what a block input label reads: deviations from the operating point

@@ -210,11 +210,14 @@ class ILS:
         """Localiser sensitivity 1.4 x_loc [µA/rad]."""
         return 1.4 * self.loc_distance
 
-    def signals(self, xe: Scalar, ye: Scalar, H: Scalar) -> dict[str, Scalar]:
+    def signals(self, xe: Scalar, ye: Scalar, H: Scalar, noise: tuple[Scalar, Scalar] | None = None
+                ) -> dict[str, Scalar]:
         """ILS signals at position (x_e, y_e, H) [m].
 
         Numbers (Python or numpy scalars, finite) give Python floats; CasADi values (SX, MX, DM)
-        give CasADi expressions of them.
+        give CasADi expressions of them. ``noise`` are the receiver's noise currents (localiser,
+        glideslope) [µA] (`ils_noise_filters`): they add to the currents before their saturation and,
+        through the sensitivities, to the angles the receiver reports (Gamma_loc, eps_gs).
 
         Returns i_gs, i_loc [µA, ±150], eps_gs (positive above the glide path), Gamma_loc
         (positive right of the centreline), Gamma_gs [rad], xf, yf, hf, d_gs, R_gs, R_loc [m],
@@ -243,6 +246,10 @@ class ILS:
             d_loc, k_loc = self.errors.localiser(self)
             d_g, k_g = self.errors.glideslope(self)
             i_loc, i_gs = k_loc * (i_loc + d_loc), k_g * (i_gs + d_g)
+        if noise is not None:
+            noise_loc, noise_gs = noise
+            i_loc, i_gs = i_loc + noise_loc, i_gs + noise_gs
+            gamma_loc, eps = gamma_loc + noise_loc / self.S_loc, eps + noise_gs / self.S_gs
         deg, nm_loc, nm_gs = math.pi / 180.0, R_loc / M_PER_NM, R_gs / M_PER_NM
         loc_flag = _flag(ca.logic_or(ca.logic_or(ca.logic_and(ca.fabs(gamma_loc) > 35 * deg, nm_loc > 10),
                                                  ca.logic_and(ca.fabs(gamma_loc) > 10 * deg, nm_loc > 17)),
@@ -255,9 +262,10 @@ class ILS:
         }  # fmt: skip
         return out if given is None else {k: float(v) for k, v in out.items()}
 
-    def expressions(self, x: ca.SX | np.ndarray) -> dict[str, Scalar]:
-        """The signals at the aircraft state x (12): expressions of a CasADi x, floats for numbers."""
-        return self.signals(*(x[X.index(name)] for name in ("xe", "ye", "H")))
+    def expressions(self, x: ca.SX | np.ndarray, noise: tuple[Scalar, Scalar] | None = None) -> dict[str, Scalar]:
+        """The signals at the aircraft state x (12), with the receiver's ``noise`` currents if given
+        (see `signals`): expressions of a CasADi x, floats for numbers."""
+        return self.signals(*(x[X.index(name)] for name in ("xe", "ye", "H")), noise=noise)
 
     @staticmethod
     def rate_filter() -> control.TransferFunction:
