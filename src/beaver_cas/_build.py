@@ -135,7 +135,7 @@ def build_library(functions: Sequence[ca.Function], stem: str) -> Path:
             cg.add(fn)
         cg.generate(tmp + os.sep)
         source = (Path(tmp) / "beaver.c").read_bytes()
-        key = hashlib.sha256(source + ca.__version__.encode()).hexdigest()[:16]
+        key = hashlib.sha256(source + ca.__version__.encode()).hexdigest()[:16]  # type: ignore[attr-defined]
         library = folder / f"lib{stem}_{key}.so"
         if not _intact(library):
             body = compile_library(tmp, Path(tmp) / library.name).read_bytes()

@@ -24,7 +24,8 @@ class _Buffers:
         self.args = []
         for i in range(function.n_in()):
             arr = np.zeros(function.sparsity_in(i).numel())
-            self.buffer.set_arg(i, memoryview(arr))
+            # CasADi's stub also lists the C size argument, which SWIG takes from the buffer itself
+            self.buffer.set_arg(i, arr.data)  # type: ignore[call-arg]
             self.args.append(arr)
         self.shapes = [(function.sparsity_out(i).size2(), function.sparsity_out(i).size1())  # CasADi is column-major
                        for i in range(function.n_out())]  # fmt: skip
@@ -53,6 +54,6 @@ class FastFunction:
             buf[:] = np.ravel(value, order="F")
         results = [np.empty(shape) for shape in bufs.shapes]  # fresh arrays: returned without a copy
         for i, arr in enumerate(results):
-            bufs.buffer.set_res(i, memoryview(arr))
+            bufs.buffer.set_res(i, arr.data)  # type: ignore[call-arg]  # the size comes from the buffer (see _Buffers)
         bufs.evaluate()
         return [r.T for r in results]

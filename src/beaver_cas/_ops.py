@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, TypeVar
 
 import casadi as ca
 
 FINITE_MAX = 1e300
 """Magnitude beyond which `saturate` treats its input as non-finite."""
 
+_Value = TypeVar("_Value", float, ca.SX, ca.MX, ca.DM)
+"""A float or one kind of CasADi value: `saturate` and `wrap` return the kind they are given."""
 
-def saturate(value: Any, lo: Any, hi: Any) -> Any:
+
+def saturate(value: _Value, lo: Any, hi: Any) -> _Value:
     """``value`` held within [lo, hi]; NaN and ±inf come out as NaN, so that they are never flown as a limit.
 
     C's ``fmin``/``fmax`` return the other argument for NaN, so the plain clip would turn a NaN
@@ -25,7 +28,7 @@ def saturate(value: Any, lo: Any, hi: Any) -> Any:
     return ca.if_else(ca.fabs(value) <= FINITE_MAX, ca.fmin(ca.fmax(value, lo), hi), math.nan)
 
 
-def wrap(angle: Any) -> Any:
+def wrap(angle: _Value) -> _Value:
     """``angle`` [rad] wrapped into (−π, π] (a float for a float, else an expression)."""
     if not isinstance(angle, (ca.SX, ca.MX, ca.DM)):
         return math.atan2(math.sin(angle), math.cos(angle))

@@ -7,7 +7,7 @@ from collections.abc import Callable
 import casadi as ca
 
 
-def rk4_step(rate: Callable[[ca.SX, ca.SX], ca.SX], z: ca.SX, h: ca.SX) -> ca.SX:
+def rk4_step(rate: Callable[[ca.SX, ca.SX | float], ca.SX], z: ca.SX, h: ca.SX) -> ca.SX:
     """``z`` after one classic RK4 step of ż = rate(z, s) over ``h`` [s], s the time since the step began."""
     k1 = rate(z, 0.0)
     k2 = rate(z + h / 2 * k1, h / 2)

@@ -31,16 +31,21 @@ def air_relative_rates(
     return AirRelativeRates(V_dot, alpha_dot, beta_dot)
 
 
-def beta_dot_correction(beta_dot_u: Scalar, rho: Scalar, beta: Scalar, b: Scalar, S: Scalar, CYbdot: Scalar, m: Scalar) -> Scalar:
+def beta_dot_correction(
+    beta_dot_u: Scalar, rho: Scalar, beta: Scalar, b: Scalar, S: Scalar, CYbdot: Scalar, m: Scalar
+) -> Scalar:
     """β̇ with the CYβ̇ side force folded in: β̇_u / (1 − k), k = ρ cosβ·b·S·CYβ̇/(4m) (FDC 1.3)."""
     k = rho * ca.cos(beta) * b * S * CYbdot / (4.0 * m)
     return beta_dot_u / (1.0 - k)
 
 
-def angular_accelerations(params: np.ndarray, M: Wrench, p: Scalar, q: Scalar, r: Scalar) -> tuple[Scalar, Scalar, Scalar]:
+def angular_accelerations(
+    params: np.ndarray, M: Wrench, p: Scalar, q: Scalar, r: Scalar
+) -> tuple[Scalar, Scalar, Scalar]:
     """ṗ, q̇, ṙ [rad/s²] from the NASA TP 2768 inertia parameters (`Aircraft.inertia_parameters`).
 
     ``M`` supplies the moments L, M, N [N·m]; ``p, q, r`` are the body rates [rad/s].
     """
     terms = (M.L, M.M, M.N, p * p, p * q, p * r, q * q, q * r, r * r)
-    return tuple(sum(float(c) * t for c, t in zip(row, terms) if c != 0.0) for row in params)  # type: ignore[return-value]
+    p_dot, q_dot, r_dot = (sum(float(c) * t for c, t in zip(row, terms) if c != 0.0) for row in params)
+    return p_dot, q_dot, r_dot

@@ -25,9 +25,11 @@ from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
+import numpy.typing as npt
 
 from . import aerodynamics, atmosphere, eom, forces, kinematics, propulsion
 from ._checks import Interval, names_in
+from ._types import Scalar
 from .aircraft import Aircraft
 from .errors import ModelInputError, ParameterError, ParameterTypeError, ValidityWarning
 from .variables import INPUT_NAMES, INPUTS, N_U, N_X, STATE_NAMES, STATES, SignalInfo, Signals, X
@@ -94,18 +96,18 @@ _WHY: Mapping[str, str] = MappingProxyType({
 
 
 class _Parts(NamedTuple):
-    """The sub-model results that the outputs are made of (CasADi expressions)."""
+    """The sub-model results that the outputs are made of (CasADi expressions, a few of them constant floats)."""
 
     xdot: Mapping[str, ca.SX]
     air_velocity: kinematics.BodyVelocity
     body_acc: kinematics.BodyVelocity
     rates: aerodynamics.Rates
     ground: kinematics.GroundVelocity
-    path: tuple[ca.SX, ca.SX]
-    gamma_air: ca.SX
-    bank: ca.SX
-    dpt: ca.SX
-    power: ca.SX
+    path: tuple[Scalar, Scalar]
+    gamma_air: Scalar
+    bank: Scalar
+    dpt: Scalar
+    power: Scalar
     c_aero: aerodynamics.Coefficients
     c_prop: aerodynamics.Coefficients
     f_aero: forces.Wrench
@@ -123,10 +125,10 @@ class _Output:
     """One output: its name, unit and description, and how its expression is made from `_Parts`."""
 
     info: SignalInfo
-    expression: Callable[[_Parts], ca.SX]
+    expression: Callable[[_Parts], Scalar]
 
 
-def _out(name: str, unit: str, description: str, expression: Callable[[_Parts], ca.SX]) -> _Output:
+def _out(name: str, unit: str, description: str, expression: Callable[[_Parts], Scalar]) -> _Output:
     return _Output(SignalInfo(name, unit, description), expression)
 
 
@@ -551,7 +553,7 @@ def _first_not_real(a: object, at: tuple[int, ...] = ()) -> tuple[tuple[int, ...
     return None if converted.dtype.kind == "O" and converted.ndim == 0 else _first_not_real(converted, at)
 
 
-def _as_points(a: object, name: str, infos: Signals) -> np.ndarray:
+def _as_points(a: npt.ArrayLike, name: str, infos: Signals) -> np.ndarray:
     """``a`` as an (N, len(infos)) float array, or a typed error naming ``name``, the value and what is valid."""
     if not (isinstance(a, np.ndarray) and a.dtype.kind in "fiu"):  # the trim's arrays take the fast path
         hit = _first_not_real(a)

@@ -45,7 +45,7 @@ def tour(aircraft_path: Path | None, plot: Path) -> None:
     console.print(signal_table("Outputs at the trim (SI units, radians)", m.output_signals, y))
     console.print(f"Modes of the exact linear model (all {N_X} states):")
     console.print(str(cli.modes(cli.linearize_model(point, model=m))), soft_wrap=True, markup=False, highlight=False)
-    console.print("Elevator doublet, 2 deg for 1 s each way from t = 1 s, 60 s (CVODES):")
+    console.print("Elevator doublet, 2 deg for 1 s each way from t = 1 s, 60 s (RK4 as generated C):")
     run = cli.simulate(point, 60.0, {"de": TOUR_DOUBLET}, model=m)
     print_run(console, run)
     run.plot(str(plot))
