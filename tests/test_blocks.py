@@ -1,27 +1,18 @@
-"""Blocks of a closed loop without simulating: python-control conversion, validation, presets."""
+"""Blocks of a closed loop without simulating: python-control conversion, validation, transport delays
+(the actuator and sensor factories and presets: test_actuators.py, test_sensors.py)."""
 
 from __future__ import annotations
-
-import math
 
 import casadi as ca
 import control
 import numpy as np
 import pytest
+from conftest import linear_parts
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from beaver_cas import actuators, blocks, sensors
-
-
-def linear_parts(block: blocks.Controller) -> tuple[np.ndarray, ...]:
-    """A, B, C, D of a block at the origin, from the Jacobians of its CasADi expressions."""
-    x, u = ca.SX.sym("x", len(block.states)), ca.SX.sym("u", len(block.inputs) + block.noise)
-    f, g = block.function(x, u)
-    zero = ca.DM.zeros(x.numel() + u.numel())
-    xu = ca.vertcat(x, u)
-    return tuple(np.asarray(ca.evalf(ca.substitute(ca.jacobian(e, v), xu, zero))).reshape(e.numel(), v.numel())
-                 for e, v in ((f, x), (f, u), (g, x), (g, u)))  # fmt: skip
+import beaver_cas as bc
+from beaver_cas import blocks
 
 
 @given(a=st.floats(0.1, 50.0), b=st.floats(-10.0, 10.0), k=st.floats(0.1, 5.0), sign=st.sampled_from([-1.0, 1.0]))
@@ -111,62 +102,15 @@ def test_transport_delay_needs_a_whole_number_of_samples() -> None:
     assert np.angle(H) == pytest.approx(-0.03 * w, abs=1e-9)
 
 
-def test_actuator_factories_validate() -> None:
-    with pytest.raises(ValueError, match="elevator"):
-        actuators.first_order("elevator", 0.1)
-    with pytest.raises(ValueError, match="tau"):
-        actuators.first_order("de", 0.0)
-    with pytest.raises(ValueError, match="zeta"):
-        actuators.second_order("de", 20.0, -0.5)
-    with pytest.raises(ValueError, match="rate"):
-        actuators.rate_limit("de", -1.0)
-    block = actuators.first_order("de", 0.1)
-    assert block.inputs == ("de_cmd",) and block.outputs == ("de",)
-    assert actuators.first_order("da", 0.1, command="ail").inputs == ("ail",)
-
-
-def test_first_and_second_order_actuator_matrices() -> None:
-    A, B, C, D = linear_parts(actuators.first_order("de", 0.25))
-    assert (A[0, 0], B[0, 0], C[0, 0], D[0, 0]) == (-4.0, 4.0, 1.0, 0.0)
-    A, B, C, D = linear_parts(actuators.second_order("dr", 10.0, 0.5))
-    poles = np.sort_complex(np.linalg.eigvals(A))
-    expected = np.sort_complex([-5.0 - 5.0 * math.sqrt(3) * 1j, -5.0 + 5.0 * math.sqrt(3) * 1j])
-    assert poles == pytest.approx(expected, abs=1e-9)
-    assert (D - C @ np.linalg.solve(A, B))[0, 0] == pytest.approx(1.0)
-
-
-def test_fdc_actuator_labels() -> None:
-    blocks_45 = actuators.fdc(45)
-    assert [(b.inputs, b.outputs) for b in blocks_45] == [
-        (("de_cmd", "qcV"), ("de",)), (("da_cmd", "pb2V"), ("da",)), (("dr_cmd", "rb2V"), ("dr",))]  # fmt: skip
-    delays = actuators.fdc_delays()
-    assert [(b.inputs, b.outputs, len(b.states) * b.dt) for b in delays] == [
-        (("de_ref",), ("de_cmd",), pytest.approx(0.03)), (("da_ref",), ("da_cmd",), pytest.approx(0.03)),
-        (("dr_ref",), ("dr_cmd",), pytest.approx(0.03))]  # fmt: skip
-
-
-def test_sensor_factories_validate() -> None:
-    with pytest.raises(ValueError, match="samples"):
-        sensors.moving_average("H", 1, 0.01)
-    with pytest.raises(ValueError, match="sigma"):
-        sensors.noise("H", -1.0)
-    with pytest.raises(ValueError, match="step"):
-        sensors.quantizer("H", 0.0)
-    assert sensors.quantizer("H", 1.0).outputs == ("H_meas",)
-    assert sensors.noise("V", 0.1, output="V_noisy").outputs == ("V_noisy",)
-
-
-@given(value=st.floats(-1e4, 1e4), step=st.floats(0.01, 100.0))
-def test_quantizer_rounds_to_the_nearest_step(value: float, step: float) -> None:
-    block = sensors.quantizer("H", step)
-    _, g = block.function(ca.DM.zeros(0), ca.DM([value]))
-    out = float(g)
-    assert abs(out - value) <= step / 2 * (1 + 1e-12) + 1e-9
-    assert abs(out / step - round(out / step)) <= 1e-9
-
-
-def test_fdc_sensor_subsets() -> None:
-    assert [b.outputs for b in sensors.fdc(("H",))] == [("H_meas",)]
-    assert [b.outputs for b in sensors.fdc("V")] == [("V_meas",)]
-    with pytest.raises(ValueError, match="alpha"):
-        sensors.fdc(("alpha",))
+def test_block_definitions_are_refused_with_their_parameter() -> None:
+    for bad in (lambda x, u: "abc", lambda x, u: None, lambda x, u: ca.MX.sym("q")):
+        with pytest.raises(bc.ParameterTypeError, match="Controller 'k' output returned"):
+            blocks.Controller("k", [], ["theta"], ["de"], None, bad)
+    with pytest.raises(bc.ParameterError, match=r"Controller 'k'.initial = \('a',\) must be 1 finite numbers"):
+        blocks.Controller("k", ["s"], ["theta"], ["de"], lambda x, u: x, lambda x, u: x, initial=("a",))
+    twice = control.ss([], [], [], [[1.0, 2.0]], inputs=["theta", "theta"], outputs=["de"], name="k")
+    with pytest.raises(bc.ParameterError, match=r"2 inputs but only the distinct labels \['theta'\]"):
+        blocks.as_controller(twice)
+    for order, error in ((-1, bc.ParameterError), (2.5, bc.ParameterTypeError)):
+        with pytest.raises(error, match="pade_order"):
+            blocks.transport_delay("d", "a", "b", 0.1, pade_order=order)

@@ -1,8 +1,9 @@
-"""Independent tests of the closed-loop simulator: python-control designs, limits, blocks, wind, threads.
+"""Independent tests of the closed-loop simulator: python-control designs, limits, blocks, wiring, threads.
 
 Expected values come from outside the code under test: python-control on the exact linear model,
-hand formulas (1 − cos gust, shear profile, first- and second-order step responses, delays of
-known signals), FDC's stored actuator matrices and statistics of seeded noise.
+hand formulas (delays of known signals, saturation times) and statistics of seeded noise. The
+actuator, sensor, wind and environment blocks have their own files (test_actuators.py,
+test_sensors.py, test_wind.py, test_environment.py).
 """
 
 from __future__ import annotations
@@ -15,24 +16,14 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
+from conftest import INPUT, STATE, sink
 
 import beaver_cas as bc
 from beaver_cas import actuators, blocks, sensors, signals
-from beaver_cas.wind import Gust
-
-from conftest import REFERENCE
-
-STATE = {name: i for i, name in enumerate(bc.default_model().state_names)}
-INPUT = {name: i for i, name in enumerate(bc.default_model().input_names)}
 
 # FDC's pitch-attitude-hold gains at 45 m/s (spec/autopilot.md §7.2): K_theta, K_q [s], K_i [1/s].
 K_THETA, K_Q, K_I = -0.5, -0.125, 0.5
 THETA_STEP = math.radians(0.5)
-
-
-@pytest.fixture(scope="module")
-def point() -> bc.TrimPoint:
-    return bc.trim(bc.WingsLevel(45.0, 1828.8))
 
 
 def pah_controller(name: str = "pah") -> control.StateSpace:
@@ -42,11 +33,6 @@ def pah_controller(name: str = "pah") -> control.StateSpace:
     C = [[1.0]]
     D = [[K_THETA, -K_THETA, -K_Q]]
     return control.ss(A, B, C, D, inputs=["theta_ref", "theta", "q"], outputs=["de"], name=name)
-
-
-def sink(label: str) -> blocks.Controller:
-    """A block that reads ``label`` and writes nothing (zero flap deflection), so the label is read."""
-    return blocks.Controller(f"sink_{label}", [], [label], ["df"], None, lambda x, u: 0.0 * u[0])
 
 
 def step_response(sys: control.StateSpace, t: np.ndarray, amplitude: float, start: float) -> np.ndarray:
@@ -162,48 +148,6 @@ def test_transport_delay_is_exact_on_the_sample_grid(point: bc.TrimPoint) -> Non
     assert np.max(np.abs(run["de"] - point.u[0] - known(t - 0.03))) <= bound + 1e-12
 
 
-def test_sensor_delay_of_altitude(point: bc.TrimPoint) -> None:
-    """H_meas(t) = H(t − 0.4) − H0 at sample instants (an invariant of the run's own state history)."""
-    run = bc.simulate(point, 6.0, {"de": signals.doublet(math.radians(-3.0), 0.5, 2.0)},
-                      controllers=[sensors.delay("H", 0.4), sink("H_meas")])  # fmt: skip
-    H = run["H"] - point.x[STATE["H"]]
-    meas = run.signals["H_meas"]
-    assert np.ptp(H) > 1.0  # the altitude moves
-    assert np.allclose(run.t[40:] - run.t[:-40], 0.4, atol=1e-9)
-    assert np.max(np.abs(meas[40:] - H[:-40])) <= 1e-9
-    assert np.all(meas[:40] == 0.0)
-
-
-# -- 5: shear with H held ------------------------------------------------------------------------
-def _shear_rate(speed_ref: float, h: float) -> float:
-    """d/dh of the boundary-layer profile speed_ref (h^0.2545 − 0.4097)/1.3470 [1/s]."""
-    return speed_ref * 0.2545 * h ** (0.2545 - 1.0) / 1.3470
-
-
-def test_shear_with_altitude_held_gives_no_wind_force() -> None:
-    climb = bc.trim(bc.WingsLevel(40.0, 50.0, gamma=math.radians(3.0)))
-    shear = bc.BoundaryLayerWind(5.0)
-    held = bc.simulate(climb, 5.0, wind=shear, xfix=["H"])
-    assert held.stopped is None
-    assert np.all(held["H"] == climb.x[STATE["H"]])
-    for name in ("X_w", "Y_w", "Z_w"):
-        assert np.max(np.abs(held.y[name])) <= 1e-9
-    for name in ("V", "alpha", "beta", "p", "q", "r", "theta", "phi"):
-        assert np.max(np.abs(held[name] - climb.x[STATE[name]])) <= 1e-8
-    # free H: the wind force of the shear felt along Hdot, by hand at t = 0 (psi = phi = 0, q = 0):
-    # Earth wind (-V_w(H), 0, 0); body force -m C_bn dV_w/dt = m V_w'(H) Hdot (cos theta, 0, sin theta)
-    free = bc.simulate(climb, 5.0, wind=shear)
-    m = bc.default_model().aircraft.m
-    theta, H = climb.x[STATE["theta"]], climb.x[STATE["H"]]
-    Hdot = climb.x[STATE["V"]] * math.sin(math.radians(3.0))
-    force = m * _shear_rate(5.0, H) * Hdot
-    assert abs(force) > 100.0
-    assert free.y["X_w"][0] == pytest.approx(force * math.cos(theta), rel=1e-6)
-    assert free.y["Z_w"][0] == pytest.approx(force * math.sin(theta), rel=1e-6)
-    assert free.y["Y_w"][0] == pytest.approx(0.0, abs=1e-9)
-    assert np.min(np.abs(free.y["X_w"])) > 0.5 * abs(force)
-
-
 # -- 6: threads ----------------------------------------------------------------------------------
 def test_threads_give_the_serial_results(point: bc.TrimPoint) -> None:
     kwargs = {"turbulence": bc.Dryden(1.0), "controllers": [pah_controller()],
@@ -300,182 +244,6 @@ def test_a_wind_rate_given_as_a_signal_is_refused(point: bc.TrimPoint) -> None:
         bc.simulate(point, 1.0, {"ww_dot": 1.0})
 
 
-# -- 10: actuators -------------------------------------------------------------------------------
-def test_first_order_actuator_step_response(point: bc.TrimPoint) -> None:
-    tau, amp = 0.2, 0.01
-    run = bc.simulate(point, 3.0, {"de_cmd": signals.step(amp, 1.0)}, controllers=[actuators.first_order("de", tau)])
-    s = np.clip(run.t - 1.0, 0.0, None)
-    expected = amp * (1.0 - np.exp(-s / tau))
-    # RK4 at h = 0.01 s: global error about (t/tau) (h/tau)^4 / 120 = 8e-8 of the step
-    assert np.max(np.abs(run.signals["de"] - expected)) <= 1e-7 * amp
-    assert np.max(np.abs(run["de"] - point.u[0] - expected)) <= 1e-7 * amp
-
-
-def test_second_order_actuator_step_response(point: bc.TrimPoint) -> None:
-    omega, zeta, amp = 20.0, 0.6, 0.01
-    run = bc.simulate(point, 2.0, {"da_cmd": signals.step(amp, 0.5)},
-                      controllers=[actuators.second_order("da", omega, zeta)])  # fmt: skip
-    s = np.clip(run.t - 0.5, 0.0, None)
-    wd = omega * math.sqrt(1 - zeta**2)
-    expected = amp * (1 - np.exp(-zeta * omega * s) / math.sqrt(1 - zeta**2) * np.sin(wd * s + math.acos(zeta)))
-    assert np.max(np.abs(run.signals["da"] - expected)) <= 1e-5 * amp
-    assert np.max(run.signals["da"]) == pytest.approx(amp * (1 + math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))),
-                                                      rel=1e-3)  # fmt: skip
-
-
-def test_rate_limit_slope(point: bc.TrimPoint) -> None:
-    rate, amp = 0.1, 0.02
-    run = bc.simulate(point, 2.0, {"dr_cmd": signals.step(amp, 1.0)}, controllers=[actuators.rate_limit("dr", rate)])
-    expected = np.clip(rate * (run.t - 1.0), 0.0, amp)
-    assert np.max(np.abs(run.signals["dr"] - expected)) <= 1e-12
-    slope = np.diff(run.signals["dr"]) / np.diff(run.t)
-    assert np.max(slope) == pytest.approx(rate, rel=1e-9)
-
-
-def test_fdc_actuators_dc_gains(point: bc.TrimPoint) -> None:
-    """Aircraft held (all 12 states fixed, rate inputs zero): deflection/command -> FDC's DC gains."""
-    stored = REFERENCE["actuator_models"]["actmod45.dat"]
-    expected = {}
-    for sig, key, scale in (("de", "elv", 1.0), ("da", "ail", 2.0), ("dr", "rud", 1.0)):
-        A, B, C, D = (np.array(stored[f"{m}{key}"], dtype=float) for m in "ABCD")
-        expected[sig] = scale * float((D - C @ np.linalg.solve(A, B))[0, 0])
-    assert [round(expected[s], 3) for s in ("de", "da", "dr")] == [1.900, 1.429, 0.661]  # spec §7.5
-    cmd = 0.01
-    run = bc.simulate(point, 5.0, {f"{s}_cmd": signals.step(cmd, 0.0) for s in ("de", "da", "dr")},
-                      controllers=actuators.fdc(45), xfix=list(STATE))  # fmt: skip
-    assert np.max(np.abs(run.x - point.x)) == 0.0
-    for s in ("de", "da", "dr"):
-        assert run.signals[s][-1] / cmd == pytest.approx(expected[s], rel=1e-6)
-        assert (run[s][-1] - point.u[INPUT[s]]) / cmd == pytest.approx(expected[s], rel=1e-6)
-
-
-def test_fdc_actuator_poles_at_45() -> None:
-    """Poles of the blocks (Jacobian of their dynamics) against spec §7.5."""
-    spec = {"de": [-14.56, -8.29 + 23.15j, -8.29 - 23.15j], "da": [-10.43, -9.90 + 24.47j, -9.90 - 24.47j],
-            "dr": [-9.42, -25.07 + 12.76j, -25.07 - 12.76j]}  # fmt: skip
-    for block in actuators.fdc(45):
-        x, u = ca.SX.sym("x", len(block.states)), ca.SX.sym("u", len(block.inputs))
-        f, _ = block.function(x, u)
-        A = np.asarray(ca.evalf(ca.substitute(ca.jacobian(f, x), ca.vertcat(x, u), ca.DM.zeros(x.numel() + u.numel()))))
-        poles = np.sort_complex(np.linalg.eigvals(A))
-        assert np.allclose(poles, np.sort_complex(spec[block.outputs[0]]), atol=0.006)
-
-
-def test_fdc_actuators_refuse_other_speeds() -> None:
-    with pytest.raises(ValueError, match="40"):
-        actuators.fdc(40)
-
-
-# -- 11: sensors ---------------------------------------------------------------------------------
-def test_quantizer_steps(point: bc.TrimPoint) -> None:
-    step = 4 * 0.3048
-    run = bc.simulate(point, 10.0, {"h_raw": signals.ramp(10.0, 0.0, 10.0)},
-                      controllers=[sensors.quantizer("h_raw", step), sink("h_raw_meas")])  # fmt: skip
-    raw, out = run.signals["h_raw"], run.signals["h_raw_meas"]
-    levels = out / step
-    assert np.max(np.abs(levels - np.round(levels))) <= 1e-12
-    assert np.max(np.abs(out - raw)) <= step / 2 + 1e-12
-    assert np.all(np.diff(out) >= 0.0)
-    assert set(np.round(levels).astype(int)) == set(range(0, round(10.0 / step) + 1))
-
-
-def test_moving_average_of_a_ramp_lags_half_the_window(point: bc.TrimPoint) -> None:
-    n, Ts, slope = 5, 0.02, 0.3
-    run = bc.simulate(point, 2.0, {"ramp_in": signals.ramp(slope * 2.0, 0.0, 2.0)},
-                      controllers=[sensors.moving_average("ramp_in", n, Ts), sink("ramp_in_meas")])  # fmt: skip
-    t, out = run.t, run.signals["ramp_in_meas"]
-    samples = (np.abs(t / Ts - np.round(t / Ts)) < 1e-7) & (t >= (n - 1) * Ts - 1e-9)
-    assert np.max(np.abs(out[samples] - slope * (t[samples] - (n - 1) * Ts / 2))) <= 1e-12
-    # held between samples
-    between = t[~samples & (t > 0.1)]
-    before = np.floor(between / Ts + 1e-9) * Ts
-    assert np.max(np.abs(out[~samples & (t > 0.1)] - slope * (before - (n - 1) * Ts / 2))) <= 1e-12
-
-
-def test_noise_sensor_sigma_and_seed(point: bc.TrimPoint) -> None:
-    sigma, Ts = 0.5, 0.01
-    kwargs = {"inputs": {"zero": 0.0}, "controllers": [sensors.noise("zero", sigma, Ts), sink("zero_meas")]}
-    run = bc.simulate(point, 100.0, seed=7, **kwargs)
-    noise = run.signals["zero_meas"]
-    N = noise.size
-    assert np.std(noise) == pytest.approx(sigma, rel=4.0 / math.sqrt(2 * N))
-    assert abs(np.mean(noise)) <= 4.0 * sigma / math.sqrt(N)
-    # white: lag-1 correlation of the samples within 4/sqrt(N) of zero
-    assert abs(np.corrcoef(noise[:-1], noise[1:])[0, 1]) <= 4.0 / math.sqrt(N)
-    again = bc.simulate(point, 100.0, seed=7, **kwargs)
-    other = bc.simulate(point, 100.0, seed=8, **kwargs)
-    assert np.array_equal(again.signals["zero_meas"], noise)
-    assert not np.array_equal(other.signals["zero_meas"], noise)
-
-
-def test_fdc_sensor_preset() -> None:
-    preset = sensors.fdc()
-    delays = {b.outputs[0]: (b.inputs[0], len(b.states) * b.dt) for b in preset}
-    assert delays == {"H_meas": ("H", pytest.approx(0.4)), "Hdot_meas": ("Hdot", pytest.approx(0.8)),
-                      "V_meas": ("V", pytest.approx(0.4))}  # fmt: skip
-    for kind in ("quantizer", "moving_average"):
-        chain = sensors.fdc(altitude_filter=kind)
-        outs = {lab for b in chain for lab in b.outputs}
-        assert {"H_meas", "Hdot_meas", "V_meas"} <= outs
-        h = next(b for b in chain if b.outputs == ("H_meas",))
-        assert h.inputs == ("H_delayed",)
-    average = next(b for b in sensors.fdc(altitude_filter="moving_average") if b.outputs == ("H_meas",))
-    assert average.dt == pytest.approx(0.033) and len(average.states) == 9
-    with pytest.raises(ValueError, match="altitude_filter"):
-        sensors.fdc(altitude_filter="kalman")
-
-
-def test_fdc_sensor_preset_in_a_run(point: bc.TrimPoint) -> None:
-    """H_meas, Hdot_meas, V_meas are the signals delayed by 0.4, 0.8, 0.4 s (deviations)."""
-    sinks = [sink(lab) for lab in ("H_meas", "Hdot_meas", "V_meas")]
-    run = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
-                      controllers=[*sensors.fdc(sample_time=0.01), *sinks])  # fmt: skip
-    for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
-        value = run[name] - (point.x[STATE[name]] if name in STATE else run[name][0])
-        assert np.max(np.abs(run.signals[f"{name}_meas"][lag:] - value[:-lag])) <= 1e-9
-        assert np.ptp(value) > 1e-3
-    # The default samples every 0.05 s: exact at those instants, interpolated in between.
-    coarse = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
-                         controllers=[*sensors.fdc(), *sinks])  # fmt: skip
-    at_samples = np.flatnonzero(np.abs(coarse.t / 0.05 - np.round(coarse.t / 0.05)) < 1e-9)
-    for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
-        value = coarse[name] - (point.x[STATE[name]] if name in STATE else coarse[name][0])
-        k = at_samples[at_samples >= lag]
-        assert np.max(np.abs(coarse.signals[f"{name}_meas"][k] - value[k - lag])) <= 1e-9
-
-
-# -- 12: gusts -----------------------------------------------------------------------------------
-def test_vertical_gust_follows_the_one_minus_cosine_shape(point: bc.TrimPoint) -> None:
-    amp, length, start = 3.0, 120.0, 5.0
-    V0 = point.x[STATE["V"]]
-    calm = bc.simulate(point, 12.0)
-    run = bc.simulate(point, 12.0, wind=Gust(amp, length, start, "w"))
-    assert np.array_equal(run.t, calm.t)
-    before = run.t <= start
-    assert np.max(np.abs(run.x[before] - calm.x[before])) <= 1e-12
-    assert np.max(np.abs(run.x[-1] - calm.x[-1])) > 0.1
-    dist = np.clip(V0 * (run.t - start), 0.0, length)
-    ww = amp / 2 * (1 - np.cos(math.pi * dist / length))
-    ww_dot = np.where((run.t >= start) & (dist < length),
-                      amp / 2 * math.pi * V0 / length * np.sin(math.pi * dist / length), 0.0)  # fmt: skip
-    assert np.max(np.abs(run.u[:, INPUT["ww"]] - ww)) <= 1e-12
-    assert np.max(np.abs(run.u[:, INPUT["ww_dot"]] - ww_dot)) <= 1e-9
-    assert np.max(np.abs(run.u[:, [INPUT["uw"], INPUT["vw"], INPUT["uw_dot"], INPUT["vw_dot"]]])) == 0.0
-
-
-def test_earth_frame_gust_is_rotated_with_the_attitude(point: bc.TrimPoint) -> None:
-    amp, length, start = 3.0, 120.0, 1.0
-    run = bc.simulate(point, 8.0, {"da": signals.pulse(math.radians(3.0), 1.0, 1.0)},
-                      wind=Gust(amp, length, start, "down"))  # fmt: skip
-    dist = np.clip(point.x[STATE["V"]] * (run.t - start), 0.0, length)
-    v = amp / 2 * (1 - np.cos(math.pi * dist / length))
-    theta, phi = run["theta"], run["phi"]
-    assert np.ptp(phi) > 0.01
-    assert np.max(np.abs(run["uw"] - (-np.sin(theta) * v))) <= 1e-12
-    assert np.max(np.abs(run["vw"] - np.sin(phi) * np.cos(theta) * v)) <= 1e-12
-    assert np.max(np.abs(run["ww"] - np.cos(phi) * np.cos(theta) * v)) <= 1e-12
-
-
 # -- 13: ILS noise -------------------------------------------------------------------------------
 def _noise_free(ils: bc.ILS, run: bc.SimResult, name: str) -> np.ndarray:
     xe, ye, H = (ca.DM(run[n]) for n in ("xe", "ye", "H"))
@@ -502,19 +270,6 @@ def test_ils_noise_sigma_and_seed(point: bc.TrimPoint) -> None:
 def test_ils_noise_needs_an_ils(point: bc.TrimPoint) -> None:
     with pytest.raises(ValueError, match="ILS"):
         bc.simulate(point, 1.0, ils_noise=True)
-
-
-# -- 14: raw wind signals ------------------------------------------------------------------------
-def test_raw_wind_ramp_gets_its_rate(point: bc.TrimPoint) -> None:
-    run = bc.simulate(point, 5.0, {"ww": signals.ramp(2.0, 1.0, 2.0)})
-    t = run.t
-    assert np.max(np.abs(run["ww"] - np.clip(t - 1.0, 0.0, 2.0))) <= 1e-12
-    during = (t >= 1.0) & (t < 3.0)
-    assert np.max(np.abs(run["ww_dot"][during] - 1.0)) <= 1e-12
-    assert np.max(np.abs(run["ww_dot"][~during])) <= 1e-12
-    # the wind force of a body-axis ramp with q = r = 0 at t = 1: Z_w = -m ww_dot
-    m = bc.default_model().aircraft.m
-    assert run.y["Z_w"][np.searchsorted(t, 1.0)] == pytest.approx(-m, rel=1e-3)
 
 
 # -- labels that shadow each other ---------------------------------------------------------------
@@ -601,26 +356,6 @@ def test_a_nav_signal_without_its_navaid_is_refused(point: bc.TrimPoint) -> None
     assert bc.linearize(point, controllers=[law], nav=bc.ILS()).ninputs == 0  # given the ILS, the loop closes
 
 
-def test_rate_limit_time_is_reported(point: bc.TrimPoint) -> None:
-    """A 0.2 rad step through a 0.1 rad/s rate limit: the limit acts for 0.2/0.1 = 2 s."""
-    run = bc.simulate(point, 4.0, {"de_cmd": signals.step(0.2, 0.5)}, controllers=[actuators.rate_limit("de", 0.1)])
-    assert run.saturation["de_rate_limit.rate"] == pytest.approx(2.0, abs=0.025)  # within two 0.01 s samples
-    assert run.saturation["de"] == 0.0  # the aircraft's ±30° was never reached
-
-
-def test_actuator_stops_hold_the_position_and_are_reported(point: bc.TrimPoint) -> None:
-    """First- and second-order actuators with stops at +0.02 rad (a deviation from the trim)."""
-    for act in (actuators.first_order("de", 0.05, limits=(-0.1, 0.02)),
-                actuators.second_order("de", 30.0, 0.7, limits=(-0.1, 0.02))):
-        run = bc.simulate(point, 3.0, {"de_cmd": signals.step(0.2, 0.5)}, controllers=[act])
-        de = run["de"] - point.u[INPUT["de"]]
-        assert de.max() == pytest.approx(0.02, abs=1e-12)
-        # a first-order lag reaches 0.02 of a 0.2 step after tau*ln(0.2/0.18) = 5.3 ms; at the stop the rest
-        assert run.saturation["de_actuator.position"] == pytest.approx(2.5, abs=0.1)
-    with pytest.raises(bc.ParameterError, match="lower limit must be below"):
-        actuators.first_order("de", 0.05, limits=(0.1, -0.1))
-
-
 def test_a_blocks_own_limit_is_reported(point: bc.TrimPoint) -> None:
     limit = 0.01
     law = blocks.Controller("law", [], ["theta_ref"], ["de"], None, lambda x, u: blocks.saturate(u[0], -limit, limit),
@@ -628,35 +363,6 @@ def test_a_blocks_own_limit_is_reported(point: bc.TrimPoint) -> None:
     run = bc.simulate(point, 3.0, {"theta_ref": signals.pulse(0.05, 1.0, 1.0)}, controllers=[law])
     assert run.saturation["law.output"] == pytest.approx(1.0, abs=0.011)
     assert np.max(np.abs(run["de"] - point.u[INPUT["de"]])) == pytest.approx(limit)
-
-
-def test_block_definitions_are_refused_with_their_parameter() -> None:
-    for bad in (lambda x, u: "abc", lambda x, u: None, lambda x, u: ca.MX.sym("q")):
-        with pytest.raises(bc.ParameterTypeError, match="Controller 'k' output returned"):
-            blocks.Controller("k", [], ["theta"], ["de"], None, bad)
-    with pytest.raises(bc.ParameterError, match=r"Controller 'k'.initial = \('a',\) must be 1 finite numbers"):
-        blocks.Controller("k", ["s"], ["theta"], ["de"], lambda x, u: x, lambda x, u: x, initial=("a",))
-    twice = control.ss([], [], [], [[1.0, 2.0]], inputs=["theta", "theta"], outputs=["de"], name="k")
-    with pytest.raises(bc.ParameterError, match=r"2 inputs but only the distinct labels \['theta'\]"):
-        blocks.as_controller(twice)
-    for order, error in ((-1, bc.ParameterError), (2.5, bc.ParameterTypeError)):
-        with pytest.raises(error, match="pade_order"):
-            blocks.transport_delay("d", "a", "b", 0.1, pade_order=order)
-
-
-def test_shift_registers_and_quantiser_steps_have_bounds() -> None:
-    with pytest.raises(bc.ParameterError, match="needs 10000 samples, more than 5000"):
-        actuators.delay("de", 100.0)
-    with pytest.raises(bc.ParameterError, match="needs 99999 samples"):
-        sensors.moving_average("theta", 100_000, 0.01)
-    with pytest.raises(bc.ParameterError, match="u/step would overflow"):
-        sensors.quantizer("theta", 1e-320)
-
-
-def test_fdc_actuators_accept_a_float_speed_and_check_their_commands() -> None:
-    assert [b.key for b in actuators.fdc(45.0)] == [b.key for b in actuators.fdc(45)]
-    with pytest.raises(bc.ParameterError, match="commands = .* must be three labels"):
-        actuators.fdc(45, commands=("a", "b"))  # type: ignore[arg-type]
 
 
 def test_a_singular_closed_loop_is_refused_not_returned_with_nan() -> None:

@@ -1,5 +1,6 @@
-"""Simulation: trimmed flight stays put, CVODES against RK4 and the linear model, wind physics,
-turbulence statistics, reproducibility, state fixing, batches, bad input and the CLI."""
+"""Simulation: trimmed flight stays put, CVODES against RK4 and the linear model, reproducibility, state
+fixing, substeps, batches, bad input and the CLI (wind physics and turbulence statistics: test_wind.py and
+test_environment.py)."""
 
 from __future__ import annotations
 
@@ -10,18 +11,11 @@ import control
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from scipy.signal import cont2discrete, welch
+from conftest import DEG
 
 import beaver_cas as bc
 from beaver_cas import signals as sig
 from beaver_cas.cli import main
-
-DEG = math.pi / 180.0
-
-
-@pytest.fixture(scope="module")
-def cruise() -> bc.TrimPoint:
-    return bc.trim(bc.WingsLevel(45.0, 1828.8))
 
 
 @pytest.mark.parametrize(
@@ -84,88 +78,6 @@ def test_small_responses_agree_with_the_linear_model(cruise: bc.TrimPoint) -> No
     scale = np.abs(deviation).max(axis=0)
     err = np.abs(resp.states[idx].T - deviation).max(axis=0)
     assert np.all(err <= 0.01 * scale), err / scale
-
-
-def test_steady_wind_leaves_the_air_relative_motion_and_drifts_the_track(cruise: bc.TrimPoint) -> None:
-    doublet = {"de": sig.doublet(1 * DEG, 1.0, 2.0), "da": sig.pulse(2 * DEG, 3.0, 1.0)}
-    calm = bc.simulate(cruise, 30.0, doublet, dt=0.05)
-    windy = bc.simulate(cruise, 30.0, doublet, dt=0.05, wind=bc.ConstantWind(12.0, 270.0))
-    np.testing.assert_allclose(windy.x[:, :9], calm.x[:, :9], atol=1e-7)
-    np.testing.assert_allclose(windy.x[:, 11], calm.x[:, 11], atol=1e-6)
-    # wind from the west blows east at 12 m/s: the track drifts 12 t to the east, none north
-    np.testing.assert_allclose(windy.x[:, 10] - calm.x[:, 10], 12.0 * windy.t, atol=1e-6)
-    np.testing.assert_allclose(windy.x[:, 9], calm.x[:, 9], atol=1e-6)
-    np.testing.assert_allclose(windy.y["X_w"], 0.0, atol=1e-9)  # a uniform steady wind exerts no force
-    assert windy.y["Vg"][0] == pytest.approx(math.hypot(45 * math.cos(cruise.x[2]), 12 + 45 * math.sin(cruise.x[2])), rel=1e-3)
-
-
-def test_wind_components_and_directions() -> None:
-    east = bc.ConstantWind(10.0, 270.0)
-    assert east.velocity_ned(0.0, 0.0) == pytest.approx((0.0, 10.0, 0.0))
-    assert bc.ConstantWind(10.0, 0.0).velocity_ned(0.0, 0.0) == pytest.approx((-10.0, 0.0, 0.0))
-    back = bc.ConstantWind.from_components(3.0, -4.0)
-    assert back.speed == pytest.approx(5.0) and back.velocity_ned(0.0, 0.0) == pytest.approx((3.0, -4.0, 0.0))
-    shear = bc.BoundaryLayerWind(5.0, 270.0)
-    assert float(shear.profile(9.14)) == pytest.approx(1.0, abs=2e-3)
-    assert float(shear.profile(300.0)) == pytest.approx(2.8658, abs=1e-4) == float(shear.profile(1000.0))
-    assert float(shear.profile(0.0)) == 0.0 and float(shear.profile(0.01)) == 0.0  # clipped (D9)
-
-
-def test_shear_wind_force_is_minus_m_C_bn_dVw_dt() -> None:
-    point = bc.trim(bc.WingsLevel(40.0, 100.0, gamma=4 * DEG))
-    shear = bc.BoundaryLayerWind(6.0, 300.0)
-    run = bc.simulate(point, 10.0, wind=shear, dt=0.5)
-    m = 2288.231
-    for k in (4, 12, 20):
-        V, a, b, p, q, r, psi, theta, phi, _, _, H = run.x[k]
-        h_dot = run.y["Hdot"][k]
-        dV_dh = 6.0 * 0.2545 * H ** (0.2545 - 1) / 1.3470  # hand derivative of the profile
-        d = math.radians(300.0)
-        dvn = np.array([-math.cos(d), -math.sin(d), 0.0]) * dV_dh * h_dot
-        cps, sps, ct, st, cp, sp = math.cos(psi), math.sin(psi), math.cos(theta), math.sin(theta), math.cos(phi), math.sin(phi)
-        C_nb = np.array([[ct * cps, sp * st * cps - cp * sps, cp * st * cps + sp * sps],
-                         [ct * sps, sp * st * sps + cp * cps, cp * st * sps - sp * cps],
-                         [-st, sp * ct, cp * ct]])  # fmt: skip
-        expected = -m * C_nb.T @ dvn
-        got = np.array([run.y["X_w"][k], run.y["Y_w"][k], run.y["Z_w"][k]])
-        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
-        assert abs(h_dot) > 1.0
-
-
-def test_dryden_filters_give_sigma_and_the_dryden_spectrum() -> None:
-    turb = bc.Dryden(sigma=(1.5, 1.0, 0.7), L=(200.0, 150.0, 50.0), sample_time=0.1)
-    V = 45.0
-    sys = turb.filter_system(V)
-    Ad, Bd, Cd, _, _ = cont2discrete((sys.A, sys.B, sys.C, sys.D), turb.sample_time, method="zoh")
-    n = 400_000
-    w = turb.noise(n, 7)
-    x = np.zeros(5)
-    ys = np.empty((n, 3))
-    for k in range(n):  # exact discretisation of the same filters, same held noise
-        ys[k] = Cd @ x
-        x = Ad @ x + Bd @ w[k]
-    ys = ys[1000:]
-    np.testing.assert_allclose(ys.std(axis=0), turb.sigma, rtol=0.04)
-    f, psd = welch(ys[:, 0], fs=1 / turb.sample_time, nperseg=4096)
-    tau = 200.0 / V
-    theory = 2 * 1.5**2 * (2 * tau) / (1 + (2 * math.pi * f * tau) ** 2)  # one-sided Φ_u
-    band = (f > 0.005) & (f < 0.5)
-    ratio = psd[band] / theory[band]
-    assert np.median(ratio) == pytest.approx(1.0, abs=0.1)
-
-
-def test_turbulence_in_a_run_has_the_right_sigma_and_is_reproducible(cruise: bc.TrimPoint) -> None:
-    turb = bc.Dryden(sigma=1.0, L=30.0, sample_time=0.05)  # short L: many correlation times in 600 s
-    frozen = list(bc.BeaverModel.state_names)
-    run = bc.simulate(cruise, 600.0, dt=0.05, turbulence=turb, xfix=frozen, seed=3)
-    np.testing.assert_array_equal(run.x, np.tile(cruise.x, (run.t.size, 1)))  # every state held exactly
-    std = run.u[:, 6:9].std(axis=0)
-    np.testing.assert_allclose(std, 1.0, rtol=0.15)
-    again = bc.simulate(cruise, 20.0, dt=0.05, turbulence=turb, seed=11)
-    same = bc.simulate(cruise, 20.0, dt=0.05, turbulence=turb, seed=11)
-    other = bc.simulate(cruise, 20.0, dt=0.05, turbulence=turb, seed=12)
-    np.testing.assert_array_equal(again.x, same.x)
-    assert np.abs(again.x - other.x).max() > 1e-3
 
 
 def test_xfix_holds_states_exactly(cruise: bc.TrimPoint) -> None:
@@ -292,27 +204,6 @@ def test_noise_samples_off_the_output_grid(cruise: bc.TrimPoint) -> None:
     np.testing.assert_allclose(run.x, fine.x[::3], atol=1e-7)  # the same noise, held over the same samples
 
 
-def test_dryden_rates_follow_the_filter_equations() -> None:
-    import casadi as ca
-
-    turb = bc.Dryden(sigma=(1.2, 0.8, 0.5), L=(180.0, 90.0, 40.0))
-    xt, w = np.array([0.3, -0.2, 0.4, 0.1, -0.5]), np.array([1.5, -0.7, 0.2])
-    V = 42.0
-    xs = ca.SX.sym("xt", 5)
-    fn = ca.Function("d", [xs], list(turb.dynamics(xs, ca.DM(w), V)))
-    xdot, vel, rate = (np.asarray(m).ravel() for m in fn(xt))
-    ku = 1.2 * math.sqrt(2 * V / 180.0)
-    assert xdot[0] == pytest.approx(w[0] - V / 180.0 * xt[0]) and vel[0] == pytest.approx(ku * xt[0])
-    assert rate[0] == pytest.approx(ku * xdot[0])  # FDC TURB2: u̇_g = σ√(2V/L)·ẋ
-    for k, (s, L) in enumerate(((0.8, 90.0), (0.5, 40.0))):
-        x1, x2 = xt[1 + 2 * k], xt[2 + 2 * k]
-        a0, a1 = (V / L) ** 2, 2 * V / L
-        b0, b1 = s * math.sqrt(L / V) * a0, s * math.sqrt(3 * L / V) * (V / L)
-        x1_dot = w[1 + k] - a1 * x1 - a0 * x2
-        assert vel[1 + k] == pytest.approx(b1 * x1 + b0 * x2)
-        assert rate[1 + k] == pytest.approx(b1 * x1_dot + b0 * x1)  # v̇_g = b1 ẋ1 + b0 x1
-
-
 # -- every run checks itself (issue "Every answer checks itself") -------------------------------
 def _follower(actuator: bc.Controller) -> list:
     """de_cmd = theta − theta_ref (deviations; nose-up elevator is negative) into ``actuator``: the audit's loop."""
@@ -426,25 +317,6 @@ def test_integrator_failure_on_the_first_slot_is_a_stopped_run(cruise: bc.TrimPo
 def test_result_repr_is_one_line(cruise: bc.TrimPoint) -> None:
     run = bc.simulate(cruise, 2.0)
     assert repr(run) == "SimResult(t = 0 … 2 s, 201 samples, stopped=None)"
-
-
-def test_winds_obey_the_model_domain_during_a_run(cruise: bc.TrimPoint) -> None:
-    with pytest.warns(bc.SimulationStoppedWarning):
-        constant = bc.simulate(cruise, 5.0, {"uw": 150.0})
-    assert constant.stopped == "uw = 150 m/s is outside [-100, 100] m/s at t = 0 s"
-    with pytest.warns(bc.SimulationStoppedWarning):
-        ramp = bc.simulate(cruise, 5.0, {"uw": sig.ramp(200.0, 1.0, 2.0)},  # 100 m/s per s from t = 1 s,
-                           xfix=list(bc.default_model().state_names))  # every state held: the wind alone
-    crossing = 1.0 + 100.0 / 100.0
-    assert ramp.stopped.startswith("uw = 1") and ramp.t[-1] == pytest.approx(crossing, abs=0.011)
-    for wind, parameter in ((lambda: bc.ConstantWind(500.0, from_deg=270.0), "ConstantWind.speed"),
-                            (lambda: bc.ConstantWind(80.0, down=80.0), "ConstantWind.speed"),
-                            (lambda: bc.BoundaryLayerWind(40.0), "BoundaryLayerWind.speed_ref"),
-                            (lambda: bc.Gust(-120.0), "Gust.amplitude")):
-        with pytest.raises(bc.ParameterError, match="beyond the model's wind domain") as err:
-            wind()
-        assert err.value.parameter == parameter
-    assert bc.BoundaryLayerWind(34.0).speed_ref == 34.0  # 34 x 2.866 m/s at 300 m stays inside
 
 
 def test_numpy_scalars_and_bools_as_options(cruise: bc.TrimPoint) -> None:
