@@ -50,7 +50,7 @@ _MODULES = ("actuators", "aerodynamics", "aircraft", "approach", "atmosphere", "
 
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
-__all__ = sorted([*_WHERE, *_MODULES])
+__all__ = sorted({*_WHERE, *_MODULES})
 
 
 def __getattr__(name: str) -> Any:
