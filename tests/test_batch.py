@@ -14,6 +14,9 @@ from click.testing import CliRunner
 import beaver_cas as bc
 from beaver_cas import batch
 from beaver_cas import signals as sig
+from beaver_cas.batch import files as batch_files
+from beaver_cas.batch import memory as batch_memory
+from beaver_cas.batch import runs as batch_runs
 from beaver_cas.cli import main
 
 DEG = math.pi / 180.0
@@ -282,7 +285,7 @@ def test_an_approach_start_that_cannot_be_trimmed_is_a_row(monkeypatch: pytest.M
     def refused(*args: object, **kwargs: object) -> None:
         raise bc.TrimError(bc.WingsLevel(V=45.0, H=400.0), "Infeasible_Problem_Detected", {"V": 0.1}, ())
 
-    monkeypatch.setattr(batch, "ils_approach", refused)
+    monkeypatch.setattr(batch_runs, "ils_approach", refused)
     b = batch.approach_batch([1, 2], progress=False)
     assert list(b.runs["status"]) == ["trim refused"] * 2 and b.runs["reason"][0].startswith("cannot trim WingsLevel")
     assert not b.runs["completed"][0] and math.isnan(b.runs["yf_60"][0]) and b[0].t.size == 0
@@ -309,7 +312,7 @@ def test_bad_approach_arguments_raise_clear_errors(kwargs: dict, error: type, me
     def must_not_run(*args: object, **kw: object) -> None:
         raise AssertionError("an approach ran before the arguments were checked")
 
-    monkeypatch.setattr(batch, "ils_approach", must_not_run)
+    monkeypatch.setattr(batch_runs, "ils_approach", must_not_run)
     with pytest.raises(error, match=message):
         batch.approach_batch(**{"seeds": [1], **kwargs}, progress=False)
 
@@ -351,7 +354,7 @@ def _never(*args: object, **kwargs: object) -> None:
 def test_every_argument_is_checked_before_a_run(
     cruise: bc.TrimPoint, monkeypatch: pytest.MonkeyPatch, kwargs: dict, parameter: str
 ) -> None:
-    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    monkeypatch.setattr(batch_runs, "_simulate_chunk", _never)
     args = {"point": cruise, "t_final": 1.0, "dt": 0.5, "progress": False, **kwargs}
     with pytest.raises((bc.ParameterError, bc.ParameterTypeError)) as info:
         batch.simulate_batch(args.pop("point"), args.pop("t_final"), **args)
@@ -379,7 +382,7 @@ def test_a_numpy_array_of_seeds_is_the_list_of_its_seeds(cruise: bc.TrimPoint) -
 
 
 def test_point_none_without_points_names_point(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    monkeypatch.setattr(batch_runs, "_simulate_chunk", _never)
     with pytest.raises(bc.ParameterTypeError, match=r"^point = None: give the operating point") as info:
         batch.simulate_batch(None, 1.0, progress=False)
     assert info.value.parameter == "point" and "points[0]" not in str(info.value)
@@ -402,7 +405,7 @@ def test_point_none_without_points_names_point(monkeypatch: pytest.MonkeyPatch) 
 def test_approach_batch_refuses_a_bool_or_str_for_a_number(
     monkeypatch: pytest.MonkeyPatch, kwargs: dict, parameter: str
 ) -> None:
-    monkeypatch.setattr(batch, "ils_approach", _never)
+    monkeypatch.setattr(batch_runs, "ils_approach", _never)
     with pytest.raises((bc.ParameterError, bc.ParameterTypeError)) as info:
         batch.approach_batch(**{"seeds": [1], "progress": False, **kwargs})
     assert info.value.parameter == parameter
@@ -415,7 +418,7 @@ def test_approach_batch_takes_a_numpy_array_of_seeds(monkeypatch: pytest.MonkeyP
         seen.append(kwargs["seed"])
         raise bc.TrimError(bc.WingsLevel(V=45.0, H=400.0), "Infeasible_Problem_Detected", {"V": 0.1}, ())
 
-    monkeypatch.setattr(batch, "ils_approach", refused)
+    monkeypatch.setattr(batch_runs, "ils_approach", refused)
     b = batch.approach_batch(np.arange(2), progress=False)
     assert seen == [0, 1] and list(b.runs["seed"]) == [0, 1] and all(type(s) is int for s in seen)
 
@@ -465,14 +468,14 @@ def _forge(source: Path, target: Path, change: object) -> Path:
     import pyarrow.parquet as pq
 
     table = pq.read_table(source)
-    raw = table.schema.metadata[batch._PARQUET_KEY]
+    raw = table.schema.metadata[batch_files._PARQUET_KEY]
     if isinstance(change, bytes):
         raw = change
     else:
         meta = json.loads(raw)
         change(meta)
         raw = json.dumps(meta).encode()
-    pq.write_table(table.replace_schema_metadata({batch._PARQUET_KEY: raw}), target)
+    pq.write_table(table.replace_schema_metadata({batch_files._PARQUET_KEY: raw}), target)
     return target
 
 
@@ -585,7 +588,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(
             raise failure
         write(self, table, *args, **kwargs)
 
-    monkeypatch.setattr(batch, "_ROW_GROUP_BYTES", 1)  # a row group per run: three writes
+    monkeypatch.setattr(batch_files, "_ROW_GROUP_BYTES", 1)  # a row group per run: three writes
     monkeypatch.setattr(pq.ParquetWriter, "write_table", fail_halfway)
     new = batch.simulate_batch(
         bc.trim(bc.WingsLevel(V=40.0, H=500.0)), 1.0, seeds=[4, 5, 6], dt=0.5, signals=["V", "H"], progress=False
@@ -616,13 +619,14 @@ def test_a_writer_killed_mid_write_leaves_the_old_file(tmp_path: Path, small_bat
 import sys, time
 import pyarrow.parquet as pq
 from beaver_cas import batch
+from beaver_cas.batch import files
 write = pq.ParquetWriter.write_table
 def slow(self, table, *args, **kwargs):
     write(self, table, *args, **kwargs)
     print("writing", flush=True)
     time.sleep(120)
 pq.ParquetWriter.write_table = slow
-batch._ROW_GROUP_BYTES = 1
+files._ROW_GROUP_BYTES = 1
 runs = batch.BatchResult.load({str(source)!r})
 runs.runs["reason"] = "rewritten"
 runs.to_parquet({str(target)!r})
@@ -661,7 +665,7 @@ def test_the_memory_estimate_is_runs_times_outputs_times_signals(
     need = 3 * 3 * (2 * 8 + 1) * batch.MEMORY_OVERHEAD
     kw = {"seeds": [1, 2, 3], "dt": 0.5, "signals": ["V", "H"], "progress": False}
     assert len(batch.simulate_batch(cruise, 1.0, max_memory=need, **kw)) == 3
-    monkeypatch.setattr(batch, "_simulate_chunk", _never)
+    monkeypatch.setattr(batch_runs, "_simulate_chunk", _never)
     with pytest.raises(bc.ParameterError) as info:
         batch.simulate_batch(cruise, 1.0, max_memory=need * (1 - 1e-9), **kw)
     assert info.value.parameter == "seeds" and info.value.value == [1, 2, 3]
@@ -679,13 +683,13 @@ def test_the_estimate_is_checked_again_with_the_first_chunk(
     counted = len(model.state_names) + len(model.input_names) + len(model.output_names)
     before, after = (2 * 3 * (8 * n + 1) * batch.MEMORY_OVERHEAD for n in (counted, counted + 5))
     ran: list[object] = []
-    chunk = batch._simulate_chunk
+    chunk = batch_runs._simulate_chunk
 
     def counting(*args: object) -> object:
         ran.append(args)
         return chunk(*args)
 
-    monkeypatch.setattr(batch, "_simulate_chunk", counting)
+    monkeypatch.setattr(batch_runs, "_simulate_chunk", counting)
     with pytest.raises(bc.ParameterError, match=f"3 output times × {counted + 5} signals"):
         batch.simulate_batch(
             cruise, 1.0, seeds=[1, 2], dt=0.5, turbulence=TURB, chunk=1, max_memory=(before + after) / 2, progress=False
@@ -697,9 +701,9 @@ def test_a_batch_of_100000_runs_is_refused_before_it_starts(
     cruise: bc.TrimPoint, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     """The audit's memory-1000-runs-default and cli-runs-100000, with a limit of 4 GB whatever the machine."""
-    monkeypatch.setattr(batch, "memory_limit", lambda: 4e9)
-    monkeypatch.setattr(batch, "_simulate_chunk", _never)
-    monkeypatch.setattr(batch, "ils_approach", _never)
+    monkeypatch.setattr(batch_memory, "memory_limit", lambda: 4e9)
+    monkeypatch.setattr(batch_runs, "_simulate_chunk", _never)
+    monkeypatch.setattr(batch_runs, "ils_approach", _never)
     with pytest.raises(bc.ParameterError, match=r"^seeds: a batch of 1000 runs × 6001 output times × 95 signals"):
         batch.simulate_batch(cruise, 60.0, seeds=range(1000), turbulence=TURB)
     with pytest.raises(bc.ParameterError, match=r"^seeds: a batch of 100000 runs × 18000 output times"):

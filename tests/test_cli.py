@@ -774,7 +774,7 @@ def test_a_wind_beyond_the_models_domain_is_refused_naming_it(trim_file: Path, m
 def test_a_batch_too_large_for_memory_is_refused_before_it_starts(
     trim_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(bc.batch, "memory_limit", lambda: 8e9)  # any machine: 100000 runs need about 69 GB
+    monkeypatch.setattr(bc.batch.memory, "memory_limit", lambda: 8e9)  # any machine: 100000 runs need about 69 GB
     out = tmp_path / "b.parquet"
     line = error_line(invoke("batch", "--trim", trim_file, "--runs", "100000", "--out", out), 2)
     assert line.startswith("Error: Invalid value for '--runs':") and "100000 runs" in line, line

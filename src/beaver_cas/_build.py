@@ -6,11 +6,15 @@
 loader ignores trailing bytes) and is checked before every use: a truncated or overwritten file
 is rebuilt, never loaded (loading a truncated library kills the process with SIGBUS).
 
+`atomic_writer` opens a file that replaces its target when its block ends (content written piece
+by piece); `write_atomically` writes bytes given at once through it.
+
 This module imports nothing of the model, trim or simulation, so every one of them may use it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
@@ -19,8 +23,9 @@ import shutil
 import stat
 import subprocess
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import BinaryIO
 
 import casadi as ca
 
@@ -30,19 +35,21 @@ _DIGEST_TAG = b"\0beaver_cas-sha256:"
 """What precedes the 32-byte SHA-256 appended to a cached library."""
 
 
-def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: int = 0o666) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file or the new one, never a part.
+@contextlib.contextmanager
+def atomic_writer(path: str | os.PathLike[str], what: str = "file", mode: int = 0o666) -> Iterator[BinaryIO]:
+    """A new file in ``path``'s folder, open for writing, that replaces ``path`` when the block ends.
 
-    The bytes go to a temporary file in the target's folder, are flushed to disk and renamed
-    over the target. A symlink is written through (its target is replaced; the link stays);
-    an existing file keeps its permission bits, a new one gets ``mode`` less the umask. On any
-    failure the temporary file is removed.
+    Readers see the old file or the new one, never a part: the bytes go to a temporary file in the
+    target's folder, which is flushed to disk and renamed over the target when the block ends. A
+    symlink is written through (its target is replaced; the link stays); an existing file keeps its
+    permission bits, a new one gets ``mode`` less the umask. On any error in the block or in the
+    write, or an interrupt, the temporary file is removed and the target is left as it was.
 
     Raises
     ------
     OSError
-        The folder is missing or not writable, or the target is a folder; the message names
-        ``what`` and the path the caller gave (not the temporary file).
+        The folder is missing or not writable, the target is a folder, or an OSError in the block;
+        the message names ``what`` and the path the caller gave (not the temporary file).
     """
     target = Path(os.path.realpath(path))
     try:
@@ -57,19 +64,41 @@ def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: in
     except OSError as exc:
         raise OSError(exc.errno, f"cannot write the {what}: {exc.strerror}", str(path)) from exc
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+        with os.fdopen(fd, "wb") as sink:
+            yield sink
+            sink.flush()
+            os.fsync(sink.fileno())
         if keep is not None:
             os.chmod(tmp, keep)
         os.replace(tmp, target)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise OSError(exc.errno, f"cannot write the {what}: {exc.strerror}", str(path)) from exc
+        raise OSError(exc.errno, f"cannot write the {what}: {exc.strerror or one_line(exc)}", str(path)) from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (its type name if it has none)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: int = 0o666) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never a part.
+
+    As `atomic_writer`: a temporary file in the target's folder, flushed to disk and renamed over
+    the target; a symlink is written through, an existing file keeps its permission bits, a new one
+    gets ``mode`` less the umask; on any failure the temporary file is removed.
+
+    Raises
+    ------
+    OSError
+        The folder is missing or not writable, or the target is a folder; the message names
+        ``what`` and the path the caller gave (not the temporary file).
+    """
+    with atomic_writer(path, what, mode) as sink:
+        sink.write(data)
 
 
 def find_compiler() -> str | None:

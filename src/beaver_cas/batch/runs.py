@@ -1,0 +1,628 @@
+"""The batch functions: simulation batches, approach batches and trim sweeps, their jobs and chunks.
+
+A simulation batch is the product of its axes: every aircraft variant × every operating point ×
+every input set × every seed, the seed varying fastest. Run k is exactly
+``simulate(point, t_final, inputs, seed=seed, model=BeaverModel(aircraft), ...)``: its grid is
+that of its own input set, so its numbers do not depend on the other runs of the batch, on the
+chunking or on the process that computed them (bit for bit on one platform).
+
+Runs are computed in chunks of runs of one configuration (one aircraft, point and input set),
+which go side by side through the simulator's compiled horizon (CasADi ``map`` on two threads).
+A worker builds each model and compiled loop once and keeps it (the compiled library is cached
+on disk by the hash of its source, `beaver_cas.codegen.cache_dir`).
+
+An approach batch (`approach_batch`) is a Monte Carlo of `beaver_cas.approach.ils_approach`
+over seeds, one approach after the other in each chunk, with the outcome of every approach (mode
+capture times, deviations 60 m above the threshold) as columns of the run table.
+
+A trim sweep (`trim_sweep`) solves flight conditions in chunks (`beaver_cas.trim.trim_many` each).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import threading
+from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from .._build import one_line
+from .._checks import require_finite, require_seed
+from ..aircraft import Aircraft
+from ..approach import ILS_FLAGS, ils_approach
+from ..conditions import Condition
+from ..engine import Plan, RunOptions
+from ..errors import ParameterError, ParameterTypeError, TrimError
+from ..model import BeaverModel, default_model
+from ..nav import ILS, ils_noise_model
+from ..results import SimResult
+from ..trim import TrimPoint, trim_many
+from ..trim import trim as _trim_point
+from ..trimpoint import resolve_model
+from ..wind import Dryden
+from .dispatch import (
+    WORKER_TIMEOUT,
+    Progress_,
+    _check_chunk,
+    _check_client,
+    _check_progress,
+    _check_worker_timeout,
+    _chunks,
+    _execute,
+)
+from .memory import _kept, _MemoryGuard
+from .records import _OK, _REFUSED, _STOPPED, _Chunk, _Record
+from .results import BatchResult, _assemble, _sequence
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+RUNS_PER_TASK = 16
+"""Runs per chunk by default (one task on a cluster; side by side through CasADi's threaded map)."""
+CONDITIONS_PER_TASK = 500
+"""Conditions per chunk of `trim_sweep` by default."""
+_APPROACH_FLAGS = tuple(ILS_FLAGS)
+"""Labels of the approach autopilot's latched mode flags (0 armed, 1 coupled)."""
+_APPROACH_TIMES = 18_000
+"""Output times of an approach up to its end (0.01 s over about 180 s), for the estimate before it starts."""
+_APPROACH_DT = 0.01
+"""Output spacing of an approach [s]."""
+
+
+# -- the job sent to every process -----------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class _Job:
+    """Everything a process needs to compute any run of a batch (picklable)."""
+
+    t_final: float
+    options: RunOptions
+    aircraft: tuple[Aircraft, ...]
+    points: tuple[Any, ...]
+    inputs: tuple[Mapping[str, Any] | None, ...]
+    seeds: tuple[int | None, ...]
+    signals: tuple[str, ...] | None
+    local: tuple[BeaverModel, ...] | None = None
+
+    def run(self, k: int) -> tuple[int, int, int, int | None]:
+        """(aircraft, point, input set, seed) of run k (seed fastest)."""
+        n_s, n_i, n_p = len(self.seeds), len(self.inputs), len(self.points)
+        return k // (n_s * n_i * n_p), k // (n_s * n_i) % n_p, k // n_s % n_i, self.seeds[k % n_s]
+
+    @property
+    def size(self) -> int:
+        return len(self.aircraft) * len(self.points) * len(self.inputs) * len(self.seeds)
+
+    def model(self, a: int) -> BeaverModel:
+        return self.local[a] if self.local is not None else _model_of(self.aircraft[a])
+
+    def remote(self) -> _Job:
+        """This job without the models of this process (a worker builds its own)."""
+        return dataclasses.replace(self, local=None)
+
+
+_MODELS: dict[str, BeaverModel] = {}
+_MODELS_LOCK = threading.Lock()
+
+
+def _model_of(aircraft: Aircraft) -> BeaverModel:
+    """The model of ``aircraft``'s data, built once per process (keyed by every field, name and validity included)."""
+    if aircraft == default_model().aircraft:
+        return default_model()
+    key = json.dumps(aircraft.to_dict(), sort_keys=True)
+    with _MODELS_LOCK:
+        if key not in _MODELS:
+            _MODELS[key] = BeaverModel(aircraft)
+        return _MODELS[key]
+
+
+def _simulate_chunk(job: _Job, runs: Sequence[int]) -> _Chunk:
+    """Compute ``runs`` (all of one aircraft, point and input set) of ``job``."""
+    a, p, i, _ = job.run(runs[0])
+    model = job.model(a)
+    point = job.points[p]
+    if isinstance(point, Condition):
+        try:
+            point = _trim_point(point, model)
+        except (TrimError, ValueError) as exc:
+            refused = _Record(np.zeros(0), {}, _REFUSED, one_line(exc))
+            return _Chunk([refused] * len(runs), {}, {})
+    seeds = [job.run(k)[3] for k in runs]
+    plan = Plan.build(model, point, job.t_final, [job.inputs[i]] * len(runs), seeds, job.options)
+    results = plan.run(range(len(runs)))
+    units, groups = _names(results[0], job.signals)
+    names = job.signals if job.signals is not None else tuple(units)
+    kept = _kept([{name: res[name] for name in names} for res in results])
+    records = [
+        _Record(res.t, values, _STOPPED if res.stopped else _OK, res.stopped or "")
+        for res, values in zip(results, kept)
+    ]
+    return _Chunk(records, units, groups)
+
+
+def _names(res: SimResult, signals: tuple[str, ...] | None) -> tuple[dict[str, str], dict[str, tuple[str, ...]]]:
+    """Units and groups of the signals kept from the runs like ``res``; only states need no evaluation."""
+    model = default_model()
+    states = tuple(model.state_names)
+    if signals is not None and set(signals) <= set(states):
+        return {n: model.signal(n).unit for n in signals}, {"x": states}
+    units = res.units()
+    groups = {
+        "x": states,
+        "u": tuple(model.input_names),
+        "y": tuple(model.output_names),
+        "nav": tuple(res.nav),
+        "signals": tuple(res.signals),
+        "states": tuple(res.states),
+    }
+    if signals is None:
+        return units, groups
+    unknown = [n for n in signals if n not in units]
+    if unknown:
+        raise ParameterError(
+            "signals",
+            list(signals),
+            f"signals: {', '.join(map(repr, unknown))} "
+            f"{'is' if len(unknown) == 1 else 'are'} not a signal of these runs; valid: "
+            f"{', '.join(units)}",
+        )
+    return {n: units[n] for n in signals}, groups
+
+
+def _signal_names(signals: Sequence[str] | None) -> tuple[str, ...] | None:
+    """The ``signals`` argument as a tuple of names (None: keep every signal); a TypeError for a non-name."""
+    if signals is None:
+        return None
+    names = tuple(_sequence("signals", signals))
+    bad = [s for s in names if not isinstance(s, str)]
+    if bad:
+        raise ParameterTypeError("signals", list(names), f"signals = {list(names)!r}: {bad[0]!r} is not a signal name")
+    return names
+
+
+def _seed_list(seeds: Any, name: str) -> list[int]:
+    """The seeds of a batch as Python ints >= 0 (a list, tuple, range or 1-D integer array)."""
+    out = []
+    for k, s in enumerate(_sequence("seeds", seeds)):
+        seed = require_seed(s, name)
+        if seed is None:
+            raise ParameterError(
+                "seeds",
+                seeds,
+                f"seeds[{k}] = None: every seed must be an int >= 0 (a run without a seed is not reproducible)",
+            )
+        out.append(seed)
+    return out
+
+
+# -- simulation batches ----------------------------------------------------------------------------
+def simulate_batch(
+    point: TrimPoint | tuple[np.ndarray, np.ndarray] | Condition | None,
+    t_final: float,
+    *,
+    seeds: Sequence[int] | None = None,
+    inputs: Sequence[Mapping[str, Any] | None] | None = None,
+    points: Sequence[TrimPoint | tuple[np.ndarray, np.ndarray] | Condition] | None = None,
+    aircraft: Sequence[Aircraft] | None = None,
+    controllers: Sequence[Any] | None = None,
+    dt: float = 0.01,
+    wind: Any = None,
+    turbulence: Any = None,
+    xfix: Any = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-8,
+    model: BeaverModel | None = None,
+    nav: Any = None,
+    compiled: bool | None = None,
+    limits: bool = True,
+    method: str = "rk4",
+    max_step: float = 0.01,
+    ils_noise: bool | str = False,
+    signals: Sequence[str] | None = None,
+    client: Client | None = None,
+    chunk: int = RUNS_PER_TASK,
+    progress: Progress_ = None,
+    max_memory: float | None = None,
+    worker_timeout: float | None = WORKER_TIMEOUT,
+) -> BatchResult:
+    """Many simulations: one run per seed, input set, operating point and aircraft variant.
+
+    The runs are the product of the axes given (aircraft × points × inputs × seeds, the seed
+    varying fastest); an axis not given has one element (the point, no input, seed None, the
+    model's aircraft). Run k equals ``simulate(point, t_final, inputs, seed=seed, ...)`` bit for bit.
+
+    Parameters
+    ----------
+    point : TrimPoint, (x, u) or Condition, or None
+        The operating point of every run (a Condition is trimmed for each aircraft); None when
+        ``points`` is given.
+    t_final : float
+        End time [s].
+    seeds : list, range or 1-D array of int >= 0, optional
+        One run per seed (the seed of every noise: turbulence, ILS and sensor noise).
+    inputs : list of dict, optional
+        One run per input set (as `simulate`'s ``inputs``; None for none).
+    points : list of TrimPoint, (x, u) or Condition, optional
+        One run per operating point. A Condition that cannot be trimmed makes ``'trim refused'`` rows.
+    aircraft : list of Aircraft, optional
+        One run per aircraft variant (e.g. mass and inertia from `dataclasses.replace`); needs
+        points given as Conditions or (x, u), since a TrimPoint belongs to one aircraft.
+    signals : list of str, optional
+        The signals to keep (states, inputs, outputs, nav signals, labels, block states); every
+        one by default. Keeping only states skips evaluating the outputs (about twice the cost of
+        the integration). Memory: runs × output times × signals × 8 bytes, times `MEMORY_OVERHEAD`
+        at the peak.
+    client : dask.distributed.Client, optional
+        Run the chunks as tasks on this cluster; in this process when None.
+    chunk : int
+        Runs per chunk (one task); runs of one configuration only.
+    progress : bool or callable, optional
+        A progress bar (default: when there is more than one chunk), or a callable given
+        (runs done, runs in all) after each chunk.
+    max_memory : float, optional
+        Largest estimated peak memory [bytes] of the batch in this process; by default
+        `memory_limit` (`MEMORY_FRACTION` of the memory available). A larger batch is refused
+        before it starts (or when its first chunk shows it larger than expected).
+    worker_timeout : float or None
+        Seconds to wait while ``client``'s cluster has no worker (an adaptive cluster may start
+        some) before the batch is refused; None waits for ever.
+    controllers, dt, wind, turbulence, xfix, rtol, atol, model, nav, compiled, limits, method, max_step, ils_noise
+        As for `simulate`, the same for every run.
+
+    Returns
+    -------
+    BatchResult
+        One row per run, failed runs included, labelled by their seed, input set, point and aircraft.
+
+    Raises
+    ------
+    ParameterError
+        A value outside its range; ``seeds`` when the batch would take more than ``max_memory``;
+        ``client`` when its cluster has had no worker for ``worker_timeout`` seconds.
+    ParameterTypeError
+        A value of a type that is not accepted (a bool or str where a number is meant).
+    """
+    client = _check_client(client)
+    chunk = _check_chunk(chunk)
+    progress = _check_progress(progress)
+    worker_timeout = _check_worker_timeout(worker_timeout)
+    signals = _signal_names(signals)
+    t_final = require_finite("t_final", t_final, positive=True)
+    options = RunOptions.of(
+        dt=dt,
+        max_step=max_step,
+        wind=wind,
+        turbulence=turbulence,
+        xfix=xfix,
+        controllers=controllers,
+        nav=nav,
+        ils_noise=ils_noise,
+        limits=limits,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        compiled=compiled,
+    )
+    if points is not None and point is not None:
+        raise ParameterError(
+            "points",
+            points,
+            "point and points are both given: give point for one operating point or points for several",
+        )
+    if points is not None:
+        point_list = [_check_point(f"points[{k}]", pt) for k, pt in enumerate(_sequence("points", points))]
+    elif point is None:
+        raise ParameterTypeError(
+            "point",
+            point,
+            "point = None: give the operating point (a TrimPoint, an (x, u) pair or a flight Condition), or "
+            "points=[...] for several",
+        )
+    else:
+        point_list = [_check_point("point", point)]
+    if aircraft is not None:
+        if model is not None:
+            raise ParameterError(
+                "aircraft",
+                aircraft,
+                "model and aircraft are both given: give model for one aircraft or aircraft for variants",
+            )
+        variants = _sequence("aircraft", aircraft)
+        for k, ac in enumerate(variants):
+            if not isinstance(ac, Aircraft):
+                raise ParameterTypeError(f"aircraft[{k}]", ac, f"aircraft[{k}] = {ac!r} must be an Aircraft")
+        local = tuple(_model_of(ac) for ac in variants)
+    else:
+        local = (resolve_model(model),)
+        variants = [local[0].aircraft]
+    seed_list: list[int | None] = [None] if seeds is None else list(_seed_list(seeds, "seed"))
+    input_list = [None] if inputs is None else _sequence("inputs", inputs)
+    for k, item in enumerate(input_list):
+        if item is not None and not isinstance(item, Mapping):
+            raise ParameterTypeError(
+                f"inputs[{k}]",
+                item,
+                f"inputs[{k}] = {item!r} must be a mapping of signal name -> Signal or number, or None",
+            )
+    job = _Job(
+        t_final, options, tuple(variants), tuple(point_list), tuple(input_list), tuple(seed_list), signals, local
+    )
+    guard = _MemoryGuard(job.size, max_memory, seeds, "keep fewer signals (signals=[...]), use a larger dt")
+    m = local[0]
+    guard.expect(
+        math.floor(t_final / options.dt + 1e-9) + 1,
+        len(signals) if signals is not None else len(m.state_names) + len(m.input_names) + len(m.output_names),
+    )
+    if client is not None:
+        _dry_plan(job)
+    groups = _chunks(range(job.size), chunk, key=lambda k: job.run(k)[:3])  # runs of one configuration
+    remote = job if client is None else job.remote()
+    results = _execute(
+        _simulate_chunk,
+        [(remote, runs) for runs in groups],
+        [len(r) for r in groups],
+        client,
+        progress,
+        "simulating",
+        guard,
+        worker_timeout,
+    )
+    given = {"seed": seeds, "inputs": inputs, "point": points, "aircraft": aircraft}
+    axes = {axis: value is not None for axis, value in given.items()}
+    return _assemble([r for c in results for r in c.records], results, _labels(job, axes))
+
+
+def _check_point(name: str, point: Any) -> Any:
+    """``point`` if a TrimPoint, an (x, u) pair or a flight Condition, else a `ParameterTypeError` naming ``name``."""
+    if isinstance(point, (TrimPoint, Condition)) or (isinstance(point, tuple) and len(point) == 2):
+        return point
+    raise ParameterTypeError(
+        name, point, f"{name} = {point!r} must be a TrimPoint, an (x, u) pair or a flight Condition"
+    )
+
+
+def _dry_plan(job: _Job) -> None:
+    """Check the simulation options in this process before sending the job out (no compiled code is built)."""
+    model = job.model(0)
+    for pt in job.points:
+        if isinstance(pt, Condition):
+            try:
+                pt = _trim_point(pt, model)
+            except (TrimError, ValueError):
+                continue
+        Plan.build(
+            model,
+            pt,
+            job.t_final,
+            list(job.inputs),
+            [None] * len(job.inputs),
+            dataclasses.replace(job.options, compiled=False),
+        )
+        return
+
+
+def _labels(job: _Job, axes: dict[str, bool]) -> list[dict[str, Any]]:
+    """The coordinates of every run of ``job`` along the axes the batch was given."""
+    rows = []
+    for k in range(job.size):
+        a, p, i, seed = job.run(k)
+        row: dict[str, Any] = {}
+        if axes["aircraft"]:
+            row.update(aircraft=a, aircraft_name=job.aircraft[a].name)
+        if axes["point"]:
+            pt = job.points[p]
+            condition = pt.condition if isinstance(pt, TrimPoint) else pt if isinstance(pt, Condition) else "(x, u)"
+            row.update(point=p, condition=str(condition))
+        if axes["inputs"]:
+            row["inputs"] = i
+        if axes["seed"]:
+            row["seed"] = seed
+        rows.append(row)
+    return rows
+
+
+# -- approach batches ------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class _ApproachJob:
+    """The arguments of `beaver_cas.approach.ils_approach` but the seed, and the signals to keep (picklable)."""
+
+    options: dict[str, Any]
+    signals: tuple[str, ...] | None
+
+
+def _approach_chunk(job: _ApproachJob, seeds: Sequence[int]) -> _Chunk:
+    """``ils_approach(seed=seed, **job.options)`` for every seed, each up to the end of its approach."""
+    records: list[_Record] = []
+    units: dict[str, str] = {}
+    groups: dict[str, tuple[str, ...]] = {}
+    for seed in seeds:
+        try:
+            res = ils_approach(seed=seed, **job.options)
+        except TrimError as exc:
+            empty = {
+                "completed": False,
+                **{f"t_{flag}": math.nan for flag in _APPROACH_FLAGS},
+                "t_60": math.nan,
+                "yf_60": math.nan,
+                "d_gs_60": math.nan,
+            }
+            records.append(_Record(np.zeros(0), {}, _REFUSED, one_line(exc), empty))
+            continue
+        default = (*BeaverModel.state_names, *res.y, *_APPROACH_FLAGS)
+        units, groups = _names(res.run, job.signals if job.signals is not None else default)
+        n = res.t.size
+        (values,) = _kept([{name: np.asarray(res.run[name][:n]) for name in units}])
+        metrics = res.metrics()
+        if metrics["completed"]:
+            status, reason = _OK, ""
+        elif res.run.stopped:
+            status, reason = _STOPPED, res.run.stopped
+        else:
+            status = _STOPPED
+            reason = (
+                f"t_final = {res.t[-1]:.6g} s came before the end of the approach "
+                f"({res.y['hf'][-1]:.1f} m above the threshold)"
+            )
+        records.append(_Record(res.t, values, status, reason, metrics))
+    return _Chunk(records, units, groups)
+
+
+def approach_batch(
+    seeds: Sequence[int],
+    *,
+    intercept_heading_deg: float = 30.0,
+    turbulence: Dryden | None = None,
+    ils_noise: bool | str = False,
+    ils: ILS | None = None,
+    point: TrimPoint | None = None,
+    t_final: float | None = None,
+    signals: Sequence[str] | None = None,
+    client: Client | None = None,
+    chunk: int = RUNS_PER_TASK,
+    progress: Progress_ = None,
+    max_memory: float | None = None,
+    worker_timeout: float | None = WORKER_TIMEOUT,
+) -> BatchResult:
+    """A Monte Carlo of automatic ILS approaches: one `beaver_cas.approach.ils_approach` per seed.
+
+    Run k is exactly ``ils_approach(intercept_heading_deg, turbulence, ils_noise, seeds[k], ils,
+    point, t_final)`` up to the end of its approach (15 m above the threshold), bit for bit,
+    whatever the chunking or the worker.
+
+    Parameters
+    ----------
+    seeds : list of int >= 0
+        One approach per seed (the seed of the turbulence and the ILS noise).
+    intercept_heading_deg, turbulence, ils_noise, ils, point, t_final
+        As for `beaver_cas.approach.ils_approach`, the same for every run.
+    signals : list of str, optional
+        The signals to keep (any signal of the approach's `SimResult`); by default the states,
+        the ILS signals and the mode flags ``gs_coupled``, ``loc_coupled``. Memory: runs × about
+        18 000 output times (0.01 s over about 180 s) × signals × 8 bytes, times `MEMORY_OVERHEAD`
+        at the peak.
+    client, chunk, progress, max_memory, worker_timeout
+        As for `simulate_batch`.
+
+    Returns
+    -------
+    BatchResult
+        One row per seed. The run table holds, besides ``seed``, ``status`` (``'stopped'`` also for
+        an approach that did not come down to the threshold), ``reason`` and ``t_end``, the
+        columns of `beaver_cas.approach.ApproachResult.metrics`: ``completed``, ``t_gs_coupled``,
+        ``t_loc_coupled`` [s] and the deviations at `beaver_cas.approach.GATE_HEIGHT` ``t_60`` [s],
+        ``yf_60``, ``d_gs_60`` [m].
+    """
+    client = _check_client(client)
+    chunk = _check_chunk(chunk)
+    progress = _check_progress(progress)
+    worker_timeout = _check_worker_timeout(worker_timeout)
+    seed_list = _seed_list(seeds, "seeds")
+    require_finite("intercept_heading_deg", intercept_heading_deg)
+    if t_final is not None:
+        t_final = require_finite("t_final", t_final, positive=True)
+    for name, value, kind, what in (
+        ("turbulence", turbulence, Dryden, "a Dryden"),
+        ("ils", ils, ILS, "an ILS"),
+        ("point", point, TrimPoint, "a TrimPoint"),
+    ):
+        if value is not None and not isinstance(value, kind):
+            raise ParameterTypeError(name, value, f"{name} = {value!r} must be {what} or None")
+    ils_noise_model(ils_noise)
+    names = _signal_names(signals)
+    guard = _MemoryGuard(len(seed_list), max_memory, seeds, "keep fewer signals (signals=[...])")
+    times = _APPROACH_TIMES if t_final is None else min(_APPROACH_TIMES, math.floor(t_final / _APPROACH_DT) + 1)
+    guard.expect(times, len(names) if names is not None else len(BeaverModel.state_names) + len(_APPROACH_FLAGS))
+    job = _ApproachJob(
+        {
+            "intercept_heading_deg": intercept_heading_deg,
+            "turbulence": turbulence,
+            "ils_noise": ils_noise,
+            "ils": ils,
+            "point": point,
+            "t_final": t_final,
+        },
+        names,
+    )
+    parts = _chunks(seed_list, chunk)
+    results = _execute(
+        _approach_chunk,
+        [(job, part) for part in parts],
+        [len(p) for p in parts],
+        client,
+        progress,
+        "approaches",
+        guard,
+        worker_timeout,
+    )
+    return _assemble([r for c in results for r in c.records], results, [{"seed": s} for s in seed_list])
+
+
+# -- trim sweeps -----------------------------------------------------------------------------------
+def _trim_chunk(model: BeaverModel | Aircraft, conditions: list[Any]) -> pd.DataFrame:
+    """`beaver_cas.trim.trim_many` of ``conditions`` with ``model``, or on a worker with the model of that
+    aircraft (`_model_of`)."""
+    return trim_many(conditions, model if isinstance(model, BeaverModel) else _model_of(model), progress=False)
+
+
+def trim_sweep(
+    conditions: Iterable[Any],
+    model: BeaverModel | None = None,
+    progress: Progress_ = None,
+    *,
+    client: Client | None = None,
+    chunk: int = CONDITIONS_PER_TASK,
+    worker_timeout: float | None = WORKER_TIMEOUT,
+) -> pd.DataFrame:
+    """Trim many flight conditions, in this process or on a Dask cluster; failures are rows, not exceptions.
+
+    The conditions are solved in chunks of ``chunk`` (`beaver_cas.trim.trim_many` each: the conditions
+    of each kind by Newton's method in one mapped call, each that Newton does not settle as by
+    `beaver_cas.trim.trim`, warm-started from the nearest preceding condition of its kind, then once
+    more from the default guess); the chunks run here (``client=None``) or on the workers of
+    ``client``, and the frames are concatenated in the order of ``conditions`` (index 0 .. n-1). An
+    element that is not a flight condition, or whose settings are outside the aircraft's limits, is
+    a failed row too. ``progress`` and ``worker_timeout`` as for `simulate_batch`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per condition: ``condition`` (the object), ``kind``, ``success``, ``message``,
+        ``outside_validity`` (V outside the aircraft's validity range of airspeed,
+        `Aircraft.V_min`–`Aircraft.V_max`), ``residual``, ``iterations``, ``solve_time`` [s], the
+        12 states, ``de da dr df n pz``, the flight-path angle ``gamma`` [rad] and the turn rate
+        ``turn_rate`` (ψ̇) [rad/s]. A failed row keeps the kind, V, H, γ (NaN if p_z was given
+        instead) and ψ̇ that were asked for (NaN for an element that is not a condition); its
+        other numbers are NaN.
+    """
+    client = _check_client(client)
+    chunk = _check_chunk(chunk)
+    progress = _check_progress(progress)
+    worker_timeout = _check_worker_timeout(worker_timeout)
+    if isinstance(conditions, (str, bytes, Mapping, Condition)) or not isinstance(conditions, Iterable):
+        raise ParameterTypeError(
+            "conditions", conditions, f"conditions = {conditions!r} must be a list of flight conditions"
+        )
+    items = list(conditions)
+    if not items:
+        raise ParameterError("conditions", conditions, "conditions is empty: give at least one flight condition")
+    model = resolve_model(model)
+    parts = _chunks(items, chunk)
+    sent = model if client is None else model.aircraft
+    frames = _execute(
+        _trim_chunk,
+        [(sent, p) for p in parts],
+        [len(p) for p in parts],
+        client,
+        progress,
+        "trimming",
+        _unchecked,
+        worker_timeout,
+    )
+    return pd.concat(frames, ignore_index=True)
+
+
+def _unchecked(result: Any) -> None:
+    """A trim sweep's frames need no memory check (a row per condition)."""
