@@ -1,4 +1,4 @@
-"""The type checker over src/: the modules that type-check stay so (mypy, configured in pyproject.toml)."""
+"""The type checker over src/: the package type-checks and stays so (mypy, configured in pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -10,39 +10,49 @@ import pytest
 api = pytest.importorskip("mypy.api")
 
 ROOT = Path(__file__).resolve().parents[1]
-CLEAN = (
-    "_build",
-    "_fastcall",
-    "_ops",
-    "_rk4",
-    "_types",
-    "aerodynamics",
-    "atmosphere",
-    "environment",
-    "eom",
-    "forces",
-    "kinematics",
-    "model",
-    "propulsion",
-    "variables",
-)
-"""Modules that mypy passes; add a module once it is clean, until the list is the whole package."""
+PACKAGE = ROOT / "src" / "beaver_cas"
+PENDING: tuple[str, ...] = ()
+"""Top-level modules or subpackages of beaver_cas left out of the check while they are being restructured (none now:
+batch joined when its restructuring landed)."""
+
+
+def checked_files() -> list[Path]:
+    """Every module of the package but those of `PENDING` (a module or a subpackage of that name)."""
+    return sorted(p for p in PACKAGE.rglob("*.py") if _top(p.relative_to(PACKAGE).as_posix()) not in PENDING)
+
+
+def _top(relative: str) -> str:
+    """The top-level module or subpackage of beaver_cas that a file (path relative to the package) belongs to."""
+    return relative.split("/")[0].removesuffix(".py")
 
 
 @pytest.fixture(scope="module")
 def mypy(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., tuple[str, int]]:
-    """Run mypy on files with the project's configuration and one cache for the module: (report, exit status)."""
+    """Run mypy on files with the project's configuration and one cache for the module: (report, exit status).
+
+    Imported modules are analysed for their types but their errors are not reported (``--follow-imports=silent``),
+    so that a module of `PENDING` that the checked ones import does not fail the check.
+    """
     cache = str(tmp_path_factory.mktemp("mypy_cache"))
 
     def run(*files: str) -> tuple[str, int]:
-        report, errors, status = api.run(["--config-file", str(ROOT / "pyproject.toml"), "--cache-dir", cache, *files])
+        args = ["--config-file", str(ROOT / "pyproject.toml"), "--cache-dir", cache, "--follow-imports=silent", *files]
+        report, errors, status = api.run(args)
         return report + errors, status
 
     return run
 
 
-def test_clean_modules_type_check(mypy: Callable[..., tuple[str, int]]) -> None:
-    report, status = mypy(*(str(ROOT / "src" / "beaver_cas" / f"{name}.py") for name in CLEAN))
+def test_the_checked_files_are_the_package_but_the_pending_ones() -> None:
+    files = {p.relative_to(PACKAGE).as_posix() for p in checked_files()}
+    some = {"__init__.py", "_build.py", "model.py", "blocks.py", "batch/__init__.py", "cli/commands/linearize.py"}
+    assert some <= files, files
+    assert not any(_top(f) in PENDING for f in files), files
+    assert all((PACKAGE / name).exists() or (PACKAGE / f"{name}.py").exists() for name in PENDING), PENDING
+
+
+def test_the_package_type_checks(mypy: Callable[..., tuple[str, int]]) -> None:
+    report, status = mypy(*(str(p) for p in checked_files()))
     assert status == 0, report
 
 
@@ -51,3 +61,15 @@ def test_checker_finds_a_wrong_argument(mypy: Callable[..., tuple[str, int]], tm
     bad.write_text("from beaver_cas.kinematics import body_velocity\n\nbody_velocity('45', 0.1, 0.0)\n")
     report, status = mypy(str(bad))
     assert status == 1 and "bad.py:3: error" in report and "[arg-type]" in report, report
+
+
+def test_checker_finds_a_wrong_label_type(mypy: Callable[..., tuple[str, int]], tmp_path: Path) -> None:
+    """A Controller takes any sequence of labels (a list is fine) but not a sequence of numbers."""
+    bad = tmp_path / "labels.py"
+    bad.write_text(
+        "from beaver_cas.blocks import Controller\n\n"
+        "Controller('k', [], ['a'], ['b'], None, lambda x, u: u)\n"
+        "Controller('k', [], [1], ['b'], None, lambda x, u: u)\n"
+    )
+    report, status = mypy(str(bad))
+    assert status == 1 and "labels.py:4: error" in report and "labels.py:3:" not in report, report

@@ -32,6 +32,7 @@ import casadi as ca
 from . import actuators, sensors
 from ._checks import require_bool
 from ._ops import saturate, wrap
+from ._types import Scalar
 from .atmosphere import G0
 from .blocks import Controller
 from .errors import ParameterError, ParameterTypeError
@@ -130,7 +131,11 @@ def _saturations(law: Callable[[ca.SX, ca.SX], tuple[Any, Any, _Limits]], n_stat
                  n_inputs: int) -> dict[str, Callable[[ca.SX, ca.SX], Any]]:
     """`Controller.saturations` of a law that returns (ẋ, y, limits)."""
     names = list(law(ca.SX.sym("x", n_states), ca.SX.sym("u", n_inputs))[2])
-    return {name: (lambda x, u, name=name: law(x, u)[2][name]) for name in names}
+
+    def active(name: str) -> Callable[[ca.SX, ca.SX], Any]:
+        return lambda x, u: law(x, u)[2][name]
+
+    return {name: active(name) for name in names}
 
 
 def course_deviation(qdr: Any, course: float) -> Any:
@@ -213,8 +218,9 @@ class Autopilot:
     def __post_init__(self) -> None:
         if not isinstance(self.point, TrimPoint):
             raise ParameterTypeError("point", self.point, f"point = {self.point!r} is not a TrimPoint")
-        object.__setattr__(self, "model", resolve_model(self.model))
-        operating_point(self.point, self.model)
+        model = resolve_model(self.model)
+        object.__setattr__(self, "model", model)
+        operating_point(self.point, model)
         modes = self.modes
         pair = f"modes = {modes!r} must be a pair (symmetric, asymmetric), e.g. ('ALH', 'HH')"
         if not isinstance(modes, (str, tuple, list)):
@@ -235,7 +241,7 @@ class Autopilot:
             raise ParameterTypeError("vor", self.vor, f"vor = {self.vor!r} is not a VOR")
         if asym == "NAV" and self.vor is None:
             raise ParameterError("vor", None, "modes: NAV needs a vor")
-        object.__setattr__(self, "actuator_speed", _actuator_speed(self.actuator_speed, self.model))
+        object.__setattr__(self, "actuator_speed", _actuator_speed(self.actuator_speed, model))
         if self.altitude_filter not in (None, "quantizer", "moving_average"):
             message = f"altitude_filter = {self.altitude_filter!r} must be None, 'quantizer' or 'moving_average'"
             raise ParameterError("altitude_filter", self.altitude_filter, message)
@@ -273,7 +279,7 @@ class Autopilot:
         the blocks) and shared; building them costs about 20 ms.
         """
         key = (self.point.x.tobytes(), self.point.u.tobytes(), self.modes, self.ils, self.vor, self.altitude_filter,
-               self.actuator_speed, self.autothrottle, self.model.aircraft.fingerprint)  # fmt: skip
+               self.actuator_speed, self.autothrottle, resolve_model(self.model).aircraft.fingerprint)  # fmt: skip
         with _BLOCKS_LOCK:
             if key not in _BLOCKS:
                 if len(_BLOCKS) >= 64:
@@ -321,8 +327,8 @@ class Autopilot:
     def _trim_value(self, name: str) -> float:
         return self.point.values()[name]
 
-    def _nav_at_point(self) -> dict[str, float]:
-        out: dict[str, float] = {}
+    def _nav_at_point(self) -> dict[str, Scalar]:
+        out: dict[str, Scalar] = {}
         if self._uses_ils and self.ils is not None:
             out.update(self.ils.expressions(self.point.x))
         if self.modes[1] == "NAV" and self.vor is not None:
@@ -338,7 +344,7 @@ class Autopilot:
         """Filtered derivatives s/(s + 1) of ε_gs and Γ_loc (absolute values)."""
         names = [n for n, used in (("eps_gs", self.modes[0] == "GS"), ("Gamma_loc", self.modes[1] == "LOC")) if used]
         at = self._nav_at_point()
-        absolute = [at[n] for n in names]
+        absolute = [float(at[n]) for n in names]
         return Controller(
             "ap_rate_filters", [f"{n}_lag" for n in names], names, [f"{n}_rate" for n in names],
             dynamics=lambda x, u: ca.vertcat(*(u[i] + absolute[i] - x[i] for i in range(len(names)))),
@@ -419,7 +425,7 @@ class Autopilot:
             limits = _Limits()
             k = gains(V0 + s["V_meas"])
             dtheta = s["theta"]
-            derivs = [None]
+            derivs: list[ca.SX] = []
             if sym == "PAH":
                 theta_ref, feedback = s["theta_ref"], dtheta
             else:
@@ -438,11 +444,11 @@ class Autopilot:
                 theta_ref = outer / k["K_theta"]
             error = limits.clip("theta_ref", theta_ref, *THETA_REF_RANGE) - feedback
             u1 = limits.clip("pitch_error", k["K_theta"] * error, -2 * DEG, 2 * DEG)
-            derivs[0] = limits.integrator("pah_integral", x[0], k["K_i_theta"] * u1, 10 * DEG)
+            integral = limits.integrator("pah_integral", x[0], k["K_i_theta"] * u1, 10 * DEG)
             phi, q, r = s["phi"] + ph0, s["q"] + q0, s["r"] + r0
             q_tc = r * ca.tan(phi) + k["K_tc"] * (1 / ca.cos(phi) - 1)
             de = u1 + x[0] - k["K_q"] * (q - q_tc)
-            return ca.vertcat(*derivs), limits.clip("de_ref", de, -COMMAND_MAX, COMMAND_MAX), limits
+            return ca.vertcat(integral, *derivs), limits.clip("de_ref", de, -COMMAND_MAX, COMMAND_MAX), limits
 
         return Controller("ap_symmetric", states, names, ["de_ref"], lambda x, u: law(x, u)[0],
                           lambda x, u: law(x, u)[1], units={"de_ref": "rad"},
@@ -470,7 +476,7 @@ class Autopilot:
             s = _Signals(names, u)
             limits = _Limits()
             k = gains(V0 + s["V_meas"])
-            derivs = [None]
+            derivs: list[ca.SX] = []
             if asym == "RAH":
                 phi_ref = s["phi_ref"]
             else:
@@ -489,13 +495,13 @@ class Autopilot:
                     phi_ref = (1 - s["nav_coupled"]) * phi_ref + s["nav_coupled"] * nav
             error = limits.clip("phi_ref", phi_ref, -PHI_REF_MAX, PHI_REF_MAX) - s["phi"]
             u1 = limits.clip("roll_error", k["K_phi"] * error, -3.75 * DEG, 3.75 * DEG)
-            derivs[0] = limits.integrator("rah_integral", x[0], k["K_i_phi"] * u1, 1 * DEG)
+            integral = limits.integrator("rah_integral", x[0], k["K_i_phi"] * u1, 1 * DEG)
             phi, r = s["phi"] + ph0, s["r"] + r0
             da = u1 + x[0] + k["d_ar"] * r
             dr = k["K_r"] * (G0 / (V0 + s["V_meas"])) * ca.sin(phi) + (k["d_rr"] - k["K_r"]) * r
             commands = ca.vertcat(limits.clip("da_ref", da, -COMMAND_MAX, COMMAND_MAX),
                                   limits.clip("dr_ref", dr, -COMMAND_MAX, COMMAND_MAX))
-            return ca.vertcat(*derivs), commands, limits
+            return ca.vertcat(integral, *derivs), commands, limits
 
         return Controller("ap_asymmetric", states, names, ["da_ref", "dr_ref"], lambda x, u: law(x, u)[0],
                           lambda x, u: law(x, u)[1], units={"da_ref": "rad", "dr_ref": "rad"},

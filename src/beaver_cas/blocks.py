@@ -90,7 +90,7 @@ class Controller:
     name : str
         Block name (prefixes its state names in results and linear models).
     states : sequence of str
-        State names (may be empty for a static block).
+        State names (may be empty for a static block); stored as a tuple, like the labels.
     inputs, outputs : sequence of str
         Labels that wire the block (see `beaver_cas.simulate.simulate`).
     dynamics : callable (x, u) -> expression, optional
@@ -101,7 +101,7 @@ class Controller:
         Sample time [s] of a discrete block (sampled and held on the simulation grid); None for
         a continuous block.
     initial : sequence of float, optional
-        Initial state (zeros by default).
+        Initial state (zeros by default); stored as a tuple of floats.
     hold : callable (x_next, y_k, s) -> expression, optional
         Discrete blocks only: the output at s seconds after the sample (default: y_k held).
     noise : int
@@ -122,13 +122,13 @@ class Controller:
     """
 
     name: str
-    states: tuple[str, ...]
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
+    states: Sequence[str]
+    inputs: Sequence[str]
+    outputs: Sequence[str]
     dynamics: Expression | None
     output: Expression
     dt: float | None = None
-    initial: tuple[float, ...] | None = None
+    initial: Sequence[float] | None = None
     hold: Callable[[ca.SX, ca.SX, ca.SX], Any] | None = None
     noise: int = 0
     noise_sample_time: float | None = None
@@ -174,14 +174,14 @@ class Controller:
         x = ca.SX.sym(f"{self.name}_x", nx)
         u = ca.SX.sym(f"{self.name}_u", len(self.inputs) + self.noise)
         what = f"{owner}"
-        f = _column(self.dynamics(x, u), nx, f"{what} dynamics") if nx else ca.SX(0, 1)
+        f = _column(self.dynamics(x, u), nx, f"{what} dynamics") if nx and self.dynamics is not None else ca.SX(0, 1)
         g = _column(self.output(x, u), len(self.outputs), f"{what} output")
         if not isinstance(self.saturations, Mapping):
             raise ParameterTypeError(f"{owner}.saturations", self.saturations, f"{owner}.saturations must be a mapping "
                                      "of name -> callable (x, u) -> expression")
-        for key in self.saturations:
-            if not isinstance(key, str) or not _LABEL.match(key):
-                raise ParameterError(f"{owner}.saturations", key, f"{owner}: saturation name {key!r} must be an "
+        for label in self.saturations:
+            if not isinstance(label, str) or not _LABEL.match(label):
+                raise ParameterError(f"{owner}.saturations", label, f"{owner}: saturation name {label!r} must be an "
                                      "identifier")
         set_(self, "saturations", dict(self.saturations))
         active = [_column(fn(x, u), 1, f"{what} saturation {key!r}") for key, fn in self.saturations.items()]

@@ -38,6 +38,7 @@ from ._checks import names_in, require_bool, require_unique
 from ._fastcall import FastFunction
 from ._ops import saturate
 from ._rk4 import rk4_step
+from ._types import Scalar
 from .blocks import Controller
 from .environment import Environment
 from .errors import ParameterError
@@ -135,7 +136,7 @@ class Loop:
                                  "block its own name")
         self.continuous = [b for b in blocks if not b.discrete]
         self.discrete = [b for b in blocks if b.discrete]
-        self.rates = tuple(sorted({b.dt for b in self.discrete}))  # type: ignore[type-var]
+        self.rates = tuple(sorted({b.dt for b in self.discrete if b.dt is not None}))
         sources = []
         if cfg.env.turbulence is not None:
             sources.append(NoiseSource("turbulence", 3, cfg.env.turbulence.sample_time))
@@ -293,7 +294,7 @@ class Loop:
         block_dot, d_new, active = {}, {}, []
         for b in self.cfg.blocks:
             ub = ca.vertcat(*(deviation[lab] for lab in b.inputs), noise.get(b.name, ca.SX(0, 1)))
-            if b.discrete:
+            if b.dt is not None:
                 xd, yh, tl = (ds[f"{b.name}:{part}"] for part in ("state", "held", "time"))
 
                 def held(xs: ca.SX, ys: ca.SX, s: ca.SX, b: Controller = b) -> ca.SX:
@@ -362,11 +363,12 @@ class Loop:
         resolved = ca.substitute([exprs[k] for k in keys], syms, vals)
         return dict(zip(keys, resolved))
 
-    def _stop_condition(self, x: ca.SX, y: ca.SX, nav: dict[str, ca.SX], labels: dict[str, ca.SX]) -> ca.SX:
+    def _stop_condition(self, x: ca.SX, y: ca.SX, nav: Mapping[str, Scalar], labels: Mapping[str, ca.SX]) -> ca.SX:
         """How many of the stop conditions hold (absolute values of states, outputs, nav signals, labels)."""
         m = self.model
         count = ca.SX(0.0)
         for name, op, value in self.cfg.stops:
+            signal: Scalar
             if name in m.state_names:
                 signal = x[m.state_names.index(name)]
             elif name in m.output_names:
@@ -391,7 +393,7 @@ class Loop:
         self.instant = ca.Function("instant", [z, d, w, p], [d_new], ["z", "d", "w", "p"], ["d_new"])
         outs = [ca.substitute(flow[k], t, self.slot_start(w)) for k in SIGNALS]
         at = ca.Function("at", [z, d, w, p], outs)
-        values = at(z, self.instant(z, d, w, p), w, p)
+        values = at.call([z, self.instant(z, d, w, p), w, p])
         self.signals = ca.Function("signals", [z, d, w, p], values, ["z", "d_prev", "w", "p"], list(SIGNALS))
         self.signal = {k: ca.Function(f"signal_{k}", [z, d, w, p], [v], ["z", "d_prev", "w", "p"], [k])
                        for k, v in zip(SIGNALS, values)}  # fmt: skip
@@ -419,13 +421,17 @@ class Loop:
         zd is a trajectory column (`Loop.split`): its monitor rows are ignored on input and set to
         `Loop.monitor` at the slot's start on output.
         """
-        if substeps == 1:
-            zd, w, p = ca.SX.sym("zd", self.n_traj), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
-            z, d, _ = self.split(zd)
-            t0, h = self.slot_start(w), self.slot_length(w)
-            d1 = self.instant(z, d, w, p)
-            z_next = rk4_step(lambda zs, s: self.flow(zs, d1, t0 + s, w, p), z, h)
-            return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))])
+        if substeps != 1:
+            return self._rk4_substeps(substeps)
+        zd, w, p = ca.SX.sym("zd", self.n_traj), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
+        z, d, _ = self.split(zd)
+        t0, h = self.slot_start(w), self.slot_length(w)
+        d1 = self.instant(z, d, w, p)
+        z_next = rk4_step(lambda zs, s: self.flow(zs, d1, t0 + s, w, p), z, h)
+        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))])
+
+    def _rk4_substeps(self, substeps: int) -> ca.Function:
+        """`rk4_slot` of several substeps: one SX Function of a substep, called ``substeps`` times in an MX graph."""
         zs, ds, ts, ws, ps = (ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1),
                                                               ("w", self.nw), ("p", self.np)))
         step = ca.Function("substep", [zs, ds, ts, ws, ps],

@@ -265,7 +265,7 @@ class Condition:
         m = self.motion(TrimVariables(V, alpha, gamma, g, unknown[self.lateral_unknown], own))
         state = {"V": V, "alpha": alpha, "beta": m.beta, **m.rates._asdict(), "psi": par["psi"], "theta": m.theta,
                  "phi": m.phi, "xe": 0.0, "ye": 0.0, "H": par["H"]}  # fmt: skip
-        still_air = dict.fromkeys(U.names[U.slice("wind")] + U.names[U.slice("wind_rates")], 0.0)
+        still_air: dict[str, Scalar] = dict.fromkeys(U.names[U.slice("wind")] + U.names[U.slice("wind_rates")], 0.0)
         inputs = {"de": unknown["de"], "da": unknown["da"], "dr": unknown["dr"], "df": par["df"], "n": par["n"],
                   "pz": pz, **still_air}  # fmt: skip
         return ca.vertcat(*(state[name] for name in X.names)), ca.vertcat(*(inputs[name] for name in U.names))

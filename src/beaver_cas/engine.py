@@ -31,8 +31,8 @@ import os
 import sys
 import tempfile
 import threading
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
@@ -80,6 +80,8 @@ STEP_MEMORY = 64
 TIME_RESOLUTION = 1e-9
 """Instants closer than this fraction of max(1 s, t_final) are one grid point."""
 
+_T = TypeVar("_T")
+
 
 def _constant(value: float) -> Signal:
     return Piecewise((-math.inf,), (value,), (0.0,))
@@ -96,7 +98,7 @@ class Simulator:
         self._functions: dict[tuple[Any, ...], Any] = {}
         self._modes: dict[tuple[bytes, ...], tuple[float, str]] = {}
 
-    def _cached(self, key: tuple[Any, ...], build):  # type: ignore[no-untyped-def]
+    def _cached(self, key: tuple[Any, ...], build: Callable[[], _T]) -> _T:
         with self._lock:
             if key not in self._functions:
                 self._functions[key] = build()
@@ -286,7 +288,7 @@ class Plan:
         sim = simulator(model, cfg, compiled)
         loop = sim.loop
         # instants: noise samples, discrete samples, breakpoints, gust starts
-        owner = {b.dt: f"controller {b.name!r}: dt" for b in loop.discrete}
+        owner = {b.dt: f"controller {b.name!r}: dt" for b in loop.discrete if b.dt is not None}
         periods = {**{src.sample_time: f"{src.name} noise sample_time" for src in loop.noise_sources}, **owner}
         for period, name in periods.items():
             _require_resolvable(period, t_final, name)
@@ -654,14 +656,17 @@ def _non_finite(plan: Plan, run: int, col: np.ndarray, j: int) -> str:
 def _slot_by_slot(plan: Plan, run: int) -> tuple[np.ndarray, int, str]:
     """The states after each slot up to the one where the integrator fails, their count, and why."""
     fn = plan.sim.runner(plan, 1, 1)
-    zd, out = plan.zd0[run], []
-    W = plan.W[run]
+    zd, W = plan.zd0[run], plan.W[run]
+    out: list[np.ndarray] = []
     for j in range(plan.T.size - 1):
-        try:
-            with _captured_stderr() as err:
+        failure: RuntimeError | None = None
+        with _captured_stderr() as err:
+            try:
                 (zd,) = fn(zd, W[:, j], plan.p[run])
-        except RuntimeError as exc:
-            lines = [*err.lines(), *str(exc).strip().splitlines()]
+            except RuntimeError as exc:
+                failure = exc
+        if failure is not None:
+            lines = [*err.lines(), *str(failure).strip().splitlines()]
             summary = lines[-1][:160] if lines else "no message"
             why = f"integrator failed after t = {plan.T[j]:.4g} s ({summary}; {len(lines)} lines of solver output)"
             return (np.array(out).T if out else np.zeros((zd.size, 0))), len(out), why
@@ -690,7 +695,7 @@ _STDERR_LOCK = threading.Lock()
 
 
 @contextlib.contextmanager
-def _captured_stderr():  # type: ignore[no-untyped-def]
+def _captured_stderr() -> Iterator[_Stderr]:
     """Send file descriptor 2 (CasADi's and the solvers' C-level messages) to a temporary file."""
     err = _Stderr()
     with _STDERR_LOCK:

@@ -6,6 +6,11 @@ message names the parameter, the value received and the valid range.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .conditions import Condition
+
 
 class BeaverError(Exception):
     """Base class of every beaver_cas error."""
@@ -84,7 +89,7 @@ class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API pro
 
     Attributes
     ----------
-    condition : object
+    condition : Condition
         The flight condition that was asked for.
     status : str
         The solver's status: IPOPT's return status, or ``'Root_Outside_Bounds'`` when Newton's
@@ -96,7 +101,7 @@ class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API pro
     """
 
     def __init__(
-        self, condition: object, status: str, residuals: dict[str, float], active_bounds: tuple[str, ...]
+        self, condition: Condition, status: str, residuals: dict[str, float], active_bounds: tuple[str, ...]
     ) -> None:
         self.condition = condition
         self.status = status

@@ -237,7 +237,7 @@ def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | No
         meta["trim"] = point.to_dict()
         arrays.update(x=point.x, u=point.u)
     buffer = io.BytesIO()
-    np.savez(buffer, **matrices, meta=np.array(json.dumps(meta)), **arrays)
+    np.savez(buffer, allow_pickle=False, **matrices, meta=np.array(json.dumps(meta)), **arrays)
     write_atomically(path, buffer.getvalue(), "linear model file")
 
 
@@ -301,7 +301,7 @@ def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
     if "trim" in meta and not isinstance(meta["trim"], dict):
         raise LinearModelFileError(f"{path}: meta['trim'] must be a JSON object, got {type(meta['trim']).__name__}")
     n, m, p = len(states), len(inputs), len(outputs)
-    shapes = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+    shapes: dict[str, tuple[int, ...]] = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
     if ("x" in arrays) != ("u" in arrays):
         only = "x" if "x" in arrays else "u"
         raise LinearModelFileError(f"{path}: the operating point needs both x and u, found only {only}")

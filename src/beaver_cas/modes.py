@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, SupportsIndex, overload
 
 import control
 import numpy as np
@@ -33,6 +34,9 @@ import pandas as pd
 
 from .errors import ParameterError, ParameterTypeError
 from .variables import X
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 SYMMETRIC = frozenset({"V", "alpha", "q", "theta", "xe", "H"})
 ASYMMETRIC = frozenset({"beta", "p", "r", "phi", "psi", "ye"})
@@ -102,7 +106,13 @@ class Modes(list[Mode]):
     name; a `KeyError` lists the names present).
     """
 
-    def __getitem__(self, key):  # type: ignore[no-untyped-def, override]
+    @overload
+    def __getitem__(self, key: SupportsIndex | str) -> Mode: ...
+
+    @overload
+    def __getitem__(self, key: slice) -> list[Mode]: ...
+
+    def __getitem__(self, key: SupportsIndex | str | slice) -> Mode | list[Mode]:
         if isinstance(key, str):
             for mode in self:
                 if mode.name == key:
@@ -130,7 +140,7 @@ class Modes(list[Mode]):
         with pd.option_context("display.width", 160, "display.max_columns", 20, "display.precision", 4):
             return self.to_frame().to_string(index=False)
 
-    def plot(self, ax=None, slow: bool = False):  # type: ignore[no-untyped-def]
+    def plot(self, ax: Axes | None = None, slow: bool = False) -> Axes:
         """Plot the poles in the complex plane, labelled by mode; returns the matplotlib Axes.
 
         ``slow=True`` zooms on the slow modes (phugoid, spiral, altitude, heading, position):
@@ -183,7 +193,7 @@ def _name(lam: complex, part: dict[str, float], owner: Mapping[str, str]) -> str
     part = {k: v for k, v in part.items() if k in AIRCRAFT}
     top = max(part, key=part.__getitem__) if part else None
     if abs(lam) < _ZERO_TOL:
-        return _INTEGRATORS.get(top, "unknown")  # type: ignore[arg-type]
+        return _INTEGRATORS.get(top, "unknown") if top is not None else "unknown"
     if top == "H":
         return "altitude"
     g = part.get

@@ -265,7 +265,8 @@ class ILS:
     def expressions(self, x: ca.SX | np.ndarray, noise: tuple[Scalar, Scalar] | None = None) -> dict[str, Scalar]:
         """The signals at the aircraft state x (12), with the receiver's ``noise`` currents if given
         (see `signals`): expressions of a CasADi x, floats for numbers."""
-        return self.signals(*(x[X.index(name)] for name in ("xe", "ye", "H")), noise=noise)
+        xe, ye, H = (x[X.index(name)] for name in ("xe", "ye", "H"))
+        return self.signals(xe, ye, H, noise=noise)
 
     @staticmethod
     def rate_filter() -> control.TransferFunction:
@@ -448,7 +449,7 @@ def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
 def nav_function(items: tuple[Navaid, ...]) -> tuple[ca.Function, tuple[str, ...]]:
     """Function x (12) → (signals, their exact Jacobian), and the names; built once per set of navaids."""
     x = ca.SX.sym("x", N_X)
-    exprs: dict[str, ca.SX] = {}
+    exprs: dict[str, Scalar] = {}
     for item in items:
         exprs.update(item.expressions(x))
     names = tuple(exprs)

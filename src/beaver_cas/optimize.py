@@ -613,7 +613,8 @@ class TrajectoryProblem:
         Z = ca.MX.sym("Z", N_X, N + 1)
         W = ca.MX.sym("W", nc, N)
         tau = ca.MX.sym("tau") if free_time else ca.MX(1.0)
-        T = (self.t_guess if free_time else self.t_final) * tau
+        duration = self.t_guess if self.t_final is None else self.t_final
+        T = duration * tau
         X = ca.repmat(ca.DM(x_ref), 1, N + 1) + ca.repmat(ca.DM(S), 1, N + 1) * Z
         C = ca.repmat(ca.DM(c_ref), 1, N) + ca.repmat(ca.DM(Sc), 1, N) * W
         h = T / N
@@ -622,7 +623,7 @@ class TrajectoryProblem:
         g_parts: list[ca.MX] = []
         lbg: list[np.ndarray] = []
         ubg: list[np.ndarray] = []
-        t_nodes = np.linspace(0.0, self.t_guess if free_time else self.t_final, N + 1)
+        t_nodes = np.linspace(0.0, duration, N + 1)
         row = 0
 
         def add(kind: str, name: str, expr: ca.MX, lo: np.ndarray, hi: np.ndarray, scale: np.ndarray, unit: str,
@@ -670,9 +671,9 @@ class TrajectoryProblem:
 
         path_outputs = [n for n in self._bounds if n in model.output_names]
         if path_outputs:
-            fn = sym.select(path_outputs)
-            right = fn.map(N)(X[:, :N], C)
-            left = fn.map(N)(X[:, 1:], C)
+            select = sym.select(path_outputs)
+            right = select.map(N)(X[:, :N], C)
+            left = select.map(N)(X[:, 1:], C)
             needs_c0 = [bool(ca.depends_on(sym.expression(n), sym.c)) for n in path_outputs]
             for i, name in enumerate(path_outputs):
                 lo, hi = self._bounds[name]
@@ -759,7 +760,7 @@ class TrajectoryProblem:
         return np.concatenate([*parts, [1.0] if free_time else []])
 
 
-class _Signals(dict):  # type: ignore[type-arg]
+class _Signals(dict[str, ca.SX]):
     """The named symbols given to an objective callable; an unknown name is a `ParameterError` naming ``parameter``."""
 
     def __init__(self, parameter: str, named: Mapping[str, ca.SX]) -> None:
@@ -878,7 +879,7 @@ class _Symbols:
         h = ca.SX.sym("h")
         dt = h / substeps
 
-        def rate(z: ca.SX, _s: ca.SX) -> ca.SX:
+        def rate(z: ca.SX, _s: ca.SX | float) -> ca.SX:
             return ca.vertcat(self.xdot(z[:N_X], self.c), running(z[:N_X], self.c))
 
         z = ca.vertcat(x0, 0.0)

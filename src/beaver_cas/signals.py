@@ -61,7 +61,7 @@ class Signal:
     def __radd__(self, other: object) -> Signal:
         if other == 0:  # support sum([...])
             return self
-        return NotImplemented  # type: ignore[return-value]
+        return NotImplemented
 
 
 @dataclasses.dataclass(frozen=True)

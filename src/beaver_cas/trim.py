@@ -40,6 +40,7 @@ import casadi as ca
 import numpy as np
 
 from ._fastcall import FastFunction
+from ._types import Scalar
 from .conditions import COMMON_PARAMETERS, Condition, WingsLevel
 from .errors import AircraftMismatchError, ParameterError, ParameterTypeError, TrimError
 from .model import BeaverModel
@@ -115,9 +116,13 @@ class _Problem:
         xdot = model.f(x, u)
         y = model.outputs(x, u)
         index = model.output_names.index
-        cost = {None: 0.0, "power": y[index("P_kW")], "climb_rate": -y[index("Hdot")],
-                "climb_angle": -y[index("gamma")]}[objective]  # fmt: skip
-        self._nlp = {"x": w, "p": P, "f": cost, "g": xdot[TRIM_EQUATIONS]}
+        costs: dict[str | None, Scalar] = {
+            None: 0.0,
+            "power": y[index("P_kW")],
+            "climb_rate": -y[index("Hdot")],
+            "climb_angle": -y[index("gamma")],
+        }
+        self._nlp = {"x": w, "p": P, "f": costs[objective], "g": xdot[TRIM_EQUATIONS]}
         self._idle = [ca.nlpsol("trim", "ipopt", self._nlp, _IPOPT_OPTIONS)]
         self._idle_lock = threading.Lock()
         bounds = trim_bounds(model.aircraft)
@@ -280,7 +285,7 @@ def _require_condition(cond: object) -> Condition:
 def _require_method(method: object) -> Method:
     if method not in ("auto", "newton", "ipopt"):
         raise ParameterError("method", method, f"method = {method!r} must be 'auto', 'newton' or 'ipopt'")
-    return method  # type: ignore[return-value]
+    return method
 
 
 def _trim(cond: Condition, model: BeaverModel, w0: np.ndarray | None, method: Method) -> tuple[TrimPoint, np.ndarray]:
@@ -340,7 +345,7 @@ def _sweep_outcomes(conditions: list[Any], model: BeaverModel, show: bool) -> li
             outcomes[i] = exc
             continue
         groups.setdefault(cond.trim_key(), []).append(i)
-    solved = []
+    solved: list[tuple[int, _Problem, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]] = []
     for idx in groups.values():
         problem = _problem(model, conditions[idx[0]])
         P = np.array([conditions[i].parameter_values() for i in idx]).T
@@ -349,11 +354,12 @@ def _sweep_outcomes(conditions: list[Any], model: BeaverModel, show: bool) -> li
         each = (time.perf_counter() - start) / len(idx)
         solved.extend((i, problem, P[:, j], W[:, j], XS[:, j], US[:, j], XD[:, j], each) for j, i in enumerate(idx))
     warm: dict[int, np.ndarray] = {}
+    rows: Iterable[tuple[int, _Problem, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]] = solved
     if show:
         from rich.progress import track
 
-        solved = track(solved, description="trimming", transient=True)
-    for i, problem, P, w, x, u, xdot, each in solved:
+        rows = track(solved, description="trimming", transient=True)
+    for i, problem, P, w, x, u, xdot, each in rows:
         cond = conditions[i]
         outcome = _judge_newton(cond, problem, P, w, x, u, xdot, each)
         if outcome is None:

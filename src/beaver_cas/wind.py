@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -185,23 +185,27 @@ class Gust(Wind):
         x = ca.fmin(ca.fmax(V_ref * (t - self.start), 0.0), self.length)
         v = 0.5 * self.amplitude * (1.0 - ca.cos(math.pi * x / self.length))
         unit = _AXES[self.direction] if isinstance(self.direction, str) else self.direction
-        return tuple(v * c for c in unit)  # type: ignore[return-value]
+        return v * unit[0], v * unit[1], v * unit[2]
 
 
-def _triple(owner: str, name: str, value: float | Sequence[float]) -> tuple[float, float, float]:
+def _triple(owner: str, name: str, value: object) -> tuple[float, float, float]:
     """``value`` as three floats: one number (numpy scalars and 0-d arrays too) for all three, or three numbers."""
     where = f"{owner}.{name}"
     message = f"{where} = {value!r} must be one number or three (u, v, w)"
+    values: tuple[object, ...]
     if isinstance(value, (bool, np.bool_)) or _real(value) is not None:
         values = (value,) * 3
-    else:
+    elif isinstance(value, Iterable):
         try:
-            values = tuple(value)  # type: ignore[arg-type]
+            values = tuple(value)
         except TypeError:
             raise ParameterTypeError(where, value, message) from None
+    else:
+        raise ParameterTypeError(where, value, message)
     if len(values) != 3:
         raise ParameterError(where, value, message)
-    return tuple(require_finite(f"{owner}.{name}[{i}]", v) for i, v in enumerate(values))  # type: ignore[return-value]
+    u, v, w = (require_finite(f"{owner}.{name}[{i}]", item) for i, item in enumerate(values))
+    return u, v, w
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,11 +230,12 @@ class Dryden:
     sample_time: float = 0.1
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "sigma", _triple("Dryden", "sigma", self.sigma))
-        object.__setattr__(self, "L", _triple("Dryden", "L", self.L))
-        if min(self.sigma) < 0.0:  # type: ignore[arg-type]
+        sigma, L = _triple("Dryden", "sigma", self.sigma), _triple("Dryden", "L", self.L)
+        object.__setattr__(self, "sigma", sigma)
+        object.__setattr__(self, "L", L)
+        if min(sigma) < 0.0:
             raise ParameterError("Dryden.sigma", self.sigma, f"Dryden.sigma = {self.sigma!r} must be >= 0 m/s")
-        if min(self.L) <= 0.0:  # type: ignore[arg-type]
+        if min(L) <= 0.0:
             raise ParameterError("Dryden.L", self.L, f"Dryden.L = {self.L!r} must be > 0 m")
         object.__setattr__(self, "sample_time", require_finite("Dryden.sample_time", self.sample_time))
         if self.sample_time <= 0.0:

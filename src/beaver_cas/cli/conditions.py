@@ -85,7 +85,8 @@ def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any
 
     ``names`` are the options (Python names) of the fields of ``kind`` that declare one.
     """
-    option, unit = field.metadata["option"], field.metadata.get("unit")
+    option: str = field.metadata["option"]
+    unit: str = field.metadata.get("unit", "")
     if (unit in DEGREES) != option.endswith("-deg"):
         raise ParameterTypeError(where, option, f"{where}: its option --{option} must end in -deg exactly when the "
                                  "field is in rad or rad/s (the option takes degrees), but the field is in "
@@ -102,7 +103,7 @@ def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any
         attrs.update(type=float, help=f"{field.metadata['help']} [{DEGREES.get(unit, unit)}]{_range_text(field)}.")
     if kind is None:
         default = _COMMON_DEFAULTS.get(field.name, field.default)
-        if default is not None:
+        if default is not None and default is not dataclasses.MISSING:
             attrs.update(default=math.degrees(default) if unit in DEGREES else default, show_default=True)
     return ConditionOption([f"--{option}", option.replace("-", "_")], kind=kind, field=field.name,
                            needs=tuple(names[n] for n in field.metadata["needs"]), **attrs)  # fmt: skip
@@ -184,9 +185,9 @@ def condition_from_options(options: Mapping[str, Any], params: Iterable[click.Pa
     own: dict[type[Condition], dict[str, Any]] = {}
     shown: dict[type[Condition], list[str]] = {}
     for p in params:
-        if not isinstance(p, ConditionOption) or options.get(p.name) is None:  # type: ignore[arg-type]
+        if not isinstance(p, ConditionOption) or options.get(p.name) is None:
             continue
-        value = p.field_value(options[p.name])  # type: ignore[index]
+        value = p.field_value(options[p.name])
         if p.kind is None:
             common[p.field] = value
         else:

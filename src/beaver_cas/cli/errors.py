@@ -88,7 +88,7 @@ def _refuse_ignored_options(ctx: click.Context) -> None:
     """A usage error for options that the chosen mode would ignore (given explicitly, not defaults)."""
     conditions = [p for p in ctx.command.params if isinstance(p, ConditionOption)]
     if _given(ctx, "trim_file"):
-        ignored = [p.opts[0] for p in conditions if _given(ctx, p.name)]  # type: ignore[arg-type]
+        ignored = [p.opts[0] for p in conditions if _given(ctx, p.name)]
         if ignored:
             raise click.UsageError(f"--trim takes the flight condition from the file, so {', '.join(ignored)} would "
                                    "be ignored: drop them, or drop --trim to trim a new condition", ctx)

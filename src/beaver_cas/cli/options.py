@@ -40,7 +40,7 @@ class InputFile(click.Path):
         super().__init__(exists=True, dir_okay=False, path_type=Path)
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Path:
-        path = Path(super().convert(value, param, ctx))
+        path = Path(os.fsdecode(super().convert(value, param, ctx)))
         try:
             kind = not_regular(os.stat(path).st_mode)
         except OSError as exc:  # removed since click looked
@@ -67,7 +67,7 @@ class OutputPath(click.Path):
             self.fail(f"{value!r} is empty: give a {'folder' if self.folder else 'file'} name", param, ctx)
         if not self.folder and isinstance(value, str) and value.endswith(("/", os.sep)):
             self.fail(f"{value!r} names a folder: give a file name", param, ctx)
-        path = Path(super().convert(value, param, ctx))
+        path = Path(os.fsdecode(super().convert(value, param, ctx)))
         base = path if self.folder else path.parent
         while self.folder and not base.exists():
             base = base.parent

@@ -49,7 +49,7 @@ def linearize_command(
     point = operating_point(m, trim_file, options)
     presets = (_FDC, *SUBSYSTEMS)
     sys = cli.linearize_model(point, names(states, presets), names(inputs, presets), names(outputs, presets),
-                              model=m)  # type: ignore[arg-type]
+                              model=m)
     console.print(f"Operating point: {condition_text(point.condition)}")
     console.print(f"A {sys.A.shape}, B {sys.B.shape}, C {sys.C.shape}, D {sys.D.shape}")
     console.print(f"states:  {', '.join(sys.state_labels)}")
@@ -64,5 +64,8 @@ def linearize_command(
         import matplotlib
 
         matplotlib.use("Agg")
-        found.plot().figure.savefig(plot, dpi=120)
+        import matplotlib.pyplot as plt
+
+        found.plot()  # on a new figure, the current one
+        plt.savefig(plot, dpi=120)
         console.print(f"wrote {plot}")
