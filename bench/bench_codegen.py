@@ -58,9 +58,13 @@ def main() -> None:
         out = Path(tmp)
         bc.export(out, model, ["f"])
         (out / "loop.c").write_text(LOOP_C.replace("@X0@", c_array(x0)).replace("@U0@", c_array(u0)))
-        subprocess.run(["gcc", "-O2", str(out / "beaver.c"), str(out / "loop.c"), "-lm", "-o", str(out / "loop")], check=True)
-        c_ns = statistics.median(float(subprocess.run([str(out / "loop")], capture_output=True, text=True,
-                                                      check=True).stdout.split()[0]) for _ in range(5))  # fmt: skip
+        subprocess.run(
+            ["gcc", "-O2", str(out / "beaver.c"), str(out / "loop.c"), "-lm", "-o", str(out / "loop")], check=True
+        )
+        c_ns = statistics.median(
+            float(subprocess.run([str(out / "loop")], capture_output=True, text=True, check=True).stdout.split()[0])
+            for _ in range(5)
+        )
         lib = compile_library(out, out / "libbeaver.so")
         ext = ca.external("beaver_f", str(lib))
         N = 100_000
@@ -75,8 +79,10 @@ def main() -> None:
         t_ext = median(lambda: ext_map(X, U), 1) / N
     print(f"f in a C loop (gcc -O2):                          median {c_ns:8.1f} ns per evaluation")
     print(f"f from Python, one call: VM {t_vm1 * 1e6:.1f} us, compiled (external) {t_ext1 * 1e6:.1f} us")
-    print(f"f over 1e5 points (map, DM in): VM {t_vm * 1e9:.0f} ns/point, compiled {t_ext * 1e9:.0f} ns/point,"
-          f" ratio VM / compiled {t_vm / t_ext:.1f}x")
+    print(
+        f"f over 1e5 points (map, DM in): VM {t_vm * 1e9:.0f} ns/point, compiled {t_ext * 1e9:.0f} ns/point,"
+        f" ratio VM / compiled {t_vm / t_ext:.1f}x"
+    )
 
 
 if __name__ == "__main__":

@@ -45,8 +45,10 @@ def main() -> None:
     print(f"f, one call from Python (numpy in, DM out): median {single * 1e6:8.2f} us")
     print(f"outputs, one call from Python:               median {outputs * 1e6:8.2f} us")
     print(f"baseline: Python loop of f calls, per point:  median {loop * 1e6:8.2f} us")
-    print(f"f.map({N_BATCH}) batch, per point:            median {batch / N_BATCH * 1e9:8.1f} ns"
-          f"  (whole batch {batch * 1e3:.2f} ms)")
+    print(
+        f"f.map({N_BATCH}) batch, per point:            median {batch / N_BATCH * 1e9:8.1f} ns"
+        f"  (whole batch {batch * 1e3:.2f} ms)"
+    )
     print(f"  same, numpy in and out (conversion included): {batch_numpy / N_BATCH * 1e9:8.1f} ns per point")
     print(f"ratio loop / map per point: {loop / (batch / N_BATCH):.0f}x")
     print(f"casadi {ca.__version__}, numpy {np.__version__}")

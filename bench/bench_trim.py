@@ -26,8 +26,8 @@ import numpy as np
 import beaver_cas as bc
 
 sys.path.insert(0, str(Path(__file__).parent))
-import jsbsim_peer  # noqa: E402
-from timing import median_time  # noqa: E402
+import jsbsim_peer
+from timing import median_time
 
 DEG = math.pi / 180.0
 SINGLE = bc.WingsLevel(45.0, 1828.8)
@@ -38,8 +38,12 @@ TARGET_SWEEP = 0.15
 
 
 def envelope() -> list[bc.SteadyTurn]:
-    grid = itertools.product((35.0, 40.0, 45.0, 50.0, 55.0), (0.0, 1000.0, 2000.0, 3000.0),
-                             (-5.0, -2.5, 0.0, 2.5, 5.0), (-6.0, -3.0, 0.0, 3.0, 6.0))  # fmt: skip
+    grid = itertools.product(
+        (35.0, 40.0, 45.0, 50.0, 55.0),
+        (0.0, 1000.0, 2000.0, 3000.0),
+        (-5.0, -2.5, 0.0, 2.5, 5.0),
+        (-6.0, -3.0, 0.0, 3.0, 6.0),
+    )
     return [bc.SteadyTurn(V, H, turn_rate=r * DEG, gamma=g * DEG) for V, H, g, r in grid]
 
 
@@ -65,8 +69,10 @@ def main() -> None:
     t_ipopt = median_time(lambda: bc.trim(SINGLE, model, method="ipopt"), REPEAT_SINGLE // 10)
     point = bc.trim(SINGLE, model)
     print(f"single wings-level trim {SINGLE}")
-    print(f"  Newton (default): median {t_newton * 1e3:.3f} ms, residual {point.residual:.1e}  "
-          f"[target <= {TARGET_SINGLE * 1e3:.2f} ms: {'met' if t_newton <= TARGET_SINGLE else 'NOT met'}]")
+    print(
+        f"  Newton (default): median {t_newton * 1e3:.3f} ms, residual {point.residual:.1e}  "
+        f"[target <= {TARGET_SINGLE * 1e3:.2f} ms: {'met' if t_newton <= TARGET_SINGLE else 'NOT met'}]"
+    )
     print(f"  IPOPT alone:      median {t_ipopt * 1e3:.3f} ms   ratio IPOPT / Newton {t_ipopt / t_newton:.1f}x")
 
     t_sweep = median_time(lambda: bc.trim_sweep(conditions, model, progress=False), REPEAT_SWEEP)
@@ -81,9 +87,11 @@ def main() -> None:
     worst = float(np.max(np.abs(table.loc[ok, cols].to_numpy() - ipopt_w))) if ok.any() else math.nan
     status = table.loc[ok, "iterations"].eq(0).sum()
     print(f"sweep of {len(conditions)} (V 35-55 m/s, H 0-3000 m, gamma +-5 deg, turn rate 0..+-6 deg/s)")
-    print(f"  trim_sweep (mapped Newton, IPOPT fallback): median {t_sweep * 1e3:.1f} ms, {int(ok.sum())} converged,"
-          f" {int((~ok).sum())} refused, {status} by Newton alone  "
-          f"[target <= {TARGET_SWEEP:.2f} s: {'met' if t_sweep <= TARGET_SWEEP else 'NOT met'}]")
+    print(
+        f"  trim_sweep (mapped Newton, IPOPT fallback): median {t_sweep * 1e3:.1f} ms, {int(ok.sum())} converged,"
+        f" {int((~ok).sum())} refused, {status} by Newton alone  "
+        f"[target <= {TARGET_SWEEP:.2f} s: {'met' if t_sweep <= TARGET_SWEEP else 'NOT met'}]"
+    )
     print(f"  IPOPT alone, point by point: {t_alone * 1e3:.0f} ms   ratio IPOPT / sweep {t_alone / t_sweep:.1f}x")
     print(f"  same success set as IPOPT alone: {same}; largest difference of the unknowns {worst:.1e}")
     for message, count in table.loc[~ok, "message"].str.extract(r"(active bounds: .*)")[0].value_counts().items():
@@ -93,8 +101,10 @@ def main() -> None:
         print("JSBSim: not installed (pip install -e '.[bench]'); no side-by-side figures")
         return
     t_jsb = statistics.median(jsbsim_peer.trim_seconds() for _ in range(9))
-    print(f"JSBSim do_simple_trim (c172p, {jsbsim_peer.SPEED_KT:g} kt, {jsbsim_peer.ALTITUDE_FT:g} ft): median "
-          f"{t_jsb * 1e3:.2f} ms")
+    print(
+        f"JSBSim do_simple_trim (c172p, {jsbsim_peer.SPEED_KT:g} kt, {jsbsim_peer.ALTITUDE_FT:g} ft): median "
+        f"{t_jsb * 1e3:.2f} ms"
+    )
     print(f"  ratio beaver_cas Newton / JSBSim {t_newton / t_jsb:.3f}; IPOPT / JSBSim {t_ipopt / t_jsb:.2f}")
 
 

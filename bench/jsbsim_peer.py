@@ -109,8 +109,11 @@ def main() -> None:
     rows = [
         ("do_simple_trim", _median(trim_seconds), None),
         (f"{t_final:g} s calm", _median(lambda: run_seconds(t_final)), t_final),
-        (f"{t_final:g} s turbulent (Tustin, severity {SEVERITY})", _median(lambda: run_seconds(t_final, True)),
-         t_final),
+        (
+            f"{t_final:g} s turbulent (Tustin, severity {SEVERITY})",
+            _median(lambda: run_seconds(t_final, True)),
+            t_final,
+        ),
     ]
     print(f"JSBSim c172p, {SPEED_KT:g} kt at {ALTITUDE_FT:g} ft, dt = 1/{round(1 / DT)} s, medians of {REPEAT}:")
     for what, seconds, simulated in rows:

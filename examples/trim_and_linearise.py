@@ -12,7 +12,7 @@ print(sys.A.shape, sys.output_labels)
 
 print(bc.modes(sys))
 
-symmetric = bc.linearize(point, "symmetric")      # [V alpha q theta], inputs [de df n pz]
+symmetric = bc.linearize(point, "symmetric")  # [V alpha q theta], inputs [de df n pz]
 print(bc.modes(symmetric))
 
 bc.save_linear(sys, "turn45.npz", point)

@@ -13,10 +13,10 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import INPUT, REFERENCE, STATE, linear_parts
 
 import beaver_cas as bc
 from beaver_cas import actuators, signals
+from conftest import INPUT, REFERENCE, STATE, linear_parts
 
 
 # -- the blocks, without a run --------------------------------------------------------------------
@@ -47,11 +47,16 @@ def test_first_and_second_order_actuator_matrices() -> None:
 def test_fdc_actuator_labels() -> None:
     blocks_45 = actuators.fdc(45)
     assert [(b.inputs, b.outputs) for b in blocks_45] == [
-        (("de_cmd", "qcV"), ("de",)), (("da_cmd", "pb2V"), ("da",)), (("dr_cmd", "rb2V"), ("dr",))]  # fmt: skip
+        (("de_cmd", "qcV"), ("de",)),
+        (("da_cmd", "pb2V"), ("da",)),
+        (("dr_cmd", "rb2V"), ("dr",)),
+    ]
     delays = actuators.fdc_delays()
     assert [(b.inputs, b.outputs, len(b.states) * b.dt) for b in delays] == [
-        (("de_ref",), ("de_cmd",), pytest.approx(0.03)), (("da_ref",), ("da_cmd",), pytest.approx(0.03)),
-        (("dr_ref",), ("dr_cmd",), pytest.approx(0.03))]  # fmt: skip
+        (("de_ref",), ("de_cmd",), pytest.approx(0.03)),
+        (("da_ref",), ("da_cmd",), pytest.approx(0.03)),
+        (("dr_ref",), ("dr_cmd",), pytest.approx(0.03)),
+    ]
 
 
 # -- in a closed-loop run -------------------------------------------------------------------------
@@ -67,14 +72,16 @@ def test_first_order_actuator_step_response(point: bc.TrimPoint) -> None:
 
 def test_second_order_actuator_step_response(point: bc.TrimPoint) -> None:
     omega, zeta, amp = 20.0, 0.6, 0.01
-    run = bc.simulate(point, 2.0, {"da_cmd": signals.step(amp, 0.5)},
-                      controllers=[actuators.second_order("da", omega, zeta)])  # fmt: skip
+    run = bc.simulate(
+        point, 2.0, {"da_cmd": signals.step(amp, 0.5)}, controllers=[actuators.second_order("da", omega, zeta)]
+    )
     s = np.clip(run.t - 0.5, 0.0, None)
     wd = omega * math.sqrt(1 - zeta**2)
     expected = amp * (1 - np.exp(-zeta * omega * s) / math.sqrt(1 - zeta**2) * np.sin(wd * s + math.acos(zeta)))
     assert np.max(np.abs(run.signals["da"] - expected)) <= 1e-5 * amp
-    assert np.max(run.signals["da"]) == pytest.approx(amp * (1 + math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))),
-                                                      rel=1e-3)  # fmt: skip
+    assert np.max(run.signals["da"]) == pytest.approx(
+        amp * (1 + math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))), rel=1e-3
+    )
 
 
 def test_rate_limit_slope(point: bc.TrimPoint) -> None:
@@ -95,8 +102,13 @@ def test_fdc_actuators_dc_gains(point: bc.TrimPoint) -> None:
         expected[sig] = scale * float((D - C @ np.linalg.solve(A, B))[0, 0])
     assert [round(expected[s], 3) for s in ("de", "da", "dr")] == [1.900, 1.429, 0.661]  # spec §7.5
     cmd = 0.01
-    run = bc.simulate(point, 5.0, {f"{s}_cmd": signals.step(cmd, 0.0) for s in ("de", "da", "dr")},
-                      controllers=actuators.fdc(45), xfix=list(STATE))  # fmt: skip
+    run = bc.simulate(
+        point,
+        5.0,
+        {f"{s}_cmd": signals.step(cmd, 0.0) for s in ("de", "da", "dr")},
+        controllers=actuators.fdc(45),
+        xfix=list(STATE),
+    )
     assert np.max(np.abs(run.x - point.x)) == 0.0
     for s in ("de", "da", "dr"):
         assert run.signals[s][-1] / cmd == pytest.approx(expected[s], rel=1e-6)
@@ -105,8 +117,11 @@ def test_fdc_actuators_dc_gains(point: bc.TrimPoint) -> None:
 
 def test_fdc_actuator_poles_at_45() -> None:
     """Poles of the blocks (Jacobian of their dynamics) against spec §7.5."""
-    spec = {"de": [-14.56, -8.29 + 23.15j, -8.29 - 23.15j], "da": [-10.43, -9.90 + 24.47j, -9.90 - 24.47j],
-            "dr": [-9.42, -25.07 + 12.76j, -25.07 - 12.76j]}  # fmt: skip
+    spec = {
+        "de": [-14.56, -8.29 + 23.15j, -8.29 - 23.15j],
+        "da": [-10.43, -9.90 + 24.47j, -9.90 - 24.47j],
+        "dr": [-9.42, -25.07 + 12.76j, -25.07 - 12.76j],
+    }
     for block in actuators.fdc(45):
         x, u = ca.SX.sym("x", len(block.states)), ca.SX.sym("u", len(block.inputs))
         f, _ = block.function(x, u)
@@ -129,8 +144,10 @@ def test_rate_limit_time_is_reported(point: bc.TrimPoint) -> None:
 
 def test_actuator_stops_hold_the_position_and_are_reported(point: bc.TrimPoint) -> None:
     """First- and second-order actuators with stops at +0.02 rad (a deviation from the trim)."""
-    for act in (actuators.first_order("de", 0.05, limits=(-0.1, 0.02)),
-                actuators.second_order("de", 30.0, 0.7, limits=(-0.1, 0.02))):
+    for act in (
+        actuators.first_order("de", 0.05, limits=(-0.1, 0.02)),
+        actuators.second_order("de", 30.0, 0.7, limits=(-0.1, 0.02)),
+    ):
         run = bc.simulate(point, 3.0, {"de_cmd": signals.step(0.2, 0.5)}, controllers=[act])
         de = run["de"] - point.u[INPUT["de"]]
         assert de.max() == pytest.approx(0.02, abs=1e-12)

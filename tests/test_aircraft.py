@@ -17,7 +17,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import REFERENCE
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -25,6 +24,7 @@ import beaver_cas as bc
 from beaver_cas import actuators, signals
 from beaver_cas.aircraft import ActuatorModel, ActuatorSet
 from beaver_cas.autopilot import Autopilot
+from conftest import REFERENCE
 
 DEG = math.pi / 180.0
 BUNDLED = resources.files("beaver_cas").joinpath("data/beaver.toml").read_text(encoding="utf-8")
@@ -252,10 +252,12 @@ def test_limits_refuse_absurd_values(changes: dict[str, Any], message: str) -> N
 
 def test_the_ranges_admit_a_small_model_and_a_heavy_transport() -> None:
     # a 12 kg radio-controlled model and a C-130-class 70 t transport (rounded published figures)
-    small = dataclasses.replace(AC, cbar=0.25, b=2.0, S=0.5, m=12.0, Ix=0.8, Iy=1.0, Iz=1.7, Jxz=0.01,
-                                V_min=10.0, V_max=35.0)  # fmt: skip
-    heavy = dataclasses.replace(AC, cbar=4.2, b=40.4, S=162.1, m=70_000.0, Ix=1.3e6, Iy=1.6e6, Iz=2.8e6, Jxz=1e4,
-                                V_min=50.0, V_max=180.0)  # fmt: skip
+    small = dataclasses.replace(
+        AC, cbar=0.25, b=2.0, S=0.5, m=12.0, Ix=0.8, Iy=1.0, Iz=1.7, Jxz=0.01, V_min=10.0, V_max=35.0
+    )
+    heavy = dataclasses.replace(
+        AC, cbar=4.2, b=40.4, S=162.1, m=70_000.0, Ix=1.3e6, Iy=1.6e6, Iz=2.8e6, Jxz=1e4, V_min=50.0, V_max=180.0
+    )
     assert (small.m, heavy.m) == (12.0, 70_000.0)
     # the documented ends are inside: 90° control limits, flaps from −90° to 90°, 10 kg and 100 t
     wide = bc.Limits(math.pi / 2, math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2, 10.0, 30_000.0, 1.0, 100.0)
@@ -306,10 +308,14 @@ def _expected_fingerprint(text: str) -> str:
     data = tomllib.loads(text)
     limits = {k.removesuffix("_deg"): math.radians(v) if k.endswith("_deg") else v for k, v in data["limits"].items()}
     numbers = {
-        **data["geometry"], **data["mass"], **data["envelope"], "aero": data["aerodynamics"],
-        "prop": {k: v for k, v in data["propulsion"].items() if k != "power"}, "power": data["propulsion"]["power"],
+        **data["geometry"],
+        **data["mass"],
+        **data["envelope"],
+        "aero": data["aerodynamics"],
+        "prop": {k: v for k, v in data["propulsion"].items() if k != "power"},
+        "power": data["propulsion"]["power"],
         "limits": limits,
-    }  # fmt: skip
+    }
     if data.get("actuators"):  # the [[actuators]] tables sorted by speed, every number a float
 
         def surface(table: dict[str, list[list[float]]]) -> dict[str, list[list[float]]]:
@@ -386,8 +392,10 @@ def test_validity_values_outside_their_range_are_refused_in_degrees(
 @pytest.mark.parametrize(("alpha_min", "alpha_max"), [("20.0", "20.0"), ("10.0", "-5.0"), ("90", "-90")])
 def test_alpha_min_at_or_above_alpha_max_is_refused(tmp_path: Path, alpha_min: str, alpha_max: str) -> None:
     lo, hi = math.radians(float(alpha_min)), math.radians(float(alpha_max))
-    expected = (rf"validity\.alpha_min = {re.escape(repr(lo))} rad must be below "
-                rf"validity\.alpha_max = {re.escape(repr(hi))} rad$")  # fmt: skip
+    expected = (
+        rf"validity\.alpha_min = {re.escape(repr(lo))} rad must be below "
+        rf"validity\.alpha_max = {re.escape(repr(hi))} rad$"
+    )
     with pytest.raises(bc.AircraftDataError, match=expected):
         _load(tmp_path, _validity(alpha_min, alpha_max, "15.0"))
     with pytest.raises(bc.AircraftDataError, match=expected):
@@ -397,13 +405,19 @@ def test_alpha_min_at_or_above_alpha_max_is_refused(tmp_path: Path, alpha_min: s
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        (_edit(r"^beta_max_deg = .*$", "\\g<0>\nbeta_min_deg = -15.0"),
-         r"\[validity\]: unknown key\(s\) beta_min_deg; valid keys: alpha_min_deg, alpha_max_deg, beta_max_deg$"),
-        (_edit(r"^alpha_min_deg = .*$", "alpha_min = -0.0873"),  # radians under the name of the field
-         r"\[validity\]: unknown key\(s\) alpha_min; missing key\(s\) alpha_min_deg; valid keys: alpha_min_deg"),
+        (
+            _edit(r"^beta_max_deg = .*$", "\\g<0>\nbeta_min_deg = -15.0"),
+            r"\[validity\]: unknown key\(s\) beta_min_deg; valid keys: alpha_min_deg, alpha_max_deg, beta_max_deg$",
+        ),
+        (
+            _edit(r"^alpha_min_deg = .*$", "alpha_min = -0.0873"),  # radians under the name of the field
+            r"\[validity\]: unknown key\(s\) alpha_min; missing key\(s\) alpha_min_deg; valid keys: alpha_min_deg",
+        ),
         (_edit(r"^alpha_max_deg = .*\n", ""), r"\[validity\]: missing key\(s\) alpha_max_deg; valid keys: "),
-        (_edit(r"^\[validity\]\n(?:.*_deg = .*\n){3}", "").replace("\nname = ", "\nvalidity = 15.0\nname = "),
-         r"\[validity\] is not a table$"),
+        (
+            _edit(r"^\[validity\]\n(?:.*_deg = .*\n){3}", "").replace("\nname = ", "\nvalidity = 15.0\nname = "),
+            r"\[validity\] is not a table$",
+        ),
     ],
 )
 def test_unknown_missing_or_misplaced_validity_keys_are_refused(tmp_path: Path, text: str, message: str) -> None:
@@ -440,9 +454,14 @@ def test_any_validity_range_within_90_deg_is_accepted_with_the_same_fingerprint(
 
 # -- pickling (Dask sends aircraft data to its workers) and the to_dict form ----------------------
 VARIANT = dataclasses.replace(
-    AC, name="heavy Beaver", m=2600.0, Iy=7100.0, alpha_max=math.radians(18.0),
-    aero={**AC.aero, "Cmq": -16.0}, limits=dataclasses.replace(AC.limits, pz_max=30.0),
-)  # fmt: skip
+    AC,
+    name="heavy Beaver",
+    m=2600.0,
+    Iy=7100.0,
+    alpha_max=math.radians(18.0),
+    aero={**AC.aero, "Cmq": -16.0},
+    limits=dataclasses.replace(AC.limits, pz_max=30.0),
+)
 
 
 @pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
@@ -451,10 +470,22 @@ def test_an_aircraft_survives_pickling_with_every_field_and_its_fingerprint(prot
     assert copy_ == VARIANT and copy_ is not VARIANT
     assert copy_.to_dict() == VARIANT.to_dict()
     assert (copy_.name, copy_.m, copy_.aero["Cmq"], copy_.limits.pz_max, copy_.alpha_max) == (
-        "heavy Beaver", 2600.0, -16.0, 30.0, math.radians(18.0))  # fmt: skip
-    assert copy_.fingerprint == VARIANT.fingerprint == _expected_fingerprint(
-        _set("m", "2600.0").replace("Iy = 6928.93", "Iy = 7100.0").replace("Cmq = -15.56", "Cmq = -16.0")
-        .replace("pz_max = 36.0", "pz_max = 30.0"))  # fmt: skip
+        "heavy Beaver",
+        2600.0,
+        -16.0,
+        30.0,
+        math.radians(18.0),
+    )
+    assert (
+        copy_.fingerprint
+        == VARIANT.fingerprint
+        == _expected_fingerprint(
+            _set("m", "2600.0")
+            .replace("Iy = 6928.93", "Iy = 7100.0")
+            .replace("Cmq = -15.56", "Cmq = -16.0")
+            .replace("pz_max = 36.0", "pz_max = 30.0")
+        )
+    )
     with pytest.raises(TypeError):
         copy_.aero["Cmq"] = 0.0  # type: ignore[index]  # the tables stay read-only
 
@@ -757,7 +788,7 @@ def test_a_first_order_actuator_is_accepted_exactly_when_its_pole_is_negative(po
         return ActuatorModel(A=[[pole]], B=[[1.0, 0.0]], C=[[1.0]], D=[[0.0, 0.0]])
 
     if pole < 0.0:
-        assert lag().A == ((pole,),)
+        assert ((pole,),) == lag().A
     else:
         with pytest.raises(bc.AircraftDataError, match="not stable"):
             lag()

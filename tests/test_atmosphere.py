@@ -22,7 +22,7 @@ TABLE = [
 @pytest.mark.parametrize(("H", "T", "ps", "rho", "mu", "g", "a"), TABLE)
 def test_standard_atmosphere_table(H: float, T: float, ps: float, rho: float, mu: float, g: float, a: float) -> None:
     s = atm.atmosphere(H)
-    assert s.T == pytest.approx(T, abs=5e-5)
+    assert pytest.approx(T, abs=5e-5) == s.T
     assert s.ps == pytest.approx(ps, abs=5e-4)
     assert s.rho == pytest.approx(rho, abs=5e-7)
     assert s.mu == pytest.approx(mu, abs=5e-12)

@@ -345,8 +345,9 @@ def test_turbulent_noisy_approaches_meet_the_limits_at_60_m(turbulent: list[apr.
     assert len(set(np.round(at60, 6))) == len(SEEDS)
 
 
-def test_approaches_stop_15_m_above_the_threshold(calm: apr.ApproachResult,
-                                                  turbulent: list[apr.ApproachResult]) -> None:  # fmt: skip
+def test_approaches_stop_15_m_above_the_threshold(
+    calm: apr.ApproachResult, turbulent: list[apr.ApproachResult]
+) -> None:
     for res in [calm, *turbulent]:
         assert res.stopped == "15 m above the threshold"
         hf = res.x[:, STATE["H"]] - ILS().threshold[2]
@@ -433,8 +434,9 @@ def linear_step(sys: control.StateSpace, t: np.ndarray, ref: str, out: str, size
     return size * np.squeeze(control.forced_response(siso, t, np.ones_like(t)).outputs)
 
 
-def test_linear_and_nonlinear_alh_steps_agree(alh_hh_linear: control.StateSpace, alh_step: bc.SimResult,
-                                              point: bc.TrimPoint) -> None:  # fmt: skip
+def test_linear_and_nonlinear_alh_steps_agree(
+    alh_hh_linear: control.StateSpace, alh_step: bc.SimResult, point: bc.TrimPoint
+) -> None:
     # 1 m: no limit is reached, the responses agree throughout (measured 4.5 mm). 30 m: u1 saturates
     # at 2° during the climb, so they agree after the transient (measured 0.7 m from 20 s on).
     small = Autopilot(point, ("ALH", "HH"), references={"H_ref": 1.0}).simulate(150.0)
@@ -494,7 +496,6 @@ def test_a_bad_altitude_filter_is_refused(point: bc.TrimPoint) -> None:
 def test_vor_intercept_refuses_a_heading_outside_0_90() -> None:
     with pytest.raises(ValueError, match="intercept_heading_deg"):
         apr.vor_intercept(intercept_heading_deg=95.0)
-
 
 
 # -- audit class 3: arguments refused or accepted consistently ---------------------------------------

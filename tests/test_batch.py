@@ -47,8 +47,9 @@ def test_seed_batch_equals_single_runs_bit_for_bit(cruise: bc.TrimPoint) -> None
 def test_product_of_points_inputs_and_seeds() -> None:
     points = [bc.WingsLevel(V=40.0, H=1000.0), bc.WingsLevel(V=50.0, H=1000.0)]
     inputs = [None, {"de": sig.step(-1.0 * DEG, 0.5)}]
-    b = batch.simulate_batch(None, 2.0, points=points, inputs=inputs, seeds=[7, 8], dt=0.1, turbulence=TURB,
-                             progress=False)  # fmt: skip
+    b = batch.simulate_batch(
+        None, 2.0, points=points, inputs=inputs, seeds=[7, 8], dt=0.1, turbulence=TURB, progress=False
+    )
     assert len(b) == 8
     assert list(b.runs["point"]) == [0, 0, 0, 0, 1, 1, 1, 1]
     assert list(b.runs["inputs"]) == [0, 0, 1, 1, 0, 0, 1, 1]
@@ -79,15 +80,17 @@ def test_aircraft_variants_heavier_flies_at_higher_alpha() -> None:
 def test_aircraft_variants_are_labelled_with_their_own_names() -> None:
     base = bc.Aircraft.beaver()
     renamed = dataclasses.replace(base, name="PH-VTH after overhaul")  # the same numbers: the same model
-    b = batch.simulate_batch(bc.WingsLevel(V=45.0, H=1000.0), 0.5, aircraft=[base, renamed], dt=0.5, signals=["V"],
-                             progress=False)  # fmt: skip
+    b = batch.simulate_batch(
+        bc.WingsLevel(V=45.0, H=1000.0), 0.5, aircraft=[base, renamed], dt=0.5, signals=["V"], progress=False
+    )
     assert list(b.runs["aircraft_name"]) == ["DHC-2 Beaver PH-VTH", "PH-VTH after overhaul"]
 
 
 def test_failed_runs_are_rows_with_their_reason() -> None:
     points = [bc.WingsLevel(V=45.0, H=30.0), bc.WingsLevel(V=45.0, H=1000.0, gamma=25.0 * DEG)]
-    b = batch.simulate_batch(None, 20.0, points=points, inputs=[None, {"de": sig.step(5.0 * DEG, 0.0)}], dt=0.1,
-                             progress=False)  # fmt: skip
+    b = batch.simulate_batch(
+        None, 20.0, points=points, inputs=[None, {"de": sig.step(5.0 * DEG, 0.0)}], dt=0.1, progress=False
+    )
     assert list(b.runs["status"]) == ["ok", "stopped", "trim refused", "trim refused"]
     assert "H = " in b.runs["reason"][1] and "cannot trim" in b.runs["reason"][2]
     assert b.runs["t_end"][0] == 20.0 and 0.0 < b.runs["t_end"][1] < 20.0 and math.isnan(b.runs["t_end"][2])
@@ -201,10 +204,13 @@ def test_dask_equals_serial_and_survives_a_killed_worker(cruise: bc.TrimPoint) -
     seeds = list(range(10))
     serial = batch.simulate_batch(cruise, 5.0, seeds=seeds, dt=0.1, turbulence=TURB, chunk=4, progress=False)
     conditions = [bc.WingsLevel(V=v, H=500.0) for v in (40.0, 45.0, 50.0)]
-    with (LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
-          Client(cluster) as client):  # fmt: skip
-        remote = batch.simulate_batch(cruise, 5.0, seeds=seeds, dt=0.1, turbulence=TURB, chunk=1, client=client,
-                                      progress=False)  # fmt: skip
+    with (
+        LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        remote = batch.simulate_batch(
+            cruise, 5.0, seeds=seeds, dt=0.1, turbulence=TURB, chunk=1, client=client, progress=False
+        )
         assert remote.runs.equals(serial.runs) and np.array_equal(remote.t, serial.t)
         assert all(_same(remote.values(n), serial.values(n)) for n in serial.units)
         killed: list[str] = []
@@ -214,14 +220,16 @@ def test_dask_equals_serial_and_survives_a_killed_worker(cruise: bc.TrimPoint) -
                 killed.append(next(iter(client.scheduler_info()["workers"])))
                 client.run(os._exit, 1, workers=killed, on_error="ignore")
 
-        survived = batch.simulate_batch(cruise, 5.0, seeds=seeds, dt=0.1, turbulence=TURB, chunk=1, client=client,
-                                        progress=kill_one)  # fmt: skip
+        survived = batch.simulate_batch(
+            cruise, 5.0, seeds=seeds, dt=0.1, turbulence=TURB, chunk=1, client=client, progress=kill_one
+        )
         assert killed and killed[0] not in client.scheduler_info()["workers"]
         assert list(survived.runs["seed"]) == seeds and list(survived.runs["status"]) == ["ok"] * len(seeds)
         assert all(_same(survived.values(n), serial.values(n)) for n in serial.units)
         sweep = batch.trim_sweep(conditions, client=client, chunk=2, progress=False)
-        approaches = batch.approach_batch([5, 6], turbulence=TURB, ils_noise=True, chunk=1, client=client,
-                                          signals=["hf", "yf"], progress=False)  # fmt: skip
+        approaches = batch.approach_batch(
+            [5, 6], turbulence=TURB, ils_noise=True, chunk=1, client=client, signals=["hf", "yf"], progress=False
+        )
     assert list(sweep["success"]) == [True] * 3
     local = batch.approach_batch([5, 6], turbulence=TURB, ils_noise=True, signals=["hf", "yf"], progress=False)
     assert approaches.runs.equals(local.runs) and _same(approaches.values("yf"), local.values("yf"))
@@ -307,8 +315,9 @@ def test_an_approach_start_that_cannot_be_trimmed_is_a_row(monkeypatch: pytest.M
         ({"signals": [3]}, TypeError, "3 is not a signal name"),
     ],
 )
-def test_bad_approach_arguments_raise_clear_errors(kwargs: dict, error: type, message: str,
-                                                   monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_bad_approach_arguments_raise_clear_errors(
+    kwargs: dict, error: type, message: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     def must_not_run(*args: object, **kw: object) -> None:
         raise AssertionError("an approach ran before the arguments were checked")
 

@@ -7,17 +7,18 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
-from conftest import linear_parts
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import beaver_cas as bc
 from beaver_cas import blocks
+from conftest import linear_parts
 
 
 @given(a=st.floats(0.1, 50.0), b=st.floats(-10.0, 10.0), k=st.floats(0.1, 5.0), sign=st.sampled_from([-1.0, 1.0]))
-def test_transfer_function_block_has_the_transfer_functions_dc_gain_and_pole(a: float, b: float, k: float,
-                                                                             sign: float) -> None:  # fmt: skip
+def test_transfer_function_block_has_the_transfer_functions_dc_gain_and_pole(
+    a: float, b: float, k: float, sign: float
+) -> None:
     """k (s + b)/(s + a): DC gain k b / a, pole −a, high-frequency gain k (hand values)."""
     assume(abs(a - b) > 1e-3)  # no pole-zero cancellation
     k *= sign
@@ -40,8 +41,9 @@ def test_discrete_state_space_keeps_its_sample_time() -> None:
 
 
 def test_static_gain_block() -> None:
-    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[2.0, -3.0]], inputs=["a", "b"],
-                     outputs=["de"])  # fmt: skip
+    sys = control.ss(
+        np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[2.0, -3.0]], inputs=["a", "b"], outputs=["de"]
+    )
     block = blocks.Controller.from_lti(sys, name="gain")
     assert block.states == ()
     _, g = block.function(ca.DM.zeros(0), ca.DM([1.0, 1.0]))
@@ -80,8 +82,14 @@ def test_non_lti_controllers_are_refused() -> None:
     ],
 )
 def test_controller_validation(kwargs: dict, match: str) -> None:
-    args = {"name": "blk", "states": [], "inputs": ["a"], "outputs": ["de"], "dynamics": None,
-            "output": lambda x, u: u[0]}  # fmt: skip
+    args = {
+        "name": "blk",
+        "states": [],
+        "inputs": ["a"],
+        "outputs": ["de"],
+        "dynamics": None,
+        "output": lambda x, u: u[0],
+    }
     args.update(kwargs)
     with pytest.raises((ValueError, TypeError), match=match):
         blocks.Controller(**args)

@@ -40,9 +40,23 @@ def test_require_finite_positive_refuses_exactly_the_non_positive(value: float) 
 
 
 @pytest.mark.parametrize(
-    "value", [math.nan, math.inf, -math.inf, np.float32("nan"), True, False, np.bool_(True), "3.0", None, 1 + 2j,
-              np.array([1.0]), np.array(True), 10**400],
-)  # fmt: skip
+    "value",
+    [
+        math.nan,
+        math.inf,
+        -math.inf,
+        np.float32("nan"),
+        True,
+        False,
+        np.bool_(True),
+        "3.0",
+        None,
+        1 + 2j,
+        np.array([1.0]),
+        np.array(True),
+        10**400,
+    ],
+)
 def test_require_finite_refuses_non_finite_bool_strings_and_arrays(value: object) -> None:
     with pytest.raises(ValueError, match=r"^WingsLevel\.V = .* must be a finite number$"):
         require_finite("WingsLevel.V", value)
@@ -55,8 +69,13 @@ def test_require_finite_message_shows_the_value() -> None:
         require_finite("a", np.float64("nan"))
 
 
-@given(lo=st.floats(-1e3, 1e3), width=st.floats(1e-3, 1e3), value=st.floats(-3e3, 3e3),
-       open_lo=st.booleans(), open_hi=st.booleans())  # fmt: skip
+@given(
+    lo=st.floats(-1e3, 1e3),
+    width=st.floats(1e-3, 1e3),
+    value=st.floats(-3e3, 3e3),
+    open_lo=st.booleans(),
+    open_hi=st.booleans(),
+)
 def test_require_range_accepts_exactly_the_interval(
     lo: float, width: float, value: float, open_lo: bool, open_hi: bool
 ) -> None:
@@ -84,8 +103,9 @@ def test_require_range_ends_and_messages() -> None:
 
 def test_interval_contains_is_element_wise_and_refuses_nan() -> None:
     half_open = Interval(0.0, 60.0, '"Hg', open_lo=True)
-    np.testing.assert_array_equal(half_open.contains([0.0, 1e-300, 60.0, 60.0001, math.nan]),
-                                  [False, True, True, False, False])  # fmt: skip
+    np.testing.assert_array_equal(
+        half_open.contains([0.0, 1e-300, 60.0, 60.0001, math.nan]), [False, True, True, False, False]
+    )
     assert str(half_open) == '(0, 60] "Hg' and str(Interval(-1.0, 1.0)) == "[-1, 1]"
 
 
@@ -202,9 +222,13 @@ def plain_raises(source: str) -> list[tuple[int, str, str]]:
             exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
             if isinstance(exc, ast.Name) and exc.id in PLAIN:
                 found.append((node.lineno, exc.id, where))
-            elif isinstance(exc, ast.Attribute) and isinstance(exc.value, ast.Name) and exc.value.id == "builtins":
-                if exc.attr in PLAIN:
-                    found.append((node.lineno, exc.attr, where))
+            elif (
+                isinstance(exc, ast.Attribute)
+                and isinstance(exc.value, ast.Name)
+                and exc.value.id == "builtins"
+                and exc.attr in PLAIN
+            ):
+                found.append((node.lineno, exc.attr, where))
         inner = where
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
             inner = node.name if where == "<module>" else f"{where}.{node.name}"
@@ -216,18 +240,27 @@ def plain_raises(source: str) -> list[tuple[int, str, str]]:
 
 
 def test_the_scan_finds_every_form_of_a_plain_raise() -> None:
-    source = ("def f(x):\n    if x:\n        raise ValueError(f'x = {x!r}')\n    raise TypeError('no') from None\n"
-              "class C:\n    def g(self):\n        raise builtins.ValueError\n"
-              "def h():\n    raise ParameterError('x', 1, 'x = 1')\n    raise errors.TypeError('a module of ours')\n"
-              "    raise RuntimeError('an invariant')\n    raise\n"
-              "raise TypeError\n")
-    assert plain_raises(source) == [(3, "ValueError", "f"), (4, "TypeError", "f"), (7, "ValueError", "C.g"),
-                                    (13, "TypeError", "<module>")]
+    source = (
+        "def f(x):\n    if x:\n        raise ValueError(f'x = {x!r}')\n    raise TypeError('no') from None\n"
+        "class C:\n    def g(self):\n        raise builtins.ValueError\n"
+        "def h():\n    raise ParameterError('x', 1, 'x = 1')\n    raise errors.TypeError('a module of ours')\n"
+        "    raise RuntimeError('an invariant')\n    raise\n"
+        "raise TypeError\n"
+    )
+    assert plain_raises(source) == [
+        (3, "ValueError", "f"),
+        (4, "TypeError", "f"),
+        (7, "ValueError", "C.g"),
+        (13, "TypeError", "<module>"),
+    ]
 
 
 def test_no_module_raises_a_plain_value_or_type_error() -> None:
-    found = {(str(path.relative_to(SRC)), where): f"{path.relative_to(SRC)}:{line}: raise {name} in {where}"
-             for path in sorted(SRC.rglob("*.py")) for line, name, where in plain_raises(path.read_text("utf-8"))}
+    found = {
+        (str(path.relative_to(SRC)), where): f"{path.relative_to(SRC)}:{line}: raise {name} in {where}"
+        for path in sorted(SRC.rglob("*.py"))
+        for line, name, where in plain_raises(path.read_text("utf-8"))
+    }
     unexplained = sorted(text for key, text in found.items() if key not in ALLOWED_PLAIN_RAISES)
     advice = "use ParameterError / ParameterTypeError (RuntimeError for an invariant of the package)"
     assert not unexplained, f"{advice}: {'; '.join(unexplained)}"
@@ -261,8 +294,13 @@ def _sample_cases(lin_point: tuple[np.ndarray, np.ndarray], tmp_path: Path) -> l
     sim = bc.simulate
     E, T = bc.errors.ParameterError, bc.errors.ParameterTypeError
     return [
-        (lambda: codegen.export(tmp_path, functions=["f", "foo"]), E, "functions", "foo",
-         "functions: unknown function 'foo'; valid: f, outputs, jac_f, step"),
+        (
+            lambda: codegen.export(tmp_path, functions=["f", "foo"]),
+            E,
+            "functions",
+            "foo",
+            "functions: unknown function 'foo'; valid: f, outputs, jac_f, step",
+        ),
         (lambda: codegen.export(tmp_path, functions=[]), E, "functions", [], "functions must name at least one"),
         (lambda: codegen.export(tmp_path, functions=3), T, "functions", 3, "functions = 3 must be a function name"),
         (lambda: codegen.export(tmp_path, prefix="1x"), E, "prefix", "1x", "prefix = '1x' is not the start of a C"),
@@ -273,19 +311,44 @@ def _sample_cases(lin_point: tuple[np.ndarray, np.ndarray], tmp_path: Path) -> l
         (lambda: sim(lin_point, 1.0, {"V": 0.1}), E, "inputs['V']", "V", "inputs: 'V' names a state, model output"),
         (lambda: sim(lin_point, 1.0, method="euler"), E, "method", "euler", "method = 'euler'; valid: "),
         (lambda: sim(lin_point, 1.0, rtol=0.1), E, "rtol", 0.1, "rtol = 0.1 is outside the valid range (0, 1e-3]"),
-        (lambda: sim(lin_point, 1.0, controllers=[_controller("c", ["nope"], ["de"])], compiled=False), E,
-         "controllers", "nope", "controller 'c': input label 'nope' is not wired"),
-        (lambda: sim(lin_point, 1.0, controllers=[_controller("c", ["V"], ["de"])] * 2, compiled=False), E,
-         "controllers", ["c", "c"], "controllers: block names ['c', 'c'] repeat a name"),
-        (lambda: sim(lin_point, 1.0, ils_noise="agard", compiled=False), E, "ils_noise", "agard",
-         "ils_noise needs an ILS in nav"),
-        (lambda: bc.trim(bc.WingsLevel(45.0, 1000.0, df=-0.1)), E, "WingsLevel.df", -0.1,
-         "WingsLevel.df = -0.1 is outside the aircraft's limits [0, 0.698132] rad"),
+        (
+            lambda: sim(lin_point, 1.0, controllers=[_controller("c", ["nope"], ["de"])], compiled=False),
+            E,
+            "controllers",
+            "nope",
+            "controller 'c': input label 'nope' is not wired",
+        ),
+        (
+            lambda: sim(lin_point, 1.0, controllers=[_controller("c", ["V"], ["de"])] * 2, compiled=False),
+            E,
+            "controllers",
+            ["c", "c"],
+            "controllers: block names ['c', 'c'] repeat a name",
+        ),
+        (
+            lambda: sim(lin_point, 1.0, ils_noise="agard", compiled=False),
+            E,
+            "ils_noise",
+            "agard",
+            "ils_noise needs an ILS in nav",
+        ),
+        (
+            lambda: bc.trim(bc.WingsLevel(45.0, 1000.0, df=-0.1)),
+            E,
+            "WingsLevel.df",
+            -0.1,
+            "WingsLevel.df = -0.1 is outside the aircraft's limits [0, 0.698132] rad",
+        ),
         (lambda: bc.trim("cruise"), T, "condition", "cruise", "condition = 'cruise' is not a flight condition"),
         (lambda: bc.trim(bc.WingsLevel(45.0, 1000.0), method="lm"), E, "method", "lm", "method = 'lm' must be"),
         (lambda: bc.wind.Gust(3.0, direction="up"), E, "Gust.direction", "up", "Gust.direction = 'up'; valid: u, v"),
-        (lambda: bc.wind.Gust(3.0, direction=(1.0, 1.0, 0.0)), E, "Gust.direction", (1.0, 1.0, 0.0),
-         "Gust.direction = (1.0, 1.0, 0.0) must be a unit vector (its norm is 1.41421)"),
+        (
+            lambda: bc.wind.Gust(3.0, direction=(1.0, 1.0, 0.0)),
+            E,
+            "Gust.direction",
+            (1.0, 1.0, 0.0),
+            "Gust.direction = (1.0, 1.0, 0.0) must be a unit vector (its norm is 1.41421)",
+        ),
         (lambda: bc.wind.Dryden(sigma=(1.0, 2.0)), E, "Dryden.sigma", (1.0, 2.0), "Dryden.sigma = (1.0, 2.0) must be"),
         (lambda: bc.wind.Dryden(L=None), T, "Dryden.L", None, "Dryden.L = None must be one number or three (u, v, w)"),
         (lambda: bc.wind.Dryden.mil_low_altitude(5.0, 10.0), E, "Dryden.h", 5.0, "h = 5.0 is outside the low-alt"),
@@ -302,8 +365,13 @@ def _sample_cases(lin_point: tuple[np.ndarray, np.ndarray], tmp_path: Path) -> l
         (lambda: Condition(45.0, 1000.0), T, "Condition", Condition, "Condition is the base of the flight conditions"),
         (lambda: as_controllers([3]), T, "controllers", 3, "controllers: 3 is not a Controller"),
         (lambda: _controller("1c", [], ["de"]), E, "Controller.name", "1c", "Controller.name = '1c' must be an ident"),
-        (lambda: _controller("c", ["de"], ["de"]), E, "Controller 'c'.outputs", ["de"],
-         "Controller 'c': labels ['de'] are both input and output"),
+        (
+            lambda: _controller("c", ["de"], ["de"]),
+            E,
+            "Controller 'c'.outputs",
+            ["de"],
+            "Controller 'c': labels ['de'] are both input and output",
+        ),
         (lambda: actuators.first_order("H", 0.1), E, "signal", "H", "signal = 'H' is not a control input; valid: de"),
         (lambda: sensors.noise("H", -1.0), E, "sigma", -1.0, "sigma = -1.0 must be >= 0"),
         (lambda: sensors.fdc(altitude_filter="kalman"), E, "altitude_filter", "kalman", "altitude_filter = 'kalman'"),
@@ -360,8 +428,13 @@ def test_the_cli_treats_a_plain_value_error_raised_in_beaver_cas_as_a_bug(monkey
 
 @pytest.mark.parametrize(
     ("args", "option"),
-    [(["--wind", "10"], "--wind"), (["--shear", "10@270@3"], "--shear"), (["--gust", "3"], "--gust"),
-     (["--gust", "3@5:120:up"], "--gust"), (["--input", "de=step:2:1"], "--input")],
+    [
+        (["--wind", "10"], "--wind"),
+        (["--shear", "10@270@3"], "--shear"),
+        (["--gust", "3"], "--gust"),
+        (["--gust", "3@5:120:up"], "--gust"),
+        (["--input", "de=step:2:1"], "--input"),
+    ],
 )
 def test_the_cli_names_the_option_of_a_converted_check(args: list[str], option: str) -> None:
     from click.testing import CliRunner

@@ -26,10 +26,22 @@ from beaver_cas import cli
 from beaver_cas.cli import main
 from beaver_cas.conditions import CONDITION_TYPES, Condition, Motion, TrimVariables, steady_motion
 
-TRIM_OPTIONS = {"--V": "50", "--H": "100", "--gamma-deg": "1", "--pz": "20", "--turn-rate-deg": "3",
-                "--radius": "800", "--phi-deg": "10", "--pull-up-rate-deg": "2", "--roll-rate-deg": "5",
-                "--roll-axis": "body", "--sideslip-deg": "3", "--flaps-deg": "10", "--n": "1800",
-                "--psi-deg": "0"}  # fmt: skip
+TRIM_OPTIONS = {
+    "--V": "50",
+    "--H": "100",
+    "--gamma-deg": "1",
+    "--pz": "20",
+    "--turn-rate-deg": "3",
+    "--radius": "800",
+    "--phi-deg": "10",
+    "--pull-up-rate-deg": "2",
+    "--roll-rate-deg": "5",
+    "--roll-axis": "body",
+    "--sideslip-deg": "3",
+    "--flaps-deg": "10",
+    "--n": "1800",
+    "--psi-deg": "0",
+}
 """Every trim-condition option with a valid value (--n and --psi-deg at their defaults, given explicitly)."""
 
 
@@ -111,8 +123,7 @@ def test_the_options_take_their_choices_and_defaults_from_the_library() -> None:
     from beaver_cas.engine import INTEGRATORS as INTEGRATIONS
     from beaver_cas.linearize import SUBSYSTEMS
     from beaver_cas.model import XFIX_PRESETS
-    from beaver_cas.optimize import BANK_MAX, TURN_MAX
-    from beaver_cas.optimize import TRANSCRIPTIONS
+    from beaver_cas.optimize import BANK_MAX, TRANSCRIPTIONS, TURN_MAX
 
     commands = ("simulate", "optimize", "batch", "codegen", "linearize")
     shown = {c: " ".join(invoke(c, "--help").output.split()) for c in commands}
@@ -183,8 +194,9 @@ def test_an_impossible_trim_is_refused_with_exit_1() -> None:
         (["--t-final", "1", "--dt", "2"], "--dt"),
     ],
 )
-def test_simulate_times_are_checked_first(trim_file: Path, args: list[str], option: str,
-                                          monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_simulate_times_are_checked_first(
+    trim_file: Path, args: list[str], option: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setattr(cli, "simulate", _must_not_run)
     line = error_line(invoke("simulate", "--trim", trim_file, *args), 2)
     assert line.startswith(f"Error: Invalid value for '{option}':"), line
@@ -200,8 +212,13 @@ def _must_not_run(*args: object, **kwargs: object) -> None:
 
 
 def _bad_trim_files(folder: Path) -> dict[str, Path]:
-    files = {"binary": folder / "binary.json", "empty": folder / "empty.json", "nested": folder / "nested.json",
-             "not a trim": folder / "list.json", "edited": folder / "edited.json"}  # fmt: skip
+    files = {
+        "binary": folder / "binary.json",
+        "empty": folder / "empty.json",
+        "nested": folder / "nested.json",
+        "not a trim": folder / "list.json",
+        "edited": folder / "edited.json",
+    }
     files["binary"].write_bytes(bytes(range(256)) * 4)
     files["empty"].write_text("")
     files["nested"].write_text("[" * 100_000)
@@ -235,13 +252,23 @@ def test_a_bad_aircraft_file_is_a_usage_error_naming_aircraft(tmp_path: Path, co
 
 @pytest.mark.parametrize(
     ("command", "option"),
-    [("trim", "--out"), ("linearize", "--out"), ("linearize", "--plot"), ("simulate", "--plot"),
-     ("simulate", "--csv"), ("tour", "--plot"), ("approach", "--plot"), ("approach", "--csv"), ("optimize", "--plot"),
-     ("optimize", "--csv")],  # fmt: skip
+    [
+        ("trim", "--out"),
+        ("linearize", "--out"),
+        ("linearize", "--plot"),
+        ("simulate", "--plot"),
+        ("simulate", "--csv"),
+        ("tour", "--plot"),
+        ("approach", "--plot"),
+        ("approach", "--csv"),
+        ("optimize", "--plot"),
+        ("optimize", "--csv"),
+    ],
 )
 @pytest.mark.parametrize("where", ["missing folder", "under a file"])
-def test_output_paths_are_checked_before_the_computation(command: str, option: str, where: str, tmp_path: Path,
-                                                         monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_output_paths_are_checked_before_the_computation(
+    command: str, option: str, where: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setattr(cli, "trim", _must_not_run)
     monkeypatch.setattr(cli, "ils_approach", _must_not_run)
     (tmp_path / "a_file").write_text("")
@@ -288,14 +315,17 @@ def test_a_trim_file_alone_is_accepted(trim_file: Path) -> None:
 
 @pytest.mark.parametrize(
     ("args", "option", "needed"),
-    [(["trim", "--roll-axis", "body"], "--roll-axis", "--roll-rate-deg"),
-     (["trim", "--roll-axis", "stability"], "--roll-axis", "--roll-rate-deg"),  # the default, given explicitly
-     (["trim", "--phi-deg", "10"], "--phi-deg", "--turn-rate-deg or --radius"),
-     (["simulate", "--seed", "3"], "--seed", "--turbulence"),
-     (["approach", "--seed", "3"], "--seed", "--turbulence or --ils-noise")],  # fmt: skip
+    [
+        (["trim", "--roll-axis", "body"], "--roll-axis", "--roll-rate-deg"),
+        (["trim", "--roll-axis", "stability"], "--roll-axis", "--roll-rate-deg"),  # the default, given explicitly
+        (["trim", "--phi-deg", "10"], "--phi-deg", "--turn-rate-deg or --radius"),
+        (["simulate", "--seed", "3"], "--seed", "--turbulence"),
+        (["approach", "--seed", "3"], "--seed", "--turbulence or --ils-noise"),
+    ],
 )
-def test_an_option_without_the_one_it_needs_is_refused(args: list[str], option: str, needed: str,
-                                                       monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_an_option_without_the_one_it_needs_is_refused(
+    args: list[str], option: str, needed: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setattr(cli, "trim", _must_not_run)
     monkeypatch.setattr(cli, "ils_approach", _must_not_run)
     line = error_line(invoke(*args), 2)
@@ -305,23 +335,35 @@ def test_an_option_without_the_one_it_needs_is_refused(args: list[str], option: 
 def test_options_of_two_kinds_are_refused_naming_both(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(cli, "trim", _must_not_run)
     line = error_line(invoke("trim", "--radius", "500", "--pull-up-rate-deg", "2"), 2)
-    assert line == "Error: choose one kind of flight condition, not SteadyTurn (--radius) and PullUp (--pull-up-rate-deg)"
+    assert (
+        line == "Error: choose one kind of flight condition, not SteadyTurn (--radius) and PullUp (--pull-up-rate-deg)"
+    )
 
 
 @pytest.mark.parametrize(
     ("args", "condition"),
-    [([], bc.WingsLevel(45.0, 0.0)),
-     (["--V", "50", "--H", "100", "--gamma-deg", "1", "--flaps-deg", "10", "--n", "2000", "--psi-deg", "90"],
-      bc.WingsLevel(50.0, 100.0, gamma=math.pi / 180, df=math.pi / 18, n=2000.0, psi=math.pi / 2)),
-     (["--pz", "20", "--radius", "-800"], bc.SteadyTurn(45.0, 0.0, pz=20.0, radius=-800.0)),
-     (["--turn-rate-deg", "3", "--phi-deg", "10"],
-      bc.SteadyTurn(45.0, 0.0, turn_rate=math.pi / 60, coordinated=False, phi=math.pi / 18)),
-     (["--pull-up-rate-deg", "-2"], bc.PullUp(45.0, 0.0, pitch_rate=-math.pi / 90)),
-     (["--roll-rate-deg", "5", "--roll-axis", "body"], bc.SteadyRoll(45.0, 0.0, roll_rate=math.pi / 36, axis="body")),
-     (["--sideslip-deg", "3"], bc.SteadySideslip(45.0, 0.0, beta=math.pi / 60))],
+    [
+        ([], bc.WingsLevel(45.0, 0.0)),
+        (
+            ["--V", "50", "--H", "100", "--gamma-deg", "1", "--flaps-deg", "10", "--n", "2000", "--psi-deg", "90"],
+            bc.WingsLevel(50.0, 100.0, gamma=math.pi / 180, df=math.pi / 18, n=2000.0, psi=math.pi / 2),
+        ),
+        (["--pz", "20", "--radius", "-800"], bc.SteadyTurn(45.0, 0.0, pz=20.0, radius=-800.0)),
+        (
+            ["--turn-rate-deg", "3", "--phi-deg", "10"],
+            bc.SteadyTurn(45.0, 0.0, turn_rate=math.pi / 60, coordinated=False, phi=math.pi / 18),
+        ),
+        (["--pull-up-rate-deg", "-2"], bc.PullUp(45.0, 0.0, pitch_rate=-math.pi / 90)),
+        (
+            ["--roll-rate-deg", "5", "--roll-axis", "body"],
+            bc.SteadyRoll(45.0, 0.0, roll_rate=math.pi / 36, axis="body"),
+        ),
+        (["--sideslip-deg", "3"], bc.SteadySideslip(45.0, 0.0, beta=math.pi / 60)),
+    ],
 )
-def test_the_options_give_the_condition_in_radians(args: list[str], condition: bc.Condition,
-                                                   monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_the_options_give_the_condition_in_radians(
+    args: list[str], condition: bc.Condition, monkeypatch: pytest.MonkeyPatch
+) -> None:
     asked: list[bc.Condition] = []
 
     def refused(cond: bc.Condition, model: bc.BeaverModel) -> None:
@@ -347,8 +389,9 @@ def registry() -> Iterator[dict[str, type[Condition]]]:
     CONDITION_TYPES.update(saved)
 
 
-def test_a_new_condition_gets_its_option_without_touching_the_cli(registry: dict, tmp_path: Path, trim_file: Path,
-                                                                  monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_a_new_condition_gets_its_option_without_touching_the_cli(
+    registry: dict, tmp_path: Path, trim_file: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     @dataclasses.dataclass(frozen=True, kw_only=True)
     class WingLow(Condition):
         """Straight flight with a wing low: the roll angle ``bank`` [rad] given, the sideslip solved for."""
@@ -356,9 +399,16 @@ def test_a_new_condition_gets_its_option_without_touching_the_cli(registry: dict
         kind: ClassVar[str] = "wing low"
         trim_parameters: ClassVar[tuple[str, ...]] = ("bank",)
 
-        bank: float = dataclasses.field(default=0.0, metadata={"unit": "rad", "valid": (-0.5, 0.5, True),
-                                                               "option": "bank-deg", "help": "Wing low at this bank",
-                                                               "needs": ()})  # fmt: skip
+        bank: float = dataclasses.field(
+            default=0.0,
+            metadata={
+                "unit": "rad",
+                "valid": (-0.5, 0.5, True),
+                "option": "bank-deg",
+                "help": "Wing low at this bank",
+                "needs": (),
+            },
+        )
 
         def own_values(self) -> tuple[float, ...]:
             return (self.bank,)
@@ -392,19 +442,25 @@ def _declaring(option: str, unit: str) -> type[Condition]:
 
     @dataclasses.dataclass(frozen=True, kw_only=True)
     class Declaring(Condition):
-        x: float = dataclasses.field(default=0.0, metadata={"unit": unit, "valid": None, "option": option,
-                                                            "help": "x", "needs": ()})  # fmt: skip
+        x: float = dataclasses.field(
+            default=0.0, metadata={"unit": unit, "valid": None, "option": option, "help": "x", "needs": ()}
+        )
 
     return Declaring
 
 
 @pytest.mark.parametrize(
     ("option", "unit", "message"),
-    [("x", "rad", "--x must end in -deg"), ("x-deg", "m", "--x-deg must end in -deg"),
-     ("sideslip-deg", "rad", "already that of SteadySideslip.beta"), ("V", "m/s", "already that of Condition.V")],
+    [
+        ("x", "rad", "--x must end in -deg"),
+        ("x-deg", "m", "--x-deg must end in -deg"),
+        ("sideslip-deg", "rad", "already that of SteadySideslip.beta"),
+        ("V", "m/s", "already that of Condition.V"),
+    ],
 )
-def test_a_declaration_the_command_line_cannot_take_is_refused(registry: dict, option: str, unit: str,
-                                                               message: str) -> None:  # fmt: skip
+def test_a_declaration_the_command_line_cannot_take_is_refused(
+    registry: dict, option: str, unit: str, message: str
+) -> None:
     _declaring(option, unit)
     with pytest.raises(TypeError, match=re.escape(message)):
         cli.condition_options()
@@ -412,9 +468,14 @@ def test_a_declaration_the_command_line_cannot_take_is_refused(registry: dict, o
 
 @pytest.mark.parametrize(
     ("args", "option"),
-    [(["--input", "xx=step:1:0"], "--input"), (["--input", "de=step:2x:1"], "--input"),
-     (["--xfix", "foo"], "--xfix"), (["--wind", "10@x"], "--wind"), (["--shear", "-10@270"], "--shear"),
-     (["--turbulence", "-1"], "--turbulence")],  # fmt: skip
+    [
+        (["--input", "xx=step:1:0"], "--input"),
+        (["--input", "de=step:2x:1"], "--input"),
+        (["--xfix", "foo"], "--xfix"),
+        (["--wind", "10@x"], "--wind"),
+        (["--shear", "-10@270"], "--shear"),
+        (["--turbulence", "-1"], "--turbulence"),
+    ],
 )
 def test_bad_simulate_values_name_the_option(trim_file: Path, args: list[str], option: str) -> None:
     line = error_line(invoke("simulate", "--trim", trim_file, "--t-final", "1", *args), 2)
@@ -423,8 +484,11 @@ def test_bad_simulate_values_name_the_option(trim_file: Path, args: list[str], o
 
 @pytest.mark.parametrize(
     ("args", "option"),
-    [(["linearize", "--states", "V,foo"], "--states"), (["linearize", "--outputs", "nope"], "--outputs"),
-     (["codegen", "--functions", "foo"], "--functions")],  # fmt: skip
+    [
+        (["linearize", "--states", "V,foo"], "--states"),
+        (["linearize", "--outputs", "nope"], "--outputs"),
+        (["codegen", "--functions", "foo"], "--functions"),
+    ],
 )
 def test_bad_names_are_usage_errors_naming_the_option(tmp_path: Path, args: list[str], option: str) -> None:
     extra = ["--out", tmp_path / "c"] if args[0] == "codegen" else ["--H", "1000"]
@@ -435,8 +499,9 @@ def test_bad_names_are_usage_errors_naming_the_option(tmp_path: Path, args: list
 def test_a_run_that_stops_early_writes_its_outputs_and_exits_1(tmp_path: Path) -> None:
     # A 10 deg trailing-edge-down elevator step from 20 m dives the aircraft into the ground well within 20 s.
     csv = tmp_path / "run.csv"
-    line = error_line(invoke("simulate", "--H", "20", "--t-final", "20", "--input", "de=step:10deg:0.5",
-                             "--csv", csv), 1)  # fmt: skip
+    line = error_line(
+        invoke("simulate", "--H", "20", "--t-final", "20", "--input", "de=step:10deg:0.5", "--csv", csv), 1
+    )
     assert line.startswith("Error: the run stopped early: H") and f"{csv} holds the run up to there" in line
     stop = float(re.search(r"at t = ([0-9.]+) s", line)[1])  # type: ignore[index]
     frame = pd.read_csv(csv, index_col=0)
@@ -473,15 +538,20 @@ def test_a_validity_warning_is_one_line() -> None:
 
 @pytest.mark.parametrize(
     ("args", "option"),
-    [(["trim", "--flaps-deg", "80"], "--flaps-deg"), (["simulate", "--trim", "NESTED"], "--trim"),
-     (["model", "--aircraft", "BINARY"], "--aircraft"), (["simulate", "--t-final", "-1"], "--t-final")],  # fmt: skip
+    [
+        (["trim", "--flaps-deg", "80"], "--flaps-deg"),
+        (["simulate", "--trim", "NESTED"], "--trim"),
+        (["model", "--aircraft", "BINARY"], "--aircraft"),
+        (["simulate", "--t-final", "-1"], "--t-final"),
+    ],
 )
 def test_a_real_process_prints_no_traceback(tmp_path: Path, args: list[str], option: str) -> None:
     (tmp_path / "nested.json").write_text("[" * 100_000)
     (tmp_path / "binary.toml").write_bytes(bytes(range(256)))
     argv = [{"NESTED": "nested.json", "BINARY": "binary.toml"}.get(a, a) for a in args]
-    out = subprocess.run([sys.executable, "-m", "beaver_cas", *argv], capture_output=True, text=True, cwd=tmp_path,
-                         timeout=120)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-m", "beaver_cas", *argv], capture_output=True, text=True, cwd=tmp_path, timeout=120
+    )
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert out.stderr.splitlines()[-1].startswith(f"Error: Invalid value for '{option}':")
 
@@ -535,8 +605,7 @@ def test_approach_passes_its_options_and_uses_the_disturbed_limits(
     assert calls == [{"intercept_heading_deg": 30.0, "turbulence": None, "ils_noise": False, "seed": 0}]
 
 
-def test_an_approach_that_does_not_reach_the_threshold_exits_1(tmp_path: Path,
-                                                               monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_an_approach_that_does_not_reach_the_threshold_exits_1(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     real = bc.ils_approach
     monkeypatch.setattr(cli, "ils_approach", lambda **kwargs: real(**kwargs, t_final=60.0))
     csv = tmp_path / "short.csv"
@@ -549,8 +618,12 @@ def test_an_approach_that_does_not_reach_the_threshold_exits_1(tmp_path: Path,
 
 @pytest.mark.parametrize(
     ("args", "option"),
-    [(["--turbulence", "-1"], "--turbulence"), (["--intercept-deg", "nan"], "--intercept-deg"),
-     (["--seed", "-1", "--turbulence", "1"], "--seed"), (["--plot", "out.txt"], "--plot")],
+    [
+        (["--turbulence", "-1"], "--turbulence"),
+        (["--intercept-deg", "nan"], "--intercept-deg"),
+        (["--seed", "-1", "--turbulence", "1"], "--seed"),
+        (["--plot", "out.txt"], "--plot"),
+    ],
 )
 def test_bad_approach_values_name_the_option(args: list[str], option: str, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(cli, "ils_approach", _must_not_run)
@@ -566,16 +639,42 @@ def test_optimize_passes_radians_and_its_options(trim_file: Path, monkeypatch: p
         raise bc.OptimizationError("Infeasible_Problem_Detected", 12, ("final psi off by 0.3 rad",))
 
     monkeypatch.setattr(cli, "heading_change", refused)
-    line = error_line(invoke("optimize", "--trim", trim_file, "--turn-deg", "-90", "--bank-max-deg", "30",
-                             "--dh-max", "5", "--nz-max", "1.5", "--n-intervals", "12", "--method",
-                             "multiple_shooting"), 1)  # fmt: skip
-    assert line.startswith("Error: OptimizationError: trajectory optimisation failed: IPOPT status "
-                           "Infeasible_Problem_Detected after 12 iterations") and "final psi off by 0.3 rad" in line
+    line = error_line(
+        invoke(
+            "optimize",
+            "--trim",
+            trim_file,
+            "--turn-deg",
+            "-90",
+            "--bank-max-deg",
+            "30",
+            "--dh-max",
+            "5",
+            "--nz-max",
+            "1.5",
+            "--n-intervals",
+            "12",
+            "--method",
+            "multiple_shooting",
+        ),
+        1,
+    )
+    assert (
+        line.startswith(
+            "Error: OptimizationError: trajectory optimisation failed: IPOPT status "
+            "Infeasible_Problem_Detected after 12 iterations"
+        )
+        and "final psi off by 0.3 rad" in line
+    )
     ((point, turn, bank_max, kwargs),) = calls
     assert point.condition == bc.WingsLevel(V=45.0, H=1000.0)
     assert turn == pytest.approx(-math.pi / 2, rel=1e-15) and bank_max == pytest.approx(math.pi / 6, rel=1e-15)
     assert {k: kwargs[k] for k in ("dH_max", "nz_max", "n_intervals", "method")} == {
-        "dH_max": 5.0, "nz_max": 1.5, "n_intervals": 12, "method": "multiple_shooting"}
+        "dH_max": 5.0,
+        "nz_max": 1.5,
+        "n_intervals": 12,
+        "method": "multiple_shooting",
+    }
 
 
 def test_optimize_solves_a_heading_change_within_its_bounds(trim_file: Path, tmp_path: Path) -> None:
@@ -594,9 +693,14 @@ def test_optimize_solves_a_heading_change_within_its_bounds(trim_file: Path, tmp
     assert (frame["H [m]"] - 1000.0).abs().max() <= 10.0 + 1e-6 and frame["H [m]"].iloc[-1] == pytest.approx(1000.0)
 
 
-@pytest.mark.parametrize(("turn", "option"), [(["--turn-deg", "0"], "--turn-deg"),
-                                              (["--bank-max-deg", "95"], "--bank-max-deg"),
-                                              (["--n-intervals", "1"], "--n-intervals")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("turn", "option"),
+    [
+        (["--turn-deg", "0"], "--turn-deg"),
+        (["--bank-max-deg", "95"], "--bank-max-deg"),
+        (["--n-intervals", "1"], "--n-intervals"),
+    ],
+)
 def test_bad_optimize_values_name_the_option(trim_file: Path, turn: list[str], option: str) -> None:
     line = error_line(invoke("optimize", "--trim", trim_file, *turn), 2)
     assert line.startswith(f"Error: Invalid value for '{option}':") and turn[1] in line, line
@@ -689,8 +793,11 @@ def _forged(folder: Path, trim_file: Path, name: str, edit) -> Path:  # type: ig
     ("name", "edit", "reason"),
     [
         ("nofp.json", lambda d: d.pop("aircraft_fingerprint"), "missing key(s) 'aircraft_fingerprint'"),
-        ("fpint.json", lambda d: d.__setitem__("aircraft_fingerprint", 123),
-         "aircraft_fingerprint = 123 must be a string of 64 hex digits"),
+        (
+            "fpint.json",
+            lambda d: d.__setitem__("aircraft_fingerprint", 123),
+            "aircraft_fingerprint = 123 must be a string of 64 hex digits",
+        ),
         ("itinf.json", lambda d: d.__setitem__("iterations", math.inf), "iterations = inf must be an int >= 0"),
         ("kind.json", lambda d: d["condition"].__setitem__("kind", "Nope"), "unknown condition kind 'Nope'; valid:"),
     ],
@@ -714,8 +821,11 @@ def test_a_forged_trim_file_is_one_line_naming_the_field(  # type: ignore[no-unt
         (["--flaps-deg", "80"], "--flaps-deg", "WingsLevel.df = 80.0 deg is outside the aircraft's limits [0, 40] deg"),
         (["--n", "2500"], "--n", "WingsLevel.n = 2500.0 RPM is outside the aircraft's limits [1500, 2300] RPM"),
         (["--pz", "40"], "--pz", 'WingsLevel.pz = 40.0 "Hg is outside the aircraft\'s limits [10, 36] "Hg'),
-        (["--turn-rate-deg", "3600"], "--turn-rate-deg", "SteadyTurn.turn_rate = 3600.0 deg/s is outside the "
-         "valid range [-572.958, 572.958] deg/s"),
+        (
+            ["--turn-rate-deg", "3600"],
+            "--turn-rate-deg",
+            "SteadyTurn.turn_rate = 3600.0 deg/s is outside the valid range [-572.958, 572.958] deg/s",
+        ),
         (["--radius", "1"], "--radius", "SteadyTurn.radius = 1.0 m is too small"),
         (["--out", ""], "--out", "'' is empty: give a file name"),
     ],

@@ -16,10 +16,10 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
-from conftest import INPUT, STATE, sink
 
 import beaver_cas as bc
 from beaver_cas import actuators, blocks, sensors, signals
+from conftest import INPUT, STATE, sink
 
 # FDC's pitch-attitude-hold gains at 45 m/s (spec/autopilot.md §7.2): K_theta, K_q [s], K_i [1/s].
 K_THETA, K_Q, K_I = -0.5, -0.125, 0.5
@@ -93,8 +93,9 @@ def test_discrete_pitch_attitude_hold_at_20_hz(point: bc.TrimPoint) -> None:
 
 # -- 3: limits --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("sign, t_final", [(1.0, 2.0), (-1.0, 3.0)], ids=["down", "up"])
-def test_elevator_command_beyond_the_limit_is_held_at_the_limit(point: bc.TrimPoint, sign: float,
-                                                                t_final: float) -> None:  # fmt: skip
+def test_elevator_command_beyond_the_limit_is_held_at_the_limit(
+    point: bc.TrimPoint, sign: float, t_final: float
+) -> None:
     de_max = bc.default_model().aircraft.limits.de_max
     assert de_max == pytest.approx(math.radians(30.0))
     step = sign * math.radians(40.0)
@@ -150,8 +151,11 @@ def test_transport_delay_is_exact_on_the_sample_grid(point: bc.TrimPoint) -> Non
 
 # -- 6: threads ----------------------------------------------------------------------------------
 def test_threads_give_the_serial_results(point: bc.TrimPoint) -> None:
-    kwargs = {"turbulence": bc.Dryden(1.0), "controllers": [pah_controller()],
-              "inputs": {"theta_ref": signals.step(THETA_STEP, 1.0)}}  # fmt: skip
+    kwargs = {
+        "turbulence": bc.Dryden(1.0),
+        "controllers": [pah_controller()],
+        "inputs": {"theta_ref": signals.step(THETA_STEP, 1.0)},
+    }
     seeds = [1, 2, 3, 1, 2, 3]
     serial = {s: bc.simulate(point, 10.0, seed=s, **kwargs) for s in (1, 2, 3)}
     with ThreadPoolExecutor(max_workers=3) as pool:
@@ -192,8 +196,9 @@ def test_rk4_default_agrees_with_tight_cvodes_in_turbulence(point: bc.TrimPoint)
 
 # -- 9: wiring errors ----------------------------------------------------------------------------
 def _gain(name: str, inp: str, out: str, k: float = 1.0) -> control.StateSpace:
-    return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[k]], inputs=[inp], outputs=[out],
-                      name=name)  # fmt: skip
+    return control.ss(
+        np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[k]], inputs=[inp], outputs=[out], name=name
+    )
 
 
 def test_unknown_input_label_is_named_with_the_available_ones(point: bc.TrimPoint) -> None:
@@ -304,10 +309,19 @@ def test_transfer_function_controller_equals_its_state_space(point: bc.TrimPoint
 
 def test_batch_runs_equal_single_runs(point: bc.TrimPoint) -> None:
     """simulate_batch over seeds gives, run by run, what simulate gives for that seed."""
-    kwargs = {"turbulence": bc.Dryden(1.0), "controllers": [pah_controller()],
-              "inputs": {"theta_ref": signals.step(THETA_STEP, 1.0)}}  # fmt: skip
-    batch = bc.simulate_batch(point, 10.0, seeds=[4, 5], inputs=[kwargs["inputs"]] * 2,
-                              turbulence=kwargs["turbulence"], controllers=kwargs["controllers"])  # fmt: skip
+    kwargs = {
+        "turbulence": bc.Dryden(1.0),
+        "controllers": [pah_controller()],
+        "inputs": {"theta_ref": signals.step(THETA_STEP, 1.0)},
+    }
+    batch = bc.simulate_batch(
+        point,
+        10.0,
+        seeds=[4, 5],
+        inputs=[kwargs["inputs"]] * 2,
+        turbulence=kwargs["turbulence"],
+        controllers=kwargs["controllers"],
+    )
     for seed, run in zip((4, 5), batch):
         single = bc.simulate(point, 10.0, seed=seed, **kwargs)
         assert np.array_equal(run.x, single.x)
@@ -318,8 +332,10 @@ def test_block_state_names_that_join_into_one_key_are_refused(point: bc.TrimPoin
     a = blocks.Controller("a", ["b_c"], ["theta"], ["z1"], lambda x, u: -x + u[0], lambda x, u: x)
     b = blocks.Controller("a_b", ["c"], ["theta"], ["z2"], lambda x, u: -x + u[0], lambda x, u: x)
     read = blocks.Controller("read", [], ["z1", "z2"], ["df"], None, lambda x, u: 0.0 * (u[0] + u[1]))
-    for call in (lambda: bc.simulate(point, 1.0, controllers=[a, b, read]),
-                 lambda: bc.linearize(point, controllers=[a, b, read])):
+    for call in (
+        lambda: bc.simulate(point, 1.0, controllers=[a, b, read]),
+        lambda: bc.linearize(point, controllers=[a, b, read]),
+    ):
         with pytest.raises(bc.ParameterError, match="repeats 'a_b_c'"):
             call()
 
@@ -334,16 +350,19 @@ def test_a_block_may_not_write_the_wind(point: bc.TrimPoint, label: str) -> None
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"inputs": ["theta_ref", "theta_ref"]}, "inputs = .* repeats 'theta_ref'"),
-     ({"outputs": ["theta", "theta"]}, "outputs = .* repeats 'theta'"),
-     ({"states": ["V", "V"]}, "states = .* repeats 'V'"),
-     ({"inputs": []}, "inputs = \\[\\] is empty"),
-     ({"outputs": []}, "outputs = \\[\\] is empty"),
-     ({"limits": "no"}, "limits = 'no' must be True or False"),
-     ({"limits": None}, "limits = None must be True or False")],
+    [
+        ({"inputs": ["theta_ref", "theta_ref"]}, "inputs = .* repeats 'theta_ref'"),
+        ({"outputs": ["theta", "theta"]}, "outputs = .* repeats 'theta'"),
+        ({"states": ["V", "V"]}, "states = .* repeats 'V'"),
+        ({"inputs": []}, "inputs = \\[\\] is empty"),
+        ({"outputs": []}, "outputs = \\[\\] is empty"),
+        ({"limits": "no"}, "limits = 'no' must be True or False"),
+        ({"limits": None}, "limits = None must be True or False"),
+    ],
 )
-def test_closed_loop_linearisation_refuses_what_python_control_would_collapse(point: bc.TrimPoint, kwargs: dict,
-                                                                               message: str) -> None:
+def test_closed_loop_linearisation_refuses_what_python_control_would_collapse(
+    point: bc.TrimPoint, kwargs: dict, message: str
+) -> None:
     with pytest.raises((ValueError, TypeError), match=message):
         bc.linearize(point, controllers=[pah_controller()], **kwargs)
 
@@ -358,8 +377,15 @@ def test_a_nav_signal_without_its_navaid_is_refused(point: bc.TrimPoint) -> None
 
 def test_a_blocks_own_limit_is_reported(point: bc.TrimPoint) -> None:
     limit = 0.01
-    law = blocks.Controller("law", [], ["theta_ref"], ["de"], None, lambda x, u: blocks.saturate(u[0], -limit, limit),
-                            saturations={"output": lambda x, u: ca.fabs(u[0]) > limit})
+    law = blocks.Controller(
+        "law",
+        [],
+        ["theta_ref"],
+        ["de"],
+        None,
+        lambda x, u: blocks.saturate(u[0], -limit, limit),
+        saturations={"output": lambda x, u: ca.fabs(u[0]) > limit},
+    )
     run = bc.simulate(point, 3.0, {"theta_ref": signals.pulse(0.05, 1.0, 1.0)}, controllers=[law])
     assert run.saturation["law.output"] == pytest.approx(1.0, abs=0.011)
     assert np.max(np.abs(run["de"] - point.u[INPUT["de"]])) == pytest.approx(limit)

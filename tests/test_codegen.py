@@ -12,9 +12,9 @@ import pytest
 from click.testing import CliRunner
 
 import beaver_cas as bc
+from beaver_cas._build import build_library, compile_library, load_external
 from beaver_cas.cli import main
 from beaver_cas.codegen import EXAMPLE_CONDITION, EXAMPLE_POINT_FILE
-from beaver_cas._build import build_library, compile_library, load_external
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
@@ -117,8 +117,13 @@ def test_cli_codegen(tmp_path: Path) -> None:
 def test_compiled_simulation_matches_the_vm(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("BEAVER_CAS_CACHE", str(tmp_path / "cache"))
     point = bc.trim(bc.WingsLevel(45.0, 1000.0))
-    kwargs = {"inputs": {"de": bc.signals.doublet(0.03, 1.0, 2.0)}, "wind": bc.BoundaryLayerWind(5.0, 90.0),
-              "turbulence": bc.Dryden(), "seed": 4, "dt": 0.05}  # fmt: skip
+    kwargs = {
+        "inputs": {"de": bc.signals.doublet(0.03, 1.0, 2.0)},
+        "wind": bc.BoundaryLayerWind(5.0, 90.0),
+        "turbulence": bc.Dryden(),
+        "seed": 4,
+        "dt": 0.05,
+    }
     vm = bc.simulate(point, 10.0, **kwargs)  # type: ignore[arg-type]
     compiled = bc.simulate(point, 10.0, compiled=True, **kwargs)  # type: ignore[arg-type]
     np.testing.assert_allclose(compiled.x, vm.x, rtol=1e-9, atol=1e-9)
@@ -197,7 +202,10 @@ def test_example_starts_from_the_given_point(tmp_path: Path) -> None:
     x, u = point.x.copy(), point.u.copy()
     x[0] = 38.0
     bc.export(tmp_path, functions=["step"], point=(x, u))
-    assert "38.0, " in (tmp_path / "main.c").read_text() and "the given state and input" in (tmp_path / "main.c").read_text()
+    assert (
+        "38.0, " in (tmp_path / "main.c").read_text()
+        and "the given state and input" in (tmp_path / "main.c").read_text()
+    )
 
 
 def _carries_its_digest(library: Path) -> bool:

@@ -66,8 +66,10 @@ def test_conditions_declare_their_unknowns_and_parameters() -> None:
     assert bc.SteadyTurn(40.0, 0.0, turn_rate=0.1).trim_key() == bc.SteadyTurn(50.0, 9.0, radius=300.0).trim_key()
     turn = bc.SteadyTurn(40.0, 0.0, turn_rate=0.1)
     assert turn.trim_key() != bc.SteadyTurn(40.0, 0.0, turn_rate=0.1, pz=20.0).trim_key()
-    assert (bc.SteadyTurn(40.0, 0.0, turn_rate=0.1).trim_key()
-            != bc.SteadyTurn(40.0, 0.0, turn_rate=0.1, coordinated=False, phi=0.1).trim_key())  # fmt: skip
+    assert (
+        bc.SteadyTurn(40.0, 0.0, turn_rate=0.1).trim_key()
+        != bc.SteadyTurn(40.0, 0.0, turn_rate=0.1, coordinated=False, phi=0.1).trim_key()
+    )
     assert bc.SteadyRoll(45.0, 0.0, axis="body").trim_key() != bc.SteadyRoll(45.0, 0.0).trim_key()
     assert [f.name for f in bc.SteadyTurn.own_fields()] == ["turn_rate", "radius", "coordinated", "phi"]
     assert bc.PullUp.own_fields()[0].metadata["unit"] == "rad/s"
@@ -115,12 +117,26 @@ def test_from_options_builds_each_kind_from_the_given_fields() -> None:
 
 
 def test_the_fields_declare_their_command_line_options() -> None:
-    options = {f.name: f.metadata.get("option") for kind in KINDS for f in (*dataclasses.fields(Condition),
-                                                                            *kind.own_fields())}  # fmt: skip
-    assert options == {"V": "V", "H": "H", "gamma": "gamma-deg", "pz": "pz", "df": "flaps-deg", "n": "n",
-                       "psi": "psi-deg", "turn_rate": "turn-rate-deg", "radius": "radius", "coordinated": None,
-                       "phi": "phi-deg", "pitch_rate": "pull-up-rate-deg", "roll_rate": "roll-rate-deg",
-                       "axis": "roll-axis", "beta": "sideslip-deg"}  # fmt: skip
+    options = {
+        f.name: f.metadata.get("option") for kind in KINDS for f in (*dataclasses.fields(Condition), *kind.own_fields())
+    }
+    assert options == {
+        "V": "V",
+        "H": "H",
+        "gamma": "gamma-deg",
+        "pz": "pz",
+        "df": "flaps-deg",
+        "n": "n",
+        "psi": "psi-deg",
+        "turn_rate": "turn-rate-deg",
+        "radius": "radius",
+        "coordinated": None,
+        "phi": "phi-deg",
+        "pitch_rate": "pull-up-rate-deg",
+        "roll_rate": "roll-rate-deg",
+        "axis": "roll-axis",
+        "beta": "sideslip-deg",
+    }
     fields = {f.name: f for f in (*bc.SteadyTurn.own_fields(), *bc.SteadyRoll.own_fields())}
     assert fields["phi"].metadata["needs"] == ("turn_rate", "radius")
     assert fields["axis"].metadata["needs"] == ("roll_rate",)
@@ -143,8 +159,11 @@ def test_the_fields_declare_their_command_line_options() -> None:
         (lambda: bc.WingsLevel(45.0, 0.0, psi=1e7), "WingsLevel.psi", r"\[-1e\+06, 1e\+06\] rad"),
         (lambda: bc.SteadyTurn(45.0, 0.0, turn_rate=100.0), "SteadyTurn.turn_rate", r"\[-10, 10\] rad/s"),
         (lambda: bc.SteadyTurn(45.0, 0.0, radius=1e8), "SteadyTurn.radius", r"\[-1e\+07, 1e\+07\] m"),
-        (lambda: bc.SteadyTurn(45.0, 0.0, radius=1e-3), "SteadyTurn.radius",
-         r"radius = 0\.001 m is too small: at V = 45\.0 m/s it turns at 45000 rad/s.*\|radius\| must be >= 4\.5 m"),
+        (
+            lambda: bc.SteadyTurn(45.0, 0.0, radius=1e-3),
+            "SteadyTurn.radius",
+            r"radius = 0\.001 m is too small: at V = 45\.0 m/s it turns at 45000 rad/s.*\|radius\| must be >= 4\.5 m",
+        ),
         (lambda: bc.PullUp(45.0, 0.0, pitch_rate=20.0), "PullUp.pitch_rate", r"\[-10, 10\] rad/s"),
         (lambda: bc.SteadyRoll(45.0, 0.0, roll_rate=-20.0), "SteadyRoll.roll_rate", r"\[-10, 10\] rad/s"),
         (lambda: bc.SteadySideslip(45.0, 0.0, beta=1.6), "SteadySideslip.beta", r"\(-1\.5708, 1\.5708\) rad"),
@@ -167,11 +186,21 @@ def test_the_ranges_are_the_models_domain() -> None:
     from beaver_cas.model import DOMAIN
 
     fields = {f.name: f for kind in KINDS for f in dataclasses.fields(kind)}
-    signals = {"V": "V", "H": "H", "pz": "pz", "df": "df", "n": "n", "psi": "psi", "turn_rate": "r",
-               "pitch_rate": "q", "roll_rate": "p", "beta": "beta"}
+    signals = {
+        "V": "V",
+        "H": "H",
+        "pz": "pz",
+        "df": "df",
+        "n": "n",
+        "psi": "psi",
+        "turn_rate": "r",
+        "pitch_rate": "q",
+        "roll_rate": "p",
+        "beta": "beta",
+    }
     for name, signal in signals.items():
         assert field_range(fields[name]) == DOMAIN[signal], name
-    assert GAMMA_MAX == math.radians(30.0)
+    assert math.radians(30.0) == GAMMA_MAX
     # the ends, by hand: 1 and 200 m/s are valid airspeeds, 60 "Hg and 5000 RPM too, 0 of either is not
     assert bc.WingsLevel(1.0, 0.0, pz=60.0, n=5000.0).V == 1.0 and bc.WingsLevel(200.0, 11000.0).V == 200.0
     assert bc.WingsLevel(45.0, 0.0, gamma=math.radians(30.0)).gamma == math.radians(30.0)

@@ -11,12 +11,12 @@ import math
 
 import numpy as np
 import pytest
-from conftest import DEG, STATE
 
 import beaver_cas as bc
 from beaver_cas import signals
 from beaver_cas import signals as sig
 from beaver_cas.wind import Gust
+from conftest import DEG, STATE
 
 
 def test_steady_wind_leaves_the_air_relative_motion_and_drifts_the_track(cruise: bc.TrimPoint) -> None:
@@ -29,7 +29,9 @@ def test_steady_wind_leaves_the_air_relative_motion_and_drifts_the_track(cruise:
     np.testing.assert_allclose(windy.x[:, 10] - calm.x[:, 10], 12.0 * windy.t, atol=1e-6)
     np.testing.assert_allclose(windy.x[:, 9], calm.x[:, 9], atol=1e-6)
     np.testing.assert_allclose(windy.y["X_w"], 0.0, atol=1e-9)  # a uniform steady wind exerts no force
-    assert windy.y["Vg"][0] == pytest.approx(math.hypot(45 * math.cos(cruise.x[2]), 12 + 45 * math.sin(cruise.x[2])), rel=1e-3)
+    assert windy.y["Vg"][0] == pytest.approx(
+        math.hypot(45 * math.cos(cruise.x[2]), 12 + 45 * math.sin(cruise.x[2])), rel=1e-3
+    )
 
 
 def test_shear_wind_force_is_minus_m_C_bn_dVw_dt() -> None:
@@ -43,10 +45,21 @@ def test_shear_wind_force_is_minus_m_C_bn_dVw_dt() -> None:
         dV_dh = 6.0 * 0.2545 * H ** (0.2545 - 1) / 1.3470  # hand derivative of the profile
         d = math.radians(300.0)
         dvn = np.array([-math.cos(d), -math.sin(d), 0.0]) * dV_dh * h_dot
-        cps, sps, ct, st, cp, sp = math.cos(psi), math.sin(psi), math.cos(theta), math.sin(theta), math.cos(phi), math.sin(phi)
-        C_nb = np.array([[ct * cps, sp * st * cps - cp * sps, cp * st * cps + sp * sps],
-                         [ct * sps, sp * st * sps + cp * cps, cp * st * sps - sp * cps],
-                         [-st, sp * ct, cp * ct]])  # fmt: skip
+        cps, sps, ct, st, cp, sp = (
+            math.cos(psi),
+            math.sin(psi),
+            math.cos(theta),
+            math.sin(theta),
+            math.cos(phi),
+            math.sin(phi),
+        )
+        C_nb = np.array(
+            [
+                [ct * cps, sp * st * cps - cp * sps, cp * st * cps + sp * sps],
+                [ct * sps, sp * st * sps + cp * cps, cp * st * sps - sp * cps],
+                [-st, sp * ct, cp * ct],
+            ]
+        )
         expected = -m * C_nb.T @ dvn
         got = np.array([run.y["X_w"][k], run.y["Y_w"][k], run.y["Z_w"][k]])
         np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
@@ -84,8 +97,9 @@ def test_shear_with_altitude_held_gives_no_wind_force() -> None:
 
 def test_earth_frame_gust_is_rotated_with_the_attitude(point: bc.TrimPoint) -> None:
     amp, length, start = 3.0, 120.0, 1.0
-    run = bc.simulate(point, 8.0, {"da": signals.pulse(math.radians(3.0), 1.0, 1.0)},
-                      wind=Gust(amp, length, start, "down"))  # fmt: skip
+    run = bc.simulate(
+        point, 8.0, {"da": signals.pulse(math.radians(3.0), 1.0, 1.0)}, wind=Gust(amp, length, start, "down")
+    )
     dist = np.clip(point.x[STATE["V"]] * (run.t - start), 0.0, length)
     v = amp / 2 * (1 - np.cos(math.pi * dist / length))
     theta, phi = run["theta"], run["phi"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
@@ -12,9 +13,9 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from click.testing import CliRunner
 
 import beaver_cas as bc
 from beaver_cas.cli import main
@@ -44,10 +45,14 @@ def test_fdc_matrices_are_exact_jacobian_plus_their_forward_difference_error(mod
     A, B = bc.jacobians(lin_point)
     x, u = ca.SX.sym("x", 12), ca.SX.sym("u", 12)
     xdot = model.f(x, u)
-    second = ca.Function("second", [x, u], [
-        ca.horzcat(*[ca.jacobian(ca.jacobian(xdot, x[i]), x[i]) for i in range(12)]),
-        ca.horzcat(*[ca.jacobian(ca.jacobian(xdot, u[i]), u[i]) for i in range(12)]),
-    ])  # fmt: skip
+    second = ca.Function(
+        "second",
+        [x, u],
+        [
+            ca.horzcat(*[ca.jacobian(ca.jacobian(xdot, x[i]), x[i]) for i in range(12)]),
+            ca.horzcat(*[ca.jacobian(ca.jacobian(xdot, u[i]), u[i]) for i in range(12)]),
+        ],
+    )
     Hx, Hu = (np.asarray(m) for m in second(x0, u0))
     hx = 1e-5 * (1 + 1e-3 * np.abs(x0))
     hu = 1e-5 * (1 + 1e-3 * np.abs(u0))
@@ -123,10 +128,14 @@ EXPECTED = {"short period", "phugoid", "Dutch roll", "roll subsidence", "spiral"
 
 @pytest.mark.parametrize(
     "condition",
-    [bc.WingsLevel(45.0, 609.6), bc.WingsLevel(35.0, 0.0, df=0.5), bc.WingsLevel(55.0, 3000.0, gamma=0.03),
-     bc.SteadyTurn(45.0, 1000.0, turn_rate=0.08)],
+    [
+        bc.WingsLevel(45.0, 609.6),
+        bc.WingsLevel(35.0, 0.0, df=0.5),
+        bc.WingsLevel(55.0, 3000.0, gamma=0.03),
+        bc.SteadyTurn(45.0, 1000.0, turn_rate=0.08),
+    ],
     ids=str,
-)  # fmt: skip
+)
 def test_mode_names_come_from_eigenvectors(condition: bc.Condition) -> None:
     found = bc.modes(bc.linearize(bc.trim(condition)))
     names = [m.name for m in found]
@@ -175,8 +184,10 @@ def test_save_and_load_linear_model(tmp_path: Path) -> None:
 def test_cli_linearize(tmp_path: Path) -> None:
     trim_file, lin_file, png = tmp_path / "t.json", tmp_path / "l.npz", tmp_path / "p.png"
     assert CliRunner().invoke(main, ["trim", "--V", "45", "--H", "1000", "--out", str(trim_file)]).exit_code == 0
-    result = CliRunner().invoke(main, ["linearize", "--trim", str(trim_file), "--states", "asymmetric",
-                                       "--out", str(lin_file), "--plot", str(png)])  # fmt: skip
+    result = CliRunner().invoke(
+        main,
+        ["linearize", "--trim", str(trim_file), "--states", "asymmetric", "--out", str(lin_file), "--plot", str(png)],
+    )
     assert result.exit_code == 0, result.output
     assert "A (4, 4), B (4, 2)" in result.output and "Dutch roll" in result.output
     assert lin_file.exists() and png.stat().st_size > 1000
@@ -206,7 +217,10 @@ def _meta(arrays: dict[str, np.ndarray], **changes: object) -> np.ndarray:
         (lambda a: a.update(A=np.r_[a["A"][:1], [[np.nan, 0.0]]]), "A holds NaN or inf"),
         (lambda a: a.update(D=np.full_like(a["D"], np.inf)), "D holds NaN or inf"),
         (lambda a: a.update(x=np.r_[a["x"][:11], np.nan]), "x holds NaN or inf"),
-        (lambda a: a.update(B=np.zeros((3, 1))), r"B has shape \(3, 1\); 2 states, 1 inputs and 3 outputs need \(2, 1\)"),
+        (
+            lambda a: a.update(B=np.zeros((3, 1))),
+            r"B has shape \(3, 1\); 2 states, 1 inputs and 3 outputs need \(2, 1\)",
+        ),
         (lambda a: a.update(C=np.zeros((3, 3))), r"C has shape \(3, 3\).*need \(3, 2\)"),
         (lambda a: a.update(A=np.zeros(4)), r"A has shape \(4,\)"),
         (lambda a: a.update(A=np.zeros((2, 2), dtype=int)), "A must hold real floating-point numbers, got dtype int64"),
@@ -218,9 +232,15 @@ def _meta(arrays: dict[str, np.ndarray], **changes: object) -> np.ndarray:
         (lambda a: a.pop("u"), "needs both x and u, found only x"),
         (lambda a: a.update(meta=np.array("{not json")), "meta is not valid JSON"),
         (lambda a: a.update(meta=np.array("[1, 2]")), "meta must be a JSON object, got list"),
-        (lambda a: a.update(meta=np.array(["{}", "{}"])), r"meta must be one JSON string, got a <U2 array of shape \(2,\)"),
+        (
+            lambda a: a.update(meta=np.array(["{}", "{}"])),
+            r"meta must be one JSON string, got a <U2 array of shape \(2,\)",
+        ),
         (lambda a: a.update(meta=np.array(3.0)), "meta must be one JSON string"),
-        (lambda a: a.update(meta=_meta(a, schema="other")), "schema 'other', version 1; expected 'beaver_cas.linear', 1"),
+        (
+            lambda a: a.update(meta=_meta(a, schema="other")),
+            "schema 'other', version 1; expected 'beaver_cas.linear', 1",
+        ),
         (lambda a: a.update(meta=_meta(a, schema_version=2)), "version 2"),
         (lambda a: a.update(meta=_meta(a, states="V alpha")), r"meta\['states'\] = 'V alpha' must be a non-empty list"),
         (lambda a: a.update(meta=_meta(a, inputs=[])), r"meta\['inputs'\] = \[\]"),
@@ -229,7 +249,9 @@ def _meta(arrays: dict[str, np.ndarray], **changes: object) -> np.ndarray:
         (lambda a: a.update(meta=_meta(a, trim=[1])), r"meta\['trim'\] must be a JSON object, got list"),
     ],
 )
-def test_inconsistent_linear_files_are_refused(saved: dict[str, np.ndarray], tmp_path: Path, change, message: str) -> None:  # type: ignore[no-untyped-def]
+def test_inconsistent_linear_files_are_refused(
+    saved: dict[str, np.ndarray], tmp_path: Path, change, message: str
+) -> None:  # type: ignore[no-untyped-def]
     arrays = dict(saved)
     change(arrays)
     path = tmp_path / "lin.npz"
@@ -256,10 +278,16 @@ def test_foreign_and_damaged_linear_files_are_refused(saved: dict[str, np.ndarra
     np.save(tmp_path / "array.npy", np.zeros(3))
     np.savez(tmp_path / "other.npz", weights=np.zeros(3))
     np.savez(tmp_path / "objects.npz", **{**saved, "A": np.array([{"evil": 1}, None], dtype=object)})
-    expected = {"text.npz": "not a beaver_cas linear model", "empty.npz": "not a beaver_cas linear model",
-                "pickle.npz": "pickled", "truncated.npz": "not a beaver_cas linear model",
-                "array.npy": "not an .npz archive", "other.npz": r"arrays \['weights'\]",
-                "objects.npz": "Object arrays cannot be loaded", "missing.npz": "No such file"}  # fmt: skip
+    expected = {
+        "text.npz": "not a beaver_cas linear model",
+        "empty.npz": "not a beaver_cas linear model",
+        "pickle.npz": "pickled",
+        "truncated.npz": "not a beaver_cas linear model",
+        "array.npy": "not an .npz archive",
+        "other.npz": r"arrays \['weights'\]",
+        "objects.npz": "Object arrays cannot be loaded",
+        "missing.npz": "No such file",
+    }
     for name, message in expected.items():
         with pytest.raises(ValueError, match=message):
             bc.load_linear(tmp_path / name)
@@ -267,8 +295,9 @@ def test_foreign_and_damaged_linear_files_are_refused(saved: dict[str, np.ndarra
 
 @settings(max_examples=60)
 @given(cut=st.floats(0.0, 1.0, exclude_max=True), flip=st.integers(0, 10**9), bit=st.integers(0, 7))
-def test_any_damage_is_refused_or_harmless(saved: dict[str, np.ndarray], tmp_path_factory: pytest.TempPathFactory,
-                                           cut: float, flip: int, bit: int) -> None:  # fmt: skip
+def test_any_damage_is_refused_or_harmless(
+    saved: dict[str, np.ndarray], tmp_path_factory: pytest.TempPathFactory, cut: float, flip: int, bit: int
+) -> None:
     folder = tmp_path_factory.mktemp("damage")
     good = folder / "good.npz"
     np.savez(good, **saved)
@@ -370,8 +399,14 @@ def test_a_point_of_other_aircraft_is_refused(lin_point) -> None:  # type: ignor
     default = bc.default_model().aircraft.fingerprint[:12]
     theirs = heavy.aircraft.fingerprint[:12]
     assert default != theirs
-    for call in (lambda: bc.linearize(point), lambda: bc.jacobians(point), lambda: bc.linearize(point, model=bc.BeaverModel())):
-        with pytest.raises(AircraftMismatchError, match=rf"trimmed for aircraft data {theirs}.* {default}.*model=BeaverModel"):
+    for call in (
+        lambda: bc.linearize(point),
+        lambda: bc.jacobians(point),
+        lambda: bc.linearize(point, model=bc.BeaverModel()),
+    ):
+        with pytest.raises(
+            AircraftMismatchError, match=rf"trimmed for aircraft data {theirs}.* {default}.*model=BeaverModel"
+        ):
             call()
     assert issubclass(AircraftMismatchError, ValueError)
     A, _ = bc.jacobians(point, heavy)  # the right model: Z_alpha per unit mass is smaller for the heavier aircraft
@@ -413,10 +448,8 @@ def _peak_bytes(call) -> int:  # type: ignore[no-untyped-def]
     import tracemalloc
 
     tracemalloc.start()
-    try:
+    with contextlib.suppress(bc.errors.LinearModelFileError):
         call()
-    except bc.errors.LinearModelFileError:
-        pass
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return peak
@@ -466,14 +499,22 @@ def test_damaged_or_foreign_archives_are_linear_model_file_errors(saved: dict[st
         "encrypted": (_encrypted(_archive(tmp_path / "enc.npz", members)), r"A\.npy is encrypted"),
         "bzip2": (_archive(tmp_path / "bz2.npz", members, zipfile.ZIP_BZIP2), r"uses compression method 12; only"),
         "garbled header": (_archive(tmp_path / "garbled.npz", garbled), r"file .*: A has no readable \.npy header"),
-        "format 3.0": (_archive(tmp_path / "v3.npz", {**members, "A.npy": b"\x93NUMPY\x03\x00" + bytes(64)}),
-                       r"A is an \.npy array of format \(3, 0\); formats 1\.0 and 2\.0 are read"),
-        "short data": (_archive(tmp_path / "short.npz", {**members, "A.npy": _npy_header((2, 2)) + bytes(8)}),
-                       r"A holds 8 bytes of data where its header declares 32"),
-        "long data": (_archive(tmp_path / "long.npz", {**members, "A.npy": _npy_bytes(saved["A"]) + bytes(8)}),
-                      r"A holds 33 bytes of data where its header declares 32"),
-        "structured": (_archive(tmp_path / "rec.npz", {**members, "A.npy": _npy_bytes(np.zeros(2, "f8,f8"))}),
-                       r"A has the structured dtype"),
+        "format 3.0": (
+            _archive(tmp_path / "v3.npz", {**members, "A.npy": b"\x93NUMPY\x03\x00" + bytes(64)}),
+            r"A is an \.npy array of format \(3, 0\); formats 1\.0 and 2\.0 are read",
+        ),
+        "short data": (
+            _archive(tmp_path / "short.npz", {**members, "A.npy": _npy_header((2, 2)) + bytes(8)}),
+            r"A holds 8 bytes of data where its header declares 32",
+        ),
+        "long data": (
+            _archive(tmp_path / "long.npz", {**members, "A.npy": _npy_bytes(saved["A"]) + bytes(8)}),
+            r"A holds 33 bytes of data where its header declares 32",
+        ),
+        "structured": (
+            _archive(tmp_path / "rec.npz", {**members, "A.npy": _npy_bytes(np.zeros(2, "f8,f8"))}),
+            r"A has the structured dtype",
+        ),
         "not .npy": (_archive(tmp_path / "name.npz", {**members, "readme.txt": b"hello"}), r"'readme\.txt'"),
     }
     for path, message in cases.values():

@@ -99,7 +99,25 @@ def test_exact_jacobian_removes_fdc_artefacts(model: bc.BeaverModel, lin_point) 
 def test_names_units_and_required_outputs(model: bc.BeaverModel) -> None:
     assert model.state_names == ("V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "xe", "ye", "H")
     assert model.input_names == ("de", "da", "dr", "df", "n", "pz", "uw", "vw", "ww", "uw_dot", "vw_dot", "ww_dot")
-    required = "rho ps T mu g a Mach qdyn qc Ve Vc Tt Re Rc P_kW dpt Hdot".split()
+    required = [
+        "rho",
+        "ps",
+        "T",
+        "mu",
+        "g",
+        "a",
+        "Mach",
+        "qdyn",
+        "qc",
+        "Ve",
+        "Vc",
+        "Tt",
+        "Re",
+        "Rc",
+        "P_kW",
+        "dpt",
+        "Hdot",
+    ]
     assert set(required) <= set(model.output_names)
     assert len(set(model.output_names)) == len(model.output_names) == model.outputs.size1_out(0)
     for info in (*model.states, *model.inputs, *model.output_signals):
@@ -112,9 +130,11 @@ def test_names_units_and_required_outputs(model: bc.BeaverModel) -> None:
 
 def test_outputs_cover_fdc_out_columns(model: bc.BeaverModel) -> None:
     # model.md §2.12: every FDC Out column beyond x and xdot has a named counterpart.
-    fdc = ("u v w u_dot v_dot w_dot pb2V qcV rb2V gamma fpa chi Phi dpt P_kW Ax Ay Az axk ayk azk "
-           "CX_a CY_a CZ_a Cl_a Cm_a Cn_a CX_p CY_p CZ_p Cl_p Cm_p Cn_p X_a Y_a Z_a L_a M_a N_a "
-           "X_p Y_p Z_p L_p M_p N_p X_gr Y_gr Z_gr X_w Y_w Z_w rho ps T mu g a Mach qdyn qc Ve Vc Tt Re Rc")  # fmt: skip
+    fdc = (
+        "u v w u_dot v_dot w_dot pb2V qcV rb2V gamma fpa chi Phi dpt P_kW Ax Ay Az axk ayk azk "
+        "CX_a CY_a CZ_a Cl_a Cm_a Cn_a CX_p CY_p CZ_p Cl_p Cm_p Cn_p X_a Y_a Z_a L_a M_a N_a "
+        "X_p Y_p Z_p L_p M_p N_p X_gr Y_gr Z_gr X_w Y_w Z_w rho ps T mu g a Mach qdyn qc Ve Vc Tt Re Rc"
+    )
     assert len(fdc.split()) == 89 - 24
     assert set(fdc.split()) <= set(model.output_names)
 
@@ -151,9 +171,14 @@ def test_outputs_at_a_level_trim_obey_physics(model: bc.BeaverModel, lin_point) 
 
 @settings(max_examples=30, deadline=None)
 @given(
-    V=st.floats(36.0, 54.0), alpha=st.floats(-0.1, 0.3), beta=st.floats(-0.2, 0.2), psi=st.floats(-3.0, 3.0),
-    theta=st.floats(-0.5, 0.5), phi=st.floats(-1.0, 1.0), wind=st.tuples(*[st.floats(-10.0, 10.0)] * 3),
-)  # fmt: skip
+    V=st.floats(36.0, 54.0),
+    alpha=st.floats(-0.1, 0.3),
+    beta=st.floats(-0.2, 0.2),
+    psi=st.floats(-3.0, 3.0),
+    theta=st.floats(-0.5, 0.5),
+    phi=st.floats(-1.0, 1.0),
+    wind=st.tuples(*[st.floats(-10.0, 10.0)] * 3),
+)
 def test_flight_path_outputs(model: bc.BeaverModel, V, alpha, beta, psi, theta, phi, wind) -> None:  # type: ignore[no-untyped-def]
     x = np.array([V, alpha, beta, 0.0, 0.0, 0.0, psi, theta, phi, 0.0, 0.0, 1000.0])
     u = np.r_[0.0, 0.0, 0.0, 0.0, 1800.0, 20.0, wind, 0.0, 0.0, 0.0]
@@ -186,10 +211,21 @@ def test_fdc_accelerations_and_wind_force(model: bc.BeaverModel, lin_point) -> N
 
 @pytest.mark.parametrize(
     ("index", "value", "signal"),
-    [(0, 0.0, "V"), (0, -3.0, "V"), (7, math.pi / 2, "theta"), (7, -1.7, "theta"), (2, 1.6, "beta"),
-     (11, -1.0, "H"), (11, 11000.5, "H"), (4, math.nan, "q"), (9, math.inf, "xe")],
-)  # fmt: skip
-def test_bad_states_raise_naming_the_signal(model: bc.BeaverModel, lin_point, index: int, value: float, signal: str) -> None:  # type: ignore[no-untyped-def]
+    [
+        (0, 0.0, "V"),
+        (0, -3.0, "V"),
+        (7, math.pi / 2, "theta"),
+        (7, -1.7, "theta"),
+        (2, 1.6, "beta"),
+        (11, -1.0, "H"),
+        (11, 11000.5, "H"),
+        (4, math.nan, "q"),
+        (9, math.inf, "xe"),
+    ],
+)
+def test_bad_states_raise_naming_the_signal(
+    model: bc.BeaverModel, lin_point, index: int, value: float, signal: str
+) -> None:  # type: ignore[no-untyped-def]
     x, u = lin_point
     x = x.copy()
     x[index] = value
@@ -235,7 +271,9 @@ def test_state_fixing_multiplies_xdot_and_feeds_the_outputs(model: bc.BeaverMode
     alpha, beta = x[1], x[2]
     # u_dot etc. use the corrected xdot: with V̇ forced to 0 only the angle rates remain.
     ad, bd = free["xdot"][1], free["xdot"][2]
-    assert held["u_dot"] == pytest.approx(-35.0 * (ad * math.sin(alpha) * math.cos(beta) + bd * math.cos(alpha) * math.sin(beta)))
+    assert held["u_dot"] == pytest.approx(
+        -35.0 * (ad * math.sin(alpha) * math.cos(beta) + bd * math.cos(alpha) * math.sin(beta))
+    )
     assert held["rho"] == free["rho"]
 
 
@@ -249,12 +287,17 @@ def test_heavier_aircraft_changes_xdot_as_physics_says(model: bc.BeaverModel, li
     V, alpha, beta, theta, phi = x[0], x[1], x[2], x[7], x[8]
     g = model.evaluate(x, u)["g"]
     # Gravity's share of V̇ does not depend on mass; the rest of V̇ scales with 1/m.
-    gravity_V = g * (-math.sin(theta) * math.cos(alpha) * math.cos(beta) + math.cos(theta) * math.sin(phi) * math.sin(beta)
-                     + math.cos(theta) * math.cos(phi) * math.sin(alpha) * math.cos(beta))  # fmt: skip
+    gravity_V = g * (
+        -math.sin(theta) * math.cos(alpha) * math.cos(beta)
+        + math.cos(theta) * math.sin(phi) * math.sin(beta)
+        + math.cos(theta) * math.cos(phi) * math.sin(alpha) * math.cos(beta)
+    )
     assert (xd_heavy[0] - gravity_V) * 1.5 == pytest.approx(xd_light[0] - gravity_V, rel=1e-12)
     np.testing.assert_allclose(xd_heavy[3:], xd_light[3:], rtol=1e-14)  # rotations and kinematics unchanged
-    gravity_alpha = g * (math.sin(theta) * math.sin(alpha) + math.cos(theta) * math.cos(phi) * math.cos(alpha)) / (
-        V * math.cos(beta)
+    gravity_alpha = (
+        g
+        * (math.sin(theta) * math.sin(alpha) + math.cos(theta) * math.cos(phi) * math.cos(alpha))
+        / (V * math.cos(beta))
     )
     assert (xd_heavy[1] - gravity_alpha) * 1.5 == pytest.approx(xd_light[1] - gravity_alpha, rel=1e-12)
     assert xd_heavy[1] > xd_light[1]  # less lift per unit mass: the aircraft sinks and α grows
@@ -284,23 +327,45 @@ HALF_PI_INSIDE = math.nextafter(math.pi / 2, 0.0)  # the largest float below 90 
 @pytest.mark.parametrize(
     ("vector", "name", "value", "valid"),
     [
-        ("x", "V", 1e-300, "[1, 200] m/s"), ("x", "V", 0.5, "[1, 200] m/s"), ("x", "V", 1e200, "[1, 200] m/s"),
-        ("x", "alpha", 3.0, "(-1.5708, 1.5708) rad"), ("x", "alpha", -math.pi / 2, "(-1.5708, 1.5708) rad"),
-        ("x", "beta", 1.6, "(-1.5708, 1.5708) rad"), ("x", "theta", math.pi / 2, "(-1.5708, 1.5708) rad"),
-        ("x", "p", 10.5, "[-10, 10] rad/s"), ("x", "q", -20.0, "[-10, 10] rad/s"), ("x", "r", math.nan, "finite"),
-        ("x", "psi", 1.5e6, "[-1e+06, 1e+06] rad"), ("x", "phi", -2e6, "[-1e+06, 1e+06] rad"),
-        ("x", "xe", 2e7, "[-1e+07, 1e+07] m"), ("x", "ye", -math.inf, "finite"),
-        ("x", "H", -0.01, "[0, 11000] m"), ("x", "H", 11000.5, "[0, 11000] m"),
-        ("u", "de", 100.0, "[-1.5708, 1.5708] rad"), ("u", "da", -1.6, "[-1.5708, 1.5708] rad"),
-        ("u", "dr", 2.0, "[-1.5708, 1.5708] rad"), ("u", "df", -1.6, "[-1.5708, 1.5708] rad"),
-        ("u", "n", -1.0, "(0, 5000] RPM"), ("u", "n", 0.0, "(0, 5000] RPM"), ("u", "n", 6000.0, "(0, 5000] RPM"),
-        ("u", "pz", 0.0, '(0, 60] "Hg'), ("u", "pz", -5.0, '(0, 60] "Hg'), ("u", "pz", 1e9, '(0, 60] "Hg'),
-        ("u", "uw", 150.0, "[-100, 100] m/s"), ("u", "ww", -101.0, "[-100, 100] m/s"),
-        ("u", "uw_dot", 1e4, "[-1000, 1000] m/s^2"), ("u", "ww_dot", math.nan, "finite"),
+        ("x", "V", 1e-300, "[1, 200] m/s"),
+        ("x", "V", 0.5, "[1, 200] m/s"),
+        ("x", "V", 1e200, "[1, 200] m/s"),
+        ("x", "alpha", 3.0, "(-1.5708, 1.5708) rad"),
+        ("x", "alpha", -math.pi / 2, "(-1.5708, 1.5708) rad"),
+        ("x", "beta", 1.6, "(-1.5708, 1.5708) rad"),
+        ("x", "theta", math.pi / 2, "(-1.5708, 1.5708) rad"),
+        ("x", "p", 10.5, "[-10, 10] rad/s"),
+        ("x", "q", -20.0, "[-10, 10] rad/s"),
+        ("x", "r", math.nan, "finite"),
+        ("x", "psi", 1.5e6, "[-1e+06, 1e+06] rad"),
+        ("x", "phi", -2e6, "[-1e+06, 1e+06] rad"),
+        ("x", "xe", 2e7, "[-1e+07, 1e+07] m"),
+        ("x", "ye", -math.inf, "finite"),
+        ("x", "H", -0.01, "[0, 11000] m"),
+        ("x", "H", 11000.5, "[0, 11000] m"),
+        ("u", "de", 100.0, "[-1.5708, 1.5708] rad"),
+        ("u", "da", -1.6, "[-1.5708, 1.5708] rad"),
+        ("u", "dr", 2.0, "[-1.5708, 1.5708] rad"),
+        ("u", "df", -1.6, "[-1.5708, 1.5708] rad"),
+        ("u", "n", -1.0, "(0, 5000] RPM"),
+        ("u", "n", 0.0, "(0, 5000] RPM"),
+        ("u", "n", 6000.0, "(0, 5000] RPM"),
+        ("u", "pz", 0.0, '(0, 60] "Hg'),
+        ("u", "pz", -5.0, '(0, 60] "Hg'),
+        ("u", "pz", 1e9, '(0, 60] "Hg'),
+        ("u", "uw", 150.0, "[-100, 100] m/s"),
+        ("u", "ww", -101.0, "[-100, 100] m/s"),
+        ("u", "uw_dot", 1e4, "[-1000, 1000] m/s^2"),
+        ("u", "ww_dot", math.nan, "finite"),
     ],
-)  # fmt: skip
+)
 def test_values_outside_the_domain_are_refused(
-    model: bc.BeaverModel, lin_point, vector: str, name: str, value: float, valid: str  # type: ignore[no-untyped-def]
+    model: bc.BeaverModel,
+    lin_point,
+    vector: str,
+    name: str,
+    value: float,
+    valid: str,  # type: ignore[no-untyped-def]
 ) -> None:
     x, u = (a.copy() for a in lin_point)
     target, layout = (x, bc.variables.X) if vector == "x" else (u, bc.variables.U)
@@ -314,8 +379,9 @@ def test_values_outside_the_domain_are_refused(
 
 # Every state and input at the low and at the high end of its range (just inside an open end).
 LOW_END = (
-    np.array([1.0, -HALF_PI_INSIDE, -HALF_PI_INSIDE, -10.0, -10.0, -10.0, -1e6, -HALF_PI_INSIDE, -1e6, -1e7, -1e7,
-              0.0]),
+    np.array(
+        [1.0, -HALF_PI_INSIDE, -HALF_PI_INSIDE, -10.0, -10.0, -10.0, -1e6, -HALF_PI_INSIDE, -1e6, -1e7, -1e7, 0.0]
+    ),
     np.array([-math.pi / 2] * 4 + [5e-324, 5e-324] + [-100.0] * 3 + [-1000.0] * 3),
 )
 HIGH_END = (
@@ -388,10 +454,79 @@ def test_model_refuses_what_is_not_aircraft_data(aircraft: object) -> None:
 
 def test_output_order_is_the_published_one() -> None:
     # Generated C, saved linear models and users index y by position; this order must not change.
-    expected = ("u v w u_dot v_dot w_dot pb2V qcV rb2V gamma gamma_air fpa chi Phi Vg Hdot dpt P_kW Ax Ay Az "
-                "axk ayk azk nx ny nz CX_a CY_a CZ_a Cl_a Cm_a Cn_a CX_p CY_p CZ_p Cl_p Cm_p Cn_p X_a Y_a Z_a "
-                "L_a M_a N_a X_p Y_p Z_p L_p M_p N_p X_gr Y_gr Z_gr X_w Y_w Z_w rho ps T mu g a Mach qdyn qc "
-                "Ve Vc Tt Re Rc").split()
+    expected = [
+        "u",
+        "v",
+        "w",
+        "u_dot",
+        "v_dot",
+        "w_dot",
+        "pb2V",
+        "qcV",
+        "rb2V",
+        "gamma",
+        "gamma_air",
+        "fpa",
+        "chi",
+        "Phi",
+        "Vg",
+        "Hdot",
+        "dpt",
+        "P_kW",
+        "Ax",
+        "Ay",
+        "Az",
+        "axk",
+        "ayk",
+        "azk",
+        "nx",
+        "ny",
+        "nz",
+        "CX_a",
+        "CY_a",
+        "CZ_a",
+        "Cl_a",
+        "Cm_a",
+        "Cn_a",
+        "CX_p",
+        "CY_p",
+        "CZ_p",
+        "Cl_p",
+        "Cm_p",
+        "Cn_p",
+        "X_a",
+        "Y_a",
+        "Z_a",
+        "L_a",
+        "M_a",
+        "N_a",
+        "X_p",
+        "Y_p",
+        "Z_p",
+        "L_p",
+        "M_p",
+        "N_p",
+        "X_gr",
+        "Y_gr",
+        "Z_gr",
+        "X_w",
+        "Y_w",
+        "Z_w",
+        "rho",
+        "ps",
+        "T",
+        "mu",
+        "g",
+        "a",
+        "Mach",
+        "qdyn",
+        "qc",
+        "Ve",
+        "Vc",
+        "Tt",
+        "Re",
+        "Rc",
+    ]
     assert [o.name for o in bc.OUTPUTS] == expected == list(bc.BeaverModel.output_names)
     assert bc.BeaverModel.signal("nz").unit == "g" and "not 1" in bc.BeaverModel.signal("nz").description
 
@@ -426,34 +561,52 @@ def test_the_domain_covers_every_state_and_input_in_its_unit() -> None:
 # The audit's examples (u-bools-evaluate, evaluate-bool-array, x-bools, x-complex, x-strings, x-numeric-strings).
 @pytest.mark.parametrize(
     ("which", "make", "where", "what"),
-    [("u", lambda x, u: (x, [True] * 12), "u[0] (de) = True", "a boolean"),
-     ("x", lambda x, u: (np.ones(12, dtype=bool), u), "x[0] (V) = np.True_", "a boolean"),
-     ("x", lambda x, u: ([*x[:3], np.True_, *x[4:]], u), "x[3] (p) = np.True_", "a boolean"),
-     ("u", lambda x, u: (x, np.r_[u[:4], 1800.0 + 0j, u[5:]]), "u[0] (de) = np.complex128", "a complex number"),
-     ("x", lambda x, u: ([*x[:11], 609.6 + 0j], u), "x[11] (H) = (609.6+0j)", "a complex number"),
-     ("x", lambda x, u: (["a"] * 12, u), "x[0] (V) = 'a'", "a string"),
-     ("x", lambda x, u: ([str(v) for v in x], u), "x[0] (V) = '45.0'", "a string"),
-     ("x", lambda x, u: (np.vstack([x, x]).astype(str), u), "x[0, 0] (V) = np.str_('45.0')", "a string"),
-     ("x", lambda x, u: ([list(x), [*x[:8], False, *x[9:]]], u), "x[1, 8] (phi) = False", "a boolean"),
-     ("u", lambda x, u: (x, [*u[:6], None, *u[7:]]), "u[6] (uw) = None", "not a number"),
-     ("x", lambda x, u: (pandas.Series(x >= 0.0), u), "x[0] (V) = np.True_", "a boolean"),
-     ("u", lambda x, u: (x, pandas.DataFrame([u, u]).astype(complex)), "u[0, 0] (de) = np.complex128", "a complex number")],
-)  # fmt: skip
+    [
+        ("u", lambda x, u: (x, [True] * 12), "u[0] (de) = True", "a boolean"),
+        ("x", lambda x, u: (np.ones(12, dtype=bool), u), "x[0] (V) = np.True_", "a boolean"),
+        ("x", lambda x, u: ([*x[:3], np.True_, *x[4:]], u), "x[3] (p) = np.True_", "a boolean"),
+        ("u", lambda x, u: (x, np.r_[u[:4], 1800.0 + 0j, u[5:]]), "u[0] (de) = np.complex128", "a complex number"),
+        ("x", lambda x, u: ([*x[:11], 609.6 + 0j], u), "x[11] (H) = (609.6+0j)", "a complex number"),
+        ("x", lambda x, u: (["a"] * 12, u), "x[0] (V) = 'a'", "a string"),
+        ("x", lambda x, u: ([str(v) for v in x], u), "x[0] (V) = '45.0'", "a string"),
+        ("x", lambda x, u: (np.vstack([x, x]).astype(str), u), "x[0, 0] (V) = np.str_('45.0')", "a string"),
+        ("x", lambda x, u: ([list(x), [*x[:8], False, *x[9:]]], u), "x[1, 8] (phi) = False", "a boolean"),
+        ("u", lambda x, u: (x, [*u[:6], None, *u[7:]]), "u[6] (uw) = None", "not a number"),
+        ("x", lambda x, u: (pandas.Series(x >= 0.0), u), "x[0] (V) = np.True_", "a boolean"),
+        (
+            "u",
+            lambda x, u: (x, pandas.DataFrame([u, u]).astype(complex)),
+            "u[0, 0] (de) = np.complex128",
+            "a complex number",
+        ),
+    ],
+)
 def test_booleans_strings_and_complex_numbers_are_not_states_or_inputs(  # type: ignore[no-untyped-def]
     model: bc.BeaverModel, lin_point, which: str, make, where: str, what: str
 ) -> None:
     x, u = make(*lin_point)
     for call in (model.check, model.evaluate):
-        with pytest.raises(bc.ParameterTypeError, match=rf"^{re.escape(where)}.* is {what}: {which} must hold real "
-                           r"numbers \(int or float\), shape \(12,\) or \(N, 12\)$") as info:  # fmt: skip
+        with pytest.raises(
+            bc.ParameterTypeError,
+            match=rf"^{re.escape(where)}.* is {what}: {which} must hold real "
+            r"numbers \(int or float\), shape \(12,\) or \(N, 12\)$",
+        ) as info:
             call(x, u)
         assert info.value.parameter == which and isinstance(info.value, TypeError)
 
 
-@given(index=st.integers(0, 11), bad=st.sampled_from([True, False, np.True_, 1.0 + 0j, np.complex64(1), "1", b"1"]),
-       as_array=st.booleans())  # fmt: skip
-def test_one_non_real_element_anywhere_is_named(model: bc.BeaverModel, lin_point, index: int, bad: object,  # type: ignore[no-untyped-def]
-                                                as_array: bool) -> None:  # fmt: skip
+@given(
+    index=st.integers(0, 11),
+    bad=st.sampled_from([True, False, np.True_, 1.0 + 0j, np.complex64(1), "1", b"1"]),
+    as_array=st.booleans(),
+)
+def test_one_non_real_element_anywhere_is_named(
+    model: bc.BeaverModel,
+    lin_point,
+    index: int,
+    bad: object,  # type: ignore[no-untyped-def]
+    as_array: bool,
+) -> None:
     x, u = lin_point
     for which in ("x", "u"):
         values = [*(x if which == "x" else u)]
@@ -469,8 +622,13 @@ def test_real_numbers_of_any_numeric_type_are_accepted(model: bc.BeaverModel, li
     x, u = lin_point
     want = model.evaluate(x, u)["xdot"]
     ints = [np.int32(v) if v == int(v) else v for v in u]  # n = 1800, the zero winds as numpy ints
-    for xs, us in ((list(x), list(u)), (x.astype(object), u), (x.tolist(), u.astype(object)),
-                   ([*map(Fraction, x)], ints), (x, [int(v) if v == int(v) else v for v in u])):  # fmt: skip
+    for xs, us in (
+        (list(x), list(u)),
+        (x.astype(object), u),
+        (x.tolist(), u.astype(object)),
+        ([*map(Fraction, x)], ints),
+        (x, [int(v) if v == int(v) else v for v in u]),
+    ):
         np.testing.assert_array_equal(model.evaluate(xs, us)["xdot"], want)
     xs, us = model.check(np.tile(x, (3, 1)).tolist(), u)
     assert xs.shape == (3, 12) and us.shape == (1, 12) and xs.dtype == float
@@ -497,7 +655,7 @@ def test_registries_answer_by_name() -> None:
     assert "phi" in bc.STATES and "de" not in bc.STATES and bc.STATES[8] in bc.STATES
     assert bc.STATES["phi"] is bc.STATES[8] and bc.STATES["phi"].unit == "rad"
     assert INPUT_NAMES.index("pz") == bc.INPUTS.index("pz") == 5 and bc.INPUTS["pz"].unit == '"Hg'
-    assert OUTPUT_NAMES == bc.BeaverModel.output_names and bc.OUTPUTS.index("nz") == OUTPUT_NAMES.index("nz") == 26
+    assert bc.BeaverModel.output_names == OUTPUT_NAMES and bc.OUTPUTS.index("nz") == OUTPUT_NAMES.index("nz") == 26
     controls = bc.INPUTS[:6]
     assert isinstance(controls, Signals) and controls.names == INPUT_NAMES[:6] and "uw" not in controls
     assert controls == tuple(bc.INPUTS)[:6] and isinstance(bc.STATES, tuple) and len(bc.STATES) == 12

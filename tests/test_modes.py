@@ -86,7 +86,6 @@ def test_modes_by_name_and_the_slow_pole_plot() -> None:
     assert hi < abs(sp.eigenvalue.real)  # the short period lies outside the zoomed view
 
 
-
 # -- closed loops: aircraft modes and block modes -----------------------------------------------
 def _mixed(share: float, owner: dict[str, str] | None = None) -> control.StateSpace:
     """A = R diag(-1, -3) Rᵀ on (p, lag), R a rotation: the mode at -1 lies ``share`` in p, 1 - share in lag.

@@ -161,9 +161,15 @@ VOR = bc.VOR(x=1000.0, y=2000.0, H=0.0, course=0.0)
 
 @pytest.mark.parametrize(
     ("dx", "dy", "qdr_deg"),
-    [(100.0, 100.0, 45.0), (-100.0, 100.0, 135.0), (-100.0, -100.0, 225.0), (100.0, -100.0, 315.0),
-     (1000.0, -1.0, 360.0 - math.degrees(math.atan(1e-3))), (1000.0, 1.0, math.degrees(math.atan(1e-3)))],
-)  # fmt: skip
+    [
+        (100.0, 100.0, 45.0),
+        (-100.0, 100.0, 135.0),
+        (-100.0, -100.0, 225.0),
+        (100.0, -100.0, 315.0),
+        (1000.0, -1.0, 360.0 - math.degrees(math.atan(1e-3))),
+        (1000.0, 1.0, math.degrees(math.atan(1e-3))),
+    ],
+)
 def test_vor_bearing_in_all_quadrants_and_across_north(dx: float, dy: float, qdr_deg: float) -> None:
     s = VOR.signals(1000.0 + dx, 2000.0 + dy, 500.0, 0.0)
     assert float(s["qdr"]) == pytest.approx(qdr_deg * DEG, rel=1e-12)
@@ -231,8 +237,11 @@ GS_ANTENNA = (20000.0 + 300.0, -100.0 - 100.0)  # 300 m past the threshold, 100 
 @pytest.mark.parametrize("name", ["sensitivity_percent", "misalignment_percent"])
 @pytest.mark.parametrize("value", [100.5, -101.0, 1e3, -1e6, math.nan, math.inf])
 def test_ils_error_percentages_beyond_the_icao_maximum_are_refused(name: str, value: float) -> None:
-    with pytest.raises(ValueError, match=rf"ILSErrors\.{name} = .* is outside the valid range \[-100, 100\] %|"
-                                         rf"ILSErrors\.{name} = .* must be a finite number"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=rf"ILSErrors\.{name} = .* is outside the valid range \[-100, 100\] %|"
+        rf"ILSErrors\.{name} = .* must be a finite number",
+    ):
         bc.ILSErrors(2, **{name: value})
 
 
@@ -324,9 +333,14 @@ def test_an_ils_threshold_that_is_not_a_sequence_is_a_type_error() -> None:
 
 
 def test_numpy_scalars_are_accepted_for_navaids_and_stored_as_floats() -> None:
-    ils = bc.ILS(runway_heading=np.float32(0.0), threshold=np.array([20000.0, -100.0, 0.0]),
-                 loc_distance=np.int64(2200), gs_distance=np.float32(300.0), gs_offset=np.array(100.0),
-                 glideslope=np.float64(math.radians(3.0)))  # fmt: skip
+    ils = bc.ILS(
+        runway_heading=np.float32(0.0),
+        threshold=np.array([20000.0, -100.0, 0.0]),
+        loc_distance=np.int64(2200),
+        gs_distance=np.float32(300.0),
+        gs_offset=np.array(100.0),
+        glideslope=np.float64(math.radians(3.0)),
+    )
     assert ils == bc.ILS() and hash(ils) == hash(bc.ILS())  # the same navaid: one cached nav Function
     assert all(type(v) is float for v in (ils.runway_heading, ils.loc_distance, ils.gs_distance, ils.gs_offset))
     assert all(type(v) is float for v in ils.threshold)
@@ -341,13 +355,13 @@ def test_ils_signals_of_floats_are_python_floats() -> None:
         for position in ((15000.0, -80.0, 300.0), (np.float32(15000.0), np.int64(-80), np.array(300.0))):
             out = ils.signals(*position)
             assert set(out) == set(ils.output_names)
-            assert {k: type(v) for k, v in out.items()} == {k: float for k in out}
+            assert {k: type(v) for k, v in out.items()} == dict.fromkeys(out, float)
 
 
 def test_vor_signals_of_floats_are_python_floats() -> None:
     out = VOR.signals(1000.0 + 5000.0, 2000.0 + 100.0, 500.0, np.float32(0.3))
     assert set(out) == set(VOR.output_names)
-    assert {k: type(v) for k, v in out.items()} == {k: float for k in out}
+    assert {k: type(v) for k, v in out.items()} == dict.fromkeys(out, float)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, True, "15000"])

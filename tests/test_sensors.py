@@ -13,12 +13,12 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import STATE, sink
 from hypothesis import given
 from hypothesis import strategies as st
 
 import beaver_cas as bc
 from beaver_cas import actuators, sensors, signals
+from conftest import STATE, sink
 
 
 # -- the blocks, without a run --------------------------------------------------------------------
@@ -52,8 +52,12 @@ def test_fdc_sensor_subsets() -> None:
 # -- in a closed-loop run -------------------------------------------------------------------------
 def test_sensor_delay_of_altitude(point: bc.TrimPoint) -> None:
     """H_meas(t) = H(t − 0.4) − H0 at sample instants (an invariant of the run's own state history)."""
-    run = bc.simulate(point, 6.0, {"de": signals.doublet(math.radians(-3.0), 0.5, 2.0)},
-                      controllers=[sensors.delay("H", 0.4), sink("H_meas")])  # fmt: skip
+    run = bc.simulate(
+        point,
+        6.0,
+        {"de": signals.doublet(math.radians(-3.0), 0.5, 2.0)},
+        controllers=[sensors.delay("H", 0.4), sink("H_meas")],
+    )
     H = run["H"] - point.x[STATE["H"]]
     meas = run.signals["H_meas"]
     assert np.ptp(H) > 1.0  # the altitude moves
@@ -64,8 +68,12 @@ def test_sensor_delay_of_altitude(point: bc.TrimPoint) -> None:
 
 def test_quantizer_steps(point: bc.TrimPoint) -> None:
     step = 4 * 0.3048
-    run = bc.simulate(point, 10.0, {"h_raw": signals.ramp(10.0, 0.0, 10.0)},
-                      controllers=[sensors.quantizer("h_raw", step), sink("h_raw_meas")])  # fmt: skip
+    run = bc.simulate(
+        point,
+        10.0,
+        {"h_raw": signals.ramp(10.0, 0.0, 10.0)},
+        controllers=[sensors.quantizer("h_raw", step), sink("h_raw_meas")],
+    )
     raw, out = run.signals["h_raw"], run.signals["h_raw_meas"]
     levels = out / step
     assert np.max(np.abs(levels - np.round(levels))) <= 1e-12
@@ -76,8 +84,12 @@ def test_quantizer_steps(point: bc.TrimPoint) -> None:
 
 def test_moving_average_of_a_ramp_lags_half_the_window(point: bc.TrimPoint) -> None:
     n, Ts, slope = 5, 0.02, 0.3
-    run = bc.simulate(point, 2.0, {"ramp_in": signals.ramp(slope * 2.0, 0.0, 2.0)},
-                      controllers=[sensors.moving_average("ramp_in", n, Ts), sink("ramp_in_meas")])  # fmt: skip
+    run = bc.simulate(
+        point,
+        2.0,
+        {"ramp_in": signals.ramp(slope * 2.0, 0.0, 2.0)},
+        controllers=[sensors.moving_average("ramp_in", n, Ts), sink("ramp_in_meas")],
+    )
     t, out = run.t, run.signals["ramp_in_meas"]
     samples = (np.abs(t / Ts - np.round(t / Ts)) < 1e-7) & (t >= (n - 1) * Ts - 1e-9)
     assert np.max(np.abs(out[samples] - slope * (t[samples] - (n - 1) * Ts / 2))) <= 1e-12
@@ -106,8 +118,11 @@ def test_noise_sensor_sigma_and_seed(point: bc.TrimPoint) -> None:
 def test_fdc_sensor_preset() -> None:
     preset = sensors.fdc()
     delays = {b.outputs[0]: (b.inputs[0], len(b.states) * b.dt) for b in preset}
-    assert delays == {"H_meas": ("H", pytest.approx(0.4)), "Hdot_meas": ("Hdot", pytest.approx(0.8)),
-                      "V_meas": ("V", pytest.approx(0.4))}  # fmt: skip
+    assert delays == {
+        "H_meas": ("H", pytest.approx(0.4)),
+        "Hdot_meas": ("Hdot", pytest.approx(0.8)),
+        "V_meas": ("V", pytest.approx(0.4)),
+    }
     for kind in ("quantizer", "moving_average"):
         chain = sensors.fdc(altitude_filter=kind)
         outs = {lab for b in chain for lab in b.outputs}
@@ -123,15 +138,20 @@ def test_fdc_sensor_preset() -> None:
 def test_fdc_sensor_preset_in_a_run(point: bc.TrimPoint) -> None:
     """H_meas, Hdot_meas, V_meas are the signals delayed by 0.4, 0.8, 0.4 s (deviations)."""
     sinks = [sink(lab) for lab in ("H_meas", "Hdot_meas", "V_meas")]
-    run = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
-                      controllers=[*sensors.fdc(sample_time=0.01), *sinks])  # fmt: skip
+    run = bc.simulate(
+        point,
+        4.0,
+        {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
+        controllers=[*sensors.fdc(sample_time=0.01), *sinks],
+    )
     for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
         value = run[name] - (point.x[STATE[name]] if name in STATE else run[name][0])
         assert np.max(np.abs(run.signals[f"{name}_meas"][lag:] - value[:-lag])) <= 1e-9
         assert np.ptp(value) > 1e-3
     # The default samples every 0.05 s: exact at those instants, interpolated in between.
-    coarse = bc.simulate(point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)},
-                         controllers=[*sensors.fdc(), *sinks])  # fmt: skip
+    coarse = bc.simulate(
+        point, 4.0, {"de": signals.pulse(math.radians(-2.0), 0.2, 1.0)}, controllers=[*sensors.fdc(), *sinks]
+    )
     at_samples = np.flatnonzero(np.abs(coarse.t / 0.05 - np.round(coarse.t / 0.05)) < 1e-9)
     for name, lag in (("H", 40), ("Hdot", 80), ("V", 40)):
         value = coarse[name] - (point.x[STATE[name]] if name in STATE else coarse[name][0])

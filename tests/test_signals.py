@@ -41,8 +41,10 @@ def test_parsed_kinds_match_the_constructors() -> None:
     assert sig.parse("da=sine:1deg:0.5:2")[1].value([2.5])[0] == pytest.approx(DEG, rel=1e-15)
 
 
-@pytest.mark.parametrize(("text", "value"), [("n=step:100:1", 100.0), ("pz=step:1.5:3", 1.5), ("uw=pulse:-3:1:5", -3.0),
-                                             ("theta_ref=step:0.1:0", 0.1)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [("n=step:100:1", 100.0), ("pz=step:1.5:3", 1.5), ("uw=pulse:-3:1:5", -3.0), ("theta_ref=step:0.1:0", 0.1)],
+)
 def test_other_inputs_and_names_take_a_bare_number(text: str, value: float) -> None:
     assert sig.parse(text)[1].value([3.5])[0] == value
 

@@ -11,16 +11,20 @@ import control
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import DEG
 
 import beaver_cas as bc
 from beaver_cas import signals as sig
 from beaver_cas.cli import main
+from conftest import DEG
 
 
 @pytest.mark.parametrize(
     "condition",
-    [bc.WingsLevel(45.0, 1828.8), bc.SteadyTurn(45.0, 1000.0, turn_rate=3 * DEG), bc.WingsLevel(40.0, 500.0, gamma=3 * DEG)],
+    [
+        bc.WingsLevel(45.0, 1828.8),
+        bc.SteadyTurn(45.0, 1000.0, turn_rate=3 * DEG),
+        bc.WingsLevel(40.0, 500.0, gamma=3 * DEG),
+    ],
     ids=str,
 )
 def test_trimmed_flight_stays_trimmed_for_60_s(condition: bc.Condition) -> None:
@@ -38,9 +42,11 @@ def test_trimmed_flight_stays_trimmed_for_60_s(condition: bc.Condition) -> None:
     np.testing.assert_allclose(run.x[:, 11], expected_H, atol=1e-4)
 
 
-def rk4(model: bc.BeaverModel, x0: np.ndarray, u0: np.ndarray, signal: sig.Signal, channel: int,
-        t_final: float, h: float) -> np.ndarray:  # fmt: skip
+def rk4(
+    model: bc.BeaverModel, x0: np.ndarray, u0: np.ndarray, signal: sig.Signal, channel: int, t_final: float, h: float
+) -> np.ndarray:
     """Classic fixed-step RK4 of model.f, the input signal sampled at the stages."""
+
     def f(t: float, x: np.ndarray) -> np.ndarray:
         u = u0.copy()
         u[channel] += signal.value(t)[0]
@@ -176,9 +182,30 @@ def test_result_frame_and_plot(tmp_path: Path, cruise: bc.TrimPoint) -> None:
 
 def test_cli_simulate(tmp_path: Path) -> None:
     csv, png = tmp_path / "r.csv", tmp_path / "r.png"
-    result = CliRunner().invoke(main, ["simulate", "--V", "45", "--H", "1828.8", "--t-final", "10",
-                                       "--input", "de=doublet:2deg:1:2", "--wind", "10@270", "--turbulence", "1.0",
-                                       "--seed", "1", "--csv", str(csv), "--plot", str(png)])  # fmt: skip
+    result = CliRunner().invoke(
+        main,
+        [
+            "simulate",
+            "--V",
+            "45",
+            "--H",
+            "1828.8",
+            "--t-final",
+            "10",
+            "--input",
+            "de=doublet:2deg:1:2",
+            "--wind",
+            "10@270",
+            "--turbulence",
+            "1.0",
+            "--seed",
+            "1",
+            "--csv",
+            str(csv),
+            "--plot",
+            str(png),
+        ],
+    )
     assert result.exit_code == 0, result.output
     assert "1001 points" in result.output and csv.exists() and png.exists()
     bad = CliRunner().invoke(main, ["simulate", "--t-final", "-1"])
@@ -213,8 +240,11 @@ def _follower(actuator: bc.Controller) -> list:
 
 @pytest.mark.parametrize(
     "actuator",
-    [bc.actuators.first_order("de", 3e-3), bc.actuators.second_order("de", 1000.0, 0.7),
-     bc.actuators.second_order("de", 300.0, 0.1)],
+    [
+        bc.actuators.first_order("de", 3e-3),
+        bc.actuators.second_order("de", 1000.0, 0.7),
+        bc.actuators.second_order("de", 300.0, 0.1),
+    ],
     ids=["tau-3ms", "omega-1000", "omega-300-zeta-0.1"],
 )
 def test_fast_actuators_get_substeps_and_agree_with_cvodes(cruise: bc.TrimPoint, actuator: bc.Controller) -> None:
@@ -274,8 +304,9 @@ def test_a_non_finite_command_stops_the_run_naming_block_and_label(cruise: bc.Tr
 def test_a_nan_behind_a_rate_limiter_is_not_flown_as_a_limit(cruise: bc.TrimPoint) -> None:
     nan_at_1s = bc.Controller("bad", [], ["theta_ref"], ["de_cmd"], None, lambda x, u: u[0] * float("nan"))
     with pytest.warns(bc.SimulationStoppedWarning):
-        run = bc.simulate(cruise, 3.0, {"theta_ref": sig.step(1.0, 1.0)},
-                          controllers=[nan_at_1s, bc.actuators.rate_limit("de", 0.5)])
+        run = bc.simulate(
+            cruise, 3.0, {"theta_ref": sig.step(1.0, 1.0)}, controllers=[nan_at_1s, bc.actuators.rate_limit("de", 0.5)]
+        )
     assert run.t[-1] < 1.05 and "non-finite" not in run.stopped and "nan" in run.stopped
 
 

@@ -38,19 +38,19 @@ def test_engine_power_and_dpt_at_cr4560() -> None:
     rho = atmosphere.atmosphere(1828.8).rho
     P = propulsion.engine_power(1800.0, 21.0716, rho, AC.power)
     # pz is quoted to 5e-5 "Hg, which moves P by 6e-4 kW and dpt by 2.4e-6.
-    assert P == pytest.approx(116.840, abs=1e-3)
+    assert pytest.approx(116.840, abs=1e-3) == P
     assert propulsion.total_pressure_rise(P, rho, 45.0, AC.prop) == pytest.approx(0.565703, abs=3e-6)
 
 
 def test_engine_power_at_sea_level_has_no_density_term() -> None:
     # At rho = 1.225 the (408 − 0.0965 n) term vanishes: P = 0.7355 (−326.5 + 0.00412 (pz+7.4)(n+2010)).
     P = propulsion.engine_power(2000.0, 30.0, 1.225, AC.power)
-    assert P == pytest.approx(0.7355 * (-326.5 + 0.00412 * 37.4 * 4010.0), rel=1e-14)
+    assert pytest.approx(0.7355 * (-326.5 + 0.00412 * 37.4 * 4010.0), rel=1e-14) == P
 
 
 def test_prop_coefficients_by_hand() -> None:
     c = propulsion.prop_coefficients(0.1, 0.5, AC.prop)
-    assert c.CX == pytest.approx(0.1161 * 0.5 + 0.1453 * 0.1 * 0.25)
+    assert pytest.approx(0.1161 * 0.5 + 0.1453 * 0.1 * 0.25) == c.CX
     assert (c.CY, c.CZ, c.Cm) == (0.0, pytest.approx(-0.1563 * 0.5), pytest.approx(-0.07895 * 0.5))
     assert c.Cl == pytest.approx(-0.01406 * 0.01 * 0.5)
     assert c.Cn == pytest.approx(-0.003026 * 0.125)
@@ -63,14 +63,25 @@ def test_dimensionless_rates_by_hand() -> None:
 
 # (argument changed, value, {coefficient: expected contribution per unit})
 SINGLE_REGRESSOR = [
-    ("alpha", 0.1, {"CX": 0.002920 * 0.1 + 5.459 * 0.01 - 5.162 * 0.001, "CZ": -5.578 * 0.1 + 3.442 * 0.001,
-                    "Cm": -0.6028 * 0.1 - 2.140 * 0.01}),
-    ("beta", 0.2, {"CY": -0.7678 * 0.2, "Cl": -0.06180 * 0.2, "Cm": 0.6921 * 0.04, "Cn": 0.006719 * 0.2 + 0.1373 * 0.008}),
+    (
+        "alpha",
+        0.1,
+        {
+            "CX": 0.002920 * 0.1 + 5.459 * 0.01 - 5.162 * 0.001,
+            "CZ": -5.578 * 0.1 + 3.442 * 0.001,
+            "Cm": -0.6028 * 0.1 - 2.140 * 0.01,
+        },
+    ),
+    (
+        "beta",
+        0.2,
+        {"CY": -0.7678 * 0.2, "Cl": -0.06180 * 0.2, "Cm": 0.6921 * 0.04, "Cn": 0.006719 * 0.2 + 0.1373 * 0.008},
+    ),
     ("de", 0.1, {"CZ": -0.3980 * 0.1, "Cm": -1.921 * 0.1}),
     ("da", 0.1, {"CY": -0.02956 * 0.1, "Cl": -0.09917 * 0.1, "Cn": -0.003872 * 0.1}),
     ("dr", 0.1, {"CX": 0.03412 * 0.1, "CY": 0.1158 * 0.1, "Cl": 0.006934 * 0.1, "Cn": -0.08265 * 0.1}),
     ("df", 0.2, {"CX": -0.09447 * 0.2, "CZ": -1.377 * 0.2, "Cm": 0.4072 * 0.2}),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("arg", "value", "expected"), SINGLE_REGRESSOR)
@@ -92,16 +103,20 @@ def test_aero_cross_terms_and_rates() -> None:
     assert c.Cm - c0.Cm == pytest.approx(-15.56 * 0.02 - 0.3118 * 0.03)
     assert c.Cn - c0.Cn == pytest.approx(-0.1585 * 0.01 + 0.1595 * 0.02 - 0.1112 * 0.03)
     both = aerodynamics.aero_coefficients(0.1, 0.2, aerodynamics.Rates(0.0, 0.0, 0.0), 0.1, 0.1, 0.1, 0.2, AC.aero)
-    lone = [aerodynamics.aero_coefficients(0.1, 0.2, aerodynamics.Rates(0.0, 0.0, 0.0), *d, AC.aero)
-            for d in ((0.1, 0, 0, 0), (0, 0.1, 0, 0), (0, 0, 0.1, 0), (0, 0, 0, 0.2))]  # fmt: skip
+    lone = [
+        aerodynamics.aero_coefficients(0.1, 0.2, aerodynamics.Rates(0.0, 0.0, 0.0), *d, AC.aero)
+        for d in ((0.1, 0, 0, 0), (0, 0.1, 0, 0), (0, 0, 0.1, 0), (0, 0, 0, 0.2))
+    ]
     plain = aerodynamics.aero_coefficients(0.1, 0.2, aerodynamics.Rates(0.0, 0.0, 0.0), 0, 0, 0, 0, AC.aero)
     # Controls enter linearly, so contributions add up: only the listed cross terms depend on α, β.
     for name in aerodynamics.Coefficients._fields:
-        assert getattr(both, name) == pytest.approx(sum(getattr(c, name) - getattr(plain, name) for c in lone) + getattr(plain, name))
-    assert lone[0].CZ - plain.CZ == pytest.approx(-0.3980 * 0.1 - 15.93 * 0.1 * 0.04)
+        assert getattr(both, name) == pytest.approx(
+            sum(getattr(c, name) - getattr(plain, name) for c in lone) + getattr(plain, name)
+        )
+    assert pytest.approx(-0.3980 * 0.1 - 15.93 * 0.1 * 0.04) == lone[0].CZ - plain.CZ
     assert lone[1].Cl - plain.Cl == pytest.approx(-0.09917 * 0.1 - 0.08269 * 0.1 * 0.1)
-    assert lone[2].CY - plain.CY == pytest.approx(0.1158 * 0.1 + 0.5238 * 0.1 * 0.1)
-    assert lone[3].CX - plain.CX == pytest.approx(-0.09447 * 0.2 + 1.106 * 0.1 * 0.2)
+    assert pytest.approx(0.1158 * 0.1 + 0.5238 * 0.1 * 0.1) == lone[2].CY - plain.CY
+    assert pytest.approx(-0.09447 * 0.2 + 1.106 * 0.1 * 0.2) == lone[3].CX - plain.CX
 
 
 def test_dimensional_forces_by_hand() -> None:
@@ -146,7 +161,9 @@ def test_air_relative_rates_with_force_along_velocity(V: float, alpha: float, be
     F = forces.Force(*(300.0 * direction))
     r = eom.air_relative_rates(V, alpha, beta, 0.1, 0.2, 0.3, F, 100.0)
     assert float(r.V_dot) == pytest.approx(3.0, rel=1e-12)
-    assert float(r.alpha_dot) == pytest.approx(0.2 - math.tan(beta) * (0.1 * math.cos(alpha) + 0.3 * math.sin(alpha)), abs=1e-12)
+    assert float(r.alpha_dot) == pytest.approx(
+        0.2 - math.tan(beta) * (0.1 * math.cos(alpha) + 0.3 * math.sin(alpha)), abs=1e-12
+    )
     assert float(r.beta_dot) == pytest.approx(0.1 * math.sin(alpha) - 0.3 * math.cos(alpha), abs=1e-12)
 
 
@@ -205,8 +222,9 @@ path_angle = st.floats(-0.3, 0.3)
 
 
 @given(alpha=incidence, beta=sideslip, phi=st.floats(-1.2, 1.2), gamma=path_angle, psi=st.floats(-3.1, 3.1))
-def test_pitch_for_climb_inverts_the_flight_path_angle(alpha: float, beta: float, phi: float, gamma: float,
-                                                       psi: float) -> None:  # fmt: skip
+def test_pitch_for_climb_inverts_the_flight_path_angle(
+    alpha: float, beta: float, phi: float, gamma: float, psi: float
+) -> None:
     theta = float(kinematics.pitch_for_climb(alpha, beta, phi, gamma))
     assert abs(theta) < math.pi / 2
     # forward: the air-relative velocity rotated to north, east, up with the elementary rotations

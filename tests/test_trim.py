@@ -89,8 +89,10 @@ def test_requested_quantities_hold_at_the_trim(trimmed: bc.TrimPoint, model: bc.
 
 def _fdc_conditions() -> list[bc.WingsLevel]:
     """FDC's stored wings-level trims (pz given) and the operating point of cr4520.lin (gamma = 0)."""
-    out = [bc.WingsLevel(t["xinco"][0], t["xinco"][11], pz=t["uprop0"][1], n=t["uprop0"][0], df=t["uaero0"][3])
-           for t in REFERENCE["tri"].values()]  # fmt: skip
+    out = [
+        bc.WingsLevel(t["xinco"][0], t["xinco"][11], pz=t["uprop0"][1], n=t["uprop0"][0], df=t["uaero0"][3])
+        for t in REFERENCE["tri"].values()
+    ]
     return [*out, bc.WingsLevel(45.0, 609.6, gamma=0.0, n=1800.0)]
 
 
@@ -281,9 +283,13 @@ def test_sweep_marks_failures_and_continues() -> None:
 
 def _envelope() -> list[bc.SteadyTurn]:
     """The 500-point envelope of bench/bench_trim.py: V 35-55 m/s, H 0-3000 m, gamma +-5 deg, turn rate 0..+-6 deg/s."""
-    return [bc.SteadyTurn(V, H, turn_rate=r * DEG, gamma=g * DEG)
-            for V in (35.0, 40.0, 45.0, 50.0, 55.0) for H in (0.0, 1000.0, 2000.0, 3000.0)
-            for g in (-5.0, -2.5, 0.0, 2.5, 5.0) for r in (-6.0, -3.0, 0.0, 3.0, 6.0)]  # fmt: skip
+    return [
+        bc.SteadyTurn(V, H, turn_rate=r * DEG, gamma=g * DEG)
+        for V in (35.0, 40.0, 45.0, 50.0, 55.0)
+        for H in (0.0, 1000.0, 2000.0, 3000.0)
+        for g in (-5.0, -2.5, 0.0, 2.5, 5.0)
+        for r in (-6.0, -3.0, 0.0, 3.0, 6.0)
+    ]
 
 
 def test_sweep_succeeds_exactly_where_ipopt_alone_does() -> None:
@@ -299,8 +305,9 @@ def test_sweep_succeeds_exactly_where_ipopt_alone_does() -> None:
     assert 0 < table["success"].sum() < len(conditions)  # both outcomes occur in the envelope
     ok = table[table["success"]]
     ipopt = np.array([[*p.x[:3], *p.x[7:9], *p.u[:3], p.u[5]] for p in alone if p is not None])
-    np.testing.assert_allclose(ok[["V", "alpha", "beta", "theta", "phi", "de", "da", "dr", "pz"]].to_numpy(), ipopt,
-                               rtol=0.0, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        ok[["V", "alpha", "beta", "theta", "phi", "de", "da", "dr", "pz"]].to_numpy(), ipopt, rtol=0.0, atol=1e-9
+    )
     assert (ok["residual"] <= 1e-10).all()
 
 
@@ -403,8 +410,10 @@ def test_failed_save_names_the_path_and_leaves_nothing(tmp_path: Path, monkeypat
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "t.json"]  # no temporary file
 
 
-@pytest.mark.skipif(not hasattr(__import__("os"), "geteuid") or __import__("os").geteuid() == 0,
-                    reason="root may write into a read-only folder")  # fmt: skip
+@pytest.mark.skipif(
+    not hasattr(__import__("os"), "geteuid") or __import__("os").geteuid() == 0,
+    reason="root may write into a read-only folder",
+)
 def test_save_into_a_read_only_folder_is_refused(tmp_path: Path) -> None:
     folder = tmp_path / "ro"
     folder.mkdir()
@@ -446,15 +455,21 @@ def test_sweep_keeps_bad_elements_as_failed_rows() -> None:
     assert table.loc[4, "turn_rate"] == pytest.approx(42.0 * math.cos(2 * DEG) / 600.0, rel=1e-15)
     assert math.isnan(table.loc[1, "V"]) and math.isnan(table.loc[1, "turn_rate"])
     assert table.loc[6, "turn_rate"] == pytest.approx(3 * DEG, abs=1e-12)  # the trim's psi_dot
-    assert table.loc[0, "turn_rate"] == pytest.approx(0.0, abs=1e-12) and table.loc[0, "gamma"] == pytest.approx(0.0, abs=1e-12)
+    assert table.loc[0, "turn_rate"] == pytest.approx(0.0, abs=1e-12) and table.loc[0, "gamma"] == pytest.approx(
+        0.0, abs=1e-12
+    )
 
 
 @pytest.mark.parametrize("bad", ["x", 3, bc.Aircraft.beaver()], ids=type)
 def test_a_model_that_is_not_a_beaver_model_is_refused(bad: object) -> None:
     cond = bc.WingsLevel(45.0, 1000.0)
-    calls = [lambda: bc.trim(cond, model=bad), lambda: bc.trim_sweep([cond], model=bad),
-             lambda: bc.min_power_speed(1000.0, model=bad), lambda: bc.best_climb(1000.0, 25.0, model=bad),
-             lambda: bc.TrimPoint.load("t.json", model=bad)]  # fmt: skip
+    calls = [
+        lambda: bc.trim(cond, model=bad),
+        lambda: bc.trim_sweep([cond], model=bad),
+        lambda: bc.min_power_speed(1000.0, model=bad),
+        lambda: bc.best_climb(1000.0, 25.0, model=bad),
+        lambda: bc.TrimPoint.load("t.json", model=bad),
+    ]
     for call in calls:
         with pytest.raises(TypeError, match=r"^model = .* must be a BeaverModel"):
             call()  # type: ignore[no-untyped-call]
@@ -468,10 +483,16 @@ def test_trims_from_several_threads_give_the_serial_results() -> None:
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
-    conditions = [c for k in range(8) for c in (
-        bc.WingsLevel(38.0 + 2 * k, 500.0 + 100 * k), bc.SteadyTurn(45.0, 1000.0, turn_rate=(k - 4) * DEG),
-        bc.WingsLevel(42.0 + k, 1500.0, pz=20.0 + k), bc.PullUp(45.0, 1000.0, pitch_rate=k * DEG),
-    )]  # fmt: skip
+    conditions = [
+        c
+        for k in range(8)
+        for c in (
+            bc.WingsLevel(38.0 + 2 * k, 500.0 + 100 * k),
+            bc.SteadyTurn(45.0, 1000.0, turn_rate=(k - 4) * DEG),
+            bc.WingsLevel(42.0 + k, 1500.0, pz=20.0 + k),
+            bc.PullUp(45.0, 1000.0, pitch_rate=k * DEG),
+        )
+    ]
     serial = [_signature(bc.trim(c)) for c in conditions]
     serial_sweep = bc.trim_sweep(conditions, progress=False)
     best = _signature(bc.min_power_speed(1000.0))
@@ -543,12 +564,16 @@ def _set(data: dict, where: str, index: int, value: float) -> None:  # type: ign
     ("edit", "message"),
     [
         # The issue's forgery: V = 80 m/s and pz = 99 "Hg, residual left at 8e-16.
-        (lambda d: (_set(d, "x", 0, 80.0), _set(d, "u", 5, 99.0), d["condition"].__setitem__("V", 80.0)),
-         r'does not trim: pz = 99\.0 is invalid: outside the valid range'),
-        (lambda d: _set(d, "u", 5, 40.0), r'pz = 40\.0 is outside the trim bounds \[10, 36\] of this aircraft'),
+        (
+            lambda d: (_set(d, "x", 0, 80.0), _set(d, "u", 5, 99.0), d["condition"].__setitem__("V", 80.0)),
+            r"does not trim: pz = 99\.0 is invalid: outside the valid range",
+        ),
+        (lambda d: _set(d, "u", 5, 40.0), r"pz = 40\.0 is outside the trim bounds \[10, 36\] of this aircraft"),
         # Inside every limit, and the state is the condition's, but the elevator does not trim it.
-        (lambda d: _set(d, "u", 0, d["u"][0] + 0.01),
-         r"the model gives \w+_dot = .* a trim has max \|xdot_1\.\.6\| <= 1e-10"),
+        (
+            lambda d: _set(d, "u", 0, d["u"][0] + 0.01),
+            r"the model gives \w+_dot = .* a trim has max \|xdot_1\.\.6\| <= 1e-10",
+        ),
         # The stored state is not the flight state of the stored condition (another airspeed).
         (lambda d: d["condition"].__setitem__("V", 46.0), r"V = 45\.0 is not the flight state of WingsLevel\(V=46"),
         # A pitch angle that is not the one of the flight-path angle asked for.
@@ -609,8 +634,10 @@ def test_a_foreign_aircraft_trim_is_refused(tmp_path: Path) -> None:
         (lambda d: d.__setitem__("residual", "small"), r"residual = 'small' must be a finite number >= 0"),
         (lambda d: d.__setitem__("schema_version", True), r"schema_version True, expected 1"),
         (lambda d: d.__setitem__("padding", "x" * 1000), r"unknown key\(s\) 'padding'; a trim file has the keys"),
-        (lambda d: d["condition"].__setitem__("kind", "Nope"),
-         r"unknown condition kind 'Nope'; valid: WingsLevel, SteadyTurn, PullUp, SteadyRoll, SteadySideslip"),
+        (
+            lambda d: d["condition"].__setitem__("kind", "Nope"),
+            r"unknown condition kind 'Nope'; valid: WingsLevel, SteadyTurn, PullUp, SteadyRoll, SteadySideslip",
+        ),
         (lambda d: d["condition"].pop("kind"), r"unknown condition kind None; valid: WingsLevel"),
         (lambda d: d.__setitem__("condition", 5), r"condition = 5 must be a JSON object of a kind and its fields"),
         (lambda d: d["condition"].__setitem__("foo", 1), r"condition WingsLevel: unknown field\(s\) 'foo'; its fields"),
@@ -740,9 +767,12 @@ def level() -> bc.TrimPoint:
         (lambda p: ([[1.0, 2.0], [3.0]], p.u), "x", r"got list$"),
         (lambda p: (None, p.u), "x", r"^x = None must be 12 real numbers"),
         (lambda p: (np.array(["a"] * 12, dtype=object), p.u), "x", r"it holds 'a' \(str\)$"),
-        (lambda p: {"x": p.x, "u": p.u}, "point",
-         r"^point = \{.*\} must be a TrimPoint or an \(x, u\) pair .*, got dict \(a mapping is not unpacked: give "
-         r"\(point\['x'\], point\['u'\]\)\)$"),
+        (
+            lambda p: {"x": p.x, "u": p.u},
+            "point",
+            r"^point = \{.*\} must be a TrimPoint or an \(x, u\) pair .*, got dict \(a mapping is not unpacked: give "
+            r"\(point\['x'\], point\['u'\]\)\)$",
+        ),
         (lambda p: (p.x, p.u, p.u), "point", r"got tuple$"),
         (lambda p: 5, "point", r"^point = 5 must be a TrimPoint or an \(x, u\) pair"),
         (lambda p: "xu", "point", r"got str$"),

@@ -12,12 +12,12 @@ import math
 
 import numpy as np
 import pytest
-from conftest import INPUT, STATE
 from scipy.signal import cont2discrete, welch
 
 import beaver_cas as bc
 from beaver_cas import signals as sig
 from beaver_cas.wind import Gust
+from conftest import INPUT, STATE
 
 
 def test_wind_components_and_directions() -> None:
@@ -94,14 +94,20 @@ def test_winds_obey_the_model_domain_during_a_run(cruise: bc.TrimPoint) -> None:
         constant = bc.simulate(cruise, 5.0, {"uw": 150.0})
     assert constant.stopped == "uw = 150 m/s is outside [-100, 100] m/s at t = 0 s"
     with pytest.warns(bc.SimulationStoppedWarning):
-        ramp = bc.simulate(cruise, 5.0, {"uw": sig.ramp(200.0, 1.0, 2.0)},  # 100 m/s per s from t = 1 s,
-                           xfix=list(bc.default_model().state_names))  # every state held: the wind alone
+        ramp = bc.simulate(
+            cruise,
+            5.0,
+            {"uw": sig.ramp(200.0, 1.0, 2.0)},  # 100 m/s per s from t = 1 s,
+            xfix=list(bc.default_model().state_names),
+        )  # every state held: the wind alone
     crossing = 1.0 + 100.0 / 100.0
     assert ramp.stopped.startswith("uw = 1") and ramp.t[-1] == pytest.approx(crossing, abs=0.011)
-    for wind, parameter in ((lambda: bc.ConstantWind(500.0, from_deg=270.0), "ConstantWind.speed"),
-                            (lambda: bc.ConstantWind(80.0, down=80.0), "ConstantWind.speed"),
-                            (lambda: bc.BoundaryLayerWind(40.0), "BoundaryLayerWind.speed_ref"),
-                            (lambda: bc.Gust(-120.0), "Gust.amplitude")):
+    for wind, parameter in (
+        (lambda: bc.ConstantWind(500.0, from_deg=270.0), "ConstantWind.speed"),
+        (lambda: bc.ConstantWind(80.0, down=80.0), "ConstantWind.speed"),
+        (lambda: bc.BoundaryLayerWind(40.0), "BoundaryLayerWind.speed_ref"),
+        (lambda: bc.Gust(-120.0), "Gust.amplitude"),
+    ):
         with pytest.raises(bc.ParameterError, match="beyond the model's wind domain") as err:
             wind()
         assert err.value.parameter == parameter
@@ -119,8 +125,9 @@ def test_vertical_gust_follows_the_one_minus_cosine_shape(point: bc.TrimPoint) -
     assert np.max(np.abs(run.x[-1] - calm.x[-1])) > 0.1
     dist = np.clip(V0 * (run.t - start), 0.0, length)
     ww = amp / 2 * (1 - np.cos(math.pi * dist / length))
-    ww_dot = np.where((run.t >= start) & (dist < length),
-                      amp / 2 * math.pi * V0 / length * np.sin(math.pi * dist / length), 0.0)  # fmt: skip
+    ww_dot = np.where(
+        (run.t >= start) & (dist < length), amp / 2 * math.pi * V0 / length * np.sin(math.pi * dist / length), 0.0
+    )
     assert np.max(np.abs(run.u[:, INPUT["ww"]] - ww)) <= 1e-12
     assert np.max(np.abs(run.u[:, INPUT["ww_dot"]] - ww_dot)) <= 1e-9
     assert np.max(np.abs(run.u[:, [INPUT["uw"], INPUT["vw"], INPUT["uw_dot"], INPUT["vw_dot"]]])) == 0.0

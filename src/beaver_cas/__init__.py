@@ -24,12 +24,34 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "codegen": ("CompiledModel", "compiled_model", "export"),
     "conditions": ("Condition", "PullUp", "SteadyRoll", "SteadySideslip", "SteadyTurn", "WingsLevel"),
     "environment": ("Environment",),
-    "errors": ("AircraftDataError", "AircraftMismatchError", "BatchFileError", "BeaverError", "BeaverWarning",
-               "CodegenError", "LinearModelFileError", "ModelInputError", "OptimizationError", "ParameterError",
-               "ParameterTypeError", "SimulationStoppedWarning", "TrimError", "TrimFileError", "ValidityWarning"),
+    "errors": (
+        "AircraftDataError",
+        "AircraftMismatchError",
+        "BatchFileError",
+        "BeaverError",
+        "BeaverWarning",
+        "CodegenError",
+        "LinearModelFileError",
+        "ModelInputError",
+        "OptimizationError",
+        "ParameterError",
+        "ParameterTypeError",
+        "SimulationStoppedWarning",
+        "TrimError",
+        "TrimFileError",
+        "ValidityWarning",
+    ),
     "linearize": ("FDC_OUTPUTS", "SUBSYSTEMS", "jacobians", "linearize", "load_linear", "save_linear"),
-    "model": ("DOMAIN", "OUTPUT_NAMES", "OUTPUTS", "XFIX_PRESETS", "BeaverModel", "default_model",
-              "domain_violation", "xfix_vector"),
+    "model": (
+        "DOMAIN",
+        "OUTPUT_NAMES",
+        "OUTPUTS",
+        "XFIX_PRESETS",
+        "BeaverModel",
+        "default_model",
+        "domain_violation",
+        "xfix_vector",
+    ),
     "modes": ("Mode", "Modes", "modes"),
     "nav": ("ILS", "VOR", "ILSErrors", "ils_noise", "ils_noise_filters"),
     "optimize": ("Trajectory", "TrajectoryProblem"),
@@ -42,10 +64,41 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
 }
 """The public names, by the module that defines them."""
 
-_MODULES = ("actuators", "aerodynamics", "aircraft", "approach", "atmosphere", "autopilot", "batch", "blocks", "cli",
-            "closedloop", "codegen", "conditions", "engine", "environment", "eom", "errors", "forces", "kinematics",
-            "linearize", "model", "modes", "nav", "optimize", "propulsion", "results", "sensors", "signals",
-            "simulate", "timeresponse", "trim", "trimpoint", "variables", "wind")
+_MODULES = (
+    "actuators",
+    "aerodynamics",
+    "aircraft",
+    "approach",
+    "atmosphere",
+    "autopilot",
+    "batch",
+    "blocks",
+    "cli",
+    "closedloop",
+    "codegen",
+    "conditions",
+    "engine",
+    "environment",
+    "eom",
+    "errors",
+    "forces",
+    "kinematics",
+    "linearize",
+    "model",
+    "modes",
+    "nav",
+    "optimize",
+    "propulsion",
+    "results",
+    "sensors",
+    "signals",
+    "simulate",
+    "timeresponse",
+    "trim",
+    "trimpoint",
+    "variables",
+    "wind",
+)
 """The package's public modules (attributes of the package, imported on first use)."""
 
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
@@ -109,12 +162,21 @@ if TYPE_CHECKING:
         ValidityWarning,
     )
     from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear
-    from .model import DOMAIN, OUTPUT_NAMES, OUTPUTS, XFIX_PRESETS, BeaverModel, default_model, domain_violation, xfix_vector
+    from .model import (
+        DOMAIN,
+        OUTPUT_NAMES,
+        OUTPUTS,
+        XFIX_PRESETS,
+        BeaverModel,
+        default_model,
+        domain_violation,
+        xfix_vector,
+    )
     from .modes import Mode, Modes, modes
     from .nav import ILS, VOR, ILSErrors, ils_noise, ils_noise_filters
     from .optimize import Trajectory, TrajectoryProblem
-    from .signals import Signal
     from .results import Integration, SimResult
+    from .signals import Signal
     from .simulate import simulate
     from .trim import TrimPoint, best_climb, min_power_speed, trim
     from .variables import INPUT_NAMES, INPUTS, STATE_NAMES, STATES, SignalInfo, Signals

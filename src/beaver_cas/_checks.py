@@ -135,8 +135,11 @@ def require_unique(names: Sequence[str], parameter: str) -> None:
     """A `ParameterError` naming ``parameter`` and the repeated names if ``names`` repeats one."""
     repeated = sorted({n for n in names if list(names).count(n) > 1})
     if repeated:
-        raise ParameterError(parameter, list(names), f"{parameter} = {list(names)!r} repeats {', '.join(map(repr, repeated))}; "
-                             "each name may appear once")
+        raise ParameterError(
+            parameter,
+            list(names),
+            f"{parameter} = {list(names)!r} repeats {', '.join(map(repr, repeated))}; each name may appear once",
+        )
 
 
 def require_bool(name: str, value: object) -> bool:

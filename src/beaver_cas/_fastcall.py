@@ -27,8 +27,10 @@ class _Buffers:
             # CasADi's stub also lists the C size argument, which SWIG takes from the buffer itself
             self.buffer.set_arg(i, arr.data)  # type: ignore[call-arg]
             self.args.append(arr)
-        self.shapes = [(function.sparsity_out(i).size2(), function.sparsity_out(i).size1())  # CasADi is column-major
-                       for i in range(function.n_out())]  # fmt: skip
+        self.shapes = [
+            (function.sparsity_out(i).size2(), function.sparsity_out(i).size1())  # CasADi is column-major
+            for i in range(function.n_out())
+        ]
 
 
 class FastFunction:
@@ -38,8 +40,10 @@ class FastFunction:
     """
 
     def __init__(self, function: ca.Function) -> None:
-        for kind, n, sparsity in (("input", function.n_in(), function.sparsity_in),
-                                  ("output", function.n_out(), function.sparsity_out)):  # fmt: skip
+        for kind, n, sparsity in (
+            ("input", function.n_in(), function.sparsity_in),
+            ("output", function.n_out(), function.sparsity_out),
+        ):
             for i in range(n):
                 if not sparsity(i).is_dense():
                     raise RuntimeError(f"{kind} {i} of {function.name()} is not dense")

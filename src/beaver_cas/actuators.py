@@ -43,8 +43,9 @@ def _position_limits(signal: str, limits: tuple[float, float] | None) -> tuple[f
     if limits is None:
         return None
     if isinstance(limits, (str, bytes)) or not isinstance(limits, Sequence) or len(limits) != 2:
-        raise ParameterTypeError("limits", limits, f"limits = {limits!r} must be None or (lower, upper) in the unit of "
-                                 f"{signal}")
+        raise ParameterTypeError(
+            "limits", limits, f"limits = {limits!r} must be None or (lower, upper) in the unit of {signal}"
+        )
     lo, hi = (require_finite("limits", v) for v in limits)
     if not lo < hi:
         raise ParameterError("limits", limits, f"limits = {limits!r}: the lower limit must be below the upper one")
@@ -71,8 +72,9 @@ def _at_stops(limits: tuple[float, float] | None) -> dict[str, Expression]:
     return {"position": lambda x, u: ca.logic_or(x[0] >= hi, x[0] <= lo)}
 
 
-def first_order(signal: str, tau: float, command: str | None = None,
-                limits: tuple[float, float] | None = None) -> Controller:
+def first_order(
+    signal: str, tau: float, command: str | None = None, limits: tuple[float, float] | None = None
+) -> Controller:
     """First-order lag 1/(τs + 1) from ``command`` (``<signal>_cmd``) to the control ``signal``; τ [s].
 
     ``limits`` (lower, upper), in the signal's unit, are the actuator's stops: the position halts
@@ -82,13 +84,21 @@ def first_order(signal: str, tau: float, command: str | None = None,
     tau = require_finite("tau", tau, positive=True)
     signal = _control(signal)
     stops = _position_limits(signal, limits)
-    return Controller(f"{signal}_actuator", ["position"], [command or f"{signal}_cmd"], [signal],
-                      lambda x, u: _stops((u[0] - x[0]) / tau, x[0], stops),
-                      lambda x, u: _position_output(x[0], stops), units=_unit(signal), saturations=_at_stops(stops))
+    return Controller(
+        f"{signal}_actuator",
+        ["position"],
+        [command or f"{signal}_cmd"],
+        [signal],
+        lambda x, u: _stops((u[0] - x[0]) / tau, x[0], stops),
+        lambda x, u: _position_output(x[0], stops),
+        units=_unit(signal),
+        saturations=_at_stops(stops),
+    )
 
 
-def second_order(signal: str, omega: float, zeta: float, command: str | None = None,
-                 limits: tuple[float, float] | None = None) -> Controller:
+def second_order(
+    signal: str, omega: float, zeta: float, command: str | None = None, limits: tuple[float, float] | None = None
+) -> Controller:
     """Second-order actuator ω²/(s² + 2ζωs + ω²); ω [rad/s], ζ [-].
 
     ``limits`` are its stops (see `first_order`): at a stop the position halts and its rate decays
@@ -108,12 +118,21 @@ def second_order(signal: str, omega: float, zeta: float, command: str | None = N
         inward = ca.if_else(x[0] >= hi, ca.fmin(acceleration, 0.0), ca.fmax(acceleration, 0.0))
         return ca.vertcat(ca.if_else(halted, 0.0, x[1]), ca.if_else(halted, inward - omega * x[1], acceleration))
 
-    return Controller(f"{signal}_actuator", ["position", "rate"], [command or f"{signal}_cmd"], [signal], dynamics,
-                      lambda x, u: _position_output(x[0], stops), units=_unit(signal), saturations=_at_stops(stops))
+    return Controller(
+        f"{signal}_actuator",
+        ["position", "rate"],
+        [command or f"{signal}_cmd"],
+        [signal],
+        dynamics,
+        lambda x, u: _position_output(x[0], stops),
+        units=_unit(signal),
+        saturations=_at_stops(stops),
+    )
 
 
-def rate_limit(signal: str, rate: float, command: str | None = None, output: str | None = None,
-               sample_time: float = 0.01) -> Controller:
+def rate_limit(
+    signal: str, rate: float, command: str | None = None, output: str | None = None, sample_time: float = 0.01
+) -> Controller:
     """Rate limiter: every ``sample_time`` [s] the output moves towards the command by at most
     ``rate``·``sample_time`` (``rate`` in the signal's unit per second), as JSBSim's actuator does per frame.
 
@@ -127,21 +146,28 @@ def rate_limit(signal: str, rate: float, command: str | None = None, output: str
     step = rate * sample_time
     lin = Controller(f"{out}_rate_limit_linear", [], [cmd], [out], None, lambda x, u: u[0])
     return Controller(
-        f"{out}_rate_limit", ["position"], [cmd], [out],
+        f"{out}_rate_limit",
+        ["position"],
+        [cmd],
+        [out],
         dynamics=lambda x, u: x[0] + saturate(u[0] - x[0], -step, step),
         output=lambda x, u: x[0],
         hold=lambda x, y, s: y + s / sample_time * (x[0] - y),
-        dt=sample_time, linear=lin, units=_unit(out) if out in _CONTROLS else {},
+        dt=sample_time,
+        linear=lin,
+        units=_unit(out) if out in _CONTROLS else {},
         saturations={"rate": lambda x, u: ca.fabs(u[0] - x[0]) > step},
     )
 
 
-def delay(signal: str, delay: float, command: str | None = None, output: str | None = None,
-          sample_time: float = 0.01) -> Controller:  # fmt: skip
+def delay(
+    signal: str, delay: float, command: str | None = None, output: str | None = None, sample_time: float = 0.01
+) -> Controller:
     """Transport delay of ``delay`` [s] on a command (see `beaver_cas.blocks.transport_delay`)."""
     cmd, out = command or f"{signal}_cmd", output or signal
-    return transport_delay(f"{out}_delay", cmd, out, delay, sample_time, unit=_unit(out).get(out, "") if out in _CONTROLS
-                           else "")  # fmt: skip
+    return transport_delay(
+        f"{out}_delay", cmd, out, delay, sample_time, unit=_unit(out).get(out, "") if out in _CONTROLS else ""
+    )
 
 
 _SURFACES = {"de": "elevator", "da": "aileron", "dr": "rudder"}
@@ -203,8 +229,9 @@ def fdc(
     data = _aircraft_of(aircraft)
     speed = stored_speed(V, data)
     if isinstance(commands, (str, bytes)) or not isinstance(commands, Sequence) or len(commands) != 3:
-        raise ParameterError("commands", commands, f"commands = {commands!r} must be three labels: the δe, δa and δr "
-                             "commands")
+        raise ParameterError(
+            "commands", commands, f"commands = {commands!r} must be three labels: the δe, δa and δr commands"
+        )
     models = data.actuators[speed]
     blocks = []
     for (signal, surface), cmd in zip(_SURFACES.items(), commands, strict=True):
@@ -222,4 +249,3 @@ def fdc_delays(sample_time: float = 0.01) -> list[Controller]:
     ``da_cmd``, ``dr_cmd``. The ±10° command limit is a saturation the autopilot applies.
     """
     return [delay(s, 0.03, command=f"{s}_ref", output=f"{s}_cmd", sample_time=sample_time) for s in ("de", "da", "dr")]
-

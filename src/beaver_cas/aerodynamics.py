@@ -61,27 +61,61 @@ def aero_coefficients(
     """
     pb, qc, rb = rates
     cx = (
-        c["CX0"] + c["CXa"] * alpha + c["CXa2"] * alpha**2 + c["CXa3"] * alpha**3
-        + c["CXq"] * qc + c["CXdr"] * dr + c["CXdf"] * df + c["CXadf"] * alpha * df
-    )  # fmt: skip
+        c["CX0"]
+        + c["CXa"] * alpha
+        + c["CXa2"] * alpha**2
+        + c["CXa3"] * alpha**3
+        + c["CXq"] * qc
+        + c["CXdr"] * dr
+        + c["CXdf"] * df
+        + c["CXadf"] * alpha * df
+    )
     cy = (
-        c["CY0"] + c["CYb"] * beta + c["CYp"] * pb + c["CYr"] * rb
-        + c["CYda"] * da + c["CYdr"] * dr + c["CYdra"] * alpha * dr
-    )  # fmt: skip
+        c["CY0"]
+        + c["CYb"] * beta
+        + c["CYp"] * pb
+        + c["CYr"] * rb
+        + c["CYda"] * da
+        + c["CYdr"] * dr
+        + c["CYdra"] * alpha * dr
+    )
     cz = (
-        c["CZ0"] + c["CZa"] * alpha + c["CZa3"] * alpha**3 + c["CZq"] * qc
-        + c["CZde"] * de + c["CZdeb2"] * de * beta**2 + c["CZdf"] * df + c["CZadf"] * alpha * df
-    )  # fmt: skip
+        c["CZ0"]
+        + c["CZa"] * alpha
+        + c["CZa3"] * alpha**3
+        + c["CZq"] * qc
+        + c["CZde"] * de
+        + c["CZdeb2"] * de * beta**2
+        + c["CZdf"] * df
+        + c["CZadf"] * alpha * df
+    )
     cl = (
-        c["Cl0"] + c["Clb"] * beta + c["Clp"] * pb + c["Clr"] * rb
-        + c["Clda"] * da + c["Cldr"] * dr + c["Cldaa"] * alpha * da
-    )  # fmt: skip
+        c["Cl0"]
+        + c["Clb"] * beta
+        + c["Clp"] * pb
+        + c["Clr"] * rb
+        + c["Clda"] * da
+        + c["Cldr"] * dr
+        + c["Cldaa"] * alpha * da
+    )
     cm = (
-        c["Cm0"] + c["Cma"] * alpha + c["Cma2"] * alpha**2 + c["Cmb2"] * beta**2
-        + c["Cmq"] * qc + c["Cmr"] * rb + c["Cmde"] * de + c["Cmdf"] * df
-    )  # fmt: skip
+        c["Cm0"]
+        + c["Cma"] * alpha
+        + c["Cma2"] * alpha**2
+        + c["Cmb2"] * beta**2
+        + c["Cmq"] * qc
+        + c["Cmr"] * rb
+        + c["Cmde"] * de
+        + c["Cmdf"] * df
+    )
     cn = (
-        c["Cn0"] + c["Cnb"] * beta + c["Cnb3"] * beta**3 + c["Cnp"] * pb + c["Cnq"] * qc
-        + c["Cnr"] * rb + c["Cnda"] * da + c["Cndr"] * dr
-    )  # fmt: skip
+        c["Cn0"]
+        + c["Cnb"] * beta
+        + c["Cnb3"] * beta**3
+        + c["Cnp"] * pb
+        + c["Cnq"] * qc
+        + c["Cnr"] * rb
+        + c["Cnda"] * da
+        + c["Cndr"] * dr
+    )
     return Coefficients(cx, cy, cz, cl, cm, cn)

@@ -46,18 +46,66 @@ MAX_FILE_BYTES = 1 << 20
 """Largest aircraft data file read by `Aircraft.from_toml` [bytes] (1 MiB; the Beaver's takes about 4 KiB)."""
 
 AERO_COEFFICIENTS: tuple[str, ...] = (
-    "CX0", "CXa", "CXa2", "CXa3", "CXq", "CXdr", "CXdf", "CXadf",
-    "CY0", "CYb", "CYp", "CYr", "CYda", "CYdr", "CYdra", "CYbdot",
-    "CZ0", "CZa", "CZa3", "CZq", "CZde", "CZdeb2", "CZdf", "CZadf",
-    "Cl0", "Clb", "Clp", "Clr", "Clda", "Cldr", "Cldaa",
-    "Cm0", "Cma", "Cma2", "Cmb2", "Cmq", "Cmr", "Cmde", "Cmdf",
-    "Cn0", "Cnb", "Cnb3", "Cnp", "Cnq", "Cnr", "Cnda", "Cndr",
-)  # fmt: skip
+    "CX0",
+    "CXa",
+    "CXa2",
+    "CXa3",
+    "CXq",
+    "CXdr",
+    "CXdf",
+    "CXadf",
+    "CY0",
+    "CYb",
+    "CYp",
+    "CYr",
+    "CYda",
+    "CYdr",
+    "CYdra",
+    "CYbdot",
+    "CZ0",
+    "CZa",
+    "CZa3",
+    "CZq",
+    "CZde",
+    "CZdeb2",
+    "CZdf",
+    "CZadf",
+    "Cl0",
+    "Clb",
+    "Clp",
+    "Clr",
+    "Clda",
+    "Cldr",
+    "Cldaa",
+    "Cm0",
+    "Cma",
+    "Cma2",
+    "Cmb2",
+    "Cmq",
+    "Cmr",
+    "Cmde",
+    "Cmdf",
+    "Cn0",
+    "Cnb",
+    "Cnb3",
+    "Cnp",
+    "Cnq",
+    "Cnr",
+    "Cnda",
+    "Cndr",
+)
 """Names of the Tjee & Mulder aerodynamic coefficients (dimensionless)."""
 
 PROP_COEFFICIENTS: tuple[str, ...] = (
-    "CXdpt", "CXadpt2", "CZdpt", "Cla2dpt", "Cmdpt", "Cndpt3", "C1", "C2",
-)  # fmt: skip
+    "CXdpt",
+    "CXadpt2",
+    "CZdpt",
+    "Cla2dpt",
+    "Cmdpt",
+    "Cndpt3",
+    "C1",
+    "C2",
+)
 """Names of the engine force/moment coefficients and the dpt constants C1, C2."""
 
 POWER_CONSTANTS: tuple[str, ...] = ("kW_per_hp", "P0", "Ppn", "pz0", "n0", "Pr0", "Prn", "rho_ref")
@@ -66,9 +114,13 @@ POWER_CONSTANTS: tuple[str, ...] = ("kW_per_hp", "P0", "Ppn", "pz0", "n0", "Pr0"
 VALIDITY_FIELDS: tuple[str, ...] = ("alpha_min", "alpha_max", "beta_max")
 """`Aircraft` fields of the α and β range the aerodynamic model is valid in (section ``[validity]``, in degrees)."""
 
-DEFAULT_VALIDITY: Mapping[str, float] = MappingProxyType({
-    "alpha_min": math.radians(-5.0), "alpha_max": math.radians(20.0), "beta_max": math.radians(15.0),
-})  # fmt: skip
+DEFAULT_VALIDITY: Mapping[str, float] = MappingProxyType(
+    {
+        "alpha_min": math.radians(-5.0),
+        "alpha_max": math.radians(20.0),
+        "beta_max": math.radians(15.0),
+    }
+)
 """Validity range of a data file without ``[validity]`` [rad]: α −5…+20°, |β| ≤ 15°.
 
 Neither LR-556 nor FDC states an α or β range for the Tjee & Mulder polynomials (only
@@ -83,41 +135,45 @@ ACTUATOR_SURFACES: tuple[str, ...] = ("elevator", "aileron", "rudder")
 ACTUATOR_MATRICES: tuple[str, ...] = ("A", "B", "C", "D")
 """The keys of one surface's actuator model in a data file (see `ActuatorModel`)."""
 
-_SCALAR_SECTIONS: Mapping[str, tuple[str, ...]] = MappingProxyType({
-    "geometry": ("cbar", "b", "S"),
-    "mass": ("m", "Ix", "Iy", "Iz", "Jxy", "Jxz", "Jyz"),
-    "envelope": ("V_min", "V_max"),
-})  # fmt: skip
+_SCALAR_SECTIONS: Mapping[str, tuple[str, ...]] = MappingProxyType(
+    {
+        "geometry": ("cbar", "b", "S"),
+        "mass": ("m", "Ix", "Iy", "Iz", "Jxy", "Jxz", "Jyz"),
+        "envelope": ("V_min", "V_max"),
+    }
+)
 """The scalar `Aircraft` fields by the file section that holds them."""
 
-VALID_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
-    "geometry.cbar": (0.05, 20.0, "m"),
-    "geometry.b": (0.2, 100.0, "m"),
-    "geometry.S": (0.01, 1000.0, "m^2"),
-    "mass.m": (10.0, 100_000.0, "kg"),
-    **{f"mass.{k}": (0.01, 1e8, "kg m^2") for k in ("Ix", "Iy", "Iz")},
-    **{f"mass.{k}": (-1e8, 1e8, "kg m^2") for k in ("Jxy", "Jxz", "Jyz")},
-    **{f"aerodynamics.{k}": (-COEFFICIENT_MAX, COEFFICIENT_MAX, "") for k in AERO_COEFFICIENTS},
-    **{f"propulsion.{k}": (-COEFFICIENT_MAX, COEFFICIENT_MAX, "") for k in PROP_COEFFICIENTS},
-    "propulsion.power.kW_per_hp": (0.7, 1.0, "kW/hp"),
-    "propulsion.power.P0": (-1e5, 1e5, "hp"),
-    "propulsion.power.Ppn": (1e-7, 10.0, 'hp/("Hg RPM)'),
-    "propulsion.power.pz0": (-100.0, 100.0, '"Hg'),
-    "propulsion.power.n0": (-30_000.0, 30_000.0, "RPM"),
-    "propulsion.power.Pr0": (-1e5, 1e5, "hp"),
-    "propulsion.power.Prn": (-100.0, 100.0, "hp/RPM"),
-    "propulsion.power.rho_ref": (0.01, 2.0, "kg/m^3"),
-    "envelope.V_min": (1.0, 300.0, "m/s"),
-    "envelope.V_max": (1.0, 300.0, "m/s"),
-    "actuators.V": (1.0, 300.0, "m/s"),
-    "validity.alpha_min": (-math.pi / 2, math.pi / 2, "rad"),
-    "validity.alpha_max": (-math.pi / 2, math.pi / 2, "rad"),
-    "validity.beta_max": (math.radians(0.1), math.pi / 2, "rad"),
-    **{f"limits.{k}": (math.radians(0.1), math.pi / 2, "rad") for k in ("de_max", "da_max", "dr_max")},
-    **{f"limits.{k}": (-math.pi / 2, math.pi / 2, "rad") for k in ("df_min", "df_max")},
-    **{f"limits.{k}": (10.0, 30_000.0, "RPM") for k in ("n_min", "n_max")},
-    **{f"limits.{k}": (1.0, 100.0, '"Hg') for k in ("pz_min", "pz_max")},
-})  # fmt: skip
+VALID_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType(
+    {
+        "geometry.cbar": (0.05, 20.0, "m"),
+        "geometry.b": (0.2, 100.0, "m"),
+        "geometry.S": (0.01, 1000.0, "m^2"),
+        "mass.m": (10.0, 100_000.0, "kg"),
+        **{f"mass.{k}": (0.01, 1e8, "kg m^2") for k in ("Ix", "Iy", "Iz")},
+        **{f"mass.{k}": (-1e8, 1e8, "kg m^2") for k in ("Jxy", "Jxz", "Jyz")},
+        **{f"aerodynamics.{k}": (-COEFFICIENT_MAX, COEFFICIENT_MAX, "") for k in AERO_COEFFICIENTS},
+        **{f"propulsion.{k}": (-COEFFICIENT_MAX, COEFFICIENT_MAX, "") for k in PROP_COEFFICIENTS},
+        "propulsion.power.kW_per_hp": (0.7, 1.0, "kW/hp"),
+        "propulsion.power.P0": (-1e5, 1e5, "hp"),
+        "propulsion.power.Ppn": (1e-7, 10.0, 'hp/("Hg RPM)'),
+        "propulsion.power.pz0": (-100.0, 100.0, '"Hg'),
+        "propulsion.power.n0": (-30_000.0, 30_000.0, "RPM"),
+        "propulsion.power.Pr0": (-1e5, 1e5, "hp"),
+        "propulsion.power.Prn": (-100.0, 100.0, "hp/RPM"),
+        "propulsion.power.rho_ref": (0.01, 2.0, "kg/m^3"),
+        "envelope.V_min": (1.0, 300.0, "m/s"),
+        "envelope.V_max": (1.0, 300.0, "m/s"),
+        "actuators.V": (1.0, 300.0, "m/s"),
+        "validity.alpha_min": (-math.pi / 2, math.pi / 2, "rad"),
+        "validity.alpha_max": (-math.pi / 2, math.pi / 2, "rad"),
+        "validity.beta_max": (math.radians(0.1), math.pi / 2, "rad"),
+        **{f"limits.{k}": (math.radians(0.1), math.pi / 2, "rad") for k in ("de_max", "da_max", "dr_max")},
+        **{f"limits.{k}": (-math.pi / 2, math.pi / 2, "rad") for k in ("df_min", "df_max")},
+        **{f"limits.{k}": (10.0, 30_000.0, "RPM") for k in ("n_min", "n_max")},
+        **{f"limits.{k}": (1.0, 100.0, '"Hg') for k in ("pz_min", "pz_max")},
+    }
+)
 """Valid closed range (lo, hi, unit) of every number, by ``section.key`` (angles in rad; kW_per_hp is
 0.7355 for metric and 0.7457 for mechanical horsepower, 1 if the power constants are in kW)."""
 
@@ -653,10 +709,12 @@ class Aircraft:
         prop = {k: v for k, v in table("propulsion", PROP_COEFFICIENTS, ("power",)).items() if k != "power"}
         file_keys = {f.name: _limit_file_key(f.name) for f in dataclasses.fields(Limits)}
         lim = table("limits", tuple(file_keys.values()))
-        limits = Limits(**{
-            field: math.radians(_checked(f"limits.{key}", lim[key])) if key.endswith("_deg") else lim[key]
-            for field, key in file_keys.items()
-        })  # fmt: skip
+        limits = Limits(
+            **{
+                field: math.radians(_checked(f"limits.{key}", lim[key])) if key.endswith("_deg") else lim[key]
+                for field, key in file_keys.items()
+            }
+        )
         validity = {}
         if "validity" in data:
             table_ = table("validity", tuple(f"{k}_deg" for k in VALIDITY_FIELDS))
@@ -671,4 +729,3 @@ class Aircraft:
             limits=limits,
             actuators=_actuator_tables(data["actuators"]) if "actuators" in data else {},
         )
-

@@ -124,7 +124,8 @@ class ApproachResult(TimeResponse):
         i = int(below[0])
         w = (h[i - 1] - hf) / (h[i - 1] - h[i])
         return {k: float(v[i - 1] + w * (v[i] - v[i - 1])) for k, v in self.y.items()} | {
-            "t": float(self.t[i - 1] + w * (self.t[i] - self.t[i - 1]))}
+            "t": float(self.t[i - 1] + w * (self.t[i] - self.t[i - 1]))
+        }
 
     def metrics(self) -> dict[str, Any]:
         """The outcome of an ILS approach, as the columns it adds to a run table.
@@ -174,8 +175,13 @@ class ApproachResult(TimeResponse):
         track.set_title("Ground track", fontsize=10)
         gs_line = np.array([xf.min(), ils.gs_distance])
         profile.plot(xf, hf, lw=1.3, label="aircraft")
-        profile.plot(gs_line, (ils.gs_distance - gs_line) * math.tan(abs(ils.gamma_gs)), "k--", lw=0.8,
-                     label=f"glide path ({math.degrees(abs(ils.gamma_gs)):.3g}°, from the GS antenna)")
+        profile.plot(
+            gs_line,
+            (ils.gs_distance - gs_line) * math.tan(abs(ils.gamma_gs)),
+            "k--",
+            lw=0.8,
+            label=f"glide path ({math.degrees(abs(ils.gamma_gs)):.3g}°, from the GS antenna)",
+        )
         profile.axhline(GATE_HEIGHT, color="tab:red", lw=0.8, ls=":", label=f"{GATE_HEIGHT:g} m gate")
         profile.set_ylabel("hf, above the threshold [m]")
         profile.set_title("Vertical profile", fontsize=10)
@@ -184,13 +190,15 @@ class ApproachResult(TimeResponse):
         for limit, color in zip(limits, ("tab:blue", "tab:orange")):
             deviation.axhspan(-limit, limit, color=color, alpha=0.08)
         if math.isfinite(t_gate):
-            deviation.axvline(np.interp(t_gate, self.t, xf), color="tab:red", lw=0.8, ls=":",
-                              label=f"{GATE_HEIGHT:g} m gate")
+            deviation.axvline(
+                np.interp(t_gate, self.t, xf), color="tab:red", lw=0.8, ls=":", label=f"{GATE_HEIGHT:g} m gate"
+            )
         deviation.set_ylim(-3 * max(limits), 3 * max(limits))
         deviation.set_ylabel("deviation [m]")
         deviation.set_xlabel("xf, along the runway from the threshold [m]")
-        deviation.set_title(f"Deviations (bands: the limits ±{limits[0]:g} m, ±{limits[1]:g} m at the gate)",
-                            fontsize=10)
+        deviation.set_title(
+            f"Deviations (bands: the limits ±{limits[0]:g} m, ±{limits[1]:g} m at the gate)", fontsize=10
+        )
         for ax in (track, profile, deviation):
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8, loc="best")
@@ -271,13 +279,22 @@ def ils_approach(
         c, s = math.cos(ils.runway_heading), math.sin(ils.runway_heading)
         along, left = -8000.0, -800.0
         x0, y0, h0 = ils.threshold
-        point = _start(WingsLevel(V=APPROACH_SPEED, H=h0 + 400.0, psi=heading), x0 + along * c - left * s,
-                       y0 + along * s + left * c, model)
+        point = _start(
+            WingsLevel(V=APPROACH_SPEED, H=h0 + 400.0, psi=heading),
+            x0 + along * c - left * s,
+            y0 + along * s + left * c,
+            model,
+        )
     if t_final is None:
         t_final = 8500.0 / APPROACH_SPEED + 60.0
     ap = Autopilot(point, ("GS", "LOC"), ils=ils, autothrottle=True, model=model)
-    run = ap.simulate(t_final, turbulence=turbulence, ils_noise=ils_noise, seed=seed,
-                      stop_when=("hf", "<=", STOP_HEIGHT, _STOPPED_AT_THRESHOLD))
+    run = ap.simulate(
+        t_final,
+        turbulence=turbulence,
+        ils_noise=ils_noise,
+        seed=seed,
+        stop_when=("hf", "<=", STOP_HEIGHT, _STOPPED_AT_THRESHOLD),
+    )
     return _result(run, ILS_FLAGS, ils)
 
 

@@ -127,8 +127,9 @@ class _Limits(dict[str, Any]):
         return ca.if_else(held, 0.0, rate)
 
 
-def _saturations(law: Callable[[ca.SX, ca.SX], tuple[Any, Any, _Limits]], n_states: int,
-                 n_inputs: int) -> dict[str, Callable[[ca.SX, ca.SX], Any]]:
+def _saturations(
+    law: Callable[[ca.SX, ca.SX], tuple[Any, Any, _Limits]], n_states: int, n_inputs: int
+) -> dict[str, Callable[[ca.SX, ca.SX], Any]]:
     """`Controller.saturations` of a law that returns (ẋ, y, limits)."""
     names = list(law(ca.SX.sym("x", n_states), ca.SX.sym("u", n_inputs))[2])
 
@@ -264,8 +265,11 @@ class Autopilot:
     @property
     def nav(self) -> tuple[ILS | VOR, ...]:
         """The navaids the laws read (pass them to `simulate` as ``nav``)."""
-        return tuple(n for n in (self.ils if self._uses_ils else None, self.vor if self.modes[1] == "NAV" else None)
-                     if n is not None)  # fmt: skip
+        return tuple(
+            n
+            for n in (self.ils if self._uses_ils else None, self.vor if self.modes[1] == "NAV" else None)
+            if n is not None
+        )
 
     @property
     def inputs(self) -> dict[str, Signal | float]:
@@ -278,8 +282,17 @@ class Autopilot:
         Built once per operating point and configuration (the references are inputs, not part of
         the blocks) and shared; building them costs about 20 ms.
         """
-        key = (self.point.x.tobytes(), self.point.u.tobytes(), self.modes, self.ils, self.vor, self.altitude_filter,
-               self.actuator_speed, self.autothrottle, resolve_model(self.model).aircraft.fingerprint)  # fmt: skip
+        key = (
+            self.point.x.tobytes(),
+            self.point.u.tobytes(),
+            self.modes,
+            self.ils,
+            self.vor,
+            self.altitude_filter,
+            self.actuator_speed,
+            self.autothrottle,
+            resolve_model(self.model).aircraft.fingerprint,
+        )
         with _BLOCKS_LOCK:
             if key not in _BLOCKS:
                 if len(_BLOCKS) >= 64:
@@ -346,11 +359,14 @@ class Autopilot:
         at = self._nav_at_point()
         absolute = [float(at[n]) for n in names]
         return Controller(
-            "ap_rate_filters", [f"{n}_lag" for n in names], names, [f"{n}_rate" for n in names],
+            "ap_rate_filters",
+            [f"{n}_lag" for n in names],
+            names,
+            [f"{n}_rate" for n in names],
             dynamics=lambda x, u: ca.vertcat(*(u[i] + absolute[i] - x[i] for i in range(len(names)))),
             output=lambda x, u: ca.vertcat(*(u[i] + absolute[i] - x[i] for i in range(len(names)))),
             initial=absolute,
-        )  # fmt: skip
+        )
 
     def _logic(self) -> Controller | None:
         """Latching armed → coupled switches, sampled every `LOGIC_SAMPLE_TIME`."""
@@ -377,7 +393,9 @@ class Autopilot:
             if asym == "LOC":
                 gamma = s["Gamma_loc"] + at["Gamma_loc"]
                 lead = gamma + 10.0 * s["Gamma_loc_rate"]
-                crossing = ca.logic_or(ca.logic_and(lead > LOC_CAPTURE, gamma < 0), ca.logic_and(lead < -LOC_CAPTURE, gamma > 0))
+                crossing = ca.logic_or(
+                    ca.logic_and(lead > LOC_CAPTURE, gamma < 0), ca.logic_and(lead < -LOC_CAPTURE, gamma > 0)
+                )
                 on_scale = ca.fabs(s["i_loc"] + at["i_loc"]) < LOC_ON_SCALE * I_MAX
                 out.append(ca.logic_and(crossing, on_scale))
             if asym == "NAV" and self.vor is not None:
@@ -386,10 +404,17 @@ class Autopilot:
 
         armed = Controller("ap_mode_linear", [], inputs, flags, None, lambda x, u: ca.SX.zeros(len(flags)))
         return Controller(
-            "ap_mode", flags, inputs, flags,
-            dynamics=lambda x, u: ca.vertcat(*(ca.fmax(x[i], ca.if_else(c, 1.0, 0.0)) for i, c in enumerate(conditions(u)))),
-            output=lambda x, u: x, dt=LOGIC_SAMPLE_TIME, linear=armed,
-        )  # fmt: skip
+            "ap_mode",
+            flags,
+            inputs,
+            flags,
+            dynamics=lambda x, u: ca.vertcat(
+                *(ca.fmax(x[i], ca.if_else(c, 1.0, 0.0)) for i, c in enumerate(conditions(u)))
+            ),
+            output=lambda x, u: x,
+            dt=LOGIC_SAMPLE_TIME,
+            linear=armed,
+        )
 
     def _autothrottle(self) -> Controller:
         """Δp_z = −K_p ΔV_meas − K_i ∫ΔV_meas dt, the integral limited to ±15 "Hg."""
@@ -399,8 +424,16 @@ class Autopilot:
             limits = _Limits()
             return limits.integrator("integral", ki * x[0], -ki * u[0], 15.0) / ki, -kp * u[0] + ki * x[0], limits
 
-        return Controller("ap_autothrottle", ["speed_integral"], ["V_meas"], ["pz"], lambda x, u: law(x, u)[0],
-                          lambda x, u: law(x, u)[1], units={"pz": '"Hg'}, saturations=_saturations(law, 1, 1))
+        return Controller(
+            "ap_autothrottle",
+            ["speed_integral"],
+            ["V_meas"],
+            ["pz"],
+            lambda x, u: law(x, u)[0],
+            lambda x, u: law(x, u)[1],
+            units={"pz": '"Hg'},
+            saturations=_saturations(law, 1, 1),
+        )
 
     def _symmetric(self) -> Controller:
         """PAH with the outer loop of the symmetric mode; output the elevator command ``de_ref``."""
@@ -412,8 +445,11 @@ class Autopilot:
         states = ["pah_integral"]
         if sym != "PAH":
             states.append("washout_lag")
-            names += {"ALH": ["H_meas", "H_ref"], "ALS": ["Hdot_meas", "Hdot_ref"],
-                      "GS": ["H_meas", "H_ref", "eps_gs", "eps_gs_rate", "H", "gs_coupled"]}[sym]  # fmt: skip
+            names += {
+                "ALH": ["H_meas", "H_ref"],
+                "ALS": ["Hdot_meas", "Hdot_ref"],
+                "GS": ["H_meas", "H_ref", "eps_gs", "eps_gs_rate", "H", "gs_coupled"],
+            }[sym]
         else:
             names.append("theta_ref")
         if sym == "ALS":
@@ -450,9 +486,16 @@ class Autopilot:
             de = u1 + x[0] - k["K_q"] * (q - q_tc)
             return ca.vertcat(integral, *derivs), limits.clip("de_ref", de, -COMMAND_MAX, COMMAND_MAX), limits
 
-        return Controller("ap_symmetric", states, names, ["de_ref"], lambda x, u: law(x, u)[0],
-                          lambda x, u: law(x, u)[1], units={"de_ref": "rad"},
-                          saturations=_saturations(law, len(states), len(names)))
+        return Controller(
+            "ap_symmetric",
+            states,
+            names,
+            ["de_ref"],
+            lambda x, u: law(x, u)[0],
+            lambda x, u: law(x, u)[1],
+            units={"de_ref": "rad"},
+            saturations=_saturations(law, len(states), len(names)),
+        )
 
     def _asymmetric(self) -> Controller:
         """RAH with the turn coordinator and the outer loop of the asymmetric mode; outputs ``da_ref``, ``dr_ref``."""
@@ -499,10 +542,19 @@ class Autopilot:
             phi, r = s["phi"] + ph0, s["r"] + r0
             da = u1 + x[0] + k["d_ar"] * r
             dr = k["K_r"] * (G0 / (V0 + s["V_meas"])) * ca.sin(phi) + (k["d_rr"] - k["K_r"]) * r
-            commands = ca.vertcat(limits.clip("da_ref", da, -COMMAND_MAX, COMMAND_MAX),
-                                  limits.clip("dr_ref", dr, -COMMAND_MAX, COMMAND_MAX))
+            commands = ca.vertcat(
+                limits.clip("da_ref", da, -COMMAND_MAX, COMMAND_MAX),
+                limits.clip("dr_ref", dr, -COMMAND_MAX, COMMAND_MAX),
+            )
             return ca.vertcat(integral, *derivs), commands, limits
 
-        return Controller("ap_asymmetric", states, names, ["da_ref", "dr_ref"], lambda x, u: law(x, u)[0],
-                          lambda x, u: law(x, u)[1], units={"da_ref": "rad", "dr_ref": "rad"},
-                          saturations=_saturations(law, len(states), len(names)))
+        return Controller(
+            "ap_asymmetric",
+            states,
+            names,
+            ["da_ref", "dr_ref"],
+            lambda x, u: law(x, u)[0],
+            lambda x, u: law(x, u)[1],
+            units={"da_ref": "rad", "dr_ref": "rad"},
+            saturations=_saturations(law, len(states), len(names)),
+        )

@@ -44,16 +44,20 @@ def _labels(owner: str, kind: str, names: Sequence[str]) -> tuple[str, ...]:
     if isinstance(names, str):
         names = (names,)
     if not isinstance(names, Sequence):
-        raise ParameterTypeError(f"{owner}.{kind}s", names, f"{owner}: {kind}s = {names!r} must be a sequence of labels")
+        raise ParameterTypeError(
+            f"{owner}.{kind}s", names, f"{owner}: {kind}s = {names!r} must be a sequence of labels"
+        )
     out = tuple(names)
     for n in out:
         if not isinstance(n, str) or not _LABEL.match(n):
-            raise ParameterError(f"{owner}.{kind}s", n, f"{owner}: {kind} label {n!r} must be an identifier "
-                                 "(letters, digits, _)")
+            raise ParameterError(
+                f"{owner}.{kind}s", n, f"{owner}: {kind} label {n!r} must be an identifier (letters, digits, _)"
+            )
     repeated = sorted({n for n in out if out.count(n) > 1})
     if repeated:
-        raise ParameterError(f"{owner}.{kind}s", out, f"{owner}: {kind} labels {list(out)} repeat "
-                             f"{', '.join(map(repr, repeated))}")
+        raise ParameterError(
+            f"{owner}.{kind}s", out, f"{owner}: {kind} labels {list(out)} repeat {', '.join(map(repr, repeated))}"
+        )
     return out
 
 
@@ -71,10 +75,15 @@ def _column(value: Any, size: int, what: str) -> ca.SX:
     """``value`` (an SX expression, a number, or a list of them) as an SX column of ``size`` elements."""
     items = value if isinstance(value, (list, tuple)) else [value]
     for item in items:
-        if isinstance(item, (bool, np.bool_)) or not isinstance(item, (ca.SX, ca.DM, int, float, np.integer,
-                                                                        np.floating, np.ndarray)):
-            raise ParameterTypeError(what, item, f"{what} returned {item!r} ({type(item).__name__}); it must return "
-                                     "CasADi SX expressions of x and u (or numbers), one per element")
+        if isinstance(item, (bool, np.bool_)) or not isinstance(
+            item, (ca.SX, ca.DM, int, float, np.integer, np.floating, np.ndarray)
+        ):
+            raise ParameterTypeError(
+                what,
+                item,
+                f"{what} returned {item!r} ({type(item).__name__}); it must return "
+                "CasADi SX expressions of x and u (or numbers), one per element",
+            )
     expr = ca.vertcat(*(ca.SX(item) for item in items))
     if expr.numel() != size:
         raise ParameterError(what, expr.numel(), f"{what} has {expr.numel()} elements, expected {size}")
@@ -148,8 +157,9 @@ class Controller:
             raise ParameterError(f"{owner}.outputs", self.outputs, f"{owner}: needs at least one output label")
         both = sorted(set(self.inputs) & set(self.outputs))
         if both:
-            raise ParameterError(f"{owner}.outputs", both, f"{owner}: labels {both} are both input and output (use "
-                                 "e.g. de_cmd -> de)")
+            raise ParameterError(
+                f"{owner}.outputs", both, f"{owner}: labels {both} are both input and output (use e.g. de_cmd -> de)"
+            )
         if self.dt is not None:
             set_(self, "dt", require_finite(f"{owner}.dt", self.dt, positive=True))
         if self.hold is not None and self.dt is None:
@@ -157,8 +167,11 @@ class Controller:
         if not isinstance(self.noise, int) or isinstance(self.noise, bool) or self.noise < 0:
             raise ParameterError(f"{owner}.noise", self.noise, f"{owner}.noise = {self.noise!r} must be an int >= 0")
         if self.noise:
-            set_(self, "noise_sample_time", require_finite(f"{owner}.noise_sample_time", self.noise_sample_time,
-                                                             positive=True))  # fmt: skip
+            set_(
+                self,
+                "noise_sample_time",
+                require_finite(f"{owner}.noise_sample_time", self.noise_sample_time, positive=True),
+            )
         nx = len(self.states)
         init = _initial(f"{owner}.initial", self.initial, nx)
         set_(self, "initial", tuple(float(v) for v in init))
@@ -166,29 +179,38 @@ class Controller:
             raise ParameterError(f"{owner}.dynamics", None, f"{owner}: has states {list(self.states)} but no dynamics")
         if self.linear is not None:
             if not isinstance(self.linear, Controller) or self.linear.dt is not None:
-                raise ParameterTypeError(f"{owner}.linear", self.linear, f"{owner}.linear must be a continuous "
-                                         "Controller")
+                raise ParameterTypeError(
+                    f"{owner}.linear", self.linear, f"{owner}.linear must be a continuous Controller"
+                )
             if self.linear.inputs != self.inputs or self.linear.outputs != self.outputs:
-                raise ParameterError(f"{owner}.linear", self.linear, f"{owner}.linear must have the same input and "
-                                     "output labels")
+                raise ParameterError(
+                    f"{owner}.linear", self.linear, f"{owner}.linear must have the same input and output labels"
+                )
         x = ca.SX.sym(f"{self.name}_x", nx)
         u = ca.SX.sym(f"{self.name}_u", len(self.inputs) + self.noise)
         what = f"{owner}"
         f = _column(self.dynamics(x, u), nx, f"{what} dynamics") if nx and self.dynamics is not None else ca.SX(0, 1)
         g = _column(self.output(x, u), len(self.outputs), f"{what} output")
         if not isinstance(self.saturations, Mapping):
-            raise ParameterTypeError(f"{owner}.saturations", self.saturations, f"{owner}.saturations must be a mapping "
-                                     "of name -> callable (x, u) -> expression")
+            raise ParameterTypeError(
+                f"{owner}.saturations",
+                self.saturations,
+                f"{owner}.saturations must be a mapping of name -> callable (x, u) -> expression",
+            )
         for label in self.saturations:
             if not isinstance(label, str) or not _LABEL.match(label):
-                raise ParameterError(f"{owner}.saturations", label, f"{owner}: saturation name {label!r} must be an "
-                                     "identifier")
+                raise ParameterError(
+                    f"{owner}.saturations", label, f"{owner}: saturation name {label!r} must be an identifier"
+                )
         set_(self, "saturations", dict(self.saturations))
         active = [_column(fn(x, u), 1, f"{what} saturation {key!r}") for key, fn in self.saturations.items()]
         free = {"allow_free": True}
-        funcs = {"function": ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"], free),
-                 "saturation_function": ca.Function("saturations", [x, u],
-                                                    [ca.vertcat(*active) if active else ca.SX(0, 1)], free)}
+        funcs = {
+            "function": ca.Function(self.name, [x, u], [f, g], ["x", "u"], ["f", "g"], free),
+            "saturation_function": ca.Function(
+                "saturations", [x, u], [ca.vertcat(*active) if active else ca.SX(0, 1)], free
+            ),
+        }
         if self.hold is not None:
             y, s = ca.SX.sym("y", len(self.outputs)), ca.SX.sym("s")
             held = _column(self.hold(x, y, s), len(self.outputs), f"{what} hold")
@@ -198,9 +220,19 @@ class Controller:
                 raise ParameterError(owner, self, f"{owner}: the expressions use symbols other than x and u")
         for attr in ("function", "saturation_function", "hold_function"):
             set_(self, attr, funcs.get(attr))
-        key = (self.name, self.states, self.inputs, self.outputs, self.dt, self.initial, self.noise,
-               self.noise_sample_time, tuple(self.saturations), *(fn.serialize() for fn in funcs.values()),
-               self.linear.key if self.linear else None)
+        key = (
+            self.name,
+            self.states,
+            self.inputs,
+            self.outputs,
+            self.dt,
+            self.initial,
+            self.noise,
+            self.noise_sample_time,
+            tuple(self.saturations),
+            *(fn.serialize() for fn in funcs.values()),
+            self.linear.key if self.linear else None,
+        )
         set_(self, "key", key)
 
     function: ca.Function = dataclasses.field(init=False, repr=False)
@@ -226,29 +258,49 @@ class Controller:
         import control
 
         if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
-            raise ParameterTypeError("sys", sys, f"controller {sys!r} is not a python-control StateSpace or "
-                                     "TransferFunction")
+            raise ParameterTypeError(
+                "sys", sys, f"controller {sys!r} is not a python-control StateSpace or TransferFunction"
+            )
         ss = control.ss(sys) if isinstance(sys, control.TransferFunction) else sys
         dt = ss.dt
         if dt is True:
-            raise ParameterError(f"controller {sys.name!r}", dt, f"controller {sys.name!r}: dt=True (unspecified "
-                                 "sample time); give the period in seconds")
-        for kind, labels, count in (("input", sys.input_labels, ss.ninputs), ("output", sys.output_labels, ss.noutputs)):
+            raise ParameterError(
+                f"controller {sys.name!r}",
+                dt,
+                f"controller {sys.name!r}: dt=True (unspecified sample time); give the period in seconds",
+            )
+        for kind, labels, count in (
+            ("input", sys.input_labels, ss.ninputs),
+            ("output", sys.output_labels, ss.noutputs),
+        ):
             if len(labels) != count:
-                raise ParameterError(f"controller {sys.name!r}", labels, f"controller {sys.name!r}: {count} {kind}s but "
-                                     f"only the distinct labels {labels} (python-control merges repeated labels); give "
-                                     f"each {kind} its own label")
+                raise ParameterError(
+                    f"controller {sys.name!r}",
+                    labels,
+                    f"controller {sys.name!r}: {count} {kind}s but "
+                    f"only the distinct labels {labels} (python-control merges repeated labels); give "
+                    f"each {kind} its own label",
+                )
         A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
         if not all(np.all(np.isfinite(m)) for m in (A, B, C, D)):
-            raise ParameterError(f"controller {sys.name!r}", sys, f"controller {sys.name!r}: its matrices must be "
-                                 "finite")
+            raise ParameterError(
+                f"controller {sys.name!r}", sys, f"controller {sys.name!r}: its matrices must be finite"
+            )
         label = name or re.sub(r"\W", "_", sys.name)
-        states = [f"x{i}" for i in range(A.shape[0])] if not ss.state_labels or any(
-            not _LABEL.match(s) for s in ss.state_labels) else list(ss.state_labels)  # fmt: skip
-        return cls(label, states, list(sys.input_labels), list(sys.output_labels),
-                   (lambda x, u: ca.mtimes(A, x) + ca.mtimes(B, u)) if A.size else None,
-                   lambda x, u: ca.mtimes(C, x) + ca.mtimes(D, u) if A.size else ca.mtimes(D, u),
-                   dt=float(dt) if dt else None)  # fmt: skip
+        states = (
+            [f"x{i}" for i in range(A.shape[0])]
+            if not ss.state_labels or any(not _LABEL.match(s) for s in ss.state_labels)
+            else list(ss.state_labels)
+        )
+        return cls(
+            label,
+            states,
+            list(sys.input_labels),
+            list(sys.output_labels),
+            (lambda x, u: ca.mtimes(A, x) + ca.mtimes(B, u)) if A.size else None,
+            lambda x, u: ca.mtimes(C, x) + ca.mtimes(D, u) if A.size else ca.mtimes(D, u),
+            dt=float(dt) if dt else None,
+        )
 
 
 def as_controllers(controllers: Any) -> tuple[Controller, ...]:
@@ -267,16 +319,23 @@ def as_controller(item: Any) -> Controller:
     control = sys.modules.get("control")  # an LTI system exists only if python-control was imported
     if control is not None and isinstance(item, (control.StateSpace, control.TransferFunction)):
         return Controller.from_lti(item)
-    raise ParameterTypeError("controllers", item, f"controllers: {item!r} is not a Controller or a python-control "
-                             "StateSpace/TransferFunction")
+    raise ParameterTypeError(
+        "controllers",
+        item,
+        f"controllers: {item!r} is not a Controller or a python-control StateSpace/TransferFunction",
+    )
 
 
 def require_shift_register(parameter: str, value: object, samples: int, advice: str) -> None:
     """A `ParameterError` if a shift register of ``samples`` samples (each a loop state) is longer than
     `MAX_SHIFT_REGISTER`; ``advice`` says what would fit."""
     if samples > MAX_SHIFT_REGISTER:
-        raise ParameterError(parameter, value, f"{parameter} = {value!r} needs {samples} samples, more than "
-                             f"{MAX_SHIFT_REGISTER} (each is a state of the loop): {advice}")
+        raise ParameterError(
+            parameter,
+            value,
+            f"{parameter} = {value!r} needs {samples} samples, more than "
+            f"{MAX_SHIFT_REGISTER} (each is a state of the loop): {advice}",
+        )
 
 
 def pade(delay: float, order: int) -> control.StateSpace:
@@ -287,8 +346,9 @@ def pade(delay: float, order: int) -> control.StateSpace:
     return control.ss(control.tf(num, den))
 
 
-def transport_delay(name: str, input: str, output: str, delay: float, sample_time: float = 0.01,
-                    pade_order: int = 3, unit: str = "") -> Controller:  # fmt: skip
+def transport_delay(
+    name: str, input: str, output: str, delay: float, sample_time: float = 0.01, pade_order: int = 3, unit: str = ""
+) -> Controller:
     """A transport delay, exact on the sample grid.
 
     The input is sampled every ``sample_time`` [s] into a shift register of n = delay /
@@ -303,17 +363,28 @@ def transport_delay(name: str, input: str, output: str, delay: float, sample_tim
     pade_order = require_int(f"{name}: pade_order", pade_order, 1, 10)
     n = round(delay / sample_time)
     if n < 1 or abs(n * sample_time - delay) > 1e-9 * max(1.0, delay):
-        raise ParameterError(f"{name}: delay", delay, f"{name}: delay = {delay!r} s must be a whole multiple (>= 1) "
-                             f"of sample_time = {sample_time!r} s")
-    require_shift_register(f"{name}: delay", delay, n, f"take a sample_time of at least "
-                           f"{delay / MAX_SHIFT_REGISTER:.3g} s")
+        raise ParameterError(
+            f"{name}: delay",
+            delay,
+            f"{name}: delay = {delay!r} s must be a whole multiple (>= 1) of sample_time = {sample_time!r} s",
+        )
+    require_shift_register(
+        f"{name}: delay", delay, n, f"take a sample_time of at least {delay / MAX_SHIFT_REGISTER:.3g} s"
+    )
     import control
 
-    lin = Controller.from_lti(control.ss(pade(delay, pade_order), inputs=[input], outputs=[output]), name=f"{name}_pade")
+    lin = Controller.from_lti(
+        control.ss(pade(delay, pade_order), inputs=[input], outputs=[output]), name=f"{name}_pade"
+    )
     return Controller(
-        name, [f"u{i}" for i in range(1, n + 1)], [input], [output],
+        name,
+        [f"u{i}" for i in range(1, n + 1)],
+        [input],
+        [output],
         dynamics=lambda x, u: ca.vertcat(u[0], x[: n - 1]),
         output=lambda x, u: x[n - 1],
         hold=lambda x, y, s: y + s / sample_time * (x[n - 1] - y),
-        dt=sample_time, linear=lin, units={output: unit} if unit else {},
-    )  # fmt: skip
+        dt=sample_time,
+        linear=lin,
+        units={output: unit} if unit else {},
+    )

@@ -44,7 +44,7 @@ from .environment import Environment
 from .errors import ParameterError
 from .model import DOMAIN, BeaverModel
 from .nav import ILS, VOR, Navaid, ils_noise_filters, nav_function
-from .variables import N_U, N_X, U, Parts, X
+from .variables import N_U, N_X, Parts, U, X
 
 if TYPE_CHECKING:
     import control
@@ -86,8 +86,17 @@ class LoopConfig:
 
     def key(self) -> tuple[Any, ...]:
         """Structural identity: blocks by their `Controller.key`."""
-        return (self.xfix, self.env, tuple(b.key for b in self.blocks), self.navs, self.ils_noise, self.limits,
-                self.channels, self.n_sines, self.stops)
+        return (
+            self.xfix,
+            self.env,
+            tuple(b.key for b in self.blocks),
+            self.navs,
+            self.ils_noise,
+            self.limits,
+            self.channels,
+            self.n_sines,
+            self.stops,
+        )
 
 
 def _flag(rate: float) -> str:
@@ -132,8 +141,9 @@ class Loop:
         blocks = cfg.blocks
         names = [b.name for b in blocks]
         if len(set(names)) != len(names):
-            raise ParameterError("controllers", names, f"controllers: block names {names} repeat a name; give each "
-                                 "block its own name")
+            raise ParameterError(
+                "controllers", names, f"controllers: block names {names} repeat a name; give each block its own name"
+            )
         self.continuous = [b for b in blocks if not b.discrete]
         self.discrete = [b for b in blocks if b.discrete]
         self.rates = tuple(sorted({b.dt for b in self.discrete if b.dt is not None}))
@@ -149,31 +159,53 @@ class Loop:
         """Names of the blocks' saturation indicators (group ``'active'``), ``'<block>.<name>'``."""
         self._check_wiring()
         n_ils = sum(f.nstates for f in self.noise_filters) if self.noise_filters else 0
-        self.z_parts = Parts({"x": N_X, "turbulence": cfg.env.n_states, "ils_noise": n_ils,
-                              **{f"block:{b.name}": len(b.states) for b in self.continuous}})
+        self.z_parts = Parts(
+            {
+                "x": N_X,
+                "turbulence": cfg.env.n_states,
+                "ils_noise": n_ils,
+                **{f"block:{b.name}": len(b.states) for b in self.continuous},
+            }
+        )
         """The continuous state z: the aircraft, the turbulence and ILS-noise filters, each continuous block."""
-        self.d_parts = Parts({f"{b.name}:{part}": size for b in self.discrete
-                              for part, size in (("state", len(b.states)), ("held", len(b.outputs)), ("time", 1))})
+        self.d_parts = Parts(
+            {
+                f"{b.name}:{part}": size
+                for b in self.discrete
+                for part, size in (("state", len(b.states)), ("held", len(b.outputs)), ("time", 1))
+            }
+        )
         """The discrete state d: per discrete block its state, its held outputs and the time of its last sample."""
         self.nz, self.nd = self.z_parts.size, self.d_parts.size
         if self.nz + self.nd > MAX_STATES:
             big = max(blocks, key=lambda b: len(b.states))
-            raise ParameterError("controllers", big.name, f"controllers: the loop has {self.nz + self.nd} states, more "
-                                 f"than {MAX_STATES} (block {big.name!r} alone has {len(big.states)}); use fewer or "
-                                 "coarser blocks")
+            raise ParameterError(
+                "controllers",
+                big.name,
+                f"controllers: the loop has {self.nz + self.nd} states, more "
+                f"than {MAX_STATES} (block {big.name!r} alone has {len(big.states)}); use fewer or "
+                "coarser blocks",
+            )
         self._check_state_names()
         self.traj_parts = Parts({"z": self.nz, "d": self.nd, "monitor": 2})
         """A trajectory column: z, d and the two rows of `Loop.monitor` (`Loop.split`)."""
         self.n_traj = self.traj_parts.size
         self.n_coef = 2 + 3 * cfg.n_sines
-        self.w_parts = Parts({"t": 1, "h": 1, **{_flag(rate): 1 for rate in self.rates},
-                              **{f"noise:{src.name}": src.count for src in self.noise_sources},
-                              **{f"coef:{ch}": self.n_coef for ch in cfg.channels}})
+        self.w_parts = Parts(
+            {
+                "t": 1,
+                "h": 1,
+                **{_flag(rate): 1 for rate in self.rates},
+                **{f"noise:{src.name}": src.count for src in self.noise_sources},
+                **{f"coef:{ch}": self.n_coef for ch in cfg.channels},
+            }
+        )
         """Per slot w: its start time and length [s], a sample flag per discrete period, the held noise of
         every source, and each input signal's local form c0 + c1 t + Σ a sin(ω t + φ) (``coef:<name>``)."""
         self.nw = self.w_parts.size
-        self.p_parts = Parts({"u0": N_U, "x0": N_X, "y0": len(model.output_names), "nav0": len(self.nav_names),
-                              "V_ref": 1})
+        self.p_parts = Parts(
+            {"u0": N_U, "x0": N_X, "y0": len(model.output_names), "nav0": len(self.nav_names), "V_ref": 1}
+        )
         """Per run p: the operating point's input and state, model outputs and nav signals there, and the
         airspeed that turns gust lengths into times."""
         self.np = self.p_parts.size
@@ -186,12 +218,12 @@ class Loop:
     def sources(self) -> dict[str, str]:
         """Every label a block input may read, with what it is."""
         m = self.model
-        out = {n: "state" for n in m.state_names}
-        out.update({n: "model input" for n in m.input_names})
-        out.update({n: "model output" for n in m.output_names})
-        out.update({n: "nav signal" for n in self.nav_names})
-        out.update({n: "input signal" for n in self.cfg.channels})
-        out.update({n: "block output" for n in self.labels})
+        out = dict.fromkeys(m.state_names, "state")
+        out.update(dict.fromkeys(m.input_names, "model input"))
+        out.update(dict.fromkeys(m.output_names, "model output"))
+        out.update(dict.fromkeys(self.nav_names, "nav signal"))
+        out.update(dict.fromkeys(self.cfg.channels, "input signal"))
+        out.update(dict.fromkeys(self.labels, "block output"))
         return out
 
     def _check_wiring(self) -> None:
@@ -202,40 +234,66 @@ class Loop:
         for b in self.cfg.blocks:
             for lab in b.inputs:
                 if lab in known_nav and lab not in available:
-                    raise ParameterError("nav", None, f"controller {b.name!r} reads the nav signal {lab!r}, but no "
-                                         "navaid that gives it was passed: pass nav=ILS(...) or nav=VOR(...)")
+                    raise ParameterError(
+                        "nav",
+                        None,
+                        f"controller {b.name!r} reads the nav signal {lab!r}, but no "
+                        "navaid that gives it was passed: pass nav=ILS(...) or nav=VOR(...)",
+                    )
                 if lab not in available:
-                    raise ParameterError("controllers", lab, f"controller {b.name!r}: input label {lab!r} is not "
-                                         "wired: it is no block output, state, model output or nav signal, and no "
-                                         "input signal of that name was given; available: "
-                                         f"{', '.join(sorted(available))}")
+                    raise ParameterError(
+                        "controllers",
+                        lab,
+                        f"controller {b.name!r}: input label {lab!r} is not "
+                        "wired: it is no block output, state, model output or nav signal, and no "
+                        "input signal of that name was given; available: "
+                        f"{', '.join(sorted(available))}",
+                    )
             for lab in b.outputs:
                 if lab in physical:
-                    raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} names a "
-                                         "state, model output or nav signal; outputs drive model inputs or other "
-                                         "blocks")
+                    raise ParameterError(
+                        "controllers",
+                        lab,
+                        f"controller {b.name!r}: output label {lab!r} names a "
+                        "state, model output or nav signal; outputs drive model inputs or other "
+                        "blocks",
+                    )
                 if lab in WIND_LABELS:
-                    raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} would write "
-                                         "the wind, whose rate (the wind force) only the environment derives; give the "
-                                         "wind as wind= (ConstantWind, BoundaryLayerWind, Gust) or as an input signal "
-                                         f"inputs={{{lab[:2]!r}: ...}}")
+                    raise ParameterError(
+                        "controllers",
+                        lab,
+                        f"controller {b.name!r}: output label {lab!r} would write "
+                        "the wind, whose rate (the wind force) only the environment derives; give the "
+                        "wind as wind= (ConstantWind, BoundaryLayerWind, Gust) or as an input signal "
+                        f"inputs={{{lab[:2]!r}: ...}}",
+                    )
         read = {lab for b in self.cfg.blocks for lab in b.inputs}
         for b in self.cfg.blocks:
             for lab in b.outputs:
                 if lab not in read and lab not in m.input_names:
                     controls = ", ".join(U.names[U.slice("controls")])
-                    raise ParameterError("controllers", lab, f"controller {b.name!r}: output label {lab!r} is read by "
-                                         f"nothing; outputs drive a model input ({controls}) or a block input; block "
-                                         f"inputs: {', '.join(sorted(read)) or 'none'}")
+                    raise ParameterError(
+                        "controllers",
+                        lab,
+                        f"controller {b.name!r}: output label {lab!r} is read by "
+                        f"nothing; outputs drive a model input ({controls}) or a block input; block "
+                        f"inputs: {', '.join(sorted(read)) or 'none'}",
+                    )
         stoppable = (*m.state_names, *m.output_names, *self.nav_names, *self.labels)
         for name, _, _ in self.cfg.stops:
             if name not in stoppable:
-                raise ParameterError("stop_when", name, f"stop_when: {name!r} is no state, model output, nav signal or "
-                                     "block output label of this run")
+                raise ParameterError(
+                    "stop_when",
+                    name,
+                    f"stop_when: {name!r} is no state, model output, nav signal or block output label of this run",
+                )
         for ch in self.cfg.channels:
             if ch.endswith("_dot") and ch in m.input_names:
-                raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} is derived from {ch[:-4]!r} by "
-                                     f"differentiation; give {ch[:-4]!r}")
+                raise ParameterError(
+                    f"inputs[{ch!r}]",
+                    ch,
+                    f"inputs: {ch!r} is derived from {ch[:-4]!r} by differentiation; give {ch[:-4]!r}",
+                )
 
     def _check_state_names(self) -> None:
         """Every state of the loop has its own name, distinct from every signal a result holds."""
@@ -245,8 +303,11 @@ class Loop:
         signals = {*m.input_names, *m.output_names, *self.nav_names, *self.labels, *self.cfg.channels}
         clash = sorted(signals.intersection(names[N_X:]))
         if clash:
-            raise ParameterError("controllers", clash, f"controllers: block state names {clash} are also signal "
-                                 "names; rename the block or its states")
+            raise ParameterError(
+                "controllers",
+                clash,
+                f"controllers: block state names {clash} are also signal names; rename the block or its states",
+            )
 
     # -- the graph ----------------------------------------------------------------------------
     def _exogenous(self, w: dict[str, ca.SX], t: ca.SX) -> dict[str, ca.SX]:
@@ -284,8 +345,12 @@ class Loop:
         nav_vec = ca.vertcat(*(nav[n] for n in self.nav_names)) if self.nav_names else ca.SX(0, 1)
 
         deviation = {}  # what a block input label reads: deviations from the operating point
-        for names, value, trim_value in ((m.state_names, x, x0), (m.input_names, u_in, u0), (m.output_names, y_model, y0),
-                                         (self.nav_names, nav_vec, nav0)):  # fmt: skip
+        for names, value, trim_value in (
+            (m.state_names, x, x0),
+            (m.input_names, u_in, u0),
+            (m.output_names, y_model, y0),
+            (self.nav_names, nav_vec, nav0),
+        ):
             deviation.update({n: value[i] - trim_value[i] for i, n in enumerate(names) if n not in deviation})
         deviation.update({n: v for n, v in exo.items() if n not in deviation})
         deviation.update(L)
@@ -305,9 +370,13 @@ class Loop:
                     f, g = b.function(xd, ub)
                     flag = ws[_flag(b.dt)]
                     out = flag * g + (1 - flag) * held(xd, yh, t - tl)
-                    d_new.update({f"{b.name}:state": flag * f + (1 - flag) * xd,
-                                  f"{b.name}:held": flag * g + (1 - flag) * yh,
-                                  f"{b.name}:time": flag * t + (1 - flag) * tl})
+                    d_new.update(
+                        {
+                            f"{b.name}:state": flag * f + (1 - flag) * xd,
+                            f"{b.name}:held": flag * g + (1 - flag) * yh,
+                            f"{b.name}:time": flag * t + (1 - flag) * tl,
+                        }
+                    )
                 else:
                     out = held(xd, yh, t - tl)
             else:
@@ -328,8 +397,9 @@ class Loop:
             hi = ca.DM([bounds[n][1] for n in m.input_names[part]])
             controls = saturate(cmd, lo, hi)
         raw_wind = u0[wind] + ca.vertcat(*du[wind])
-        u_env, xt_dot = cfg.env.model_inputs(m, x, controls, raw_wind, t, xt, noise.get("turbulence", ca.SX(0, 1)),
-                                             xfix, V_ref)  # fmt: skip
+        u_env, xt_dot = cfg.env.model_inputs(
+            m, x, controls, raw_wind, t, xt, noise.get("turbulence", ca.SX(0, 1)), xfix, V_ref
+        )
         u_full = ca.vertcat(u_env[: rates.start], u_env[rates] + u0[rates])
         syms = [*L.values(), u_in]
         vals = [*(label_expr[lab] for lab in self.labels), u_full]
@@ -342,9 +412,13 @@ class Loop:
             vals = ca.substitute(vals, syms, vals)
         if ca.depends_on(ca.vertcat(*vals), sym_vec):
             looped = [lab for lab, v in zip(self.labels, vals) if ca.depends_on(v, sym_vec)]
-            raise ParameterError("controllers", looped, f"controllers: algebraic loop through the labels "
-                                 f"{', '.join(looped) or 'u'}: a chain of direct feedthrough (D != 0) returns to its "
-                                 "start; add dynamics (e.g. an actuator or a sensor delay) or remove the feedthrough")
+            raise ParameterError(
+                "controllers",
+                looped,
+                f"controllers: algebraic loop through the labels "
+                f"{', '.join(looped) or 'u'}: a chain of direct feedthrough (D != 0) returns to its "
+                "start; add dynamics (e.g. an actuator or a sensor delay) or remove the feedthrough",
+            )
         xdot = m.f_fixed(x, u_in, xfix)
         exprs = {
             "zdot": self.z_parts.stack({"x": xdot, "turbulence": xt_dot, "ils_noise": ils_dot, **block_dot}),
@@ -383,8 +457,13 @@ class Loop:
         w, p = ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
         flow = self._network(z, d, t, w, p, instant=False)
         self.flow = ca.Function("flow", [z, d, t, w, p], [flow["zdot"]], ["z", "d", "t", "w", "p"], ["zdot"])
-        self.monitor = ca.Function("monitor", [z, d, t, w, p], [ca.vertcat(flow["outside"], flow["stop"])],
-                                   ["z", "d", "t", "w", "p"], ["monitor"])
+        self.monitor = ca.Function(
+            "monitor",
+            [z, d, t, w, p],
+            [ca.vertcat(flow["outside"], flow["stop"])],
+            ["z", "d", "t", "w", "p"],
+            ["monitor"],
+        )
         """At the slot's start: how many model inputs lie outside `beaver_cas.model.DOMAIN` (the winds, and
         the controls with ``limits=False``) and how many stop conditions hold; part of every trajectory column."""
         self._flow_expressions = (z, d, t, w, p, flow["zdot"])
@@ -395,8 +474,10 @@ class Loop:
         at = ca.Function("at", [z, d, w, p], outs)
         values = at.call([z, self.instant(z, d, w, p), w, p])
         self.signals = ca.Function("signals", [z, d, w, p], values, ["z", "d_prev", "w", "p"], list(SIGNALS))
-        self.signal = {k: ca.Function(f"signal_{k}", [z, d, w, p], [v], ["z", "d_prev", "w", "p"], [k])
-                       for k, v in zip(SIGNALS, values)}  # fmt: skip
+        self.signal = {
+            k: ca.Function(f"signal_{k}", [z, d, w, p], [v], ["z", "d_prev", "w", "p"], [k])
+            for k, v in zip(SIGNALS, values)
+        }
         """One Function per group of `SIGNALS`, so that a result evaluates only what is asked for."""
 
     def flow_jacobian(self) -> ca.Function:
@@ -432,10 +513,14 @@ class Loop:
 
     def _rk4_substeps(self, substeps: int) -> ca.Function:
         """`rk4_slot` of several substeps: one SX Function of a substep, called ``substeps`` times in an MX graph."""
-        zs, ds, ts, ws, ps = (ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1),
-                                                              ("w", self.nw), ("p", self.np)))
-        step = ca.Function("substep", [zs, ds, ts, ws, ps],
-                           [rk4_step(lambda zz, s: self.flow(zz, ds, ts + s, ws, ps), zs, self.slot_length(ws) / substeps)])
+        zs, ds, ts, ws, ps = (
+            ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1), ("w", self.nw), ("p", self.np))
+        )
+        step = ca.Function(
+            "substep",
+            [zs, ds, ts, ws, ps],
+            [rk4_step(lambda zz, s: self.flow(zz, ds, ts + s, ws, ps), zs, self.slot_length(ws) / substeps)],
+        )
         zd, w, p = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
         z, d, _ = self.split(zd)
         t0, h = self.slot_start(w), self.slot_length(w)
@@ -456,24 +541,37 @@ class Loop:
         d, w, p = par[: self.nd], par[self.nd : self.nd + self.nw], par[self.nd + self.nw :]
         h = self.slot_length(w)
         ode = h * self.flow(z, d, self.slot_start(w) + h * tau, w, p)
-        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000, "disable_internal_warnings": True,
-                "linear_multistep_method": "bdf" if stiff else "adams",
-                "nonlinear_solver_iteration": "newton" if stiff else "functional"}
+        opts = {
+            "reltol": rtol,
+            "abstol": atol,
+            "max_num_steps": 100000,
+            "disable_internal_warnings": True,
+            "linear_multistep_method": "bdf" if stiff else "adams",
+            "nonlinear_solver_iteration": "newton" if stiff else "functional",
+        }
         integ = ca.integrator("slot_cvodes", "cvodes", {"x": z, "p": par, "t": tau, "ode": ode}, 0.0, 1.0, opts)
         zd, wm, pm = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
         zm, dm, _ = self.split(zd)
         d1 = self.instant(zm, dm, wm, pm)
         xf = integ(x0=zm, p=ca.vertcat(d1, wm, pm))["xf"]
-        return ca.Function("slot", [zd, wm, pm], [ca.vertcat(xf, d1, self.monitor(zm, d1, self.slot_start(wm), wm, pm))])
+        return ca.Function(
+            "slot", [zd, wm, pm], [ca.vertcat(xf, d1, self.monitor(zm, d1, self.slot_start(wm), wm, pm))]
+        )
 
-    def initial_state(self, x0: np.ndarray, turbulence: np.ndarray | None = None,
-                      ils_noise: np.ndarray | None = None) -> np.ndarray:
+    def initial_state(
+        self, x0: np.ndarray, turbulence: np.ndarray | None = None, ils_noise: np.ndarray | None = None
+    ) -> np.ndarray:
         """A trajectory column at t = 0: the aircraft state, the turbulence and ILS-noise filter states (zero
         if not given), the blocks' initial states, the discrete states and a clear monitor."""
         sizes = self.z_parts.sizes
-        z = self.z_parts.pack({"x": x0, "turbulence": np.zeros(sizes["turbulence"]) if turbulence is None else turbulence,
-                               "ils_noise": np.zeros(sizes["ils_noise"]) if ils_noise is None else ils_noise,
-                               **{f"block:{b.name}": b.initial for b in self.continuous}})
+        z = self.z_parts.pack(
+            {
+                "x": x0,
+                "turbulence": np.zeros(sizes["turbulence"]) if turbulence is None else turbulence,
+                "ils_noise": np.zeros(sizes["ils_noise"]) if ils_noise is None else ils_noise,
+                **{f"block:{b.name}": b.initial for b in self.continuous},
+            }
+        )
         return self.traj_parts.pack({"z": z, "d": self.initial_discrete(), "monitor": np.zeros(2)})
 
     def split(self, traj: Any) -> tuple[Any, Any, Any]:
@@ -482,38 +580,57 @@ class Loop:
         parts = self.traj_parts.unpack(traj)
         return parts["z"], parts["d"], parts["monitor"]
 
-    def slot_inputs(self, T: np.ndarray, flags: Sequence[np.ndarray], noise: Sequence[np.ndarray],
-                    coefficients: Mapping[str, np.ndarray]) -> np.ndarray:
+    def slot_inputs(
+        self,
+        T: np.ndarray,
+        flags: Sequence[np.ndarray],
+        noise: Sequence[np.ndarray],
+        coefficients: Mapping[str, np.ndarray],
+    ) -> np.ndarray:
         """W (nw, len(T)): w at every grid point T [s] (the last one ends the run: h = 0), with the sample
         flags of every discrete period, the held noise of every source (rows of each, one column per
         point) and the local-form coefficients of every input signal (zeros for one a run leaves out)."""
         n = T.size
-        return self.w_parts.pack({"t": T[None, :], "h": np.r_[np.diff(T), 0.0][None, :],
-                                  **{_flag(rate): row[None, :] for rate, row in zip(self.rates, flags, strict=True)},
-                                  **{f"noise:{src.name}": rows for src, rows in zip(self.noise_sources, noise, strict=True)},
-                                  **{f"coef:{ch}": coefficients.get(ch, np.zeros((self.n_coef, n)))
-                                     for ch in self.cfg.channels}})
+        return self.w_parts.pack(
+            {
+                "t": T[None, :],
+                "h": np.r_[np.diff(T), 0.0][None, :],
+                **{_flag(rate): row[None, :] for rate, row in zip(self.rates, flags, strict=True)},
+                **{f"noise:{src.name}": rows for src, rows in zip(self.noise_sources, noise, strict=True)},
+                **{f"coef:{ch}": coefficients.get(ch, np.zeros((self.n_coef, n))) for ch in self.cfg.channels},
+            }
+        )
 
     def run_parameters(self, x0: np.ndarray, u0: np.ndarray) -> np.ndarray:
         """The per-run parameters p (`p_parts`) of an operating point."""
         with self._lock:
             if self._at_point is None:
                 xs, us = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U)
-                self._at_point = FastFunction(ca.Function("at_point", [xs, us], [self.model.outputs(xs, us),
-                                                                                 self.nav_function(xs)[0]]))  # fmt: skip
+                self._at_point = FastFunction(
+                    ca.Function("at_point", [xs, us], [self.model.outputs(xs, us), self.nav_function(xs)[0]])
+                )
         y0, nav0 = self._at_point(x0, u0)
-        return self.p_parts.pack({"u0": u0, "x0": x0, "y0": y0.ravel(), "nav0": nav0.ravel(),
-                                  "V_ref": x0[X.index("V")]})
+        return self.p_parts.pack(
+            {"u0": u0, "x0": x0, "y0": y0.ravel(), "nav0": nav0.ravel(), "V_ref": x0[X.index("V")]}
+        )
 
     def initial_discrete(self) -> np.ndarray:
         """Discrete states before the first sample: initial states, zero held outputs, t = 0."""
-        return self.d_parts.pack({f"{b.name}:{part}": value for b in self.discrete for part, value in
-                                  (("state", b.initial), ("held", np.zeros(len(b.outputs))), ("time", 0.0))})
+        return self.d_parts.pack(
+            {
+                f"{b.name}:{part}": value
+                for b in self.discrete
+                for part, value in (("state", b.initial), ("held", np.zeros(len(b.outputs))), ("time", 0.0))
+            }
+        )
 
     def discrete_state_index(self) -> dict[str, int]:
         """Row of d of each discrete block state, by ``<block>_<state>`` (held outputs and times excluded)."""
-        return {f"{b.name}_{name}": self.d_parts.slice(f"{b.name}:state").start + i
-                for b in self.discrete for i, name in enumerate(b.states)}
+        return {
+            f"{b.name}_{name}": self.d_parts.slice(f"{b.name}:state").start + i
+            for b in self.discrete
+            for i, name in enumerate(b.states)
+        }
 
     def state_names(self) -> list[str]:
         """Names of z: the aircraft states, ``turbulence_i``, ``ils_noise_i``, ``<block>_<state>``."""
@@ -528,8 +645,9 @@ def _names(parameter: str, values: Any, valid: Sequence[str]) -> list[str]:
     """A non-empty list of distinct names from ``valid`` (python-control would merge repeated ones)."""
     names = names_in(values, valid, parameter)
     if not names:
-        raise ParameterError(parameter, values, f"{parameter} = {values!r} is empty; give at least one name of: "
-                             f"{', '.join(valid)}")
+        raise ParameterError(
+            parameter, values, f"{parameter} = {values!r} is empty; give at least one name of: {', '.join(valid)}"
+        )
     require_unique(names, parameter)
     return names
 
@@ -561,8 +679,12 @@ def linear_loop(
     for b in blocks:
         stand_in = b.linear or b
         if stand_in.discrete:
-            raise ParameterError("controllers", b.name, f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and "
-                                 "has no continuous stand-in; linearise the continuous design")
+            raise ParameterError(
+                "controllers",
+                b.name,
+                f"controllers: {b.name!r} is discrete (dt = {b.dt!r} s) and "
+                "has no continuous stand-in; linearise the continuous design",
+            )
         lin.append(stand_in)
         origin[stand_in.name] = b.name
     limits = require_bool("limits", limits)
@@ -580,9 +702,14 @@ def linear_loop(
     cfg = LoopConfig(tuple(float(v) for v in xfix), env, tuple(lin), navs, None, limits, channels, 0)
     loop = Loop(model, cfg)
     z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))
-    w = loop.w_parts.stack({"t": 0.0, "h": 0.0, **{f"noise:{src.name}": ca.SX.zeros(src.count) for src in
-                                                   loop.noise_sources},
-                            **{f"coef:{ch}": ca.vertcat(r[i], 0.0) for i, ch in enumerate(channels)}})
+    w = loop.w_parts.stack(
+        {
+            "t": 0.0,
+            "h": 0.0,
+            **{f"noise:{src.name}": ca.SX.zeros(src.count) for src in loop.noise_sources},
+            **{f"coef:{ch}": ca.vertcat(r[i], 0.0) for i, ch in enumerate(channels)},
+        }
+    )
     p_run = loop.run_parameters(x0, u0)
     y0, nav0 = (loop.p_parts.unpack(p_run)[part] for part in ("y0", "nav0"))
     p = ca.DM(p_run)
@@ -601,24 +728,43 @@ def linear_loop(
     keep = [model.state_names.index(n) for n in aircraft] + list(range(blocks_at, loop.nz))
     index = [channels.index(n) for n in input_list]
     y = ca.vertcat(*(named[n] for n in output_list))
-    jac = ca.Function("closed_loop_jacobians", [z, r], [ca.jacobian(zdot, z), ca.jacobian(zdot, r),
-                                                          ca.jacobian(y, z), ca.jacobian(y, r)])  # fmt: skip
+    jac = ca.Function(
+        "closed_loop_jacobians",
+        [z, r],
+        [ca.jacobian(zdot, z), ca.jacobian(zdot, r), ca.jacobian(y, z), ca.jacobian(y, r)],
+    )
     z0 = loop.split(loop.initial_state(x0))[0]
     A, B, C, D = (np.asarray(m) for m in jac(z0, np.zeros(len(channels))))
     rates = [f"{n}_dot" for n in z_names]
-    for label, matrix, rows, cols in (("A", A, rates, z_names), ("B", B, rates, channels),
-                                      ("C", C, output_list, z_names), ("D", D, output_list, channels)):
+    for label, matrix, rows, cols in (
+        ("A", A, rates, z_names),
+        ("B", B, rates, channels),
+        ("C", C, output_list, z_names),
+        ("D", D, output_list, channels),
+    ):
         bad = np.argwhere(~np.isfinite(matrix))
         if bad.size:
             i, j = bad[0]
-            raise ParameterError("point", None, f"the closed loop's {label} matrix is not finite at this operating "
-                                 f"point (d {rows[i]} / d {cols[j]} = {matrix[i, j]}): a signal is singular here, e.g. "
-                                 "the aircraft over a navaid; linearise at another point")
+            raise ParameterError(
+                "point",
+                None,
+                f"the closed loop's {label} matrix is not finite at this operating "
+                f"point (d {rows[i]} / d {cols[j]} = {matrix[i, j]}): a signal is singular here, e.g. "
+                "the aircraft over a navaid; linearise at another point",
+            )
     names = [*aircraft, *z_names[N_X:]]
     import control
 
-    sys = control.ss(A[np.ix_(keep, keep)], B[np.ix_(keep, index)], C[:, keep], D[:, index], states=names,
-                     inputs=input_list, outputs=output_list, name="closed_loop")
+    sys = control.ss(
+        A[np.ix_(keep, keep)],
+        B[np.ix_(keep, index)],
+        C[:, keep],
+        D[:, index],
+        states=names,
+        inputs=input_list,
+        outputs=output_list,
+        name="closed_loop",
+    )
     sys.state_blocks = {f"{b.name}_{s}": origin[b.name] for b in loop.continuous for s in b.states}
     """The block (its name as the user gave it) of each block state, for `beaver_cas.modes.modes`."""
     return sys

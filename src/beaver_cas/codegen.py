@@ -43,8 +43,19 @@ from .model import BeaverModel
 from .trimpoint import TrimPoint, operating_point, resolve_model
 from .variables import N_U, N_X, U, X
 
-__all__ = ["EXAMPLE_CONDITION", "EXAMPLE_POINT_FILE", "FUNCTIONS", "CodegenError", "CompiledModel", "build_library",
-           "cache_dir", "compile_library", "compiled_model", "example_point", "export"]  # fmt: skip
+__all__ = [
+    "EXAMPLE_CONDITION",
+    "EXAMPLE_POINT_FILE",
+    "FUNCTIONS",
+    "CodegenError",
+    "CompiledModel",
+    "build_library",
+    "cache_dir",
+    "compile_library",
+    "compiled_model",
+    "example_point",
+    "export",
+]
 
 FUNCTIONS = ("f", "outputs", "jac_f", "step")
 """The functions `export` can write."""
@@ -64,11 +75,15 @@ def _functions(model: BeaverModel, prefix: str) -> dict[str, ca.Function]:
     return {
         "f": ca.Function(prefix + "f", [x, u], [xdot], ["x", "u"], ["xdot"]),
         "outputs": ca.Function(prefix + "outputs", [x, u], [model.outputs(x, u)], ["x", "u"], ["y"]),
-        "jac_f": ca.Function(prefix + "jac_f", [x, u], [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
-                             ["x", "u"], ["A", "B"]),
-        "step": ca.Function(prefix + "step", [x, u, dt], [x_next],
-                            ["x", "u", "dt"], ["x_next"]),
-    }  # fmt: skip
+        "jac_f": ca.Function(
+            prefix + "jac_f",
+            [x, u],
+            [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
+            ["x", "u"],
+            ["A", "B"],
+        ),
+        "step": ca.Function(prefix + "step", [x, u, dt], [x_next], ["x", "u", "dt"], ["x_next"]),
+    }
 
 
 def _select(functions: str | Sequence[str] | None) -> list[str]:
@@ -80,12 +95,16 @@ def _select(functions: str | Sequence[str] | None) -> list[str]:
         try:
             names = list(functions)
         except TypeError as exc:
-            raise ParameterTypeError("functions", functions, f"functions = {functions!r} must be a function name or "
-                                     f"a sequence of them ({', '.join(FUNCTIONS)})") from exc
+            raise ParameterTypeError(
+                "functions",
+                functions,
+                f"functions = {functions!r} must be a function name or a sequence of them ({', '.join(FUNCTIONS)})",
+            ) from exc
     for name in names:
         if name not in FUNCTIONS:
-            raise ParameterError("functions", name, f"functions: unknown function {name!r}; valid: "
-                                 f"{', '.join(FUNCTIONS)}")
+            raise ParameterError(
+                "functions", name, f"functions: unknown function {name!r}; valid: {', '.join(FUNCTIONS)}"
+            )
     if not names:
         raise ParameterError("functions", functions, "functions must name at least one function")
     if len(set(names)) != len(names):
@@ -97,8 +116,12 @@ def _check_prefix(prefix: str) -> str:
     if not isinstance(prefix, str):
         raise ParameterTypeError("prefix", prefix, f"prefix = {prefix!r} must be a str, got {type(prefix).__name__}")
     if prefix and not _C_PREFIX.fullmatch(prefix):
-        raise ParameterError("prefix", prefix, f"prefix = {prefix!r} is not the start of a C identifier: use ASCII "
-                             "letters, digits and '_', not starting with a digit (or '' for none)")
+        raise ParameterError(
+            "prefix",
+            prefix,
+            f"prefix = {prefix!r} is not the start of a C identifier: use ASCII "
+            "letters, digits and '_', not starting with a digit (or '' for none)",
+        )
     return prefix
 
 
@@ -216,8 +239,17 @@ def export(
     start = None
     if example is not None:
         x0, u0, start = example
-        (out / "main.c").write_text(_MAIN.format(start=start, nx=N_X, nu=N_U, x0=_c_array(x0), u0=_c_array(u0),
-                                                 step=prefix + "step", STEP=(prefix + "step").upper()))  # fmt: skip
+        (out / "main.c").write_text(
+            _MAIN.format(
+                start=start,
+                nx=N_X,
+                nu=N_U,
+                x0=_c_array(x0),
+                u0=_c_array(u0),
+                step=prefix + "step",
+                STEP=(prefix + "step").upper(),
+            )
+        )
         paths["example"] = out / "main.c"
     (out / "README.md").write_text(_readme(model, names, sizes, prefix, start))
     paths["readme"] = out / "README.md"
@@ -234,21 +266,28 @@ _SIGNATURES = {
 """Arguments, results and meaning of each function, for the README (``{ny}``: the number of outputs)."""
 
 
-def _readme(model: BeaverModel, names: list[str], sizes: dict[str, dict[str, int]], prefix: str,
-            start: str | None) -> str:  # fmt: skip
+def _readme(
+    model: BeaverModel, names: list[str], sizes: dict[str, dict[str, int]], prefix: str, start: str | None
+) -> str:
     rows = []
     for name in names:
         args, res, what = _SIGNATURES[name]
         sz = sizes[name]
-        rows.append(f"| `{prefix}{name}` | {args} | {res.format(ny=len(model.output_names))} | {what} | "
-                    f"{sz['arg']} / {sz['res']} / {sz['iw']} / {sz['w']} |")  # fmt: skip
+        rows.append(
+            f"| `{prefix}{name}` | {args} | {res.format(ny=len(model.output_names))} | {what} | "
+            f"{sz['arg']} / {sz['res']} / {sz['iw']} / {sz['w']} |"
+        )
     units = ", ".join(f"{s.name} [{s.unit}]" for s in (*model.states, *model.inputs))
     casadi_version = ca.__version__  # type: ignore[attr-defined]  # the casadi stub lacks the module's __version__
-    example = "" if start is None else f"""Build and run the example (it steps the model for 5 s from {start}):
+    example = (
+        ""
+        if start is None
+        else f"""Build and run the example (it steps the model for 5 s from {start}):
 
     gcc -O2 *.c -lm -o beaver && ./beaver
 
 """
+    )
     return f"""# DHC-2 Beaver model, C99 generated by beaver_cas
 
 Generated from the beaver_cas model graph (aircraft data fingerprint `{model.aircraft.fingerprint[:12]}`,

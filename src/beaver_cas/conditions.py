@@ -62,23 +62,33 @@ COMMON_PARAMETERS: tuple[str, ...] = ("V", "H", "psi", "df", "n", "power")
 """Names of the numbers every condition gives the trim equations (``power`` is γ [rad] or p_z ["Hg])."""
 
 
-def _number(unit: str, default: Any = None, valid: Interval | None = None, *, option: str | None = None,
-            help: str = "", needs: tuple[str, ...] = ()) -> Any:  # fmt: skip
+def _number(
+    unit: str,
+    default: Any = None,
+    valid: Interval | None = None,
+    *,
+    option: str | None = None,
+    help: str = "",
+    needs: tuple[str, ...] = (),
+) -> Any:
     """A numeric dataclass field in ``unit``, optionally with a valid range.
 
     ``option`` is its command-line option without the dashes (given in degrees, and ending in ``-deg``,
     for a field in rad or rad/s), ``help`` what the option does, and ``needs`` the fields of the same
     condition of which one must be given for the option to act.
     """
-    return dataclasses.field(default=default, metadata={"unit": unit, "valid": valid, "option": option, "help": help,
-                                                        "needs": needs})  # fmt: skip
+    return dataclasses.field(
+        default=default, metadata={"unit": unit, "valid": valid, "option": option, "help": help, "needs": needs}
+    )
 
 
-def _choice(choices: tuple[str, ...], default: str, *, option: str | None = None, help: str = "",
-            needs: tuple[str, ...] = ()) -> Any:  # fmt: skip
+def _choice(
+    choices: tuple[str, ...], default: str, *, option: str | None = None, help: str = "", needs: tuple[str, ...] = ()
+) -> Any:
     """A dataclass field that takes one of ``choices``; ``option``, ``help`` and ``needs`` as for `_number`."""
-    return dataclasses.field(default=default, metadata={"choices": choices, "option": option, "help": help,
-                                                        "needs": needs})  # fmt: skip
+    return dataclasses.field(
+        default=default, metadata={"choices": choices, "option": option, "help": help, "needs": needs}
+    )
 
 
 def field_range(field: dataclasses.Field[Any]) -> Interval | None:
@@ -119,8 +129,9 @@ class Motion(NamedTuple):
     rates: kinematics.BodyRates
 
 
-def steady_motion(v: TrimVariables, beta: Scalar, phi: Scalar, psi_dot: Scalar = 0.0, theta_dot: Scalar = 0.0,
-                  phi_dot: Scalar = 0.0) -> Motion:  # fmt: skip
+def steady_motion(
+    v: TrimVariables, beta: Scalar, phi: Scalar, psi_dot: Scalar = 0.0, theta_dot: Scalar = 0.0, phi_dot: Scalar = 0.0
+) -> Motion:
     """The motion at flight-path angle γ with the given sideslip, roll angle and Euler rates [rad, rad/s]."""
     theta = kinematics.pitch_for_climb(v.alpha, beta, phi, v.gamma)
     return Motion(beta, theta, phi, kinematics.body_rates(psi_dot, theta_dot, phi_dot, theta, phi))
@@ -154,8 +165,9 @@ class Condition:
     V: float = _number("m/s", dataclasses.MISSING, DOMAIN["V"], option="V", help="True airspeed")
     H: float = _number("m", dataclasses.MISSING, DOMAIN["H"], option="H", help="Altitude")
     _: dataclasses.KW_ONLY
-    gamma: float | None = _number("rad", None, _GAMMA, option="gamma-deg",
-                                  help="Flight-path angle, p_z solved for (0 unless --pz is given)")
+    gamma: float | None = _number(
+        "rad", None, _GAMMA, option="gamma-deg", help="Flight-path angle, p_z solved for (0 unless --pz is given)"
+    )
     pz: float | None = _number('"Hg', None, DOMAIN["pz"], option="pz", help="Manifold pressure, gamma solved for")
     df: float = _number("rad", 0.0, DOMAIN["df"], option="flaps-deg", help="Flap deflection")
     n: float = _number("RPM", 1800.0, DOMAIN["n"], option="n", help="Engine speed")
@@ -169,8 +181,11 @@ class Condition:
         """Store every numeric field as a float, finite and within its range; check γ and p_z."""
         cls = type(self).__name__
         if type(self) is Condition:
-            raise ParameterTypeError("Condition", Condition, "Condition is the base of the flight conditions: use "
-                                     "WingsLevel, SteadyTurn, ...")
+            raise ParameterTypeError(
+                "Condition",
+                Condition,
+                "Condition is the base of the flight conditions: use WingsLevel, SteadyTurn, ...",
+            )
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             label = f"{cls}.{field.name}"
@@ -193,7 +208,7 @@ class Condition:
             raise ParameterError(
                 f"{cls}.pz",
                 self.pz,
-                f"{cls}: give gamma = {self.gamma!r} rad or pz = {self.pz!r} \"Hg, not both "
+                f'{cls}: give gamma = {self.gamma!r} rad or pz = {self.pz!r} "Hg, not both '
                 "(the other one is solved for)",
             )
 
@@ -263,11 +278,28 @@ class Condition:
         alpha = unknown["alpha"]
         g = atmosphere(par["H"]).g
         m = self.motion(TrimVariables(V, alpha, gamma, g, unknown[self.lateral_unknown], own))
-        state = {"V": V, "alpha": alpha, "beta": m.beta, **m.rates._asdict(), "psi": par["psi"], "theta": m.theta,
-                 "phi": m.phi, "xe": 0.0, "ye": 0.0, "H": par["H"]}  # fmt: skip
+        state = {
+            "V": V,
+            "alpha": alpha,
+            "beta": m.beta,
+            **m.rates._asdict(),
+            "psi": par["psi"],
+            "theta": m.theta,
+            "phi": m.phi,
+            "xe": 0.0,
+            "ye": 0.0,
+            "H": par["H"],
+        }
         still_air: dict[str, Scalar] = dict.fromkeys(U.names[U.slice("wind")] + U.names[U.slice("wind_rates")], 0.0)
-        inputs = {"de": unknown["de"], "da": unknown["da"], "dr": unknown["dr"], "df": par["df"], "n": par["n"],
-                  "pz": pz, **still_air}  # fmt: skip
+        inputs = {
+            "de": unknown["de"],
+            "da": unknown["da"],
+            "dr": unknown["dr"],
+            "df": par["df"],
+            "n": par["n"],
+            "pz": pz,
+            **still_air,
+        }
         return ca.vertcat(*(state[name] for name in X.names)), ca.vertcat(*(inputs[name] for name in U.names))
 
     def state_function(self) -> ca.Function:
@@ -337,8 +369,14 @@ class SteadyTurn(Condition):
     )
     radius: float | None = _number("m", None, _RADIUS, option="radius", help="Steady turn of this radius (+ right)")
     coordinated: bool = True
-    phi: float | None = _number("rad", None, _OPEN_HALF_TURN, option="phi-deg", needs=("turn_rate", "radius"),
-                                help="Uncoordinated turn at this roll angle")  # fmt: skip
+    phi: float | None = _number(
+        "rad",
+        None,
+        _OPEN_HALF_TURN,
+        option="phi-deg",
+        needs=("turn_rate", "radius"),
+        help="Uncoordinated turn at this roll angle",
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -441,8 +479,9 @@ class SteadyRoll(Condition):
     trim_parameters: ClassVar[tuple[str, ...]] = ("roll_rate",)
 
     roll_rate: float = _number("rad/s", 0.0, DOMAIN["p"], option="roll-rate-deg", help="Steady roll at this rate")
-    axis: Literal["stability", "body"] = _choice(("stability", "body"), "stability", option="roll-axis",
-                                                 needs=("roll_rate",), help="Axis of the steady roll")  # fmt: skip
+    axis: Literal["stability", "body"] = _choice(
+        ("stability", "body"), "stability", option="roll-axis", needs=("roll_rate",), help="Axis of the steady roll"
+    )
 
     def trim_key(self) -> tuple[Any, ...]:
         """Kind, power setting and roll axis."""

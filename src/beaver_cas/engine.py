@@ -151,8 +151,10 @@ class Simulator:
 
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
         """One group of the loop's signals at n grid points, in calls of `POINTS_PER_CALL` points."""
-        fn = self._cached(("signal", key), lambda: FastFunction(_broadcast(self.loop.signal[key].map(POINTS_PER_CALL),
-                                                                           key, POINTS_PER_CALL)))  # fmt: skip
+        fn = self._cached(
+            ("signal", key),
+            lambda: FastFunction(_broadcast(self.loop.signal[key].map(POINTS_PER_CALL), key, POINTS_PER_CALL)),
+        )
         n = z.shape[1]
         if n == 0:
             return np.zeros((self.loop.signal[key].size1_out(0), 0))
@@ -182,12 +184,17 @@ def _signal(name: str, value: Signal | float) -> Signal:
         return value
     if _real(value) is not None:
         return _constant(require_finite(f"inputs[{name!r}]", value))
-    raise ParameterTypeError(f"inputs[{name!r}]", value, f"inputs[{name!r}] = {value!r} is not a signal (see "
-                             "beaver_cas.signals) or a number; for feedback, give a controller")
+    raise ParameterTypeError(
+        f"inputs[{name!r}]",
+        value,
+        f"inputs[{name!r}] = {value!r} is not a signal (see "
+        "beaver_cas.signals) or a number; for feedback, give a controller",
+    )
 
 
-def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndarray]
-          ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+def _grid(
+    t_final: float, dt: float, max_step: float, instants: Sequence[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
     """Slot boundaries, the output mask, and the grid point of every one of ``instants``.
 
     The boundaries are the output times k·dt (and t_final), a base grid at most ``max_step``
@@ -201,7 +208,7 @@ def _grid(t_final: float, dt: float, max_step: float, instants: Sequence[np.ndar
     outputs = np.r_[np.arange(int(math.floor(t_final / dt * (1 + 1e-12))) + 1) * dt, t_final]
     outputs = outputs[outputs <= t_final]
     T = np.unique(np.concatenate([np.arange(n_base + 1) * h, outputs, *instants]))
-    T = T[T <= t_final]
+    T = T[t_final >= T]
     tol = TIME_RESOLUTION * max(1.0, t_final)
     T = T[np.r_[True, np.diff(T) > tol]]
     T[-1] = t_final
@@ -217,9 +224,13 @@ def _require_slots(t_final: float, dt: float, max_step: float, periods: Sequence
     n_base = t_final / (dt / math.ceil(dt / max_step * (1 - 1e-12)))
     count = n_base + extra + sum(t_final / period for period in periods)
     if count > MAX_SLOTS:
-        raise ParameterError("t_final", t_final, f"t_final = {t_final!r} s needs {count:.0f} integration slots "
-                             f"(dt = {dt!r} s, max_step = {max_step!r} s, noise and controller samples), more than "
-                             f"{MAX_SLOTS}; shorten the run or enlarge the steps")
+        raise ParameterError(
+            "t_final",
+            t_final,
+            f"t_final = {t_final!r} s needs {count:.0f} integration slots "
+            f"(dt = {dt!r} s, max_step = {max_step!r} s, noise and controller samples), more than "
+            f"{MAX_SLOTS}; shorten the run or enlarge the steps",
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,8 +257,15 @@ class Plan:
     step: _Step
 
     @classmethod
-    def build(cls, model: BeaverModel, point: Any, t_final: float, inputs_list: Sequence[Mapping[str, Any] | None],
-              seeds: Sequence[int | None], options: RunOptions) -> Plan:
+    def build(
+        cls,
+        model: BeaverModel,
+        point: Any,
+        t_final: float,
+        inputs_list: Sequence[Mapping[str, Any] | None],
+        seeds: Sequence[int | None],
+        options: RunOptions,
+    ) -> Plan:
         """The grid, the per-slot inputs W, the run parameters and the start of every run (one per
         element of ``inputs_list`` and ``seeds``), and the RK4 step the loop's fastest dynamics need."""
         t_final = require_finite("t_final", t_final, positive=True)
@@ -258,8 +276,9 @@ class Plan:
         signals_list = []
         for inputs in inputs_list:
             if inputs is not None and not isinstance(inputs, Mapping):
-                raise ParameterTypeError("inputs", inputs, f"inputs = {inputs!r} must be a mapping of signal name -> "
-                                         "Signal or number")
+                raise ParameterTypeError(
+                    "inputs", inputs, f"inputs = {inputs!r} must be a mapping of signal name -> Signal or number"
+                )
             signals_list.append({str(k): _signal(str(k), v) for k, v in (inputs or {}).items()})
         read = {lab for b in blocks for lab in b.inputs}
         written = {lab: b.name for b in blocks for lab in b.outputs}
@@ -267,23 +286,44 @@ class Plan:
         channels = sorted({k for s in signals_list for k in s})
         for ch in channels:
             if ch in written:
-                raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} is an output of controller "
-                                     f"{written[ch]!r}; give the signal its own name (e.g. {ch + '_ref'!r}) and add it in "
-                                     "a controller")
+                raise ParameterError(
+                    f"inputs[{ch!r}]",
+                    ch,
+                    f"inputs: {ch!r} is an output of controller "
+                    f"{written[ch]!r}; give the signal its own name (e.g. {ch + '_ref'!r}) and add it in "
+                    "a controller",
+                )
             if ch in model.input_names:
                 continue
             if ch in physical:
-                raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} names a state, model output or nav signal, "
-                                     "which controllers read from the aircraft; name the reference signal differently "
-                                     f"(e.g. {ch + '_ref'!r})")
+                raise ParameterError(
+                    f"inputs[{ch!r}]",
+                    ch,
+                    f"inputs: {ch!r} names a state, model output or nav signal, "
+                    "which controllers read from the aircraft; name the reference signal differently "
+                    f"(e.g. {ch + '_ref'!r})",
+                )
             if ch not in read:
-                raise ParameterError(f"inputs[{ch!r}]", ch, f"inputs: {ch!r} is neither a model input "
-                                     f"({', '.join(model.input_names)}) nor an input label of a controller "
-                                     f"({', '.join(sorted(read)) or 'none given'})")
-        n_sines = max((len(s.piece(float(b)).sines) for sigs in signals_list for s in sigs.values()
-                       for b in (0.0, *s.breakpoints(), t_final) if math.isfinite(b)), default=0)  # fmt: skip
-        cfg = LoopConfig(options.xfix, env, blocks, navs, options.ils_noise, options.limits, tuple(channels), n_sines,
-                         options.stops)
+                raise ParameterError(
+                    f"inputs[{ch!r}]",
+                    ch,
+                    f"inputs: {ch!r} is neither a model input "
+                    f"({', '.join(model.input_names)}) nor an input label of a controller "
+                    f"({', '.join(sorted(read)) or 'none given'})",
+                )
+        n_sines = max(
+            (
+                len(s.piece(float(b)).sines)
+                for sigs in signals_list
+                for s in sigs.values()
+                for b in (0.0, *s.breakpoints(), t_final)
+                if math.isfinite(b)
+            ),
+            default=0,
+        )
+        cfg = LoopConfig(
+            options.xfix, env, blocks, navs, options.ils_noise, options.limits, tuple(channels), n_sines, options.stops
+        )
         compiled = options.compiled if options.compiled is not None else method == "rk4" and find_compiler() is not None
         sim = simulator(model, cfg, compiled)
         loop = sim.loop
@@ -295,8 +335,10 @@ class Plan:
         _require_slots(t_final, dt, max_step, [s.sample_time for s in loop.noise_sources] + list(loop.rates))
         noise_times = [_sample_times(src.sample_time, t_final) for src in loop.noise_sources]
         rate_times = [_sample_times(rate, t_final) for rate in loop.rates]
-        other = np.array([b for sigs in signals_list for s in sigs.values() for b in s.breakpoints() if 0.0 < b < t_final]
-                         + [w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final])
+        other = np.array(
+            [b for sigs in signals_list for s in sigs.values() for b in s.breakpoints() if 0.0 < b < t_final]
+            + [w.start for w in env.winds if isinstance(w, Gust) and 0.0 < w.start < t_final]
+        )
         T, out, positions = _grid(t_final, dt, max_step, [*noise_times, *rate_times, other])
         n = T.size
         flags = []
@@ -323,8 +365,9 @@ class Plan:
             W_list.append(loop.slot_inputs(T, flags, noise_rows, coefficients))
             zd0.append(loop.initial_state(x0, turbulence, np.concatenate(ils) if ils else None))
         P = np.tile(p, (len(W_list), 1))
-        step = _choose_step(sim, zd0[0], W_list[0], P[0], float(np.max(np.diff(T))), method,
-                            _fastest_sine(signals_list))
+        step = _choose_step(
+            sim, zd0[0], W_list[0], P[0], float(np.max(np.diff(T))), method, _fastest_sine(signals_list)
+        )
         return cls(sim, T, out, W_list, P, np.array(zd0), options, step)
 
     def integration(self) -> Integration:
@@ -343,8 +386,12 @@ def _require_resolvable(period: float, t_final: float, owner: str) -> None:
     """A `ParameterError` naming ``owner`` if the run's time grid cannot tell samples ``period`` apart."""
     tol = TIME_RESOLUTION * max(1.0, t_final)
     if period <= 2 * tol:
-        raise ParameterError(owner, period, f"{owner} = {period!r} s is shorter than the time resolution of this "
-                             f"{t_final:g} s run ({2 * tol:.3g} s): samples could not be told apart")
+        raise ParameterError(
+            owner,
+            period,
+            f"{owner} = {period!r} s is shorter than the time resolution of this "
+            f"{t_final:g} s run ({2 * tol:.3g} s): samples could not be told apart",
+        )
 
 
 def _sample_times(period: float, t_final: float) -> np.ndarray:
@@ -426,10 +473,24 @@ class RunOptions:
     stop_reasons: tuple[str | None, ...] = ()
 
     @classmethod
-    def of(cls, *, dt: float = 0.01, max_step: float = 0.01, wind: Any = None, turbulence: Any = None,
-           xfix: Any = None, controllers: Any = None, nav: Any = None, ils_noise: bool | str = False,
-           limits: bool = True, method: str = "rk4", rtol: float = 1e-8, atol: float = 1e-8,
-           compiled: bool | None = None, stop_when: Any = None) -> RunOptions:
+    def of(
+        cls,
+        *,
+        dt: float = 0.01,
+        max_step: float = 0.01,
+        wind: Any = None,
+        turbulence: Any = None,
+        xfix: Any = None,
+        controllers: Any = None,
+        nav: Any = None,
+        ils_noise: bool | str = False,
+        limits: bool = True,
+        method: str = "rk4",
+        rtol: float = 1e-8,
+        atol: float = 1e-8,
+        compiled: bool | None = None,
+        stop_when: Any = None,
+    ) -> RunOptions:
         """The options of `beaver_cas.simulate.simulate`'s keywords, each checked (a typed error naming it)."""
         dt, max_step = (require_finite(n, v, positive=True) for n, v in (("dt", dt), ("max_step", max_step)))
         for name, tol in (("rtol", rtol), ("atol", atol)):
@@ -439,9 +500,22 @@ class RunOptions:
         if method not in INTEGRATORS:
             raise ParameterError("method", method, f"method = {method!r}; valid: {', '.join(INTEGRATORS)}")
         stops, reasons = _stop_conditions(stop_when)
-        return cls(dt, max_step, Environment.of(wind, turbulence), tuple(xfix_vector(xfix)), as_controllers(controllers),
-                   navaids(nav), ils_noise_model(ils_noise), require_bool("limits", limits), method, float(rtol),
-                   float(atol), None if compiled is None else require_bool("compiled", compiled), stops, reasons)
+        return cls(
+            dt,
+            max_step,
+            Environment.of(wind, turbulence),
+            tuple(xfix_vector(xfix)),
+            as_controllers(controllers),
+            navaids(nav),
+            ils_noise_model(ils_noise),
+            require_bool("limits", limits),
+            method,
+            float(rtol),
+            float(atol),
+            None if compiled is None else require_bool("compiled", compiled),
+            stops,
+            reasons,
+        )
 
 
 STOP_OPERATORS = ("<=", ">=")
@@ -454,14 +528,26 @@ def _stop_conditions(stop_when: Any) -> tuple[tuple[tuple[str, str, float], ...]
         return (), ()
     items = [stop_when] if isinstance(stop_when, tuple) and stop_when and isinstance(stop_when[0], str) else stop_when
     if isinstance(items, (str, bytes)) or not isinstance(items, Sequence):
-        raise ParameterTypeError("stop_when", stop_when, f"stop_when = {stop_when!r} must be a condition (signal, "
-                                 "'<=' or '>=', value[, reason]) or a sequence of them")
+        raise ParameterTypeError(
+            "stop_when",
+            stop_when,
+            f"stop_when = {stop_when!r} must be a condition (signal, "
+            "'<=' or '>=', value[, reason]) or a sequence of them",
+        )
     stops, reasons = [], []
     for item in items:
-        if not isinstance(item, tuple) or len(item) not in (3, 4) or not isinstance(item[0], str) or (
-                item[1] not in STOP_OPERATORS) or (len(item) == 4 and not isinstance(item[3], str)):
-            raise ParameterError("stop_when", item, f"stop_when: {item!r} must be (signal, '<=' or '>=', value) or "
-                                 "(signal, op, value, reason)")
+        if (
+            not isinstance(item, tuple)
+            or len(item) not in (3, 4)
+            or not isinstance(item[0], str)
+            or (item[1] not in STOP_OPERATORS)
+            or (len(item) == 4 and not isinstance(item[3], str))
+        ):
+            raise ParameterError(
+                "stop_when",
+                item,
+                f"stop_when: {item!r} must be (signal, '<=' or '>=', value) or (signal, op, value, reason)",
+            )
         stops.append((item[0], item[1], require_finite(f"stop_when[{item[0]!r}]", item[2])))
         reasons.append(item[3] if len(item) == 4 else None)
     return tuple(stops), tuple(reasons)
@@ -510,8 +596,9 @@ def _fastest_mode(loop: Loop, zd0: np.ndarray, w0: np.ndarray, p0: np.ndarray) -
     return float(abs(lam[i])), max(totals, key=totals.__getitem__)
 
 
-def _choose_step(sim: Simulator, zd0: np.ndarray, W: np.ndarray, p: np.ndarray, h: float, method: str,
-                 sine: tuple[float, str]) -> _Step:
+def _choose_step(
+    sim: Simulator, zd0: np.ndarray, W: np.ndarray, p: np.ndarray, h: float, method: str, sine: tuple[float, str]
+) -> _Step:
     """RK4 substeps per slot (a power of two) that keep |λ|·h and ω·h within `RK4_ACCURACY`, or a refusal."""
     rate, where = sim.fastest_mode(zd0, W[:, 0], p)
     if sine[0] > rate:
@@ -519,13 +606,20 @@ def _choose_step(sim: Simulator, zd0: np.ndarray, W: np.ndarray, p: np.ndarray, 
     need = rate * h / RK4_ACCURACY
     substeps = 1 if need <= 1.0 else 2 ** math.ceil(math.log2(need))
     if method == "rk4" and substeps > MAX_SUBSTEPS:
-        parameter = "max_step" if where in ("aircraft", "turbulence", "ILS noise") else (
-            where if where.startswith("inputs[") else "controllers")
+        parameter = (
+            "max_step"
+            if where in ("aircraft", "turbulence", "ILS noise")
+            else (where if where.startswith("inputs[") else "controllers")
+        )
         what = f"block {where!r}" if parameter == "controllers" else where
-        raise ParameterError(parameter, where, f"{parameter}: the loop's fastest dynamics ({rate:.4g} 1/s, in {what}) "
-                             f"need RK4 steps of at most {RK4_ACCURACY / rate:.3g} s, {math.ceil(need)} per "
-                             f"{h:.3g} s slot (more than {MAX_SUBSTEPS}); use method='cvodes' (BDF for such stiff "
-                             "loops), a slower block or a shorter max_step")
+        raise ParameterError(
+            parameter,
+            where,
+            f"{parameter}: the loop's fastest dynamics ({rate:.4g} 1/s, in {what}) "
+            f"need RK4 steps of at most {RK4_ACCURACY / rate:.3g} s, {math.ceil(need)} per "
+            f"{h:.3g} s slot (more than {MAX_SUBSTEPS}); use method='cvodes' (BDF for such stiff "
+            "loops), a slower block or a shorter max_step",
+        )
     return _Step(substeps, need > 1.0, rate, where)
 
 
@@ -596,8 +690,11 @@ def _checked_end(plan: Plan, run: int, cols: np.ndarray, failed: str | None) -> 
         u = _signals_at(plan, run, cols[:, j], j, "u")
         hit = domain_violation(u[None, :], INPUTS)
         reason = hit[1] if hit is not None else "a model input is outside the model's domain"
-        suffix = " (limits=False)" if not loop.cfg.limits and hit is not None and hit[1].split()[0] in U.names[
-            U.slice("controls")] else ""
+        suffix = (
+            " (limits=False)"
+            if not loop.cfg.limits and hit is not None and hit[1].split()[0] in U.names[U.slice("controls")]
+            else ""
+        )
         stops.append((max(j, 1), f"{reason} at t = {T[j]:.4g} s{suffix}", False))
     x = cols[:N_X, : min(s[0] for s in stops) if stops else n].T.copy()
     h = X.index("H")
@@ -642,15 +739,19 @@ def _non_finite(plan: Plan, run: int, col: np.ndarray, j: int) -> str:
     labels = _signals_at(plan, run, col, j, "labels")
     for i, lab in enumerate(loop.labels):
         if not math.isfinite(labels[i]):
-            return (f"the signal {lab!r} written by block {' + '.join(map(repr, writers[lab]))} is {labels[i]} at "
-                    f"t = {t:.4g} s")
+            return (
+                f"the signal {lab!r} written by block {' + '.join(map(repr, writers[lab]))} is {labels[i]} at "
+                f"t = {t:.4g} s"
+            )
     cmd = _signals_at(plan, run, col, j, "cmd")
     for i, name in enumerate(U.names[U.slice("controls")]):
         if not math.isfinite(cmd[i]):
             return f"the command of {name!r} is {cmd[i]} at t = {t:.4g} s"
     step = plan.integration()
-    return (f"the states became non-finite between t = {t:.4g} s and {plan.T[j + 1]:.4g} s "
-            f"({step.method}, step {step.step:.3g} s): the integration is unstable there; try method='cvodes'")
+    return (
+        f"the states became non-finite between t = {t:.4g} s and {plan.T[j + 1]:.4g} s "
+        f"({step.method}, step {step.step:.3g} s): the integration is unstable there; try method='cvodes'"
+    )
 
 
 def _slot_by_slot(plan: Plan, run: int) -> tuple[np.ndarray, int, str]:
@@ -679,7 +780,7 @@ class _Stderr:
     """What C code wrote to standard error inside `_captured_stderr` (read when the block ends)."""
 
     def __init__(self) -> None:
-        self.file = tempfile.TemporaryFile(mode="w+b")
+        self.file = tempfile.TemporaryFile(mode="w+b")  # noqa: SIM115 - fd 2 points here until close()
         self._text = ""
 
     def close(self) -> None:

@@ -46,12 +46,16 @@ class Environment:
         """Normalise the ``wind`` and ``turbulence`` arguments of the public functions."""
         winds = () if wind is None else ((wind,) if isinstance(wind, Wind) else wind)
         if isinstance(winds, (str, bytes)) or not isinstance(winds, Sequence):
-            raise ParameterTypeError("wind", wind, f"wind = {wind!r} is not a wind model or a sequence of them "
-                                     "(ConstantWind, BoundaryLayerWind, Gust)")
+            raise ParameterTypeError(
+                "wind",
+                wind,
+                f"wind = {wind!r} is not a wind model or a sequence of them (ConstantWind, BoundaryLayerWind, Gust)",
+            )
         for w in winds:
             if not isinstance(w, Wind):
-                raise ParameterTypeError("wind", w, f"wind = {w!r} is not a wind model (ConstantWind, "
-                                         "BoundaryLayerWind, Gust)")
+                raise ParameterTypeError(
+                    "wind", w, f"wind = {w!r} is not a wind model (ConstantWind, BoundaryLayerWind, Gust)"
+                )
         if turbulence is not None and not isinstance(turbulence, Dryden):
             raise ParameterTypeError("turbulence", turbulence, f"turbulence = {turbulence!r} is not a Dryden model")
         return cls(tuple(winds), turbulence)
@@ -103,4 +107,3 @@ class Environment:
         xdot = model.f_fixed(x, ca.vertcat(controls, wind_b, ca.SX.zeros(3)), xfix)
         mean_b_dot = ca.jtimes(mean_b, x, xdot) + ca.jtimes(mean_b, t, ca.SX(1.0))
         return ca.vertcat(controls, wind_b, mean_b_dot + turb_b_dot), turb_dot
-

@@ -84,7 +84,7 @@ class ValidityWarning(BeaverWarning):
     """
 
 
-class TrimError(BeaverError, RuntimeError):  # noqa: N818 - the name the API promises
+class TrimError(BeaverError, RuntimeError):
     """A flight condition could not be trimmed.
 
     Attributes
@@ -147,8 +147,10 @@ class OptimizationError(BeaverError, RuntimeError):
         self.iterations = iterations
         self.violations = violations
         what = "; ".join(violations) if violations else "no constraint violated, but no optimum was reached"
-        super().__init__(f"trajectory optimisation failed: IPOPT status {status} after {iterations} iterations; "
-                         f"violated constraints: {what}")  # fmt: skip
+        super().__init__(
+            f"trajectory optimisation failed: IPOPT status {status} after {iterations} iterations; "
+            f"violated constraints: {what}"
+        )
 
 
 class CodegenError(BeaverError, RuntimeError):

@@ -41,8 +41,24 @@ SUBSYSTEMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 """Named subsystems: their states and their default inputs (FDC / thesis decoupling)."""
 
-FDC_OUTPUTS: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "psi", "theta", "phi", "xe", "ye", "H",
-                                "Hdot", "pb2V", "qcV", "rb2V")  # fmt: skip
+FDC_OUTPUTS: tuple[str, ...] = (
+    "V",
+    "alpha",
+    "beta",
+    "p",
+    "q",
+    "r",
+    "psi",
+    "theta",
+    "phi",
+    "xe",
+    "ye",
+    "H",
+    "Hdot",
+    "pb2V",
+    "qcV",
+    "rb2V",
+)
 """FDC's 16 outports: the states, Ḣ, pb/2V, qc̄/V and rb/2V (``outputs='fdc'``)."""
 
 
@@ -60,8 +76,13 @@ class _Jacobians:
             ["x", "u", "xfix"],
             ["A", "B", "C", "D"],
         )
-        self.AB = ca.Function("jac_f", [x, u, xfix], [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
-                              ["x", "u", "xfix"], ["A", "B"])  # fmt: skip
+        self.AB = ca.Function(
+            "jac_f",
+            [x, u, xfix],
+            [ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
+            ["x", "u", "xfix"],
+            ["A", "B"],
+        )
         self.AB_fast = FastFunction(self.AB)
 
 
@@ -164,9 +185,19 @@ def linearize(
     if controllers is not None or wind is not None:
         if isinstance(states, str) and states in SUBSYSTEMS:
             states = SUBSYSTEMS[states][0]
-        return linear_loop(model, x, u, as_controllers(controllers), xfix=xfix_vector(xfix), navs=navaids(nav),
-                           states=states, inputs=inputs, outputs=outputs, env=Environment.of(wind, None),
-                           limits=limits)  # fmt: skip
+        return linear_loop(
+            model,
+            x,
+            u,
+            as_controllers(controllers),
+            xfix=xfix_vector(xfix),
+            navs=navaids(nav),
+            states=states,
+            inputs=inputs,
+            outputs=outputs,
+            env=Environment.of(wind, None),
+            limits=limits,
+        )
     nav_fn, nav_names = nav_function(navaids(nav))
     state_list, input_list, output_list = _resolve(states, inputs, outputs, model, nav_names)
     A, B, C_out, D_out = (np.asarray(m) for m in _jacobians(model).all(x, u, xfix_vector(xfix)))
@@ -188,9 +219,15 @@ def linearize(
             D_rows.append(D_out[k])
     C, D = np.array(C_rows), np.array(D_rows)
     return control.ss(
-        A[np.ix_(si, si)], B[np.ix_(si, ii)], C[:, si], D[:, ii],
-        states=state_list, inputs=input_list, outputs=output_list, name="beaver",
-    )  # fmt: skip
+        A[np.ix_(si, si)],
+        B[np.ix_(si, ii)],
+        C[:, si],
+        D[:, ii],
+        states=state_list,
+        inputs=input_list,
+        outputs=output_list,
+        name="beaver",
+    )
 
 
 _SCHEMA = "beaver_cas.linear"
@@ -229,9 +266,12 @@ def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | No
         if not np.all(np.isfinite(m)):
             raise ParameterError("sys", sys, f"sys.{k} holds NaN or inf; only finite linear models can be saved")
     meta: dict[str, Any] = {
-        "schema": _SCHEMA, "schema_version": _SCHEMA_VERSION,
-        "states": list(sys.state_labels), "inputs": list(sys.input_labels), "outputs": list(sys.output_labels),
-    }  # fmt: skip
+        "schema": _SCHEMA,
+        "schema_version": _SCHEMA_VERSION,
+        "states": list(sys.state_labels),
+        "inputs": list(sys.input_labels),
+        "outputs": list(sys.output_labels),
+    }
     arrays: dict[str, np.ndarray] = {}
     if point is not None:
         meta["trim"] = point.to_dict()
@@ -311,8 +351,9 @@ def load_linear(path: str | Path) -> tuple[control.StateSpace, dict[str, Any]]:
         if a.dtype.kind != "f":
             raise LinearModelFileError(f"{path}: {key} must hold real floating-point numbers, got dtype {a.dtype}")
         if a.shape != shape:
-            raise LinearModelFileError(f"{path}: {key} has shape {a.shape}; {n} states, {m} inputs and {p} outputs "
-                             f"need {shape}")  # fmt: skip
+            raise LinearModelFileError(
+                f"{path}: {key} has shape {a.shape}; {n} states, {m} inputs and {p} outputs need {shape}"
+            )
         if not np.all(np.isfinite(a)):
             raise LinearModelFileError(f"{path}: {key} holds NaN or inf")
     A, B, C, D = (arrays[k].astype(float) for k in "ABCD")

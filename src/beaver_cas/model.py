@@ -55,19 +55,34 @@ _DISTANCE = Interval(-1e7, 1e7, "m")
 _WIND = Interval(-100.0, 100.0, "m/s")
 _WIND_RATE = Interval(-1000.0, 1000.0, "m/s^2")
 
-DOMAIN: Mapping[str, Interval] = MappingProxyType({
-    "V": Interval(1.0, 200.0, "m/s"),
-    "alpha": _ANGLE, "beta": _ANGLE,
-    "p": _RATE, "q": _RATE, "r": _RATE,
-    "psi": _TURNS, "theta": _ANGLE, "phi": _TURNS,
-    "xe": _DISTANCE, "ye": _DISTANCE,
-    "H": Interval(0.0, atmosphere.H_MAX, "m"),
-    "de": _DEFLECTION, "da": _DEFLECTION, "dr": _DEFLECTION, "df": _DEFLECTION,
-    "n": Interval(0.0, 5000.0, "RPM", open_lo=True),
-    "pz": Interval(0.0, 60.0, '"Hg', open_lo=True),
-    "uw": _WIND, "vw": _WIND, "ww": _WIND,
-    "uw_dot": _WIND_RATE, "vw_dot": _WIND_RATE, "ww_dot": _WIND_RATE,
-})  # fmt: skip
+DOMAIN: Mapping[str, Interval] = MappingProxyType(
+    {
+        "V": Interval(1.0, 200.0, "m/s"),
+        "alpha": _ANGLE,
+        "beta": _ANGLE,
+        "p": _RATE,
+        "q": _RATE,
+        "r": _RATE,
+        "psi": _TURNS,
+        "theta": _ANGLE,
+        "phi": _TURNS,
+        "xe": _DISTANCE,
+        "ye": _DISTANCE,
+        "H": Interval(0.0, atmosphere.H_MAX, "m"),
+        "de": _DEFLECTION,
+        "da": _DEFLECTION,
+        "dr": _DEFLECTION,
+        "df": _DEFLECTION,
+        "n": Interval(0.0, 5000.0, "RPM", open_lo=True),
+        "pz": Interval(0.0, 60.0, '"Hg', open_lo=True),
+        "uw": _WIND,
+        "vw": _WIND,
+        "ww": _WIND,
+        "uw_dot": _WIND_RATE,
+        "vw_dot": _WIND_RATE,
+        "ww_dot": _WIND_RATE,
+    }
+)
 """The valid range of every state and input, by name (SI units and radians; n [RPM], pz ["Hg]).
 
 Outside it the model's equations are physically meaningless; inside it they are finite.  The
@@ -75,23 +90,25 @@ ranges are wide enough for any sensible simulation: ψ and φ may grow through m
 rolls, and only the airspeed range the polynomials were fitted for is narrower (it warns).
 """
 
-_WHY: Mapping[str, str] = MappingProxyType({
-    "V": "alpha_dot grows as 1/V and the propeller's dpt as 1/V^3; 200 m/s is far beyond the dive speed",
-    "alpha": "|alpha| < 90 deg; the aerodynamic polynomials mean nothing beyond",
-    "beta": "|beta| < 90 deg; alpha_dot divides by cos(beta)",
-    "theta": "|theta| < 90 deg; the Euler rates divide by cos(theta)",
-    "psi": "any number of turns; beyond 1e6 rad sin and cos lose accuracy",
-    "phi": "any number of rolls; beyond 1e6 rad sin and cos lose accuracy",
-    "xe": "10 000 km; the navigation equations assume a flat Earth",
-    "ye": "10 000 km; the navigation equations assume a flat Earth",
-    "H": "0 m is sea level, the lowest ground; 11 000 m is the top of the troposphere model",
-    "n": "the power polynomial is for a running engine; 5000 RPM is over twice the Beaver's 2300 RPM",
-    "pz": "an absolute pressure; 60 inch Hg is twice the sea-level pressure",
-    **{name: "|deflection| <= 90 deg" for name in ("de", "da", "dr", "df")},
-    **{name: "10 rad/s (570 deg/s) is beyond any aircraft" for name in ("p", "q", "r")},
-    **{name: "100 m/s is beyond any wind or gust an aircraft flies in" for name in ("uw", "vw", "ww")},
-    **{name: "1000 m/s^2 is beyond any wind shear or gust" for name in ("uw_dot", "vw_dot", "ww_dot")},
-})  # fmt: skip
+_WHY: Mapping[str, str] = MappingProxyType(
+    {
+        "V": "alpha_dot grows as 1/V and the propeller's dpt as 1/V^3; 200 m/s is far beyond the dive speed",
+        "alpha": "|alpha| < 90 deg; the aerodynamic polynomials mean nothing beyond",
+        "beta": "|beta| < 90 deg; alpha_dot divides by cos(beta)",
+        "theta": "|theta| < 90 deg; the Euler rates divide by cos(theta)",
+        "psi": "any number of turns; beyond 1e6 rad sin and cos lose accuracy",
+        "phi": "any number of rolls; beyond 1e6 rad sin and cos lose accuracy",
+        "xe": "10 000 km; the navigation equations assume a flat Earth",
+        "ye": "10 000 km; the navigation equations assume a flat Earth",
+        "H": "0 m is sea level, the lowest ground; 11 000 m is the top of the troposphere model",
+        "n": "the power polynomial is for a running engine; 5000 RPM is over twice the Beaver's 2300 RPM",
+        "pz": "an absolute pressure; 60 inch Hg is twice the sea-level pressure",
+        **dict.fromkeys(("de", "da", "dr", "df"), "|deflection| <= 90 deg"),
+        **dict.fromkeys(("p", "q", "r"), "10 rad/s (570 deg/s) is beyond any aircraft"),
+        **dict.fromkeys(("uw", "vw", "ww"), "100 m/s is beyond any wind or gust an aircraft flies in"),
+        **dict.fromkeys(("uw_dot", "vw_dot", "ww_dot"), "1000 m/s^2 is beyond any wind shear or gust"),
+    }
+)
 """Why each range of `DOMAIN` ends where it does, for the error messages."""
 
 
@@ -142,33 +159,64 @@ _OUTPUT_REGISTRY: tuple[_Output, ...] = (
     _out("pb2V", "-", "dimensionless roll rate p b / 2V", lambda s: s.rates.pb2V),
     _out("qcV", "-", "dimensionless pitch rate q cbar / V (full chord)", lambda s: s.rates.qcV),
     _out("rb2V", "-", "dimensionless yaw rate r b / 2V", lambda s: s.rates.rb2V),
-    _out("gamma", "rad", "flight-path angle over the ground, exact atan2(Hdot, horizontal ground speed)",
-         lambda s: s.path[0]),
+    _out(
+        "gamma",
+        "rad",
+        "flight-path angle over the ground, exact atan2(Hdot, horizontal ground speed)",
+        lambda s: s.path[0],
+    ),
     _out("gamma_air", "rad", "flight-path angle relative to the air mass, exact", lambda s: s.gamma_air),
-    _out("fpa", "g", "rate of change of the true airspeed, Vdot / g0 (FDC's fpa)",
-         lambda s: s.xdot["V"] / atmosphere.G0),
+    _out(
+        "fpa", "g", "rate of change of the true airspeed, Vdot / g0 (FDC's fpa)", lambda s: s.xdot["V"] / atmosphere.G0
+    ),
     _out("chi", "rad", "ground track, exact atan2(ye_dot, xe_dot); FDC approximates psi + beta", lambda s: s.path[1]),
-    _out("Phi", "rad", "bank angle of the air-relative velocity axes, exact; FDC approximates phi cos(theta - alpha0)",
-         lambda s: s.bank),
-    _out("Vg", "m/s", "ground speed (three-dimensional)",
-         lambda s: ca.sqrt(s.ground.xe_dot**2 + s.ground.ye_dot**2 + s.ground.H_dot**2)),
-    _out("Hdot", "m/s", "rate of climb over the ground (the H component of the state-fixed xdot)",
-         lambda s: s.xdot["H"]),
+    _out(
+        "Phi",
+        "rad",
+        "bank angle of the air-relative velocity axes, exact; FDC approximates phi cos(theta - alpha0)",
+        lambda s: s.bank,
+    ),
+    _out(
+        "Vg",
+        "m/s",
+        "ground speed (three-dimensional)",
+        lambda s: ca.sqrt(s.ground.xe_dot**2 + s.ground.ye_dot**2 + s.ground.H_dot**2),
+    ),
+    _out(
+        "Hdot", "m/s", "rate of climb over the ground (the H component of the state-fixed xdot)", lambda s: s.xdot["H"]
+    ),
     _out("dpt", "-", "total-pressure increase across the propeller over qdyn", lambda s: s.dpt),
     _out("P_kW", "kW", "engine power", lambda s: s.power),
-    _out("Ax", "g", "specific force along body x incl. wind forces, (Fx - X_gr)/(m g0) (FDC)",
-         lambda s: (s.total.X - s.f_grav.X) / s.mg0),
-    _out("Ay", "g", "specific force along body y incl. wind forces, (Fy - Y_gr)/(m g0) (FDC)",
-         lambda s: (s.total.Y - s.f_grav.Y) / s.mg0),
-    _out("Az", "g", "specific force along body z incl. wind forces, (Fz - Z_gr)/(m g0) (FDC)",
-         lambda s: (s.total.Z - s.f_grav.Z) / s.mg0),
+    _out(
+        "Ax",
+        "g",
+        "specific force along body x incl. wind forces, (Fx - X_gr)/(m g0) (FDC)",
+        lambda s: (s.total.X - s.f_grav.X) / s.mg0,
+    ),
+    _out(
+        "Ay",
+        "g",
+        "specific force along body y incl. wind forces, (Fy - Y_gr)/(m g0) (FDC)",
+        lambda s: (s.total.Y - s.f_grav.Y) / s.mg0,
+    ),
+    _out(
+        "Az",
+        "g",
+        "specific force along body z incl. wind forces, (Fz - Z_gr)/(m g0) (FDC)",
+        lambda s: (s.total.Z - s.f_grav.Z) / s.mg0,
+    ),
     _out("axk", "g", "kinematic acceleration along body x, Fx/(m g0)", lambda s: s.total.X / s.mg0),
     _out("ayk", "g", "kinematic acceleration along body y, Fy/(m g0)", lambda s: s.total.Y / s.mg0),
     _out("azk", "g", "kinematic acceleration along body z, Fz/(m g0)", lambda s: s.total.Z / s.mg0),
     _out("nx", "g", "load factor along body x, (X_a + X_p)/(m g0)", lambda s: (s.f_aero.X + s.f_prop.X) / s.mg0),
     _out("ny", "g", "load factor along body y, (Y_a + Y_p)/(m g0)", lambda s: (s.f_aero.Y + s.f_prop.Y) / s.mg0),
-    _out("nz", "g", "load factor along body z, positive up, -(Z_a + Z_p)/(m g0); in steady straight level flight "
-         "cos(theta) g/g0 (0.989 at 45 m/s), not 1", lambda s: -(s.f_aero.Z + s.f_prop.Z) / s.mg0),
+    _out(
+        "nz",
+        "g",
+        "load factor along body z, positive up, -(Z_a + Z_p)/(m g0); in steady straight level flight "
+        "cos(theta) g/g0 (0.989 at 45 m/s), not 1",
+        lambda s: -(s.f_aero.Z + s.f_prop.Z) / s.mg0,
+    ),
     _out("CX_a", "-", "aerodynamic force coefficient along body x", lambda s: s.c_aero.CX),
     _out("CY_a", "-", "aerodynamic force coefficient along body y (without the beta-dot term)", lambda s: s.c_aero.CY),
     _out("CZ_a", "-", "aerodynamic force coefficient along body z", lambda s: s.c_aero.CZ),
@@ -213,7 +261,7 @@ _OUTPUT_REGISTRY: tuple[_Output, ...] = (
     _out("Tt", "K", "total temperature", lambda s: s.air.Tt),
     _out("Re", "1/m", "unit Reynolds number", lambda s: s.air.Re),
     _out("Rc", "-", "Reynolds number based on the mean aerodynamic chord", lambda s: s.air.Rc),
-)  # fmt: skip
+)
 """Every output, in the order of the output vector y, with the expression that computes it."""
 
 OUTPUTS: Signals = Signals(o.info for o in _OUTPUT_REGISTRY)
@@ -420,7 +468,7 @@ class BeaverModel:
                 raise ModelInputError(name, value, f"{valid} {DOMAIN[name]} ({_WHY[name]})")
         V = x[:, X.index("V")]
         lo, hi = self.aircraft.V_min, self.aircraft.V_max
-        outside = (V < lo) | (V > hi)
+        outside = (lo > V) | (hi < V)
         if outside.any():
             warnings.warn(
                 f"V = {float(V[outside][0])!r} m/s is outside the model's validity range {lo}-{hi} m/s TAS",

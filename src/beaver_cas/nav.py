@@ -118,11 +118,17 @@ class ILSErrors:
     def __post_init__(self) -> None:
         category = self.category
         if isinstance(category, (bool, np.bool_)) or not isinstance(category, (int, np.integer)):
-            raise ParameterTypeError("ILSErrors.category", category, f"ILSErrors.category = {category!r} must be the "
-                                     "int 1, 2 or 3 (the ICAO category)")
+            raise ParameterTypeError(
+                "ILSErrors.category",
+                category,
+                f"ILSErrors.category = {category!r} must be the int 1, 2 or 3 (the ICAO category)",
+            )
         if category not in self._TABLE:
-            raise ParameterError("ILSErrors.category", category, f"ILSErrors.category = {category!r} must be 1, 2 or 3 "
-                                 "(the ICAO category)")
+            raise ParameterError(
+                "ILSErrors.category",
+                category,
+                f"ILSErrors.category = {category!r} must be 1, 2 or 3 (the ICAO category)",
+            )
         object.__setattr__(self, "category", int(category))
         for name in ("sensitivity_percent", "misalignment_percent"):
             object.__setattr__(self, name, require_range(f"ILSErrors.{name}", getattr(self, name), -100.0, 100.0, "%"))
@@ -173,16 +179,23 @@ class ILS:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         if self.errors is not None and not isinstance(self.errors, ILSErrors):
-            raise ParameterTypeError("ILS.errors", self.errors, f"ILS.errors = {self.errors!r} must be None or an "
-                                     "ILSErrors")
+            raise ParameterTypeError(
+                "ILS.errors", self.errors, f"ILS.errors = {self.errors!r} must be None or an ILSErrors"
+            )
         try:
             thr = () if isinstance(self.threshold, (str, bytes)) else tuple(self.threshold)
         except TypeError:
-            raise ParameterTypeError("ILS.threshold", self.threshold, f"ILS.threshold = {self.threshold!r} must be a "
-                                     "sequence (x_e, y_e, H) [m]") from None
+            raise ParameterTypeError(
+                "ILS.threshold",
+                self.threshold,
+                f"ILS.threshold = {self.threshold!r} must be a sequence (x_e, y_e, H) [m]",
+            ) from None
         if len(thr) != 3:
-            raise ParameterError("ILS.threshold", self.threshold, f"ILS.threshold = {self.threshold!r} must be "
-                                 "(x_e, y_e, H) [m], 3 numbers")
+            raise ParameterError(
+                "ILS.threshold",
+                self.threshold,
+                f"ILS.threshold = {self.threshold!r} must be (x_e, y_e, H) [m], 3 numbers",
+            )
         set_(self, "threshold", tuple(require_finite(f"ILS.threshold[{i}]", v) for i, v in enumerate(thr)))
         set_(self, "runway_heading", require_finite("ILS.runway_heading", self.runway_heading))
         loc_distance = require_range("ILS.loc_distance", self.loc_distance, 0.0, 20_000.0, "m", open_lo=True)
@@ -191,8 +204,11 @@ class ILS:
         set_(self, "gs_offset", require_range("ILS.gs_offset", self.gs_offset, -1000.0, 1000.0, "m"))
         glideslope = require_finite("ILS.glideslope", self.glideslope)
         if not 0.0 < abs(glideslope) < math.radians(20.0):
-            raise ParameterError("ILS.glideslope", self.glideslope, f"ILS.glideslope = {glideslope!r} rad must be "
-                                 "within (0, 20 deg) in magnitude")
+            raise ParameterError(
+                "ILS.glideslope",
+                self.glideslope,
+                f"ILS.glideslope = {glideslope!r} rad must be within (0, 20 deg) in magnitude",
+            )
         set_(self, "glideslope", glideslope)
 
     @property
@@ -210,8 +226,9 @@ class ILS:
         """Localiser sensitivity 1.4 x_loc [µA/rad]."""
         return 1.4 * self.loc_distance
 
-    def signals(self, xe: Scalar, ye: Scalar, H: Scalar, noise: tuple[Scalar, Scalar] | None = None
-                ) -> dict[str, Scalar]:
+    def signals(
+        self, xe: Scalar, ye: Scalar, H: Scalar, noise: tuple[Scalar, Scalar] | None = None
+    ) -> dict[str, Scalar]:
         """ILS signals at position (x_e, y_e, H) [m].
 
         Numbers (Python or numpy scalars, finite) give Python floats; CasADi values (SX, MX, DM)
@@ -251,15 +268,31 @@ class ILS:
             i_loc, i_gs = i_loc + noise_loc, i_gs + noise_gs
             gamma_loc, eps = gamma_loc + noise_loc / self.S_loc, eps + noise_gs / self.S_gs
         deg, nm_loc, nm_gs = math.pi / 180.0, R_loc / M_PER_NM, R_gs / M_PER_NM
-        loc_flag = _flag(ca.logic_or(ca.logic_or(ca.logic_and(ca.fabs(gamma_loc) > 35 * deg, nm_loc > 10),
-                                                 ca.logic_and(ca.fabs(gamma_loc) > 10 * deg, nm_loc > 17)),
-                                     nm_loc > 25))  # fmt: skip
+        loc_flag = _flag(
+            ca.logic_or(
+                ca.logic_or(
+                    ca.logic_and(ca.fabs(gamma_loc) > 35 * deg, nm_loc > 10),
+                    ca.logic_and(ca.fabs(gamma_loc) > 10 * deg, nm_loc > 17),
+                ),
+                nm_loc > 25,
+            )
+        )
         gs_flag = _flag(ca.logic_or(ca.fabs(gamma_gs_lat) > 8 * deg, nm_gs > 10))
         out = {
-            "i_gs": saturate(i_gs, -I_MAX, I_MAX), "i_loc": saturate(i_loc, -I_MAX, I_MAX), "eps_gs": eps, "Gamma_loc": gamma_loc,
-            "Gamma_gs": gamma_gs_lat, "xf": xf, "yf": yf, "hf": hf, "d_gs": d_gs, "R_gs": R_gs, "R_loc": R_loc,
-            "loc_flag": loc_flag, "gs_flag": gs_flag,
-        }  # fmt: skip
+            "i_gs": saturate(i_gs, -I_MAX, I_MAX),
+            "i_loc": saturate(i_loc, -I_MAX, I_MAX),
+            "eps_gs": eps,
+            "Gamma_loc": gamma_loc,
+            "Gamma_gs": gamma_gs_lat,
+            "xf": xf,
+            "yf": yf,
+            "hf": hf,
+            "d_gs": d_gs,
+            "R_gs": R_gs,
+            "R_loc": R_loc,
+            "loc_flag": loc_flag,
+            "gs_flag": gs_flag,
+        }
         return out if given is None else {k: float(v) for k, v in out.items()}
 
     def expressions(self, x: ca.SX | np.ndarray, noise: tuple[Scalar, Scalar] | None = None) -> dict[str, Scalar]:
@@ -335,7 +368,7 @@ class VOR:
             "R_vor": R,
             "to_from": _flag(ca.fabs(wrap(psi - qdr)) > 0.5 * math.pi),
             "cone_flag": _flag(ca.atan2(h, R) > math.radians(40.0)),
-            "range_flag": _flag(R > self.range_limit(h)),
+            "range_flag": _flag(self.range_limit(h) < R),
         }
         return out if given is None else {k: float(v) for k, v in out.items()}
 
@@ -440,8 +473,9 @@ def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
             raise ParameterTypeError("nav", item, f"nav = {item!r} is not an ILS or VOR")
         names += item.output_names
     if len(set(names)) != len(names):
-        raise ParameterError("nav", nav, "nav: two navaids of the same kind would give the same signal names; use one "
-                             "of each")
+        raise ParameterError(
+            "nav", nav, "nav: two navaids of the same kind would give the same signal names; use one of each"
+        )
     return items
 
 

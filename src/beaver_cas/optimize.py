@@ -48,8 +48,8 @@ from .atmosphere import G0, H_MAX
 from .environment import Environment
 from .errors import OptimizationError, ParameterError, ParameterTypeError
 from .model import BeaverModel
-from .signals import Piecewise
 from .results import SimResult
+from .signals import Piecewise
 from .simulate import simulate
 from .timeresponse import MOTION, TimeResponse
 from .trim import TrimPoint, operating_point
@@ -90,8 +90,20 @@ BANK_MAX = math.pi / 2
 """Bound (exclusive) of `heading_change`'s ``bank_max`` [rad]: 0 < bank_max < 90°."""
 
 _CONTROLS = U.names[U.slice("controls")]
-_STATE_SCALE = {"V": 10.0, "alpha": 0.1, "beta": 0.1, "p": 0.5, "q": 0.2, "r": 0.2, "psi": 1.0, "theta": 0.1,
-                "phi": 0.5, "xe": 1000.0, "ye": 1000.0, "H": 100.0}  # fmt: skip
+_STATE_SCALE = {
+    "V": 10.0,
+    "alpha": 0.1,
+    "beta": 0.1,
+    "p": 0.5,
+    "q": 0.2,
+    "r": 0.2,
+    "psi": 1.0,
+    "theta": 0.1,
+    "phi": 0.5,
+    "xe": 1000.0,
+    "ye": 1000.0,
+    "H": 100.0,
+}
 _STEADY_STATES = ("V", "alpha", "beta", "p", "q", "r", "theta", "phi")
 _OBJECTIVES = ("time", "effort")
 _IPOPT_OPTIONS: dict[str, Any] = {
@@ -147,8 +159,10 @@ class Trajectory(TimeResponse):
     _what: ClassVar[str] = "a state, input or output of the model"
 
     def __repr__(self) -> str:
-        return (f"Trajectory(t = 0 … {self.t_final:.4g} s, {self.t.size} points, {self.method}, status={self.status!r}, "
-                f"cost={self.cost:.6g})")
+        return (
+            f"Trajectory(t = 0 … {self.t_final:.4g} s, {self.t.size} points, {self.method}, status={self.status!r}, "
+            f"cost={self.cost:.6g})"
+        )
 
     @property
     def t_final(self) -> float:
@@ -189,10 +203,20 @@ class Trajectory(TimeResponse):
         for name in prob.controls:
             j = prob.model.input_names.index(name)
             levels = self.u[:-1, j] - u0[j]
-            inputs[name] = Piecewise((-math.inf, *map(float, self.t[1:-1])), tuple(map(float, levels)),
-                                     (0.0,) * levels.size)  # fmt: skip
-        return simulate(prob.start, self.t_final, inputs, dt=dt, wind=prob.wind, model=prob.model, rtol=rtol,
-                        atol=atol, method="cvodes")  # fmt: skip
+            inputs[name] = Piecewise(
+                (-math.inf, *map(float, self.t[1:-1])), tuple(map(float, levels)), (0.0,) * levels.size
+            )
+        return simulate(
+            prob.start,
+            self.t_final,
+            inputs,
+            dt=dt,
+            wind=prob.wind,
+            model=prob.model,
+            rtol=rtol,
+            atol=atol,
+            method="cvodes",
+        )
 
     def plot(self, path: str | None = None, signals: Sequence[str] = ()) -> Figure:
         """Panels of V, α, β, p, q, r, ψ, θ, φ, H, the free controls, then ``signals``.
@@ -201,8 +225,13 @@ class Trajectory(TimeResponse):
         matplotlib Figure.
         """
         controls = self._problem.controls
-        return self._panels([*MOTION, *controls, *signals], path, steps=controls, markers=True,
-                            title=f"{self.method}: cost {self.cost:.4g}, {self.iterations} IPOPT iterations")
+        return self._panels(
+            [*MOTION, *controls, *signals],
+            path,
+            steps=controls,
+            markers=True,
+            title=f"{self.method}: cost {self.cost:.4g}, {self.iterations} IPOPT iterations",
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -329,8 +358,11 @@ class TrajectoryProblem:
         beta_max = ac.beta_max
         self._limits = {k: v for k, v in ac.limits.input_bounds().items() if k in self.controls}
         self._bounds: dict[str, tuple[float, float]] = {
-            "V": (ac.V_min, ac.V_max), "alpha": alpha_range, "beta": (-beta_max, beta_max), **self._limits,
-        }  # fmt: skip
+            "V": (ac.V_min, ac.V_max),
+            "alpha": alpha_range,
+            "beta": (-beta_max, beta_max),
+            **self._limits,
+        }
         self._final: dict[str, tuple[float, float]] = {}
         self._steady: float | None = None
         self._objective: tuple[str, Callable[[Mapping[str, ca.SX]], Any] | None] = (
@@ -590,8 +622,10 @@ class TrajectoryProblem:
             amount = float(over[k] * grp.scale[k])
             value = float(vals[k] * grp.scale[k])
             if grp.kind == "dynamics":
-                out.append(f"dynamics ({self.method} defects) off by up to {amount:.3g} {grp.unit} in {grp.name} "
-                           f"at t = {grp.times[k]:.3g} s")  # fmt: skip
+                out.append(
+                    f"dynamics ({self.method} defects) off by up to {amount:.3g} {grp.unit} in {grp.name} "
+                    f"at t = {grp.times[k]:.3g} s"
+                )
             elif grp.kind == "final" and grp.lo == grp.hi:
                 out.append(f"final {grp.name} off by {value - grp.lo:+.3g} {grp.unit} (target {grp.lo:.6g})")
             elif grp.kind == "steady":
@@ -626,8 +660,16 @@ class TrajectoryProblem:
         t_nodes = np.linspace(0.0, duration, N + 1)
         row = 0
 
-        def add(kind: str, name: str, expr: ca.MX, lo: np.ndarray, hi: np.ndarray, scale: np.ndarray, unit: str,
-                times: np.ndarray) -> None:  # fmt: skip
+        def add(
+            kind: str,
+            name: str,
+            expr: ca.MX,
+            lo: np.ndarray,
+            hi: np.ndarray,
+            scale: np.ndarray,
+            unit: str,
+            times: np.ndarray,
+        ) -> None:
             nonlocal row
             n = expr.numel()
             groups.append(_Group(kind, name, slice(row, row + n), float(lo[0]), float(hi[0]), scale, unit, times))
@@ -653,15 +695,31 @@ class TrajectoryProblem:
         defect_times = np.r_[np.repeat(t_nodes[:-1], defects.shape[1] // N), t_nodes[1:]]
         for i, name in enumerate(model.state_names):
             zeros = np.zeros(n_def)
-            add("dynamics", name, all_defects[i, :], zeros, zeros, np.full(n_def, S[i]), model.signal(name).unit,
-                defect_times)  # fmt: skip
+            add(
+                "dynamics",
+                name,
+                all_defects[i, :],
+                zeros,
+                zeros,
+                np.full(n_def, S[i]),
+                model.signal(name).unit,
+                defect_times,
+            )
 
         x_last, c_last = X[:, N], C[:, N - 1]
         for name, (lo, hi) in self._final.items():
             value = sym.select([name])(x_last, c_last)
             scale = S[model.state_names.index(name)] if name in model.state_names else 1.0
-            add("final", name, value / scale, np.array([lo / scale]), np.array([hi / scale]), np.array([scale]),
-                model.signal(name).unit, t_nodes[-1:])  # fmt: skip
+            add(
+                "final",
+                name,
+                value / scale,
+                np.array([lo / scale]),
+                np.array([hi / scale]),
+                np.array([scale]),
+                model.signal(name).unit,
+                t_nodes[-1:],
+            )
         if self._steady is not None:
             xdot = sym.xdot(x_last, c_last)
             for name in _STEADY_STATES:
@@ -792,8 +850,9 @@ class _Symbols:
         else:
             t = ca.SX.sym("t")
             wind_body = ca.SX.zeros(len(U.names[U.slice("wind")]))
-            u, _ = Environment((wind,), None).model_inputs(model, self.x, held, wind_body, t, ca.SX(0, 1), ca.SX(0, 1),
-                                                          ca.DM.ones(N_X), self.x[X.index("V")])  # fmt: skip
+            u, _ = Environment((wind,), None).model_inputs(
+                model, self.x, held, wind_body, t, ca.SX(0, 1), ca.SX(0, 1), ca.DM.ones(N_X), self.x[X.index("V")]
+            )
         self.u = u
         self.xdot_expr = model.f(self.x, u)
         y = model.outputs(self.x, u)

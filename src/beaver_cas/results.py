@@ -155,14 +155,19 @@ class SimResult(TimeResponse):
         out.update(dict.fromkeys(self.states, ""))
         return out
 
-    def plot(self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz"),
-             signals: Sequence[str] = ()) -> Figure:
+    def plot(
+        self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz"), signals: Sequence[str] = ()
+    ) -> Figure:
         """FDC RESULTS-style panels (V, α, β, p, q, r, ψ, θ, φ, H, the inputs, then ``signals``).
 
         Angles in degrees. Saves a PNG when ``path`` is given; returns the matplotlib Figure.
         """
-        return self._panels([*MOTION, *inputs, *signals], path,
-                            title=f"stopped early: {self.stopped}" if self.stopped else None, alarm=True)
+        return self._panels(
+            [*MOTION, *inputs, *signals],
+            path,
+            title=f"stopped early: {self.stopped}" if self.stopped else None,
+            alarm=True,
+        )
 
 
 class Derived:
@@ -171,8 +176,16 @@ class Derived:
     ``sim`` is the run's simulator (`beaver_cas.engine.Simulator`): its loop and its ``evaluate``.
     """
 
-    def __init__(self, sim: Any, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray,
-                 integration: Integration, requested: bool = False) -> None:
+    def __init__(
+        self,
+        sim: Any,
+        z: np.ndarray,
+        d_prev: np.ndarray,
+        W: np.ndarray,
+        p: np.ndarray,
+        integration: Integration,
+        requested: bool = False,
+    ) -> None:
         self.sim, self.loop, self.integration, self.requested = sim, sim.loop, integration, requested
         self.z, self.d_prev, self._args = z, d_prev, (z, d_prev, W, p)
         self._values: dict[str, np.ndarray] = {}

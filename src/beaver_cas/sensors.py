@@ -33,12 +33,17 @@ def quantizer(signal: str, step: float, output: str | None = None) -> Controller
     """Round the signal to multiples of ``step`` (in the signal's unit); linearised as a pass-through."""
     step = require_finite("step", step, positive=True)
     if step < MIN_QUANTIZER_STEP:
-        raise ParameterError("step", step, f"step = {step!r} is below {MIN_QUANTIZER_STEP:g}: u/step would overflow "
-                             "(give the step in the signal's unit)")
+        raise ParameterError(
+            "step",
+            step,
+            f"step = {step!r} is below {MIN_QUANTIZER_STEP:g}: u/step would overflow "
+            "(give the step in the signal's unit)",
+        )
     out = _out(signal, output)
     lin = Controller(f"{out}_quantizer_linear", [], [signal], [out], None, lambda x, u: u[0])
-    return Controller(f"{out}_quantizer", [], [signal], [out], None, lambda x, u: step * ca.floor(u[0] / step + 0.5),
-                      linear=lin)  # fmt: skip
+    return Controller(
+        f"{out}_quantizer", [], [signal], [out], None, lambda x, u: step * ca.floor(u[0] / step + 0.5), linear=lin
+    )
 
 
 def moving_average(signal: str, samples: int, sample_time: float, output: str | None = None) -> Controller:
@@ -51,18 +56,23 @@ def moving_average(signal: str, samples: int, sample_time: float, output: str | 
     require_shift_register("samples", samples, samples - 1, "average fewer samples over a longer sample_time")
     out = _out(signal, output)
     n = samples
-    lin = Controller.from_lti(control.ss(pade((n - 1) * sample_time / 2, 3), inputs=[signal], outputs=[out]),
-                              name=f"{out}_average_pade")  # fmt: skip
+    lin = Controller.from_lti(
+        control.ss(pade((n - 1) * sample_time / 2, 3), inputs=[signal], outputs=[out]), name=f"{out}_average_pade"
+    )
     return Controller(
-        f"{out}_average", [f"u{i}" for i in range(1, n)], [signal], [out],
+        f"{out}_average",
+        [f"u{i}" for i in range(1, n)],
+        [signal],
+        [out],
         dynamics=lambda x, u: ca.vertcat(u[0], x[: n - 2]),
         output=lambda x, u: (u[0] + ca.sum1(x)) / n,
-        dt=sample_time, linear=lin,
-    )  # fmt: skip
+        dt=sample_time,
+        linear=lin,
+    )
 
 
 def noise(signal: str, sigma: float, sample_time: float = 0.01, output: str | None = None) -> Controller:
-    """The signal plus seeded white noise of standard deviation ``sigma`` (the signal's unit), held over ``sample_time`` [s].
+    """The signal plus seeded white noise of standard deviation ``sigma`` (its unit), held over ``sample_time`` [s].
 
     The run's seed fixes the noise; linearisation ignores it.
     """
@@ -73,8 +83,17 @@ def noise(signal: str, sigma: float, sample_time: float = 0.01, output: str | No
     out = _out(signal, output)
     scale = sigma * sample_time**0.5  # unit-PSD noise has variance 1/Ts
     lin = Controller(f"{out}_noise_linear", [], [signal], [out], None, lambda x, u: u[0])
-    return Controller(f"{out}_noise", [], [signal], [out], None, lambda x, u: u[0] + scale * u[1], noise=1,
-                      noise_sample_time=sample_time, linear=lin)  # fmt: skip
+    return Controller(
+        f"{out}_noise",
+        [],
+        [signal],
+        [out],
+        None,
+        lambda x, u: u[0] + scale * u[1],
+        noise=1,
+        noise_sample_time=sample_time,
+        linear=lin,
+    )
 
 
 FT = 0.3048
@@ -83,8 +102,9 @@ FDC_DELAYS = {"H": 0.4, "Hdot": 0.8, "V": 0.4}
 """FDC's sensor delays [s]."""
 
 
-def fdc(signals: Sequence[str] = ("H", "Hdot", "V"), altitude_filter: str | None = None,
-        sample_time: float = 0.05) -> list[Controller]:  # fmt: skip
+def fdc(
+    signals: Sequence[str] = ("H", "Hdot", "V"), altitude_filter: str | None = None, sample_time: float = 0.05
+) -> list[Controller]:
     """FDC's sensor set: H delayed 0.4 s, Ḣ 0.8 s, V 0.4 s (all other signals are ideal).
 
     The delays sample every ``sample_time`` [s] and interpolate linearly in between (exact at the
@@ -96,14 +116,20 @@ def fdc(signals: Sequence[str] = ("H", "Hdot", "V"), altitude_filter: str | None
     """
     names = names_in(signals, tuple(FDC_DELAYS), "signals")
     if altitude_filter not in (None, "quantizer", "moving_average"):
-        raise ParameterError("altitude_filter", altitude_filter, f"altitude_filter = {altitude_filter!r} must be "
-                             "None, 'quantizer' or 'moving_average'")
+        raise ParameterError(
+            "altitude_filter",
+            altitude_filter,
+            f"altitude_filter = {altitude_filter!r} must be None, 'quantizer' or 'moving_average'",
+        )
     blocks: list[Controller] = []
     for name in names:
         if name == "H" and altitude_filter is not None:
             blocks.append(delay("H", FDC_DELAYS["H"], output="H_delayed", sample_time=sample_time))
-            blocks.append(quantizer("H_delayed", 4 * FT, output="H_meas") if altitude_filter == "quantizer"
-                          else moving_average("H_delayed", 10, 0.033, output="H_meas"))  # fmt: skip
+            blocks.append(
+                quantizer("H_delayed", 4 * FT, output="H_meas")
+                if altitude_filter == "quantizer"
+                else moving_average("H_delayed", 10, 0.033, output="H_meas")
+            )
         else:
             blocks.append(delay(name, FDC_DELAYS[name], sample_time=sample_time))
     return blocks

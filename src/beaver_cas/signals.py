@@ -187,8 +187,9 @@ def sampled(times: Sequence[float], values: Sequence[float]) -> Signal:
     v = np.asarray(values, dtype=float)
     if t.ndim != 1 or t.size < 2 or v.shape != t.shape:
         bad, value = ("times", times) if t.ndim != 1 or t.size < 2 else ("values", values)
-        raise ParameterError(bad, value, f"times and values must be 1-D of equal length >= 2, got {t.shape} and "
-                             f"{v.shape}")
+        raise ParameterError(
+            bad, value, f"times and values must be 1-D of equal length >= 2, got {t.shape} and {v.shape}"
+        )
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
         bad, value = ("times", times) if not np.all(np.isfinite(t)) else ("values", values)
         raise ParameterError(bad, value, "times and values must be finite")
@@ -219,13 +220,15 @@ def parse(text: str) -> tuple[str, Signal]:
         raise ParameterError("text", text, f"signal {text!r}: expected name=kind:amplitude:start[:duration]")
     name, kind, rest = match.groups()
     if kind not in (*_KINDS, "3211"):
-        raise ParameterError("text", text, f"signal {text!r}: unknown kind {kind!r}; valid: "
-                             f"{', '.join([*_KINDS, '3211'])}")
+        raise ParameterError(
+            "text", text, f"signal {text!r}: unknown kind {kind!r}; valid: {', '.join([*_KINDS, '3211'])}"
+        )
     parts = [p.strip() for p in rest.split(":")]
     amp = re.fullmatch(r"([-+0-9.eE]+)\s*(deg|rad)?", parts[0])
     if not amp:
-        raise ParameterError("text", text, f"signal {text!r}: amplitude {parts[0]!r} is not a number (with deg or "
-                             "rad for an angle)")
+        raise ParameterError(
+            "text", text, f"signal {text!r}: amplitude {parts[0]!r} is not a number (with deg or rad for an angle)"
+        )
     try:
         number = float(amp.group(1))
         numbers = [float(p) for p in parts[1:]]
@@ -234,14 +237,18 @@ def parse(text: str) -> tuple[str, Signal]:
     unit = amp.group(2)
     if name in ANGLE_INPUTS and unit is None:
         raise ParameterError(
-            "text", text, f"signal {text!r}: {name} is an angle, so its amplitude needs a unit: {amp.group(1)}deg or "
-            f"{math.radians(number):.2g}rad ({amp.group(1)} rad would be {math.degrees(number):.4g} deg)"
+            "text",
+            text,
+            f"signal {text!r}: {name} is an angle, so its amplitude needs a unit: {amp.group(1)}deg or "
+            f"{math.radians(number):.2g}rad ({amp.group(1)} rad would be {math.degrees(number):.4g} deg)",
         )
     if name not in ANGLE_INPUTS and unit is not None:
         own = next((s.unit for s in INPUTS if s.name == name), f"{name}'s unit")
         raise ParameterError(
-            "text", text, f"signal {text!r}: {name} is not an angle input ({', '.join(ANGLE_INPUTS)}), so its "
-            f"amplitude {parts[0]!r} takes no {unit}; give a bare number in {own}"
+            "text",
+            text,
+            f"signal {text!r}: {name} is not an angle input ({', '.join(ANGLE_INPUTS)}), so its "
+            f"amplitude {parts[0]!r} takes no {unit}; give a bare number in {own}",
         )
     amplitude = number * _UNITS[unit] if unit else number
     if kind == "3211":

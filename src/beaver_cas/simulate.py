@@ -119,13 +119,27 @@ def simulate(
         run's time resolution.
     """
     model = resolve_model(model)
-    options = RunOptions.of(dt=dt, max_step=max_step, wind=wind, turbulence=turbulence, xfix=xfix,
-                            controllers=controllers, nav=nav, ils_noise=ils_noise, limits=limits, method=method,
-                            rtol=rtol, atol=atol, compiled=compiled, stop_when=stop_when)
+    options = RunOptions.of(
+        dt=dt,
+        max_step=max_step,
+        wind=wind,
+        turbulence=turbulence,
+        xfix=xfix,
+        controllers=controllers,
+        nav=nav,
+        ils_noise=ils_noise,
+        limits=limits,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        compiled=compiled,
+        stop_when=stop_when,
+    )
     plan = Plan.build(model, point, t_final, [inputs], [require_seed(seed)], options)
     run = plan.run([0])[0]
     if run.stopped is not None and not run.stopped_on_request:
-        warnings.warn(SimulationStoppedWarning(f"the run stopped at t = {run.t[-1]:.4g} s of {plan.T[-1]:g} s: "
-                                               f"{run.stopped}"), stacklevel=2)
+        warnings.warn(
+            SimulationStoppedWarning(f"the run stopped at t = {run.t[-1]:.4g} s of {plan.T[-1]:g} s: {run.stopped}"),
+            stacklevel=2,
+        )
     return run
-

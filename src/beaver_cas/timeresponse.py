@@ -63,17 +63,43 @@ class TimeResponse:
         frame.attrs["units"] = unit
         return frame
 
-    def _panels(self, names: Sequence[str], path: str | None, *, steps: Sequence[str] = (), markers: bool = False,
-                title: str | None = None, alarm: bool = False) -> Figure:
+    def _panels(
+        self,
+        names: Sequence[str],
+        path: str | None,
+        *,
+        steps: Sequence[str] = (),
+        markers: bool = False,
+        title: str | None = None,
+        alarm: bool = False,
+    ) -> Figure:
         """`panels` of the signals ``names`` of this response."""
         unit = self.units()
-        return panels(self.t, names, self.__getitem__, lambda n: unit.get(n, ""), path, steps=steps,
-                      markers=markers, title=title, alarm=alarm)
+        return panels(
+            self.t,
+            names,
+            self.__getitem__,
+            lambda n: unit.get(n, ""),
+            path,
+            steps=steps,
+            markers=markers,
+            title=title,
+            alarm=alarm,
+        )
 
 
-def panels(t: np.ndarray, names: Sequence[str], value: Callable[[str], np.ndarray], unit: Callable[[str], str],
-           path: str | None = None, *, steps: Sequence[str] = (), markers: bool = False, title: str | None = None,
-           alarm: bool = False) -> Figure:
+def panels(
+    t: np.ndarray,
+    names: Sequence[str],
+    value: Callable[[str], np.ndarray],
+    unit: Callable[[str], str],
+    path: str | None = None,
+    *,
+    steps: Sequence[str] = (),
+    markers: bool = False,
+    title: str | None = None,
+    alarm: bool = False,
+) -> Figure:
     """FDC RESULTS-style panels of ``names``, four to a row, angles and rates in degrees.
 
     Parameters

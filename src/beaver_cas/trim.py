@@ -67,10 +67,22 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
-    "ALPHA_RANGE", "BETA_MAX", "GAMMA_MAX", "PHI_MAX", "RESIDUAL_TOL", "SCHEMA", "SCHEMA_VERSION",
-    "AircraftMismatchError", "TrimError", "TrimPoint", "best_climb", "min_power_speed", "operating_point", "trim",
+    "ALPHA_RANGE",
+    "BETA_MAX",
+    "GAMMA_MAX",
+    "PHI_MAX",
+    "RESIDUAL_TOL",
+    "SCHEMA",
+    "SCHEMA_VERSION",
+    "AircraftMismatchError",
+    "TrimError",
+    "TrimPoint",
+    "best_climb",
+    "min_power_speed",
+    "operating_point",
+    "trim",
     "trim_many",
-]  # fmt: skip
+]
 
 NEWTON = "Newton_Converged"
 """Status of a trim whose root was found by Newton's method."""
@@ -91,8 +103,7 @@ _IPOPT_OPTIONS: dict[str, Any] = {
 _NEWTON_OPTIONS: dict[str, Any] = {"abstol": 1e-12, "max_iter": 50, "error_on_fail": False, "show_eval_warnings": False}
 _BOUND_TOL = 1e-7
 """Distance to a bound, relative to 1 + |value|, at which an unknown counts as on the bound."""
-_GUESS = {"V": 45.0, "alpha": 0.1, "beta": 0.0, "phi": 0.0, "de": -0.03, "da": 0.0, "dr": 0.0, "pz": 20.0,
-          "gamma": 0.0}  # fmt: skip
+_GUESS = {"V": 45.0, "alpha": 0.1, "beta": 0.0, "phi": 0.0, "de": -0.03, "da": 0.0, "dr": 0.0, "pz": 20.0, "gamma": 0.0}
 _MAP_SIZES = (512, 64, 8, 1)
 """Sizes of the mapped Newton calls a sweep is split into (the largest that fits first)."""
 
@@ -152,7 +163,7 @@ class _Problem:
                 if size not in self._mapped:
                     self._mapped[size] = FastFunction(self._newton.map(size))
                 mapped = self._mapped[size]
-            parts.append(mapped(np.tile(w0[:, None], (1, size)), P[:, start:start + size]))
+            parts.append(mapped(np.tile(w0[:, None], (1, size)), P[:, start : start + size]))
             start += size
         return tuple(np.hstack([p[k] for p in parts]) for k in range(4))
 
@@ -213,8 +224,9 @@ def _check_settings(cond: Condition, model: BeaverModel) -> None:
         value = getattr(cond, name)
         if value is not None and not lo <= value <= hi:
             where = f"{type(cond).__name__}.{name}"
-            raise ParameterError(where, value, f"{where} = {value!r} is outside the aircraft's limits [{lo:g}, {hi:g}] "
-                                 f"{unit}")
+            raise ParameterError(
+                where, value, f"{where} = {value!r} is outside the aircraft's limits [{lo:g}, {hi:g}] {unit}"
+            )
 
 
 def _failure(cond: Condition, status: str, xdot: np.ndarray, active: tuple[str, ...]) -> TrimError:
@@ -223,18 +235,34 @@ def _failure(cond: Condition, status: str, xdot: np.ndarray, active: tuple[str, 
     return TrimError(cond, status, residuals, active)
 
 
-def _point(cond: Condition, model: BeaverModel, x: np.ndarray, u: np.ndarray, xdot: np.ndarray, iterations: int,
-           elapsed: float, status: str, active: tuple[str, ...]) -> TrimPoint:  # fmt: skip
+def _point(
+    cond: Condition,
+    model: BeaverModel,
+    x: np.ndarray,
+    u: np.ndarray,
+    xdot: np.ndarray,
+    iterations: int,
+    elapsed: float,
+    status: str,
+    active: tuple[str, ...],
+) -> TrimPoint:
     """The `TrimPoint`; (x, u) checked against the model's domain (and its validity range, which warns)."""
     model.check(x, u)
-    return TrimPoint(cond, x, u, xdot, trim_residual(xdot), iterations, elapsed, status, model.aircraft.fingerprint,
-                     active)  # fmt: skip
+    return TrimPoint(
+        cond, x, u, xdot, trim_residual(xdot), iterations, elapsed, status, model.aircraft.fingerprint, active
+    )
 
 
 def _judge_newton(
-    cond: Condition, problem: _Problem, P: np.ndarray, w: np.ndarray, x: np.ndarray, u: np.ndarray, xdot: np.ndarray,
+    cond: Condition,
+    problem: _Problem,
+    P: np.ndarray,
+    w: np.ndarray,
+    x: np.ndarray,
+    u: np.ndarray,
+    xdot: np.ndarray,
     elapsed: float,
-) -> TrimPoint | TrimError | None:  # fmt: skip
+) -> TrimPoint | TrimError | None:
     """The trim of a Newton result, the refusal of a root outside the bounds, or None (ask IPOPT)."""
     if not (np.all(np.isfinite(xdot)) and trim_residual(xdot) <= RESIDUAL_TOL):
         return None
@@ -277,8 +305,9 @@ def _solve(
 
 def _require_condition(cond: object) -> Condition:
     if not isinstance(cond, Condition):
-        raise ParameterTypeError("condition", cond, f"condition = {cond!r} is not a flight condition (WingsLevel, "
-                                 "SteadyTurn, ...)")
+        raise ParameterTypeError(
+            "condition", cond, f"condition = {cond!r} is not a flight condition (WingsLevel, SteadyTurn, ...)"
+        )
     return cond
 
 
@@ -420,14 +449,29 @@ def trim_many(
         outside = isinstance(cond, Condition) and not V_min <= cond.V <= V_max
         row: dict[str, Any] = {"condition": cond, "kind": asked["kind"], "outside_validity": outside}
         if isinstance(outcome, TrimPoint):
-            row.update(success=True, message="", residual=outcome.residual, iterations=outcome.iterations,
-                       solve_time=outcome.solve_time, **outcome.values(), gamma=next(gammas),
-                       turn_rate=float(outcome.xdot[X.index("psi")]))  # fmt: skip
+            row.update(
+                success=True,
+                message="",
+                residual=outcome.residual,
+                iterations=outcome.iterations,
+                solve_time=outcome.solve_time,
+                **outcome.values(),
+                gamma=next(gammas),
+                turn_rate=float(outcome.xdot[X.index("psi")]),
+            )
         else:
             values = dict.fromkeys(VALUE_NAMES, np.nan)
             values.update(V=asked["V"], H=asked["H"])
-            row.update(success=False, message=str(outcome), residual=np.nan, iterations=0, solve_time=np.nan,
-                       **values, gamma=asked["gamma"], turn_rate=asked["turn_rate"])  # fmt: skip
+            row.update(
+                success=False,
+                message=str(outcome),
+                residual=np.nan,
+                iterations=0,
+                solve_time=np.nan,
+                **values,
+                gamma=asked["gamma"],
+                turn_rate=asked["turn_rate"],
+            )
         rows.append(row)
     import pandas as pd
 
@@ -441,8 +485,9 @@ def _performance(
     if V_range is not None:
         lo, hi = (float(v) for v in V_range)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
-            raise ParameterError("V_range", V_range, f"V_range = {V_range!r} must be two finite speeds 0 < low < high "
-                                 "[m/s]")
+            raise ParameterError(
+                "V_range", V_range, f"V_range = {V_range!r} must be two finite speeds 0 < low < high [m/s]"
+            )
         V_range = (lo, hi)
     problem = _problem(model, cond, objective)
     P = np.array(cond.parameter_values())

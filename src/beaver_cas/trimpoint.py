@@ -42,8 +42,18 @@ PHI_MAX = math.radians(80.0)
 MAX_FILE_BYTES = 1 << 20
 """Largest trim file read [bytes] (1 MiB; a saved trim takes about 2 KiB)."""
 FILE_KEYS: tuple[str, ...] = (
-    "schema", "schema_version", "aircraft_fingerprint", "condition", "x", "u", "xdot", "residual", "iterations",
-    "solve_time", "status", "active_bounds",
+    "schema",
+    "schema_version",
+    "aircraft_fingerprint",
+    "condition",
+    "x",
+    "u",
+    "xdot",
+    "residual",
+    "iterations",
+    "solve_time",
+    "status",
+    "active_bounds",
 )
 """The keys of a trim file besides its checksum ``sha256``, each required; any other key is refused."""
 _STATE_MATCH = 1e-9
@@ -221,8 +231,10 @@ class TrimPoint:
         return cls(condition, x, u, xdot, trim_residual(xdot), aircraft_fingerprint=model.aircraft.fingerprint, **meta)
 
     def __str__(self) -> str:
-        summary = (f"  residual {self.residual:.2e}, {self.iterations} iterations, {self.solve_time * 1e3:.2f} ms, "
-                   f"{self.status}")  # fmt: skip
+        summary = (
+            f"  residual {self.residual:.2e}, {self.iterations} iterations, {self.solve_time * 1e3:.2f} ms, "
+            f"{self.status}"
+        )
         lines = [f"{self.condition}", summary]
         for name, value in self.values().items():
             lines.append(f"  {name:6s} {value: .10g}")

@@ -96,43 +96,46 @@ class Signals(tuple[SignalInfo, ...]):
         return super().__getitem__(key)
 
 
-STATES: Signals = Signals((
-    SignalInfo("V", "m/s", "true airspeed"),
-    SignalInfo("alpha", "rad", "angle of attack"),
-    SignalInfo("beta", "rad", "sideslip angle"),
-    SignalInfo("p", "rad/s", "roll rate (body x)"),
-    SignalInfo("q", "rad/s", "pitch rate (body y)"),
-    SignalInfo("r", "rad/s", "yaw rate (body z)"),
-    SignalInfo("psi", "rad", "yaw (heading) angle"),
-    SignalInfo("theta", "rad", "pitch angle"),
-    SignalInfo("phi", "rad", "roll angle"),
-    SignalInfo("xe", "m", "position north (Earth x)"),
-    SignalInfo("ye", "m", "position east (Earth y)"),
-    SignalInfo("H", "m", "altitude above sea level"),
-))
+STATES: Signals = Signals(
+    (
+        SignalInfo("V", "m/s", "true airspeed"),
+        SignalInfo("alpha", "rad", "angle of attack"),
+        SignalInfo("beta", "rad", "sideslip angle"),
+        SignalInfo("p", "rad/s", "roll rate (body x)"),
+        SignalInfo("q", "rad/s", "pitch rate (body y)"),
+        SignalInfo("r", "rad/s", "yaw rate (body z)"),
+        SignalInfo("psi", "rad", "yaw (heading) angle"),
+        SignalInfo("theta", "rad", "pitch angle"),
+        SignalInfo("phi", "rad", "roll angle"),
+        SignalInfo("xe", "m", "position north (Earth x)"),
+        SignalInfo("ye", "m", "position east (Earth y)"),
+        SignalInfo("H", "m", "altitude above sea level"),
+    )
+)
 """The 12 states, in FDC's order (index them by position or by name: ``STATES.index('phi')``)."""
 
-INPUTS: Signals = Signals((
-    SignalInfo("de", "rad", "elevator deflection, positive trailing edge down"),
-    SignalInfo("da", "rad", "aileron deflection (right minus left), positive rolls left"),
-    SignalInfo("dr", "rad", "rudder deflection, positive trailing edge left"),
-    SignalInfo("df", "rad", "flap deflection, positive down"),
-    SignalInfo("n", "RPM", "engine speed"),
-    SignalInfo("pz", '"Hg', "manifold pressure"),
-    SignalInfo("uw", "m/s", "air-mass velocity over the ground along body x"),
-    SignalInfo("vw", "m/s", "air-mass velocity over the ground along body y"),
-    SignalInfo("ww", "m/s", "air-mass velocity over the ground along body z"),
-    SignalInfo("uw_dot", "m/s^2", "rate of change of uw in the body axes"),
-    SignalInfo("vw_dot", "m/s^2", "rate of change of vw in the body axes"),
-    SignalInfo("ww_dot", "m/s^2", "rate of change of ww in the body axes"),
-))
+INPUTS: Signals = Signals(
+    (
+        SignalInfo("de", "rad", "elevator deflection, positive trailing edge down"),
+        SignalInfo("da", "rad", "aileron deflection (right minus left), positive rolls left"),
+        SignalInfo("dr", "rad", "rudder deflection, positive trailing edge left"),
+        SignalInfo("df", "rad", "flap deflection, positive down"),
+        SignalInfo("n", "RPM", "engine speed"),
+        SignalInfo("pz", '"Hg', "manifold pressure"),
+        SignalInfo("uw", "m/s", "air-mass velocity over the ground along body x"),
+        SignalInfo("vw", "m/s", "air-mass velocity over the ground along body y"),
+        SignalInfo("ww", "m/s", "air-mass velocity over the ground along body z"),
+        SignalInfo("uw_dot", "m/s^2", "rate of change of uw in the body axes"),
+        SignalInfo("vw_dot", "m/s^2", "rate of change of vw in the body axes"),
+        SignalInfo("ww_dot", "m/s^2", "rate of change of ww in the body axes"),
+    )
+)
 """The 12 inputs, in FDC's order (index them by position or by name: ``INPUTS.index('pz')``)."""
 
 STATE_NAMES: tuple[str, ...] = STATES.names
 """The names of the 12 states, in order: ``STATE_NAMES.index('phi')`` is 8."""
 INPUT_NAMES: tuple[str, ...] = INPUTS.names
 """The names of the 12 inputs, in order."""
-
 
 
 @dataclasses.dataclass(frozen=True)
@@ -229,22 +232,32 @@ class Parts:
         return ca.vertcat(*(parts[name] for name in self.sizes)) if self.sizes else ca.SX(0, 1)
 
 
-X = Layout(STATES, MappingProxyType({
-    "dynamic": ("V", "r"),      # the six states of the force and moment equations (zero in a trim)
-    "air": ("V", "beta"),       # V, alpha, beta
-    "rates": ("p", "r"),        # body rates
-    "attitude": ("psi", "phi"),  # Euler angles
-    "position": ("xe", "H"),    # north, east, altitude
-}))  # fmt: skip
+X = Layout(
+    STATES,
+    MappingProxyType(
+        {
+            "dynamic": ("V", "r"),  # the six states of the force and moment equations (zero in a trim)
+            "air": ("V", "beta"),  # V, alpha, beta
+            "rates": ("p", "r"),  # body rates
+            "attitude": ("psi", "phi"),  # Euler angles
+            "position": ("xe", "H"),  # north, east, altitude
+        }
+    ),
+)
 """Layout of the state vector x: ``X.index('H')`` is 11, ``X.slice('position')`` is x[9:12]."""
 
-U = Layout(INPUTS, MappingProxyType({
-    "controls": ("de", "pz"),     # control surfaces and engine
-    "surfaces": ("de", "df"),
-    "engine": ("n", "pz"),
-    "wind": ("uw", "ww"),         # air-mass velocity along the body axes
-    "wind_rates": ("uw_dot", "ww_dot"),
-}))  # fmt: skip
+U = Layout(
+    INPUTS,
+    MappingProxyType(
+        {
+            "controls": ("de", "pz"),  # control surfaces and engine
+            "surfaces": ("de", "df"),
+            "engine": ("n", "pz"),
+            "wind": ("uw", "ww"),  # air-mass velocity along the body axes
+            "wind_rates": ("uw_dot", "ww_dot"),
+        }
+    ),
+)
 """Layout of the input vector u: ``U.slice('wind')`` is u[6:9], ``U.slice('wind_rates')`` u[9:12]."""
 
 N_X = X.size

@@ -33,8 +33,12 @@ WIND_MAX = DOMAIN["uw"].hi
 def _within_domain(parameter: str, value: float, peak: float, scale: float = 1.0) -> None:
     """A `ParameterError` if a wind model's largest speed ``peak`` [m/s] exceeds `WIND_MAX`."""
     if peak > WIND_MAX:
-        raise ParameterError(parameter, value, f"{parameter} = {value!r} gives {peak:.4g} m/s, beyond the model's wind "
-                             f"domain of {WIND_MAX:g} m/s per axis (valid: {parameter} <= {WIND_MAX / scale:.4g})")
+        raise ParameterError(
+            parameter,
+            value,
+            f"{parameter} = {value!r} gives {peak:.4g} m/s, beyond the model's wind "
+            f"domain of {WIND_MAX:g} m/s per axis (valid: {parameter} <= {WIND_MAX / scale:.4g})",
+        )
 
 
 class Wind:
@@ -67,8 +71,9 @@ class ConstantWind(Wind):
         object.__setattr__(self, "from_deg", require_finite("ConstantWind.from_deg", self.from_deg))
         object.__setattr__(self, "down", require_finite("ConstantWind.down", self.down))
         if self.speed < 0.0:
-            raise ParameterError("ConstantWind.speed", self.speed, f"ConstantWind.speed = {self.speed!r} must be >= 0 "
-                                 "m/s")
+            raise ParameterError(
+                "ConstantWind.speed", self.speed, f"ConstantWind.speed = {self.speed!r} must be >= 0 m/s"
+            )
         _within_domain("ConstantWind.speed", self.speed, math.hypot(self.speed, self.down))
         _within_domain("ConstantWind.down", self.down, math.hypot(self.speed, self.down))
 
@@ -89,7 +94,7 @@ class ConstantWind(Wind):
 
 @dataclasses.dataclass(frozen=True)
 class BoundaryLayerWind(Wind):
-    """Boundary-layer wind shear (AGARD R-632, FDC's BLwind), clipped at zero (FDC's profile turns negative below 0.03 m).
+    """Boundary-layer wind shear (AGARD R-632, FDC's BLwind), clipped at zero (FDC's is negative below 0.03 m).
 
     V_w(h) = speed_ref · (h^0.2545 − 0.4097)/1.3470 with h the height above ``ground`` [m]
     held within [0, 300] m: 1.0 × speed_ref at 9.14 m (30 ft), 2.866 × at 300 m and above,
@@ -111,8 +116,11 @@ class BoundaryLayerWind(Wind):
         object.__setattr__(self, "from_deg", require_finite("BoundaryLayerWind.from_deg", self.from_deg))
         object.__setattr__(self, "ground", require_finite("BoundaryLayerWind.ground", self.ground))
         if self.speed_ref < 0.0:
-            raise ParameterError("BoundaryLayerWind.speed_ref", self.speed_ref, "BoundaryLayerWind.speed_ref = "
-                                 f"{self.speed_ref!r} must be >= 0 m/s")
+            raise ParameterError(
+                "BoundaryLayerWind.speed_ref",
+                self.speed_ref,
+                f"BoundaryLayerWind.speed_ref = {self.speed_ref!r} must be >= 0 m/s",
+            )
         peak = float(self.profile(300.0))
         _within_domain("BoundaryLayerWind.speed_ref", self.speed_ref, peak * self.speed_ref, peak)
 
@@ -126,8 +134,14 @@ class BoundaryLayerWind(Wind):
         return north, east, 0.0
 
 
-_AXES = {"u": (1.0, 0.0, 0.0), "v": (0.0, 1.0, 0.0), "w": (0.0, 0.0, 1.0),
-         "north": (1.0, 0.0, 0.0), "east": (0.0, 1.0, 0.0), "down": (0.0, 0.0, 1.0)}
+_AXES = {
+    "u": (1.0, 0.0, 0.0),
+    "v": (0.0, 1.0, 0.0),
+    "w": (0.0, 0.0, 1.0),
+    "north": (1.0, 0.0, 0.0),
+    "east": (0.0, 1.0, 0.0),
+    "down": (0.0, 0.0, 1.0),
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -165,14 +179,20 @@ class Gust(Wind):
             raise ParameterError("Gust.start", self.start, f"Gust.start = {self.start!r} must be >= 0 s")
         if isinstance(self.direction, str):
             if self.direction not in _AXES:
-                raise ParameterError("Gust.direction", self.direction, f"Gust.direction = {self.direction!r}; valid: "
-                                     f"{', '.join(_AXES)} or a unit vector")
+                raise ParameterError(
+                    "Gust.direction",
+                    self.direction,
+                    f"Gust.direction = {self.direction!r}; valid: {', '.join(_AXES)} or a unit vector",
+                )
         else:
             vec = _triple("Gust", "direction", self.direction)
             norm = math.sqrt(sum(v * v for v in vec))
             if abs(norm - 1.0) > 1e-9:
-                raise ParameterError("Gust.direction", self.direction, f"Gust.direction = {self.direction!r} must be "
-                                     f"a unit vector (its norm is {norm:g})")
+                raise ParameterError(
+                    "Gust.direction",
+                    self.direction,
+                    f"Gust.direction = {self.direction!r} must be a unit vector (its norm is {norm:g})",
+                )
             object.__setattr__(self, "direction", vec)
 
     @property
@@ -210,7 +230,7 @@ def _triple(owner: str, name: str, value: object) -> tuple[float, float, float]:
 
 @dataclasses.dataclass(frozen=True)
 class Dryden:
-    """Dryden turbulence along the body axes, output standard deviation ``sigma`` (normalised filters, seeded band-limited white noise).
+    """Dryden turbulence along the body axes of standard deviation ``sigma`` (normalised filters, seeded noise).
 
     Filters (unit two-sided white noise in): H_u = σ_u √(2L_u/V)/(1 + (L_u/V)s),
     H_v = σ_v √(L_v/V)(1 + √3 (L_v/V)s)/(1 + (L_v/V)s)², H_w like H_v. Their coefficients follow
@@ -239,8 +259,9 @@ class Dryden:
             raise ParameterError("Dryden.L", self.L, f"Dryden.L = {self.L!r} must be > 0 m")
         object.__setattr__(self, "sample_time", require_finite("Dryden.sample_time", self.sample_time))
         if self.sample_time <= 0.0:
-            raise ParameterError("Dryden.sample_time", self.sample_time, f"Dryden.sample_time = {self.sample_time!r} "
-                                 "must be > 0 s")
+            raise ParameterError(
+                "Dryden.sample_time", self.sample_time, f"Dryden.sample_time = {self.sample_time!r} must be > 0 s"
+            )
 
     @classmethod
     def mil_low_altitude(cls, h: float, W20: float, sample_time: float = 0.1) -> Dryden:
@@ -297,8 +318,11 @@ class Dryden:
         """
         xt, w = ca.SX.sym("xt", self.n_states), ca.SX.sym("w", 3)
         xdot, vel, _ = self.dynamics(xt, w, V)
-        jac = ca.Function("turbulence_jacobians", [xt, w], [ca.jacobian(xdot, xt), ca.jacobian(xdot, w),
-                                                           ca.jacobian(vel, xt), ca.jacobian(vel, w)])
+        jac = ca.Function(
+            "turbulence_jacobians",
+            [xt, w],
+            [ca.jacobian(xdot, xt), ca.jacobian(xdot, w), ca.jacobian(vel, xt), ca.jacobian(vel, w)],
+        )
         A, B, C, D = (np.asarray(m) for m in jac(np.zeros(self.n_states), np.zeros(3)))
         return A, B, C, D
 
@@ -309,5 +333,6 @@ class Dryden:
         """
         import control
 
-        return control.ss(*self.filter_matrices(V), inputs=["w_u", "w_v", "w_w"], outputs=["u_g", "v_g", "w_g"],
-                          name="dryden")
+        return control.ss(
+            *self.filter_matrices(V), inputs=["w_u", "w_v", "w_w"], outputs=["u_g", "v_g", "w_g"], name="dryden"
+        )

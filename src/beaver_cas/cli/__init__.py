@@ -37,9 +37,23 @@ LIBRARY: dict[str, tuple[str, str]] = {
 """The library functions the commands call: name here → (module of beaver_cas, name there)."""
 
 __all__ = [
-    "LIBRARY", "TOUR_CONDITION", "TOUR_DOUBLET", "ConditionOption",
-    "approach_metrics", "condition_from_options", "condition_options", "export", "heading_change", "ils_approach",
-    "linearize_model", "main", "modes", "save_linear", "simulate", "simulate_batch", "trim",
+    "LIBRARY",
+    "TOUR_CONDITION",
+    "TOUR_DOUBLET",
+    "ConditionOption",
+    "approach_metrics",
+    "condition_from_options",
+    "condition_options",
+    "export",
+    "heading_change",
+    "ils_approach",
+    "linearize_model",
+    "main",
+    "modes",
+    "save_linear",
+    "simulate",
+    "simulate_batch",
+    "trim",
 ]
 
 

@@ -37,8 +37,15 @@ class ConditionOption(click.Option):
     for it to act. An option whose name ends in ``-deg`` takes degrees.
     """
 
-    def __init__(self, param_decls: list[str], *, kind: type[Condition] | None, field: str,
-                 needs: tuple[str, ...] = (), **attrs: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        param_decls: list[str],
+        *,
+        kind: type[Condition] | None,
+        field: str,
+        needs: tuple[str, ...] = (),
+        **attrs: Any,
+    ) -> None:
         super().__init__(param_decls, **attrs)
         self.kind = kind
         self.field = field
@@ -65,7 +72,7 @@ class ConditionOption(click.Option):
         return self.kind is None or self.kind.__name__ == owner
 
     def in_unit(self, message: str, typed: Any, parameter: str) -> str:
-        """``message``, a refusal of ``parameter`` given as ``typed``, in degrees for a range of an option in degrees."""
+        """``message``, a refusal of ``parameter`` given as ``typed``, in degrees for an option in degrees."""
         if not self.in_degrees:
             return message
         field = self.declaration
@@ -79,8 +86,9 @@ class ConditionOption(click.Option):
         return f"{parameter} = {typed!r} {unit} is outside the valid range {shown}"
 
 
-def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any], where: str,
-                      names: Mapping[str, str]) -> ConditionOption:  # fmt: skip
+def _condition_option(
+    kind: type[Condition] | None, field: dataclasses.Field[Any], where: str, names: Mapping[str, str]
+) -> ConditionOption:
     """The option of ``field`` (named ``where`` in errors) of condition class ``kind`` (None: a common field).
 
     ``names`` are the options (Python names) of the fields of ``kind`` that declare one.
@@ -88,25 +96,36 @@ def _condition_option(kind: type[Condition] | None, field: dataclasses.Field[Any
     option: str = field.metadata["option"]
     unit: str = field.metadata.get("unit", "")
     if (unit in DEGREES) != option.endswith("-deg"):
-        raise ParameterTypeError(where, option, f"{where}: its option --{option} must end in -deg exactly when the "
-                                 "field is in rad or rad/s (the option takes degrees), but the field is in "
-                                 f"{unit or 'no unit'}")
+        raise ParameterTypeError(
+            where,
+            option,
+            f"{where}: its option --{option} must end in -deg exactly when the "
+            "field is in rad or rad/s (the option takes degrees), but the field is in "
+            f"{unit or 'no unit'}",
+        )
     missing = [n for n in field.metadata["needs"] if n not in names]
     if missing:
-        raise ParameterTypeError(where, missing, f"{where} needs {', '.join(missing)}, which declare no option: "
-                                 f"valid: {', '.join(names)}")
+        raise ParameterTypeError(
+            where, missing, f"{where} needs {', '.join(missing)}, which declare no option: valid: {', '.join(names)}"
+        )
     attrs: dict[str, Any] = {"default": None}
     if "choices" in field.metadata:
-        attrs.update(type=click.Choice(field.metadata["choices"]), help=f"{field.metadata['help']}. "
-                     f"Default: {field.default}.")  # fmt: skip
+        attrs.update(
+            type=click.Choice(field.metadata["choices"]), help=f"{field.metadata['help']}. Default: {field.default}."
+        )
     else:
         attrs.update(type=float, help=f"{field.metadata['help']} [{DEGREES.get(unit, unit)}]{_range_text(field)}.")
     if kind is None:
         default = _COMMON_DEFAULTS.get(field.name, field.default)
         if default is not None and default is not dataclasses.MISSING:
             attrs.update(default=math.degrees(default) if unit in DEGREES else default, show_default=True)
-    return ConditionOption([f"--{option}", option.replace("-", "_")], kind=kind, field=field.name,
-                           needs=tuple(names[n] for n in field.metadata["needs"]), **attrs)  # fmt: skip
+    return ConditionOption(
+        [f"--{option}", option.replace("-", "_")],
+        kind=kind,
+        field=field.name,
+        needs=tuple(names[n] for n in field.metadata["needs"]),
+        **attrs,
+    )
 
 
 def _range_text(field: dataclasses.Field[Any]) -> str:
@@ -153,8 +172,11 @@ def condition_options() -> list[ConditionOption]:
             where = f"{(kind or Condition).__name__}.{field.name}"
             option = _condition_option(kind, field, where, names)
             if option.opts[0] in owners:
-                raise ParameterTypeError(where, option.opts[0], f"{where}: the option {option.opts[0]} is already "
-                                         f"that of {owners[option.opts[0]]}")
+                raise ParameterTypeError(
+                    where,
+                    option.opts[0],
+                    f"{where}: the option {option.opts[0]} is already that of {owners[option.opts[0]]}",
+                )
             owners[option.opts[0]] = where
             options.append(option)
     return options

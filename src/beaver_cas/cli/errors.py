@@ -30,11 +30,20 @@ from ..errors import (
 from .conditions import ConditionOption, condition_text
 
 _FIELD_OPTIONS = {
-    "inputs": "input_specs", "turn": "turn_deg", "bank_max": "bank_max_deg", "seeds": "runs", "signals": "signal_list"
+    "inputs": "input_specs",
+    "turn": "turn_deg",
+    "bank_max": "bank_max_deg",
+    "seeds": "runs",
+    "signals": "signal_list",
 }
 """Option (Python name) of each library argument whose name differs (flight-condition fields: `ConditionOption`)."""
 _USER_ERRORS = (
-    TrimFileError, AircraftDataError, LinearModelFileError, BatchFileError, ModelInputError, AircraftMismatchError
+    TrimFileError,
+    AircraftDataError,
+    LinearModelFileError,
+    BatchFileError,
+    ModelInputError,
+    AircraftMismatchError,
 )
 """The library's errors, besides `ParameterError`, that are a user's mistake (exit 2)."""
 _NEEDS = (("seed", ("turbulence", "ils_noise")),)
@@ -90,8 +99,11 @@ def _refuse_ignored_options(ctx: click.Context) -> None:
     if _given(ctx, "trim_file"):
         ignored = [p.opts[0] for p in conditions if _given(ctx, p.name)]
         if ignored:
-            raise click.UsageError(f"--trim takes the flight condition from the file, so {', '.join(ignored)} would "
-                                   "be ignored: drop them, or drop --trim to trim a new condition", ctx)
+            raise click.UsageError(
+                f"--trim takes the flight condition from the file, so {', '.join(ignored)} would "
+                "be ignored: drop them, or drop --trim to trim a new condition",
+                ctx,
+            )
     for name, needed in (*_NEEDS, *((p.name, p.needs) for p in conditions if p.needs)):
         present = [n for n in needed if any(p.name == n for p in ctx.command.params)]
         if _given(ctx, name) and present and not any(_given(ctx, n) for n in present):
@@ -125,8 +137,14 @@ def _usage_error(ctx: click.Context, exc: Exception, parameter: str) -> click.Us
     return bad(name, message)
 
 
-def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
-                  file: object = None, line: str | None = None) -> None:  # fmt: skip
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: object = None,
+    line: str | None = None,
+) -> None:
     """Print a warning as one line on stderr (no source line)."""
     click.echo(f"Warning: {category.__name__}: {message}", err=True)
 

@@ -81,8 +81,12 @@ class OutputPath(click.Path):
 
             kinds = FigureCanvasBase.get_supported_filetypes()
             if path.suffix.lower().lstrip(".") not in kinds:
-                self.fail(f"{str(path)!r}: the suffix {path.suffix!r} is not a plot file type; valid: "
-                          f"{', '.join('.' + k for k in sorted(kinds))}", param, ctx)  # fmt: skip
+                self.fail(
+                    f"{str(path)!r}: the suffix {path.suffix!r} is not a plot file type; valid: "
+                    f"{', '.join('.' + k for k in sorted(kinds))}",
+                    param,
+                    ctx,
+                )
         return path
 
 
@@ -94,9 +98,7 @@ class LibraryOption(click.Option):
     is imported then, not with the command line.
     """
 
-    def __init__(
-        self, param_decls: Sequence[str], *, library: Callable[[], Mapping[str, Any]], **attrs: Any
-    ) -> None:
+    def __init__(self, param_decls: Sequence[str], *, library: Callable[[], Mapping[str, Any]], **attrs: Any) -> None:
         super().__init__(param_decls, **attrs)
         self._library: Callable[[], Mapping[str, Any]] | None = library
 
@@ -111,7 +113,9 @@ class LibraryOption(click.Option):
         self._resolve()
         return super().get_help_record(ctx)
 
-    def handle_parse_result(self, ctx: click.Context, opts: Mapping[str, Any], args: list[str]) -> tuple[Any, list[str]]:
+    def handle_parse_result(
+        self, ctx: click.Context, opts: Mapping[str, Any], args: list[str]
+    ) -> tuple[Any, list[str]]:
         self._resolve()
         return super().handle_parse_result(ctx, opts, args)
 

@@ -1,4 +1,4 @@
-"""What the commands print: rich tables of the aircraft, the signals, a trim and a run (imported when a command runs)."""
+"""What the commands print: rich tables of the aircraft, the signals, a trim and a run (imported when needed)."""
 
 from __future__ import annotations
 
@@ -41,9 +41,20 @@ def data_tables(ac: Aircraft) -> list[Table]:
     general.add_column("quantity")
     general.add_column("value", justify="right")
     general.add_column("unit")
-    for name, unit in (("cbar", "m"), ("b", "m"), ("S", "m^2"), ("m", "kg"), ("Ix", "kg m^2"), ("Iy", "kg m^2"),
-                       ("Iz", "kg m^2"), ("Jxy", "kg m^2"), ("Jxz", "kg m^2"), ("Jyz", "kg m^2"),
-                       ("V_min", "m/s"), ("V_max", "m/s")):  # fmt: skip
+    for name, unit in (
+        ("cbar", "m"),
+        ("b", "m"),
+        ("S", "m^2"),
+        ("m", "kg"),
+        ("Ix", "kg m^2"),
+        ("Iy", "kg m^2"),
+        ("Iz", "kg m^2"),
+        ("Jxy", "kg m^2"),
+        ("Jxz", "kg m^2"),
+        ("Jyz", "kg m^2"),
+        ("V_min", "m/s"),
+        ("V_max", "m/s"),
+    ):
         general.add_row(name, f"{getattr(ac, name):.6g}", unit)
     for name, (lo, hi) in ac.limits.input_bounds().items():
         unit = "deg" if name in ("de", "da", "dr", "df") else ("RPM" if name == "n" else '"Hg')

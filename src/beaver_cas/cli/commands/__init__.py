@@ -26,6 +26,16 @@ COMMANDS = (
 """The commands of the ``beaver-cas`` group (its help lists them alphabetically)."""
 
 __all__ = [
-    "COMMANDS", "TOUR_CONDITION", "TOUR_DOUBLET", "approach_command", "batch_command",
-    "codegen_command", "linearize_command", "model", "optimize_command", "simulate_command", "tour", "trim_command",
+    "COMMANDS",
+    "TOUR_CONDITION",
+    "TOUR_DOUBLET",
+    "approach_command",
+    "batch_command",
+    "codegen_command",
+    "linearize_command",
+    "model",
+    "optimize_command",
+    "simulate_command",
+    "tour",
+    "trim_command",
 ]

@@ -14,18 +14,34 @@ from ..options import OutputPath, dryden, turbulence_option
 
 
 @click.command(name="approach", cls=Command)
-@click.option("--intercept-deg", type=float, default=30.0, show_default=True,
-              help="Intercept heading, right of the runway heading [deg].")
+@click.option(
+    "--intercept-deg",
+    type=float,
+    default=30.0,
+    show_default=True,
+    help="Intercept heading, right of the runway heading [deg].",
+)
 @turbulence_option
 @click.option("--ils-noise", is_flag=True, help="ILS noise on the localiser and glideslope (NASA CR-2022).")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Seed of the turbulence and ILS noise.")
-@click.option("--plot", type=OutputPath(plot=True), default=None,
-              help="Save the ground track, vertical profile and deviations (PNG).")
-@click.option("--csv", "csv_path", type=OutputPath(), default=None,
-              help="Save the time histories of the approach (CSV, columns with units).")
-def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: bool, seed: int, plot: Path | None,
-                     csv_path: Path | None) -> None:  # fmt: skip
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the turbulence and ILS noise."
+)
+@click.option(
+    "--plot",
+    type=OutputPath(plot=True),
+    default=None,
+    help="Save the ground track, vertical profile and deviations (PNG).",
+)
+@click.option(
+    "--csv",
+    "csv_path",
+    type=OutputPath(),
+    default=None,
+    help="Save the time histories of the approach (CSV, columns with units).",
+)
+def approach_command(
+    intercept_deg: float, turbulence: float | None, ils_noise: bool, seed: int, plot: Path | None, csv_path: Path | None
+) -> None:
     """The automatic ILS approach: LOC and GS armed, captured and tracked down to 15 m above the threshold.
 
     The Beaver starts trimmed at 45 m/s, 8 km before the threshold, 400 m above it and 800 m left of
@@ -56,12 +72,15 @@ def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: 
     if math.isnan(metrics["t_60"]):
         console.print(f"did not come down to {GATE_HEIGHT:g} m above the threshold")
     else:
-        gate = Table(title=f"At {GATE_HEIGHT:g} m above the threshold (t = {metrics['t_60']:.2f} s)",
-                     title_justify="left")  # fmt: skip
+        gate = Table(
+            title=f"At {GATE_HEIGHT:g} m above the threshold (t = {metrics['t_60']:.2f} s)", title_justify="left"
+        )
         for col in ("deviation", "value [m]", "limit [m]", "verdict"):
             gate.add_column(escape(col), justify="left" if col in ("deviation", "verdict") else "right")
-        for label, key, limit in (("yf, right of the centreline", "yf_60", limits[0]),
-                                  ("d_gs, above the glide path", "d_gs_60", limits[1])):  # fmt: skip
+        for label, key, limit in (
+            ("yf, right of the centreline", "yf_60", limits[0]),
+            ("d_gs, above the glide path", "d_gs_60", limits[1]),
+        ):
             value = metrics[key]
             gate.add_row(label, f"{value:+.2f}", f"±{limit:g}", "within" if abs(value) <= limit else "OUTSIDE")
         console.print(gate)
@@ -77,5 +96,6 @@ def approach_command(intercept_deg: float, turbulence: float | None, ils_noise: 
     if not metrics["completed"]:
         files = ", ".join(map(str, written))
         kept = f"; {files} {'holds' if len(written) == 1 else 'hold'} the run up to there" if written else ""
-        raise click.ClickException(f"the approach did not come down to the threshold: "
-                                   f"{res.run.stopped or 'the run ended first'}{kept}")  # fmt: skip
+        raise click.ClickException(
+            f"the approach did not come down to the threshold: {res.run.stopped or 'the run ended first'}{kept}"
+        )

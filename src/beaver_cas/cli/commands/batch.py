@@ -38,33 +38,68 @@ def _chunk() -> dict[str, Any]:
 
 
 @click.command(name="batch", cls=Command)
-@click.option("--trim", "trim_file", type=InputFile(), default=None,
-              help="Initial trim (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
+@click.option(
+    "--trim",
+    "trim_file",
+    type=InputFile(),
+    default=None,
+    help="Initial trim (a file from `beaver-cas trim --out`); otherwise the trim options define one.",
+)
 @click.option("--t-final", type=float, default=60.0, show_default=True, help="End time of every run [s].")
 @click.option("--dt", type=float, default=0.1, show_default=True, help="Output spacing [s].")
 @turbulence_option
 @wind_option
-@click.option("--input", "input_specs", multiple=True, metavar="NAME=KIND:AMP[deg]:START[:DURATION]",
-              help="Input deviation of every run, e.g. de=doublet:2deg:1:2. Repeatable.")
-@click.option("--runs", type=click.IntRange(min=1), default=100, show_default=True,
-              help="Number of runs, seeded --first-seed, --first-seed + 1, ...")
+@click.option(
+    "--input",
+    "input_specs",
+    multiple=True,
+    metavar="NAME=KIND:AMP[deg]:START[:DURATION]",
+    help="Input deviation of every run, e.g. de=doublet:2deg:1:2. Repeatable.",
+)
+@click.option(
+    "--runs",
+    type=click.IntRange(min=1),
+    default=100,
+    show_default=True,
+    help="Number of runs, seeded --first-seed, --first-seed + 1, ...",
+)
 @click.option("--first-seed", type=click.IntRange(min=0), default=1, show_default=True, help="Seed of the first run.")
-@click.option("--signals", "signal_list", default=None,
-              help="Comma-separated signals to keep (default: every state, input and output).")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="Run on this Dask scheduler, e.g. tcp://host:8786.")
-@click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Run on a local Dask cluster of this many worker processes.")
-@click.option("--chunk", cls=LibraryOption, library=_chunk, type=click.IntRange(min=1), show_default=True,
-              help="Runs per task.")
+@click.option(
+    "--signals",
+    "signal_list",
+    default=None,
+    help="Comma-separated signals to keep (default: every state, input and output).",
+)
+@click.option("--scheduler", default=None, metavar="ADDRESS", help="Run on this Dask scheduler, e.g. tcp://host:8786.")
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Run on a local Dask cluster of this many worker processes.",
+)
+@click.option(
+    "--chunk", cls=LibraryOption, library=_chunk, type=click.IntRange(min=1), show_default=True, help="Runs per task."
+)
 @click.option("--out", type=OutputPath(), required=True, help="Save the runs (Parquet, one long table).")
 @trim_options
 @aircraft_option
 def batch_command(
-    aircraft_path: Path | None, trim_file: Path | None, t_final: float, dt: float, turbulence: float | None,
-    wind_spec: str | None, input_specs: tuple[str, ...], runs: int, first_seed: int, signal_list: str | None,
-    scheduler: str | None, workers: int | None, chunk: int, out: Path, **options: object,
-) -> None:  # fmt: skip
+    aircraft_path: Path | None,
+    trim_file: Path | None,
+    t_final: float,
+    dt: float,
+    turbulence: float | None,
+    wind_spec: str | None,
+    input_specs: tuple[str, ...],
+    runs: int,
+    first_seed: int,
+    signal_list: str | None,
+    scheduler: str | None,
+    workers: int | None,
+    chunk: int,
+    out: Path,
+    **options: object,
+) -> None:
     """Monte Carlo: many seeded runs from one trim, here or on a Dask cluster, saved as Parquet.
 
     Runs that stop early are rows of the file with their reason; the summary counts them.
@@ -83,9 +118,20 @@ def batch_command(
     point = operating_point(m, trim_file, options)
     console = Console()
     with _cluster(scheduler, workers) as client:
-        result = cli.simulate_batch(point, t_final, seeds=list(range(first_seed, first_seed + runs)),
-                                    inputs=[signals], dt=dt, wind=winds, turbulence=turb, model=m, signals=keep,
-                                    client=client, chunk=chunk, progress=True)  # fmt: skip
+        result = cli.simulate_batch(
+            point,
+            t_final,
+            seeds=list(range(first_seed, first_seed + runs)),
+            inputs=[signals],
+            dt=dt,
+            wind=winds,
+            turbulence=turb,
+            model=m,
+            signals=keep,
+            client=client,
+            chunk=chunk,
+            progress=True,
+        )
     result.to_parquet(out)
     console.print(f"Initial trim: {condition_text(point.condition)}")
     table = Table()
@@ -109,6 +155,8 @@ def _cluster(scheduler: str | None, workers: int | None) -> Iterator[Any]:
         with user_value("scheduler"), Client(scheduler, timeout="10s") as client:
             yield client
         return
-    with (LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
-          Client(cluster) as client):  # fmt: skip
+    with (
+        LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
         yield client

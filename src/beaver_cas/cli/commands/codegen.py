@@ -29,8 +29,13 @@ def _prefix() -> dict[str, Any]:
 @click.command(name="codegen", cls=Command)
 @click.option("--out", type=OutputPath(folder=True), required=True, help="Folder to write.")
 @click.option("--functions", cls=LibraryOption, library=_functions, show_default=True)
-@click.option("--prefix", cls=LibraryOption, library=_prefix, show_default=True,
-              help="Start of every generated C symbol (letters, digits, _; '' for the bare names).")
+@click.option(
+    "--prefix",
+    cls=LibraryOption,
+    library=_prefix,
+    show_default=True,
+    help="Start of every generated C symbol (letters, digits, _; '' for the bare names).",
+)
 @aircraft_option
 def codegen_command(out: Path, functions: str, prefix: str, aircraft_path: Path | None) -> None:
     """Export the model as dependency-free C99 (CasADi CodeGenerator) with an example and README.

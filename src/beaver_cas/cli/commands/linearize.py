@@ -25,9 +25,14 @@ def _states_help() -> dict[str, Any]:
 
 
 @click.command(name="linearize", cls=Command)
-@click.option("--trim", "trim_file", type=InputFile(), default=None,
-              help="Operating point: a trim file from `beaver-cas trim --out`. Otherwise the trim options below "
-                   "define a condition that is trimmed first.")
+@click.option(
+    "--trim",
+    "trim_file",
+    type=InputFile(),
+    default=None,
+    help="Operating point: a trim file from `beaver-cas trim --out`. Otherwise the trim options below "
+    "define a condition that is trimmed first.",
+)
 @click.option("--states", cls=LibraryOption, library=_states_help, default=None)
 @click.option("--inputs", default=None, help="Comma-separated inputs. Default: all (or the subsystem's).")
 @click.option("--outputs", default=None, help=f"Comma-separated outputs (states or model outputs), or {_FDC}.")
@@ -36,9 +41,15 @@ def _states_help() -> dict[str, Any]:
 @trim_options
 @aircraft_option
 def linearize_command(
-    aircraft_path: Path | None, trim_file: Path | None, states: str | None, inputs: str | None,
-    outputs: str | None, out: Path | None, plot: Path | None, **options: object,
-) -> None:  # fmt: skip
+    aircraft_path: Path | None,
+    trim_file: Path | None,
+    states: str | None,
+    inputs: str | None,
+    outputs: str | None,
+    out: Path | None,
+    plot: Path | None,
+    **options: object,
+) -> None:
     """Linearise at a trim (exact Jacobians) and print the sizes and the modes."""
     from rich.console import Console
 
@@ -48,8 +59,7 @@ def linearize_command(
     console = Console()
     point = operating_point(m, trim_file, options)
     presets = (_FDC, *SUBSYSTEMS)
-    sys = cli.linearize_model(point, names(states, presets), names(inputs, presets), names(outputs, presets),
-                              model=m)
+    sys = cli.linearize_model(point, names(states, presets), names(inputs, presets), names(outputs, presets), model=m)
     console.print(f"Operating point: {condition_text(point.condition)}")
     console.print(f"A {sys.A.shape}, B {sys.B.shape}, C {sys.C.shape}, D {sys.D.shape}")
     console.print(f"states:  {', '.join(sys.state_labels)}")

@@ -38,25 +38,56 @@ def _methods() -> dict[str, Any]:
 
 
 @click.command(name="optimize", cls=Command)
-@click.option("--trim", "trim_file", type=InputFile(), default=None,
-              help="Start (a file from `beaver-cas trim --out`); otherwise the trim options define one.")
+@click.option(
+    "--trim",
+    "trim_file",
+    type=InputFile(),
+    default=None,
+    help="Start (a file from `beaver-cas trim --out`); otherwise the trim options define one.",
+)
 @click.option("--turn-deg", cls=LibraryOption, library=_turn_help, type=float, default=90.0, show_default=True)
 @click.option("--bank-max-deg", cls=LibraryOption, library=_bank_help, type=float, default=45.0, show_default=True)
-@click.option("--dh-max", "dH_max", type=float, default=10.0, show_default=True,
-              help="Largest altitude excursion [m]; the end is at the start's altitude.")
+@click.option(
+    "--dh-max",
+    "dH_max",
+    type=float,
+    default=10.0,
+    show_default=True,
+    help="Largest altitude excursion [m]; the end is at the start's altitude.",
+)
 @click.option("--nz-max", type=float, default=2.0, show_default=True, help="Largest load factor n_z [g].")
 @click.option("--n-intervals", type=int, default=30, show_default=True, help="Grid intervals.")
-@click.option("--method", cls=LibraryOption, library=_methods, default="collocation", show_default=True,
-              help="Transcription: direct collocation or multiple shooting (RK4).")
+@click.option(
+    "--method",
+    cls=LibraryOption,
+    library=_methods,
+    default="collocation",
+    show_default=True,
+    help="Transcription: direct collocation or multiple shooting (RK4).",
+)
 @click.option("--plot", type=OutputPath(plot=True), default=None, help="Save the trajectory's panels (PNG).")
-@click.option("--csv", "csv_path", type=OutputPath(), default=None,
-              help="Save the trajectory on its grid (CSV, columns with units).")
+@click.option(
+    "--csv",
+    "csv_path",
+    type=OutputPath(),
+    default=None,
+    help="Save the trajectory on its grid (CSV, columns with units).",
+)
 @trim_options
 @aircraft_option
 def optimize_command(
-    aircraft_path: Path | None, trim_file: Path | None, turn_deg: float, bank_max_deg: float, dH_max: float,
-    nz_max: float, n_intervals: int, method: str, plot: Path | None, csv_path: Path | None, **options: object,
-) -> None:  # fmt: skip
+    aircraft_path: Path | None,
+    trim_file: Path | None,
+    turn_deg: float,
+    bank_max_deg: float,
+    dH_max: float,
+    nz_max: float,
+    n_intervals: int,
+    method: str,
+    plot: Path | None,
+    csv_path: Path | None,
+    **options: object,
+) -> None:
     """Minimum-time heading change at constant altitude from a trim (IPOPT on the model graph).
 
     Exits 1 with IPOPT's status and the violated constraints when no optimum is found.
@@ -72,21 +103,35 @@ def optimize_command(
         require_range("bank_max", bank_max_deg, 0.0, math.degrees(BANK_MAX), "deg", open_lo=True, open_hi=True)
     m = model_of(aircraft_path)
     point = operating_point(m, trim_file, options)
-    traj = cli.heading_change(point, math.radians(turn_deg), math.radians(bank_max_deg), dH_max=dH_max,
-                              nz_max=nz_max, n_intervals=n_intervals, method=method, model=m)  # fmt: skip
+    traj = cli.heading_change(
+        point,
+        math.radians(turn_deg),
+        math.radians(bank_max_deg),
+        dH_max=dH_max,
+        nz_max=nz_max,
+        n_intervals=n_intervals,
+        method=method,
+        model=m,
+    )
     console = Console()
     console.print(f"Start: {condition_text(point.condition)}")
-    table = Table(title=f"Minimum-time heading change of {turn_deg:g} deg ({method}, {n_intervals} intervals)",
-                  title_justify="left")  # fmt: skip
+    table = Table(
+        title=f"Minimum-time heading change of {turn_deg:g} deg ({method}, {n_intervals} intervals)",
+        title_justify="left",
+    )
     for col in ("quantity", "value", "unit"):
         table.add_column(col, justify="right" if col == "value" else "left")
     H = traj["H"]
-    for name, value, unit in (("t_final", f"{traj.t_final:.6g}", "s"), ("cost", f"{traj.cost:.6g}", ""),
-                              ("iterations", str(traj.iterations), ""), ("solve_time", f"{traj.solve_time:.3g}", "s"),
-                              ("status", traj.status, ""),
-                              ("max |phi|", f"{math.degrees(np.abs(traj['phi']).max()):.4g}", "deg"),
-                              ("max nz", f"{traj['nz'].max():.4g}", "g"),
-                              ("max |H - H0|", f"{np.abs(H - H[0]).max():.4g}", "m")):  # fmt: skip
+    for name, value, unit in (
+        ("t_final", f"{traj.t_final:.6g}", "s"),
+        ("cost", f"{traj.cost:.6g}", ""),
+        ("iterations", str(traj.iterations), ""),
+        ("solve_time", f"{traj.solve_time:.3g}", "s"),
+        ("status", traj.status, ""),
+        ("max |phi|", f"{math.degrees(np.abs(traj['phi']).max()):.4g}", "deg"),
+        ("max nz", f"{traj['nz'].max():.4g}", "g"),
+        ("max |H - H0|", f"{np.abs(H - H[0]).max():.4g}", "m"),
+    ):
         table.add_row(name, value, unit)
     console.print(table)
     if plot is not None:

@@ -24,8 +24,13 @@ TOUR_DOUBLET = doublet(math.radians(2.0), 1.0, 2.0)
 
 @click.command(cls=Command)
 @aircraft_option
-@click.option("--plot", type=OutputPath(plot=True), default=Path("beaver_tour.png"),
-              show_default=True, help="Where to save the plot of the doublet response.")
+@click.option(
+    "--plot",
+    type=OutputPath(plot=True),
+    default=Path("beaver_tour.png"),
+    show_default=True,
+    help="Where to save the plot of the doublet response.",
+)
 def tour(aircraft_path: Path | None, plot: Path) -> None:
     """The main job, FDC's tour: data, trim at 45 m/s / 2000 ft, modes, an elevator doublet, its plot."""
     from rich.console import Console
