@@ -445,3 +445,25 @@ def test_the_cli_names_the_option_of_a_converted_check(args: list[str], option: 
     assert isinstance(result.exception, SystemExit) and result.exit_code == 2, result.output
     errors = [line for line in result.output.splitlines() if line.startswith("Error:")]
     assert len(errors) == 1 and errors[0].startswith(f"Error: Invalid value for '{option}':"), result.output
+
+
+def test_one_home_checks_keep_their_refusals(tmp_path: Path) -> None:
+    """require_int, the one path check, lookups by name and the ILS noise arguments (issue 23 item 8)."""
+    from beaver_cas._checks import require_int
+    from beaver_cas._files import checked_path
+
+    with pytest.raises(bc.ParameterError, match=r"^n = 0 must be an int >= 1$"):
+        require_int("n", 0, 1)
+    with pytest.raises(bc.ParameterTypeError, match=r"^n = 1.5 must be an int >= 1$"):
+        require_int("n", 1.5, 1)
+    with pytest.raises(bc.ParameterError, match="empty"):
+        checked_path("")
+    point = bc.trim(bc.WingsLevel(45.0, 1000.0))
+    with pytest.raises(bc.ParameterTypeError):
+        point.save(5)  # type: ignore[arg-type]
+    with pytest.raises(KeyError) as missing:
+        bc.STATES["x"]
+    assert isinstance(missing.value, bc.ParameterError) and "phi" in missing.value.valid
+    for kwargs in ({"filters": {}}, {"seed": -1}):
+        with pytest.raises(bc.ParameterError):
+            bc.ils_noise(1.0, **kwargs)

@@ -1,11 +1,16 @@
 """Docstrings and keyword arguments of the public API, in the style of python-control's
-tests/docstrings_test.py and tests/kwargs_test.py (no simulation: the checks read signatures and text).
+tests/docstrings_test.py and tests/kwargs_test.py (no simulation: the checks read signatures and text; the
+keyword tests kept here, for callables whose test file has none, are refused before anything runs).
 
 The API is every function and class of ``beaver_cas.__all__`` (the modules and constants of ``__all__``
 left out) with the public methods and properties a class defines or inherits from the package's own
-classes; a class's constructor is checked when the class (or a package base) defines it.
+classes; a class's constructor is checked when the class (or a package base) defines it. Then the same
+for the public functions and classes of every public module (``beaver_cas.signals``, ``actuators``,
+``sensors``, ``blocks``, ...): the module's ``__all__`` if it has one, else the names not starting with
+``_`` that the module defines; these are named with their module (``signals.pulse``,
+``closedloop.Loop.split``), a name reached from ``beaver_cas.__all__`` keeps its short name.
 
-The rule, which the code base meets today but for the exceptions listed below with their reason:
+The rule, which the code base meets today (an exception would be listed below with its reason):
 
 - every function, class, method and property has a docstring (a property may instead be an entry of
   its class's ``Attributes`` section);
@@ -14,7 +19,8 @@ The rule, which the code base meets today but for the exceptions listed below wi
   docstring as code (in single or double backquotes, also as ``name=value``) or as a one-line
   ``name : text`` entry. A bare word is not enough, since short names (``t``, ``v``, ``x``, ``H``) are
   words and symbols too. A
-  constructor parameter may be documented by the class or a package base class, a method parameter by
+  constructor parameter may be documented by the class or a package base class (also by the attribute
+  docstring of its field, a string right below ``name: type`` in the class body), a method parameter by
   the same method of a package base class;
 - ``*args`` and ``**kwargs`` are named with their stars (``**targets``), where it is said what they are
   and where they go;
@@ -29,8 +35,12 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import functools
+import importlib
 import inspect
 import re
+import textwrap
+import types
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -47,72 +57,17 @@ TESTS = Path(__file__).parent
 MISSING_DOCSTRINGS: dict[str, str] = {}
 """Public objects without a docstring (qualified name: reason). None today."""
 
-UNDOCUMENTED: dict[str, tuple[tuple[str, ...], str]] = {
-    # -- functions -------------------------------------------------------------------------------------
-    "best_climb": (("model",), "the Parameters section stops at V_range"),
-    "compiled_model": (("model",), "the docstring says what is built and cached, not from which model"),
-    "ils_approach": (("turbulence", "seed", "ils"), "the prose quotes ils_noise, point, t_final and model only"),
-    "ils_noise": (("t_final", "seed", "filters"), "'seeded' and 'the filters' in prose; only sample_time is quoted"),
-    "ils_noise_filters": (
-        ("kind", "loc_sigma", "loc_L", "gs_sigma", "gs_L"),
-        "the kinds are quoted ('agard', 'nasa') and σ, L written as symbols, not as the parameters",
-    ),
-    "jacobians": (("point", "model", "xfix"), "the docstring describes the result and its speed only"),
-    "min_power_speed": (("model",), "the Parameters section stops at V_range"),
-    "trim_sweep": (("model",), "the prose quotes chunk, client, progress and worker_timeout, not model"),
-    "vor_intercept": (
-        ("vor", "turbulence", "seed", "point", "t_final", "model"),
-        "only the default start and intercept_heading_deg are described",
-    ),
-    # -- constructors ----------------------------------------------------------------------------------
-    "BatchResult": (("data", "present", "groups"), "Attributes lists t, runs and units; the other fields are not"),
-    "ConstantWind": (("down",), "speed and from_deg are quoted, the vertical component is not"),
-    "ModelInputError": (("valid",), "Attributes lists signal and value, not the valid range"),
-    "ParameterError": (("message",), "Attributes lists parameter and value, not the message"),
-    "ParameterTypeError": (("message",), "Attributes lists parameter and value, not the message"),
-    "Signals": (("infos",), "the docstring describes the tuple, not its constructor argument"),
-    # -- methods ---------------------------------------------------------------------------------------
-    "Aircraft.from_dict": (("data",), "'a `to_dict` form' in prose"),
-    "BatchResult.load": (("path",), "'a file written by `to_parquet`' in prose"),
-    "BatchResult.quantiles": (("q", "signals"), "'quantiles' and 'all kept signals by default' in prose"),
-    "BeaverModel.cached": (("build",), "``build()`` is quoted as a call, not as the parameter"),
-    "BeaverModel.evaluate": (("u",), "x and xfix are quoted, u only in '(x, u of shape (12,))'"),
-    "BeaverModel.signal": (("name",), "'by name' in prose"),
-    "Condition.motion": (("v",), "the trim's symbols are described, not named"),
-    "ConstantWind.from_components": (("north", "east", "down"), "'velocity (north, east, down)' in prose"),
-    "Controller.from_lti": (("sys", "name"), "'a python-control system' in prose; the block's name is not mentioned"),
-    "Dryden.mil_low_altitude": (("sample_time",), "h and W20 are quoted, sample_time is not mentioned"),
-    "Dryden.noise": (("seed",), "n is quoted, the seed is not mentioned"),
-    "Environment.model_inputs": (("model",), "the one-line Parameters entries leave out model"),
-    "Gust.velocity": (("t", "V_ref"), "the docstring describes the result only"),
-    "ILS.expressions": (("x",), "'the aircraft state x (12)' in prose"),
-    "ILS.signals": (("xe", "ye", "H"), "'position (x_e, y_e, H)' in prose; only noise is quoted"),
-    "ILSErrors.glideslope": (("ils",), "the docstring describes the result only"),
-    "ILSErrors.localiser": (("ils",), "the docstring describes the result only"),
-    "Modes.plot": (("ax",), "slow is quoted, the axes to draw on are not mentioned"),
-    "PullUp.motion": (("v",), "as Condition.motion"),
-    "Signals.index": (("value", "start", "stop"), "tuple.index's signature; 'a signal given by name' in prose"),
-    "SimResult.plot": (("inputs",), "path and signals are quoted, 'the inputs' panels in prose"),
-    "SteadyRoll.motion": (("v",), "as Condition.motion"),
-    "SteadySideslip.motion": (("v",), "as Condition.motion"),
-    "SteadyTurn.motion": (("v",), "as Condition.motion"),
-    "TimeResponse.to_frame": (("units",), "the column names with and without units are quoted, not the switch"),
-    "TrajectoryProblem.bound": (("name", "lo", "hi"), "'lo ≤ name ≤ hi' in prose, not quoted"),
-    "VOR.expressions": (("x",), "'the aircraft state x (12)' in prose"),
-    "VOR.signals": (("xe", "ye", "H", "psi"), "'position (x_e, y_e, H) [m] with heading ψ' in prose"),
-    "WingsLevel.motion": (("v",), "as Condition.motion"),
-}
-"""Parameters not documented by the rule today (qualified name: (parameters, reason)), for the docstrings to fix."""
+UNDOCUMENTED: dict[str, tuple[tuple[str, ...], str]] = {}
+"""Parameters not documented by the rule (qualified name: (parameters, reason)), to be fixed. None today."""
 
-UNDOCUMENTED_STARRED: dict[str, str] = {
-    "BatchResult.at": "``batch.at(H=60.0)`` shows the keyword, but ``**level`` is not named as such",
-    "TrajectoryProblem.final": "``name=value`` shows the keywords, but ``**targets`` is not named as such",
-}
-"""``*args``/``**kwargs`` not named with their stars today (qualified name: reason)."""
+UNDOCUMENTED_STARRED: dict[str, str] = {}
+"""``*args``/``**kwargs`` not named with their stars (qualified name: reason). None today."""
 
 KWARG_TESTS: dict[str, tuple[str, str]] = {
     "BatchResult.at": ("test_batch.py", "test_crossing_in_level_flight_is_where_xe_equals_V_t"),
     "TrajectoryProblem.final": ("test_optimize.py", "test_bad_signal_names_and_bounds_raise_value_error"),
+    "autopilot.Autopilot.simulate": ("test_docstrings.py", "test_autopilot_simulate_refuses_an_unknown_keyword"),
+    "cli.ConditionOption": ("test_docstrings.py", "test_condition_option_refuses_an_unknown_keyword"),
 }
 """Every callable taking ``**kwargs``: (file, test) where an unknown or extra keyword is refused."""
 
@@ -138,6 +93,33 @@ def _package(cls: type) -> tuple[type, ...]:
     return tuple(c for c in cls.__mro__ if c.__module__.split(".")[0] == "beaver_cas")
 
 
+@functools.cache
+def _field_docs(cls: type) -> str:
+    """The attribute docstrings of ``cls``'s fields (a string right below ``name: type`` in the class body), as
+    the entries of a numpydoc ``Attributes`` section ('' when there are none)."""
+    try:
+        source = textwrap.dedent(inspect.getsource(cls))
+    except (OSError, TypeError):
+        return ""
+    body = next(n for n in ast.parse(source).body if isinstance(n, ast.ClassDef)).body
+    entries = [
+        f"{field.target.id} : {doc.value.value}"
+        for field, doc in zip(body, body[1:])
+        if isinstance(field, ast.AnnAssign)
+        and isinstance(field.target, ast.Name)
+        and isinstance(doc, ast.Expr)
+        and isinstance(doc.value, ast.Constant)
+        and isinstance(doc.value.value, str)
+    ]
+    return "Attributes\n----------\n" + "\n".join(entries) if entries else ""
+
+
+def _class_docs(cls: type) -> tuple[str, ...]:
+    """The docstrings of ``cls`` and its package bases, then their fields' attribute docstrings."""
+    classes = _package(cls)
+    return (*map(_doc, classes), *filter(None, map(_field_docs, classes)))
+
+
 def _constructor(cls: type) -> Callable[..., object] | None:
     """``cls``'s ``__init__`` or ``__new__`` when the package defines it (None when it is a builtin's)."""
     for c in cls.__mro__:
@@ -158,15 +140,57 @@ def _exported() -> list[tuple[str, Any]]:
     return out
 
 
-def api() -> Iterator[Api]:
-    """The public callables, each once (a method inherited by several exported classes is one)."""
-    seen: set[object] = set()
+def _module_names(module: types.ModuleType) -> list[str]:
+    """The public names of ``module``: its ``__all__``, else the names not starting with '_' it defines."""
+    if hasattr(module, "__all__"):
+        return list(module.__all__)
+    return [
+        name for name, obj in vars(module).items() if not name.startswith("_") and _defined_in(obj, module.__name__)
+    ]
+
+
+def _defined_in(obj: object, module: str) -> bool:
+    return getattr(inspect.unwrap(obj) if callable(obj) else obj, "__module__", None) == module
+
+
+def _in_modules() -> list[tuple[str, Any]]:
+    """Every function and class of the public modules (`bc._MODULES`) not reached from ``beaver_cas.__all__``,
+    named with its module (``signals.pulse``)."""
+    exported = {id(obj) for _, obj in _exported()}
+    out = []
+    for module_name in bc._MODULES:
+        module = importlib.import_module(f"beaver_cas.{module_name}")
+        for name in _module_names(module):
+            obj = getattr(module, name)
+            if id(obj) in exported or not (inspect.isclass(obj) or inspect.isfunction(inspect.unwrap(obj))):
+                continue
+            exported.add(id(obj))
+            out.append((f"{module_name}.{name}", obj))
+    return out
+
+
+def _short(module: str) -> str:
+    """``beaver_cas.batch.results`` as ``batch.results``."""
+    return module.split(".", 1)[1] if "." in module else module
+
+
+def _named_objects() -> Iterator[tuple[str, Any, Callable[[type], str]]]:
+    """(name, object, how a class that defines a member is named) of the exported names, then of the modules'."""
     for name, obj in _exported():
+        yield name, obj, lambda owner: owner.__qualname__
+    for name, obj in _in_modules():
+        yield name, obj, lambda owner: f"{_short(owner.__module__)}.{owner.__qualname__}"
+
+
+def api() -> Iterator[Api]:
+    """The public callables, each once (a method inherited by several classes is one)."""
+    seen: set[object] = set()
+    for name, obj, owner_name in _named_objects():
         if not inspect.isclass(obj):
             yield Api(name, inspect.unwrap(obj), (_doc(obj),))
             continue
         classes = _package(obj)
-        yield Api(obj.__qualname__, _constructor(obj), tuple(_doc(c) for c in classes))
+        yield Api(name, _constructor(obj), _class_docs(obj))
         for owner in classes:
             for attr, member in vars(owner).items():
                 function = member.__func__ if isinstance(member, (staticmethod, classmethod)) else member
@@ -174,20 +198,20 @@ def api() -> Iterator[Api]:
                     continue
                 seen.add(function)
                 bases = [getattr(b, attr) for b in _package(owner)[1:] if attr in vars(b)]
-                yield Api(f"{owner.__qualname__}.{attr}", function, (_doc(function), *map(_doc, bases)))
+                yield Api(f"{owner_name(owner)}.{attr}", function, (_doc(function), *map(_doc, bases)))
 
 
 def properties() -> Iterator[tuple[str, property, tuple[str, ...]]]:
-    """The public properties of the exported classes, with the docstrings of their class and its bases."""
+    """The public properties of the classes of `api`, with the docstrings of their class and its bases."""
     seen: set[object] = set()
-    for _, obj in _exported():
+    for _, obj, owner_name in _named_objects():
         if not inspect.isclass(obj):
             continue
         for owner in _package(obj):
             for attr, member in vars(owner).items():
                 if isinstance(member, property) and not attr.startswith("_") and member not in seen:
                     seen.add(member)
-                    yield f"{owner.__qualname__}.{attr}", member, tuple(_doc(c) for c in _package(owner))
+                    yield f"{owner_name(owner)}.{attr}", member, _class_docs(owner)
 
 
 def section_entries(doc: str) -> set[str]:
@@ -256,6 +280,32 @@ def test_the_api_is_found(everything: list[Api]) -> None:
     assert {"Controller.from_lti", "TrajectoryProblem.final", "Condition.motion", "TimeResponse.to_frame"} <= names
     assert len(names) == len(everything) > 150  # each once: a name is not reached twice
     assert {"SimResult.u", "Controller.discrete", "Trajectory.t_final"} <= {name for name, _, _ in properties()}
+
+
+def test_the_public_modules_are_found(everything: list[Api]) -> None:
+    """The functions and classes of the modules (their ``__all__``, else what they define) are reached too."""
+    names = {item.name for item in everything}
+    functions = {"signals.pulse", "signals.parse", "actuators.fdc_delays", "sensors.moving_average", "nav.navaids"}
+    assert functions | {"blocks.pade", "autopilot.course_deviation", "optimize.glide_path_capture"} <= names
+    assert {"closedloop.Loop", "closedloop.Loop.split", "engine.RunOptions.of", "kinematics.BodyRates"} <= names
+    assert "trim.trim" not in names and "signals.step" in names  # exported names keep their short name
+    assert "signals.INPUTS" not in names and "signals.Signal" not in names  # imported or exported elsewhere
+    assert "atmosphere.Atmosphere" in names and "closedloop.Loop.nz" not in names  # attributes are not callables
+    assert len(names) > 300
+
+
+def test_autopilot_simulate_refuses_an_unknown_keyword(cruise: bc.TrimPoint) -> None:
+    """`Autopilot.simulate`'s ``**kwargs`` go to `simulate`, whose signature refuses what it does not take."""
+    ap = bc.autopilot.Autopilot(cruise, ("ALH", "HH"), references={"H_ref": 30.0})
+    with pytest.raises(TypeError, match="bogus"):
+        ap.simulate(1.0, bogus=1.0)
+    with pytest.raises(TypeError, match="controllers"):
+        ap.simulate(1.0, controllers=())
+
+
+def test_condition_option_refuses_an_unknown_keyword() -> None:
+    with pytest.raises(TypeError, match="bogus"):
+        bc.cli.ConditionOption(["--V"], kind=None, field="V", bogus=1)
 
 
 def test_every_public_object_has_a_docstring(everything: list[Api]) -> None:
@@ -386,6 +436,17 @@ def _starred(*args: float, **options: float) -> None:
     """``**options`` go to `simulate`; args are numbers."""
 
 
+class _Fields:
+    """Fields documented beside them."""
+
+    speed: float
+    """Speed [m/s]."""
+    height: float
+
+    def __init__(self, speed: float, height: float) -> None:
+        self.speed, self.height = speed, height
+
+
 class _Base:
     """Base.
 
@@ -417,6 +478,7 @@ class _Derived(_Base):
         (Api("base", _Base.__init__, (_doc(_Base),)), ["extra"], []),
         (Api("derived.run", _Derived.run, (_doc(_Derived.run), _doc(_Base.run))), [], []),
         (Api("derived.run alone", _Derived.run, (_doc(_Derived.run),)), ["duration"], []),
+        (Api("fields", _Fields.__init__, (_doc(_Fields), _field_docs(_Fields))), ["height"], []),
     ],
     ids=lambda v: v.name if isinstance(v, Api) else None,
 )

@@ -39,6 +39,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "SimulationStoppedWarning",
         "TrimError",
         "TrimFileError",
+        "UnknownNameError",
         "ValidityWarning",
     ),
     "linearize": ("FDC_OUTPUTS", "SUBSYSTEMS", "jacobians", "linearize", "load_linear", "save_linear"),
@@ -159,6 +160,7 @@ if TYPE_CHECKING:
         SimulationStoppedWarning,
         TrimError,
         TrimFileError,
+        UnknownNameError,
         ValidityWarning,
     )
     from .linearize import FDC_OUTPUTS, SUBSYSTEMS, jacobians, linearize, load_linear, save_linear

@@ -29,7 +29,8 @@ from typing import BinaryIO
 
 import casadi as ca
 
-from .errors import CodegenError
+from ._files import checked_path
+from .errors import CodegenError, one_line
 
 _DIGEST_TAG = b"\0beaver_cas-sha256:"
 """What precedes the 32-byte SHA-256 appended to a cached library."""
@@ -47,11 +48,13 @@ def atomic_writer(path: str | os.PathLike[str], what: str = "file", mode: int = 
 
     Raises
     ------
+    ParameterTypeError, ParameterError
+        ``path`` is not a str or ``os.PathLike``, or it is empty (`beaver_cas._files.checked_path`).
     OSError
         The folder is missing or not writable, the target is a folder, or an OSError in the block;
         the message names ``what`` and the path the caller gave (not the temporary file).
     """
-    target = Path(os.path.realpath(path))
+    target = Path(os.path.realpath(checked_path(path)))
     try:
         keep: int | None = stat.S_IMODE(target.stat().st_mode)
     except FileNotFoundError:
@@ -79,11 +82,6 @@ def atomic_writer(path: str | os.PathLike[str], what: str = "file", mode: int = 
         raise
 
 
-def one_line(exc: BaseException) -> str:
-    """The message of ``exc`` on one line (its type name if it has none)."""
-    return " ".join(str(exc).split()) or type(exc).__name__
-
-
 def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: int = 0o666) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the new one, never a part.
 
@@ -93,6 +91,8 @@ def write_atomically(path: str | Path, data: bytes, what: str = "file", mode: in
 
     Raises
     ------
+    ParameterTypeError, ParameterError
+        ``path`` is not a str or ``os.PathLike``, or it is empty.
     OSError
         The folder is missing or not writable, or the target is a folder; the message names
         ``what`` and the path the caller gave (not the temporary file).
@@ -112,7 +112,7 @@ def _which(name: str) -> str | None:
 
 
 def compile_library(source_dir: str | Path, library: str | Path) -> Path:
-    """Compile ``beaver.c`` in ``source_dir`` into a shared library with ``gcc -O2 -shared -fPIC``.
+    """Compile ``beaver.c`` in ``source_dir`` into the shared library ``library`` with ``gcc -O2 -shared -fPIC``.
 
     The compiler is ``$CC`` if set, else ``gcc``. Raises `CodegenError` if it is missing or fails.
     """
@@ -121,7 +121,7 @@ def compile_library(source_dir: str | Path, library: str | Path) -> Path:
         raise CodegenError("no C compiler: set CC or install gcc to build the compiled model")
     library = Path(library)
     cmd = [compiler, "-O2", "-shared", "-fPIC", str(Path(source_dir) / "beaver.c"), "-o", str(library), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise CodegenError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
     return library
@@ -155,6 +155,10 @@ def build_library(functions: Sequence[ca.Function], stem: str) -> Path:
     graph is compiled once per machine. Each build happens in its own temporary folder and is
     renamed into place, so processes or threads building the same library at once each get a
     complete file. A cached file that is not intact (truncated, overwritten) is rebuilt.
+
+    Parameters
+    ----------
+    functions : the CasADi Functions compiled. stem : the library's name, ``lib<stem>_<hash>.so``.
     """
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)

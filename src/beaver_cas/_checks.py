@@ -150,10 +150,32 @@ def require_bool(name: str, value: object) -> bool:
 
 
 def require_int(name: str, value: object, lo: int | None = None, hi: int | None = None) -> int:
-    """``value`` as a Python int (numpy integers accepted, bool refused) within [lo, hi], else a typed error."""
+    """``value`` as a Python int (numpy integers accepted, bool refused) within [lo, hi], else a typed error.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name as the user wrote it.
+    value : object
+        An int or numpy integer.
+    lo, hi : int, optional
+        The smallest and largest valid values (no limit by default).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``value`` is not an int: ``"NAME = VALUE must be an int"`` (``"... must be an int >= lo"`` when
+        only ``lo`` is given).
+    ParameterError
+        ``value`` is outside [lo, hi]: ``"NAME = VALUE is outside the valid range [lo, hi]"``, or
+        ``"NAME = VALUE must be an int >= lo"`` when only ``lo`` is given.
+    """
+    kind = f"an int >= {lo}" if lo is not None and hi is None else "an int"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ParameterTypeError(name, value, f"{name} = {value!r} must be an int")
+        raise ParameterTypeError(name, value, f"{name} = {value!r} must be {kind}")
     number = int(value)
+    if lo is not None and hi is None and number < lo:
+        raise ParameterError(name, value, f"{name} = {number!r} must be {kind}")
     if (lo is not None and number < lo) or (hi is not None and number > hi):
         valid = f"[{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]"
         raise ParameterError(name, value, f"{name} = {number!r} is outside the valid range {valid}")

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterTypeError
+from .errors import ParameterError, ParameterTypeError, one_line
 
 _KINDS = (
     (stat.S_ISDIR, "a directory"),
@@ -90,12 +90,36 @@ def size_text(size: int) -> str:
     return f"{size} bytes"
 
 
-def _checked_path(path: object) -> str | os.PathLike[str]:
-    if isinstance(path, (str, os.PathLike)):
-        return path
-    raise ParameterTypeError(
-        "path", path, f"path = {brief(path)} must be a str or a path (os.PathLike), got {type(path).__name__}"
-    )
+def checked_path(path: object, valid: str = "a str or a path (os.PathLike)") -> str | os.PathLike[str]:
+    """``path`` if it is a str or an ``os.PathLike`` that is not empty: the one check of a file name a user gives.
+
+    Every reader and writer of a user's file checks its path here (`read_regular_file`,
+    `beaver_cas._build.atomic_writer`, the batch file's reader and writer).
+
+    Parameters
+    ----------
+    path : object
+        The file name as given.
+    valid : str
+        What a path must be, as the message says it: ``"path = 5 must be <valid>, got int"``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``path`` is neither a str nor an ``os.PathLike`` (or its ``__fspath__`` returns neither str nor bytes).
+    ParameterError
+        ``path`` is empty (an empty name is no file).
+    """
+    wrong = ParameterTypeError("path", path, f"path = {brief(path)} must be {valid}, got {type(path).__name__}")
+    if not isinstance(path, (str, os.PathLike)):
+        raise wrong
+    try:
+        name = os.fspath(path)
+    except TypeError:
+        raise wrong from None
+    if not name:
+        raise ParameterError("path", path, f"path = {brief(path)} is empty: give the name of a file")
+    return path
 
 
 def not_regular(mode: int) -> str | None:
@@ -122,10 +146,10 @@ def read_regular_file(path: str | os.PathLike[str], what: str, limit: int, error
 
     Raises
     ------
-    ParameterTypeError
-        ``path`` is neither a str nor an ``os.PathLike``.
+    ParameterTypeError, ParameterError
+        ``path`` is neither a str nor an ``os.PathLike``, or it is empty (`checked_path`).
     """
-    path = _checked_path(path)
+    path = checked_path(path)
 
     def fail(reason: str) -> Exception:
         return error(f"{os.fspath(path)}: cannot read {what}: {reason}")
@@ -187,11 +211,6 @@ def parse_toml(text: str, path: str | os.PathLike[str], error: type[Exception]) 
         raise error(f"{os.fspath(path)}: not valid TOML: nested too deeply to parse") from exc
 
 
-def _reason(exc: BaseException) -> str:
-    """The message of ``exc`` on one line (its type name if it has none)."""
-    return " ".join(str(exc).split()) or type(exc).__name__
-
-
 def _what_it_is(data: bytes) -> str:
     """What a file that is not a zip archive holds, for the message that refuses it as an ``.npz``."""
     if not data:
@@ -243,7 +262,7 @@ def read_npz(
     except error:
         raise
     except _NPZ_ERRORS as exc:
-        raise error(f"{where}: {_reason(exc)}") from exc
+        raise error(f"{where}: {one_line(exc)}") from exc
 
 
 def _check_members(
@@ -282,7 +301,7 @@ def _read_member(fh: Any, key: str, budget: int, where: str, error: type[Excepti
     except error:
         raise
     except _NPZ_ERRORS as exc:
-        raise error(f"{where}: {key} has no readable .npy header ({_reason(exc)})") from exc
+        raise error(f"{where}: {key} has no readable .npy header ({one_line(exc)})") from exc
     if dtype.hasobject:
         raise error(f"{where}: {key}: Object arrays cannot be loaded (no pickle is ever read)")
     if dtype.names is not None or dtype.subdtype is not None:

@@ -21,6 +21,13 @@ def saturate(value: _Value, lo: Any, hi: Any) -> _Value:
     command into the lower limit and an infinite one into a limit; here a non-finite input stays
     visible (the simulator stops where a state becomes non-finite and names the signal). Floats
     in, a float out; CasADi expressions in, an expression out.
+
+    Parameters
+    ----------
+    value : float or CasADi expression
+        The signal, in its unit.
+    lo, hi : float or CasADi expression
+        The limits, in the same unit (``lo <= hi``).
     """
     if not isinstance(value, (ca.SX, ca.MX, ca.DM)):
         number = float(value)

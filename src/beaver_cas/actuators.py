@@ -80,6 +80,11 @@ def first_order(
     ``limits`` (lower, upper), in the signal's unit, are the actuator's stops: the position halts
     there; `beaver_cas.simulate.SimResult.saturation` reports the time at a stop as
     ``'<signal>_actuator.position'``.
+
+    Parameters
+    ----------
+    signal : the control input driven (``de``, ``da``, ``dr``, ``df``, ``n``, ``pz``). tau : time constant τ [s], > 0.
+    command : the input label; ``<signal>_cmd`` by default. limits : the stops, or None for none.
     """
     tau = require_finite("tau", tau, positive=True)
     signal = _control(signal)
@@ -103,6 +108,12 @@ def second_order(
 
     ``limits`` are its stops (see `first_order`): at a stop the position halts and its rate decays
     at ω (only a command back inside moves it away).
+
+    Parameters
+    ----------
+    signal : the control input driven, as for `first_order`. omega : natural frequency ω [rad/s], > 0.
+    zeta : damping ratio ζ [-], > 0. command : the input label; ``<signal>_cmd`` by default.
+    limits : the stops (lower, upper) in the signal's unit, or None for none.
     """
     omega = require_finite("omega", omega, positive=True)
     zeta = require_finite("zeta", zeta, positive=True)
@@ -139,6 +150,12 @@ def rate_limit(
     Between samples the output moves linearly. Linearisation treats it as a pass-through. A
     non-finite command stays non-finite (it stops the run). `beaver_cas.simulate.SimResult.saturation`
     reports the time the rate limit acted as ``'<output>_rate_limit.rate'``.
+
+    Parameters
+    ----------
+    signal : the signal limited (its unit is the rate's per second). rate : the largest rate [unit/s], > 0.
+    command : the input label; ``<signal>_cmd`` by default. output : the output label; ``signal`` by default.
+    sample_time : the period of the limiter's steps [s], > 0.
     """
     rate = require_finite("rate", rate, positive=True)
     sample_time = require_finite("sample_time", sample_time, positive=True)
@@ -163,7 +180,13 @@ def rate_limit(
 def delay(
     signal: str, delay: float, command: str | None = None, output: str | None = None, sample_time: float = 0.01
 ) -> Controller:
-    """Transport delay of ``delay`` [s] on a command (see `beaver_cas.blocks.transport_delay`)."""
+    """Transport delay of ``delay`` [s] on a command (see `beaver_cas.blocks.transport_delay`).
+
+    Parameters
+    ----------
+    signal : the signal delayed. delay : the delay [s], >= 0. command : the input label; ``<signal>_cmd`` by
+    default. output : the output label; ``signal`` by default. sample_time : the period of the delay line [s].
+    """
     cmd, out = command or f"{signal}_cmd", output or signal
     return transport_delay(
         f"{out}_delay", cmd, out, delay, sample_time, unit=_unit(out).get(out, "") if out in _CONTROLS else ""
@@ -225,6 +248,11 @@ def fdc(
     bundled Beaver, whose models are FDC's stored ``actmod35|45|55.dat``, third order; DC gains
     command → deflection at 45 m/s: 1.900, 1.429, 0.661. A ``V`` the aircraft data hold no
     models for is a `ParameterError` listing the speeds they hold.
+
+    Parameters
+    ----------
+    V : the airspeed of the models [m/s]. commands : the input labels of the δe, δa, δr commands [rad].
+    aircraft : Aircraft, BeaverModel or None, as above.
     """
     data = _aircraft_of(aircraft)
     speed = stored_speed(V, data)
@@ -247,5 +275,9 @@ def fdc_delays(sample_time: float = 0.01) -> list[Controller]:
 
     Inputs ``de_ref``, ``da_ref``, ``dr_ref`` (the autopilot's outputs); outputs ``de_cmd``,
     ``da_cmd``, ``dr_cmd``. The ±10° command limit is a saturation the autopilot applies.
+
+    Parameters
+    ----------
+    sample_time : the period of the delay lines [s], > 0.
     """
     return [delay(s, 0.03, command=f"{s}_ref", output=f"{s}_cmd", sample_time=sample_time) for s in ("de", "da", "dr")]

@@ -14,7 +14,13 @@ from ._types import Scalar
 
 
 class Coefficients(NamedTuple):
-    """Dimensionless force and moment coefficients along / about the body axes."""
+    """Dimensionless force and moment coefficients along / about the body axes.
+
+    Attributes
+    ----------
+    CX, CY, CZ : force coefficients along body x, y, z [-].
+    Cl, Cm, Cn : moment coefficients about body x (roll), y (pitch), z (yaw) [-].
+    """
 
     CX: Scalar
     CY: Scalar
@@ -36,7 +42,8 @@ class Rates(NamedTuple):
 
 
 def dimensionless_rates(V: Scalar, p: Scalar, q: Scalar, r: Scalar, b: Scalar, cbar: Scalar) -> Rates:
-    """Dimensionless rates from airspeed ``V`` [m/s], rates [rad/s], span ``b`` and chord [m]."""
+    """Dimensionless rates from airspeed ``V`` [m/s], the body rates ``p``, ``q``, ``r`` [rad/s], span ``b`` and
+    mean aerodynamic chord ``cbar`` [m]."""
     return Rates(pb2V=p * b / (2.0 * V), qcV=q * cbar / V, rb2V=r * b / (2.0 * V))
 
 

@@ -605,7 +605,7 @@ class Aircraft:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Aircraft:
-        """The `Aircraft` of a `to_dict` form (limits as a mapping of `Limits` fields), validated.
+        """The `Aircraft` of ``data``, a `to_dict` form (limits as a mapping of `Limits` fields), validated.
 
         The actuators may be `to_dict`'s list or a mapping of speed to `ActuatorSet`.
 

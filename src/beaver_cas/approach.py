@@ -270,6 +270,24 @@ def ils_approach(
     hold on the intercept heading), the symmetric one GS (armed as altitude hold). ``point``
     replaces that start; ``t_final`` [s] ends the run earlier or later than the default
     (enough to reach the threshold); ``model`` flies other aircraft data (its actuators too).
+
+    Parameters
+    ----------
+    intercept_heading_deg : the intercept heading to the right of the runway heading [deg].
+    turbulence : Dryden or None
+        Atmospheric turbulence; none by default.
+    ils_noise : False, True (NASA), ``'nasa'`` or ``'agard'``
+        The ILS receiver noise, as above.
+    seed : int
+        The random seed of the turbulence and the ILS noise (an int >= 0).
+    ils : ILS or None
+        The ILS flown; the default `ILS` (runway heading north, threshold at (20 km, -100 m, 0)) by default.
+    point : TrimPoint or None
+        The start, as above.
+    t_final : float or None
+        The end time [s], as above.
+    model : BeaverModel or None
+        The aircraft; the bundled Beaver by default.
     """
     _check_intercept(intercept_heading_deg)
     ils = _navaid("ils", ils, ILS())
@@ -311,6 +329,22 @@ def vor_intercept(
 
     By default the VOR is at the origin with course 0 (north); the Beaver starts at 1000 m
     above it, 6 km south and 1 km west, heading ``intercept_heading_deg`` east of the course.
+
+    Parameters
+    ----------
+    vor : VOR or None
+        The station and course flown; ``VOR(0, 0, 0, 0)`` by default.
+    intercept_heading_deg : the intercept heading to the right of the course [deg].
+    turbulence : Dryden or None
+        Atmospheric turbulence; none by default.
+    seed : int
+        The random seed of the turbulence (an int >= 0).
+    point : TrimPoint or None
+        The start; the default one above when None.
+    t_final : float
+        The end time [s].
+    model : BeaverModel or None
+        The aircraft; the bundled Beaver by default.
     """
     _check_intercept(intercept_heading_deg)
     vor = _navaid("vor", vor, VOR(0.0, 0.0, 0.0, 0.0))

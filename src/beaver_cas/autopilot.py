@@ -146,6 +146,13 @@ def course_deviation(qdr: Any, course: float) -> Any:
     inbound course and as Γ_loc: FROM the station (the aircraft ahead of it along the course) it
     is QDR − course, TO the station course + π − QDR. FDC's CD − atan(Δy/Δx) has that sign
     inbound only (atan folds the bearing) and the opposite one outbound.
+
+    Parameters
+    ----------
+    qdr : float or CasADi expression
+        The bearing of the aircraft from the station, QDR [rad].
+    course : float
+        The selected course [rad].
     """
     from_ = wrap(qdr - course)
     to = wrap(course + math.pi - qdr)
@@ -316,7 +323,17 @@ class Autopilot:
 
     def simulate(self, t_final: float, **kwargs: Any) -> SimResult:
         """`beaver_cas.simulate.simulate` the point with this autopilot (``inputs``, ``controllers``, ``nav``
-        and ``model`` filled in); the laws themselves do not depend on the simulator."""
+        and ``model`` filled in); the laws themselves do not depend on the simulator.
+
+        Parameters
+        ----------
+        t_final : float
+            The end time [s].
+        **kwargs
+            Further arguments of `beaver_cas.simulate.simulate` (``dt``, ``wind``, ``turbulence``, ...);
+            ``inputs`` are added to the autopilot's, ``model`` replaces the autopilot's model. An unknown
+            keyword, ``controllers`` or ``nav`` is a ``TypeError``.
+        """
         from .simulate import simulate
 
         inputs = {**self.inputs, **kwargs.pop("inputs", {})}

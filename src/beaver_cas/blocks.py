@@ -250,10 +250,11 @@ class Controller:
 
     @classmethod
     def from_lti(cls, sys: control.StateSpace | control.TransferFunction, name: str | None = None) -> Controller:
-        """A python-control system as a Controller; its labels wire it, its ``dt`` makes it discrete.
+        """The python-control system ``sys`` as a Controller; its labels wire it, its ``dt`` makes it discrete.
 
         ``dt = 0`` (or None) is continuous; ``dt > 0`` discrete with that period (python-control's
         x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k]); ``dt = True`` (unspecified period) is refused.
+        ``name`` is the block's name; the system's name (non-word characters as ``_``) by default.
         """
         import control
 
@@ -313,7 +314,10 @@ def as_controllers(controllers: Any) -> tuple[Controller, ...]:
 
 
 def as_controller(item: Any) -> Controller:
-    """A Controller, or a python-control system converted by `Controller.from_lti`."""
+    """``item`` if a Controller, or the python-control system ``item`` converted by `Controller.from_lti`.
+
+    A `ParameterTypeError` naming ``controllers`` (the argument it comes from) for anything else.
+    """
     if isinstance(item, Controller):
         return item
     control = sys.modules.get("control")  # an LTI system exists only if python-control was imported
@@ -339,7 +343,12 @@ def require_shift_register(parameter: str, value: object, samples: int, advice: 
 
 
 def pade(delay: float, order: int) -> control.StateSpace:
-    """Padé approximation of a transport delay [s] of the given order, as a state space."""
+    """Padé approximation of a transport delay, as a state space.
+
+    Parameters
+    ----------
+    delay : the delay [s]. order : the order of the approximation (the number of states).
+    """
     import control
 
     num, den = control.pade(delay, order)
@@ -357,6 +366,12 @@ def transport_delay(
     output equals the input ``delay`` seconds earlier exactly; between samples the error is that
     of linear interpolation, (h²/8)·|ü| with h the sample time. Closed-loop linearisation uses a
     Padé approximation of ``pade_order``.
+
+    Parameters
+    ----------
+    name : the block's name (also in its error messages). input : the label read. output : the label written.
+    delay : the delay [s], a whole multiple (>= 1) of sample_time. sample_time : the sample period [s], > 0.
+    pade_order : the order of the Padé approximation, 1 to 10. unit : the output's unit ('' for none).
     """
     delay = require_finite(f"{name}: delay", delay, positive=True)
     sample_time = require_finite(f"{name}: sample_time", sample_time, positive=True)

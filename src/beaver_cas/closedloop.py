@@ -62,7 +62,12 @@ ILS_NOISE_SAMPLE_TIME = 0.1
 
 @dataclasses.dataclass(frozen=True)
 class NoiseSource:
-    """Held white noise of unit two-sided PSD: ``count`` channels, sample time ``sample_time`` [s]."""
+    """Held white noise of unit two-sided PSD: ``count`` channels, sample time ``sample_time`` [s].
+
+    Attributes
+    ----------
+    name : what the noise drives (``'turbulence'``, ``'ils'`` or a block's name).
+    """
 
     name: str
     count: int
@@ -71,7 +76,19 @@ class NoiseSource:
 
 @dataclasses.dataclass(frozen=True)
 class LoopConfig:
-    """What shapes a loop's graph (hashable, the cache key of `Loop`)."""
+    """What shapes a loop's graph (hashable, the cache key of `Loop`).
+
+    Attributes
+    ----------
+    xfix : the FIXSTATE mask (12), 1.0 for a held state.
+    env : the winds and turbulence (`beaver_cas.environment.Environment`).
+    blocks : the controllers, actuators and sensors, in order.
+    navs : the navaids (`beaver_cas.nav.navaids`).
+    ils_noise : the ILS noise model, ``'nasa'`` or ``'agard'``, or None for none.
+    limits : whether the aircraft's control limits saturate the model inputs.
+    channels : the labels of the input signals (the exogenous inputs the run feeds).
+    n_sines : the most sine terms of an input signal's local form (`beaver_cas.signals.Piece`).
+    """
 
     xfix: tuple[float, ...]
     env: Environment
@@ -129,7 +146,15 @@ def noise_filters(kind: str) -> tuple[control.StateSpace, control.StateSpace]:
 
 
 class Loop:
-    """The graph of one closed-loop configuration (built once, cached by the simulator)."""
+    """The graph of one closed-loop configuration (built once, cached by the simulator).
+
+    Parameters
+    ----------
+    model : BeaverModel
+        The aircraft model.
+    cfg : LoopConfig
+        What shapes the graph.
+    """
 
     def __init__(self, model: BeaverModel, cfg: LoopConfig) -> None:
         self.model, self.cfg = model, cfg
@@ -489,11 +514,11 @@ class Loop:
             return self._jacobian
 
     def slot_start(self, w: Any) -> Any:
-        """The start time of the slot [s] in w."""
+        """The start time of the slot [s] in ``w`` (a column of `slot_inputs`)."""
         return w[self.w_parts.slice("t")][0]
 
     def slot_length(self, w: Any) -> Any:
-        """The length of the slot [s] in w."""
+        """The length of the slot [s] in ``w`` (a column of `slot_inputs`)."""
         return w[self.w_parts.slice("h")][0]
 
     def rk4_slot(self, substeps: int = 1) -> ca.Function:
@@ -534,7 +559,8 @@ class Loop:
         """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot).
 
         Adams with functional iteration for the Beaver's non-stiff dynamics; BDF with Newton
-        iterations when ``stiff`` (a block much faster than the slot).
+        iterations when ``stiff`` (a block much faster than the slot). ``rtol`` and ``atol`` are CVODES's
+        relative and absolute tolerances (the absolute one in the states' SI units).
         """
         z, tau = ca.SX.sym("z", self.nz), ca.SX.sym("tau")
         par = ca.SX.sym("par", self.nd + self.nw + self.np)
@@ -561,8 +587,9 @@ class Loop:
     def initial_state(
         self, x0: np.ndarray, turbulence: np.ndarray | None = None, ils_noise: np.ndarray | None = None
     ) -> np.ndarray:
-        """A trajectory column at t = 0: the aircraft state, the turbulence and ILS-noise filter states (zero
-        if not given), the blocks' initial states, the discrete states and a clear monitor."""
+        """A trajectory column at t = 0: the aircraft state ``x0`` (12; SI units, radians), the ``turbulence``
+        and ``ils_noise`` filter states (zero if not given), the blocks' initial states, the discrete states
+        and a clear monitor."""
         sizes = self.z_parts.sizes
         z = self.z_parts.pack(
             {
@@ -575,8 +602,9 @@ class Loop:
         return self.traj_parts.pack({"z": z, "d": self.initial_discrete(), "monitor": np.zeros(2)})
 
     def split(self, traj: Any) -> tuple[Any, Any, Any]:
-        """Trajectory columns (`n_traj`, n) as z (nz, n), d (nd, n) and the monitor (2, n): inputs outside the
-        model's domain, stop conditions that hold (`Loop.monitor`, for the slot that starts at the column)."""
+        """The trajectory columns ``traj`` (`n_traj`, n) as z (nz, n), d (nd, n) and the monitor (2, n): inputs
+        outside the model's domain, stop conditions that hold (`Loop.monitor`, for the slot that starts at
+        the column)."""
         parts = self.traj_parts.unpack(traj)
         return parts["z"], parts["d"], parts["monitor"]
 
@@ -587,9 +615,10 @@ class Loop:
         noise: Sequence[np.ndarray],
         coefficients: Mapping[str, np.ndarray],
     ) -> np.ndarray:
-        """W (nw, len(T)): w at every grid point T [s] (the last one ends the run: h = 0), with the sample
-        flags of every discrete period, the held noise of every source (rows of each, one column per
-        point) and the local-form coefficients of every input signal (zeros for one a run leaves out)."""
+        """W (nw, len(T)): w at every grid point ``T`` [s] (the last one ends the run: h = 0), with the sample
+        ``flags`` of every discrete period, the held ``noise`` of every source (rows of each, one column per
+        point) and the local-form ``coefficients`` of every input signal by label (zeros for one a run
+        leaves out)."""
         n = T.size
         return self.w_parts.pack(
             {
@@ -602,7 +631,8 @@ class Loop:
         )
 
     def run_parameters(self, x0: np.ndarray, u0: np.ndarray) -> np.ndarray:
-        """The per-run parameters p (`p_parts`) of an operating point."""
+        """The per-run parameters p (`p_parts`) of the operating point ``x0``, ``u0`` (12 each; SI units,
+        radians, n [RPM], p_z ["Hg])."""
         with self._lock:
             if self._at_point is None:
                 xs, us = ca.SX.sym("x", N_X), ca.SX.sym("u", N_U)
@@ -674,6 +704,16 @@ def linear_loop(
     state (``<block>_<state>``); its inputs are exogenous labels (the block inputs that nothing
     drives, e.g. ``theta_ref``, by default) or model inputs (added as deviations); its outputs
     any state, model output, nav signal or label (the aircraft states by default).
+
+    Parameters
+    ----------
+    model : the aircraft model.
+    x0, u0 : the operating point (12 each; SI units, radians, n [RPM], p_z ["Hg]).
+    blocks : the controllers, actuators and sensors. xfix : the FIXSTATE mask (12).
+    navs : the navaids (`beaver_cas.nav.navaids`).
+    states, inputs, outputs : names, as above (None: the default).
+    env : the winds (no turbulence: it is noise, not part of a linearisation).
+    limits : whether the aircraft's control limits saturate the model inputs, as in `LoopConfig`.
     """
     lin, origin = [], {}
     for b in blocks:
@@ -698,7 +738,7 @@ def linear_loop(
     input_list = list(free) if inputs is None else _names("inputs", inputs, (*read, *disturbances))
     channels = tuple(dict.fromkeys([*free, *input_list]))
     if env.turbulence is not None:
-        raise RuntimeError("turbulence is noise, not part of a linearisation; linearise without it")
+        raise ParameterError("env", env, "env: turbulence is noise, not part of a linearisation; linearise without it")
     cfg = LoopConfig(tuple(float(v) for v in xfix), env, tuple(lin), navs, None, limits, channels, 0)
     loop = Loop(model, cfg)
     z, r = ca.SX.sym("z", loop.nz), ca.SX.sym("r", len(channels))

@@ -365,6 +365,11 @@ def compiled_model(model: BeaverModel | None = None) -> CompiledModel:
     """Build (once per model graph and CasADi version, cached on disk) and load the compiled model.
 
     A cached library that is damaged (truncated, overwritten) or fails to load is rebuilt.
+
+    Parameters
+    ----------
+    model : BeaverModel, optional
+        The model compiled; the bundled Beaver by default.
     """
     model = resolve_model(model)
 

@@ -92,7 +92,8 @@ def _choice(
 
 
 def field_range(field: dataclasses.Field[Any]) -> Interval | None:
-    """The valid range of a numeric condition field (its metadata's ``valid``), or None for any finite number.
+    """The valid range of the numeric condition field ``field`` (its metadata's ``valid``), or None for any
+    finite number.
 
     ``valid`` is an `Interval`, or ``(lo, hi, open)`` with both ends open or closed, in the field's unit.
     """
@@ -121,7 +122,13 @@ class TrimVariables(NamedTuple):
 
 
 class Motion(NamedTuple):
-    """Sideslip, attitude and body rates of a trimmed state (rad, rad/s)."""
+    """Sideslip, attitude and body rates of a trimmed state.
+
+    Attributes
+    ----------
+    beta : sideslip β [rad]. theta : pitch angle θ [rad]. phi : roll angle φ [rad].
+    rates : the body rates p, q, r [rad/s].
+    """
 
     beta: Scalar
     theta: Scalar
@@ -132,7 +139,13 @@ class Motion(NamedTuple):
 def steady_motion(
     v: TrimVariables, beta: Scalar, phi: Scalar, psi_dot: Scalar = 0.0, theta_dot: Scalar = 0.0, phi_dot: Scalar = 0.0
 ) -> Motion:
-    """The motion at flight-path angle γ with the given sideslip, roll angle and Euler rates [rad, rad/s]."""
+    """The motion at the flight-path angle γ of ``v`` with the given sideslip, roll angle and Euler rates.
+
+    Parameters
+    ----------
+    v : the trim's symbols. beta : sideslip β [rad]. phi : roll angle φ [rad].
+    psi_dot, theta_dot, phi_dot : Euler angle rates ψ̇, θ̇, φ̇ [rad/s].
+    """
     theta = kinematics.pitch_for_climb(v.alpha, beta, phi, v.gamma)
     return Motion(beta, theta, phi, kinematics.body_rates(psi_dot, theta_dot, phi_dot, theta, phi))
 
@@ -252,7 +265,8 @@ class Condition:
         return ()
 
     def motion(self, v: TrimVariables) -> Motion:
-        """Sideslip, attitude and body rates of the trimmed state in terms of the trim's symbols."""
+        """Sideslip, attitude and body rates of the trimmed state in terms of the trim's symbols ``v``
+        (`TrimVariables`)."""
         raise NotImplementedError(f"{type(self).__name__} does not define its motion")
 
     def turn_rate_at(self, gamma: float) -> float:

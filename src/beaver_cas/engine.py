@@ -89,7 +89,13 @@ def _constant(value: float) -> Signal:
 
 # -- the simulator of one configuration ------------------------------------------------------------
 class Simulator:
-    """A `Loop` and its integration Functions (built on first use, shared by threads)."""
+    """A `Loop` and its integration Functions (built on first use, shared by threads).
+
+    Parameters
+    ----------
+    model : the aircraft model. cfg : the loop's configuration (`beaver_cas.closedloop.LoopConfig`).
+    compiled : whether the RK4 chunks run as generated C (else in CasADi's VM).
+    """
 
     def __init__(self, model: BeaverModel, cfg: LoopConfig, compiled: bool) -> None:
         self.loop = Loop(model, cfg)
@@ -105,7 +111,8 @@ class Simulator:
             return self._functions[key]
 
     def fastest_mode(self, zd0: np.ndarray, w0: np.ndarray, p0: np.ndarray) -> tuple[float, str]:
-        """`_fastest_mode` at this start, remembered for the last `STEP_MEMORY` starts."""
+        """`_fastest_mode` at the start ``zd0`` (a trajectory column), ``w0`` (the first slot's inputs) and ``p0``
+        (the run's parameters), remembered for the last `STEP_MEMORY` starts."""
         key = (zd0.tobytes(), w0.tobytes(), p0.tobytes())
         with self._lock:
             found = self._modes.get(key)
@@ -129,7 +136,10 @@ class Simulator:
         return self._cached(("chunk", substeps), build)
 
     def runner(self, plan: Plan, n_slots: int, runs: int) -> FastFunction:
-        """(zd0 (n_traj, runs), W (nw, slots·runs), P (np, runs)) → the trajectory column after every slot."""
+        """(zd0 (n_traj, runs), W (nw, slots·runs), P (np, runs)) → the trajectory column after every slot.
+
+        The Function for ``n_slots`` slots of ``runs`` runs side by side, by the method and step of ``plan``.
+        """
         method, step, rtol, atol = plan.options.method, plan.step, plan.options.rtol, plan.options.atol
 
         def build() -> FastFunction:
@@ -145,12 +155,15 @@ class Simulator:
         return self._cached(("run", method, n_slots, runs, rtol, atol, step.substeps, step.stiff), build)
 
     def evaluate_one(self, key: str, z: np.ndarray, d_prev: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """One group of the loop's signals at one grid point (a diagnosis, not a whole run)."""
+        """One group ``key`` of the loop's signals (`beaver_cas.closedloop.SIGNALS`) at one grid point: its
+        continuous state ``z``, discrete state ``d_prev`` before the point's update, slot inputs ``w`` and the
+        run's parameters ``p`` (a diagnosis, not a whole run)."""
         fn = self._cached(("signal one", key), lambda: FastFunction(self.loop.signal[key]))
         return fn(z, d_prev, w, p)[0].ravel()
 
     def evaluate(self, key: str, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """One group of the loop's signals at n grid points, in calls of `POINTS_PER_CALL` points."""
+        """One group ``key`` of the loop's signals at n grid points, in calls of `POINTS_PER_CALL` points: ``z``
+        (nz, n), ``d_prev`` (nd, n) and ``W`` (nw, n) as for `evaluate_one`, the run's parameters ``p``."""
         fn = self._cached(
             ("signal", key),
             lambda: FastFunction(_broadcast(self.loop.signal[key].map(POINTS_PER_CALL), key, POINTS_PER_CALL)),
@@ -175,6 +188,7 @@ def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
 
 
 def simulator(model: BeaverModel, cfg: LoopConfig, compiled: bool) -> Simulator:
+    """The `Simulator` of ``model``, ``cfg`` and ``compiled``, built once per model and configuration."""
     return model.cached(("simulator", cfg.key(), compiled), lambda: Simulator(model, cfg, compiled))
 
 
@@ -245,14 +259,23 @@ class _Step:
 
 @dataclasses.dataclass
 class Plan:
-    """A set of runs of one configuration on one grid: `Plan.build` it, then `Plan.run` some or all of its runs."""
+    """A set of runs of one configuration on one grid: `Plan.build` it, then `Plan.run` some or all of its runs.
+
+    Attributes
+    ----------
+    sim : the configuration's `Simulator`. T : the grid points [s] (slots + 1).
+    out : which grid points are output times (bool, slots + 1).
+    W : per run, the slot inputs (nw, slots + 1); the last column is the end point.
+    p : the runs' parameters (runs, np). zd0 : the runs' starts, trajectory columns (runs, n_traj).
+    options : the runs' settings. step : the RK4 step chosen for the loop's fastest dynamics.
+    """
 
     sim: Simulator
     T: np.ndarray
     out: np.ndarray
-    W: list[np.ndarray]  # per run (nw, slots + 1); the last column is the end point
-    p: np.ndarray  # (runs, np)
-    zd0: np.ndarray  # (runs, n_traj)
+    W: list[np.ndarray]
+    p: np.ndarray
+    zd0: np.ndarray
     options: RunOptions
     step: _Step
 
@@ -267,7 +290,13 @@ class Plan:
         options: RunOptions,
     ) -> Plan:
         """The grid, the per-slot inputs W, the run parameters and the start of every run (one per
-        element of ``inputs_list`` and ``seeds``), and the RK4 step the loop's fastest dynamics need."""
+        element of ``inputs_list`` and ``seeds``), and the RK4 step the loop's fastest dynamics need.
+
+        Parameters
+        ----------
+        model : the aircraft model. point : the operating point (a `TrimPoint` or (x, u)).
+        t_final : the end time [s]. options : the runs' settings (`RunOptions.of`).
+        """
         t_final = require_finite("t_final", t_final, positive=True)
         require_range("t_final", t_final, MIN_T_FINAL, math.inf, "s")
         dt, max_step, method, env = options.dt, options.max_step, options.method, options.env
@@ -453,7 +482,11 @@ class RunOptions:
     limits : bool
         Controls held within the aircraft's limits.
     method : str
-        ``'rk4'`` or ``'cvodes'``; rtol, atol: CVODES tolerances; compiled: generated C (None: if gcc is there).
+        ``'rk4'`` or ``'cvodes'``.
+    rtol, atol : float
+        CVODES's relative and absolute tolerances.
+    compiled : bool or None
+        Whether the RK4 method runs generated C (None: if a C compiler is there).
     stops, stop_reasons : the ``stop_when`` conditions (signal, op, value) and their reasons.
     """
 
@@ -491,7 +524,13 @@ class RunOptions:
         compiled: bool | None = None,
         stop_when: Any = None,
     ) -> RunOptions:
-        """The options of `beaver_cas.simulate.simulate`'s keywords, each checked (a typed error naming it)."""
+        """The options of `beaver_cas.simulate.simulate`'s keywords, each checked (a typed error naming it).
+
+        Parameters
+        ----------
+        dt, max_step, wind, turbulence, xfix, controllers, nav : as for `beaver_cas.simulate.simulate`.
+        ils_noise, limits, method, rtol, atol, compiled, stop_when : as for `beaver_cas.simulate.simulate`.
+        """
         dt, max_step = (require_finite(n, v, positive=True) for n, v in (("dt", dt), ("max_step", max_step)))
         for name, tol in (("rtol", rtol), ("atol", atol)):
             tol = require_finite(name, tol, positive=True)

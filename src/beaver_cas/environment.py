@@ -81,6 +81,7 @@ class Environment:
 
         Parameters
         ----------
+        model : the aircraft model (its atmosphere and wind inputs).
         x : aircraft state (12). controls : δe, δa, δr, δf, n, p_z (6).
         raw_wind : extra body-axis wind (uw, vw, ww) [m/s] as expressions of ``t`` (user signals).
         t : time [s], a symbol. xt : turbulence filter states. noise : its three white noises.

@@ -1,15 +1,28 @@
 """Exception and warning types of beaver_cas.
 
 An error raised for a bad value is a ``ValueError`` (one of a wrong type a ``TypeError``) whose
-message names the parameter, the value received and the valid range.
+message names the parameter, the value received and the valid range. `one_line` is the one form
+in which every message is quoted inside another (a file error, a batch's run table, the command line).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from .conditions import Condition
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (its type name if it has none).
+
+    Parameters
+    ----------
+    exc : BaseException
+        Any exception; the whitespace of its message (newlines included) is collapsed to single spaces.
+    """
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 class BeaverError(Exception):
@@ -23,7 +36,8 @@ class BeaverWarning(UserWarning):
 class ParameterError(BeaverError, ValueError):
     """An argument has a value outside what is valid.
 
-    The message names the parameter, the value received and the valid range.
+    Built as ``ParameterError(parameter, value, message)``; ``message`` is one line naming the
+    parameter, the value received and the valid range.
 
     Attributes
     ----------
@@ -42,6 +56,9 @@ class ParameterError(BeaverError, ValueError):
 class ParameterTypeError(BeaverError, TypeError):
     """An argument has a type that is not accepted (the `ParameterError` twin for types).
 
+    Built as ``ParameterTypeError(parameter, value, message)``; ``message`` is one line naming the
+    parameter, the value received and the types accepted.
+
     Attributes
     ----------
     parameter : str
@@ -56,6 +73,32 @@ class ParameterTypeError(BeaverError, TypeError):
         super().__init__(message)
 
 
+class UnknownNameError(ParameterError, KeyError):
+    """A name looked up like a mapping's key (``modes(sys)["dutch"]``, ``result["Vee"]``) is not there.
+
+    A `ParameterError` that is also a ``KeyError``: a lookup by name fails as a mapping's does
+    (``except KeyError`` catches it) and names the valid names. Built as
+    ``UnknownNameError(parameter, value, message, valid)``; its ``str`` is the one-line ``message``
+    itself, not quoted as a plain ``KeyError``'s is.
+
+    Attributes
+    ----------
+    parameter : str
+        What was looked up, as the user wrote it (``'name'``).
+    value : object
+        The name given.
+    valid : tuple[str, ...]
+        The names there are (any iterable of str is stored as a tuple).
+    """
+
+    def __init__(self, parameter: str, value: object, message: str, valid: Iterable[str]) -> None:
+        super().__init__(parameter, value, message)
+        self.valid = tuple(valid)
+
+    def __str__(self) -> str:
+        return Exception.__str__(self)
+
+
 class AircraftDataError(BeaverError, ValueError):
     """An aircraft data file or `Aircraft` field is missing, non-numeric or non-physical."""
 
@@ -63,12 +106,15 @@ class AircraftDataError(BeaverError, ValueError):
 class ModelInputError(BeaverError, ValueError):
     """A state or input passed to the model is non-finite or outside the model's domain (`model.DOMAIN`).
 
+    Built as ``ModelInputError(signal, value, valid)``; ``valid`` says what is valid, as the message
+    reads after ``"<signal> = <value> is invalid: "``.
+
     Attributes
     ----------
     signal : str
         Name of the offending state or input (e.g. ``'V'``).
     value : float
-        The value received.
+        The value received (SI units, radians).
     """
 
     def __init__(self, signal: str, value: float, valid: str) -> None:

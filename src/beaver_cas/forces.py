@@ -11,7 +11,13 @@ from .aerodynamics import Coefficients
 
 
 class Wrench(NamedTuple):
-    """Forces [N] and moments [N·m] along and about the body axes."""
+    """Forces [N] and moments [N·m] along and about the body axes.
+
+    Attributes
+    ----------
+    X, Y, Z : forces along body x, y, z [N].
+    L, M, N : moments about body x (roll), y (pitch), z (yaw) [N·m].
+    """
 
     X: Scalar
     Y: Scalar
@@ -22,7 +28,12 @@ class Wrench(NamedTuple):
 
 
 class Force(NamedTuple):
-    """A force along the body axes [N]."""
+    """A force along the body axes [N].
+
+    Attributes
+    ----------
+    X, Y, Z : components along body x, y, z [N].
+    """
 
     X: Scalar
     Y: Scalar
@@ -30,13 +41,15 @@ class Force(NamedTuple):
 
 
 def dimensional(coef: Coefficients, qdyn: Scalar, S: Scalar, b: Scalar, cbar: Scalar) -> Wrench:
-    """Forces and moments from coefficients at dynamic pressure ``qdyn`` [Pa] (FMdims)."""
+    """Forces and moments from the coefficients ``coef`` at dynamic pressure ``qdyn`` [Pa] (FMdims), for wing
+    area ``S`` [m²], span ``b`` [m] and mean aerodynamic chord ``cbar`` [m]."""
     qS = qdyn * S
     return Wrench(qS * coef.CX, qS * coef.CY, qS * coef.CZ, qS * b * coef.Cl, qS * cbar * coef.Cm, qS * b * coef.Cn)
 
 
 def gravity(m: Scalar, g: Scalar, theta: Scalar, phi: Scalar) -> Force:
-    """Weight of mass ``m`` [kg] in gravity ``g`` [m/s²] along the body axes, for θ, φ [rad]."""
+    """Weight of mass ``m`` [kg] in gravity ``g`` [m/s²] along the body axes, at pitch angle ``theta`` and roll
+    angle ``phi`` [rad]."""
     w = m * g
     return Force(-w * ca.sin(theta), w * ca.cos(theta) * ca.sin(phi), w * ca.cos(theta) * ca.cos(phi))
 
@@ -55,8 +68,12 @@ def wind_forces(
 ) -> Force:
     """Apparent force −m(V̇_w + ω × V_w) [N] of the air-mass motion (Fwind).
 
-    ``uw, vw, ww`` [m/s] is the air-mass velocity over the ground along the body axes,
-    ``uw_dot …`` [m/s²] its rate of change seen in the body axes, ``p, q, r`` [rad/s].
+    Parameters
+    ----------
+    m : mass [kg].
+    p, q, r : body rates [rad/s].
+    uw, vw, ww : air-mass velocity over the ground along the body axes [m/s].
+    uw_dot, vw_dot, ww_dot : its rate of change seen in the body axes [m/s²].
     """
     return Force(
         -m * (uw_dot + q * ww - r * vw),

@@ -17,7 +17,12 @@ from ._types import Scalar
 
 
 class EulerRates(NamedTuple):
-    """Euler angle rates [rad/s] (Z-Y-X order)."""
+    """Euler angle rates [rad/s] (Z-Y-X order).
+
+    Attributes
+    ----------
+    psi_dot : ψ̇ [rad/s]. theta_dot : θ̇ [rad/s]. phi_dot : φ̇ [rad/s].
+    """
 
     psi_dot: Scalar
     theta_dot: Scalar
@@ -25,7 +30,12 @@ class EulerRates(NamedTuple):
 
 
 class BodyRates(NamedTuple):
-    """Angular velocity along the body axes [rad/s]."""
+    """Angular velocity along the body axes [rad/s].
+
+    Attributes
+    ----------
+    p : roll rate [rad/s]. q : pitch rate [rad/s]. r : yaw rate [rad/s].
+    """
 
     p: Scalar
     q: Scalar
@@ -33,7 +43,12 @@ class BodyRates(NamedTuple):
 
 
 class GroundVelocity(NamedTuple):
-    """Velocity over the ground: north [m/s], east [m/s] and rate of climb [m/s]."""
+    """Velocity over the ground: north [m/s], east [m/s] and rate of climb [m/s].
+
+    Attributes
+    ----------
+    xe_dot : north [m/s]. ye_dot : east [m/s]. H_dot : rate of climb [m/s].
+    """
 
     xe_dot: Scalar
     ye_dot: Scalar
@@ -41,7 +56,12 @@ class GroundVelocity(NamedTuple):
 
 
 class BodyVelocity(NamedTuple):
-    """Velocity components along the body axes [m/s]."""
+    """Velocity components along the body axes [m/s].
+
+    Attributes
+    ----------
+    u : along body x [m/s]. v : along body y [m/s]. w : along body z [m/s].
+    """
 
     u: Scalar
     v: Scalar
@@ -49,7 +69,7 @@ class BodyVelocity(NamedTuple):
 
 
 def euler_rates(p: Scalar, q: Scalar, r: Scalar, theta: Scalar, phi: Scalar) -> EulerRates:
-    """ψ̇, θ̇, φ̇ from the body rates ``p, q, r`` [rad/s] and ``theta, phi`` [rad]."""
+    """ψ̇, θ̇, φ̇ from the body rates ``p``, ``q``, ``r`` [rad/s] and the angles ``theta``, ``phi`` [rad]."""
     psi_dot = (q * ca.sin(phi) + r * ca.cos(phi)) / ca.cos(theta)
     theta_dot = q * ca.cos(phi) - r * ca.sin(phi)
     phi_dot = p + psi_dot * ca.sin(theta)
@@ -57,7 +77,8 @@ def euler_rates(p: Scalar, q: Scalar, r: Scalar, theta: Scalar, phi: Scalar) -> 
 
 
 def body_rates(psi_dot: Scalar, theta_dot: Scalar, phi_dot: Scalar, theta: Scalar, phi: Scalar) -> BodyRates:
-    """p, q, r [rad/s] from the Euler rates ``psi_dot, theta_dot, phi_dot`` [rad/s] and ``theta, phi`` [rad].
+    """p, q, r [rad/s] from the Euler rates ``psi_dot``, ``theta_dot``, ``phi_dot`` [rad/s] and the angles
+    ``theta``, ``phi`` [rad].
 
     The inverse of `euler_rates` (for |θ| < 90°).
     """
@@ -69,7 +90,8 @@ def body_rates(psi_dot: Scalar, theta_dot: Scalar, phi_dot: Scalar, theta: Scala
 
 
 def pitch_for_climb(alpha: Scalar, beta: Scalar, phi: Scalar, gamma: Scalar) -> Scalar:
-    """Pitch angle θ [rad] at which the air-relative velocity has flight-path angle ``gamma`` [rad].
+    """Pitch angle θ [rad] at which the air-relative velocity has flight-path angle ``gamma`` [rad], at angle
+    of attack ``alpha``, sideslip ``beta`` and roll angle ``phi`` [rad].
 
     The rate-of-climb constraint: the inverse, in θ, of the flight-path angle of
     `ground_velocity` (`body_velocity` (V, α, β), ψ, θ, φ) without wind; the root with |θ| < 90°.
@@ -81,7 +103,8 @@ def pitch_for_climb(alpha: Scalar, beta: Scalar, phi: Scalar, gamma: Scalar) -> 
 
 
 def coordinated_bank(alpha: Scalar, beta: Scalar, G: Scalar, gamma: Scalar) -> Scalar:
-    """Roll angle φ [rad] of a coordinated turn, with G = ψ̇V/g [-] and flight-path angle ``gamma`` [rad].
+    """Roll angle φ [rad] of a coordinated turn, with ``G`` = ψ̇V/g [-], flight-path angle ``gamma``, angle of
+    attack ``alpha`` and sideslip ``beta`` [rad].
 
     The turn-coordination constraint: at this φ, with θ = `pitch_for_climb` (α, β, φ, γ) and the
     body rates of the turn (`body_rates` (ψ̇, 0, 0, θ, φ)), the centripetal acceleration along the
@@ -97,12 +120,13 @@ def coordinated_bank(alpha: Scalar, beta: Scalar, G: Scalar, gamma: Scalar) -> S
 
 
 def body_velocity(V: Scalar, alpha: Scalar, beta: Scalar) -> BodyVelocity:
-    """Air-relative velocity along the body axes for airspeed ``V`` [m/s], ``alpha, beta`` [rad]."""
+    """Air-relative velocity along the body axes for airspeed ``V`` [m/s], ``alpha`` and ``beta`` [rad]."""
     return BodyVelocity(V * ca.cos(alpha) * ca.cos(beta), V * ca.sin(beta), V * ca.sin(alpha) * ca.cos(beta))
 
 
 def ground_velocity(body: BodyVelocity, psi: Scalar, theta: Scalar, phi: Scalar) -> GroundVelocity:
-    """Rotate a body-axis velocity [m/s] into north, east and up (FDC block xyHdot)."""
+    """Rotate the body-axis velocity ``body`` [m/s] into north, east and up (FDC block xyHdot), at the Euler
+    angles ``psi``, ``theta``, ``phi`` [rad]."""
     u, v, w = body
     t1 = u * ca.cos(theta) + (v * ca.sin(phi) + w * ca.cos(phi)) * ca.sin(theta)
     t2 = v * ca.cos(phi) - w * ca.sin(phi)
@@ -114,7 +138,8 @@ def ground_velocity(body: BodyVelocity, psi: Scalar, theta: Scalar, phi: Scalar)
 
 
 def earth_to_body(north: Scalar, east: Scalar, down: Scalar, psi: Scalar, theta: Scalar, phi: Scalar) -> BodyVelocity:
-    """Components along the body axes of a vector given north, east, down (Z-Y-X Euler angles)."""
+    """Components along the body axes of a vector given as ``north``, ``east``, ``down`` (in its unit), at the
+    Z-Y-X Euler angles ``psi``, ``theta``, ``phi`` [rad]."""
     sps, cps, st, ct, sp, cp = ca.sin(psi), ca.cos(psi), ca.sin(theta), ca.cos(theta), ca.sin(phi), ca.cos(phi)
     level_x = cps * north + sps * east
     level_y = -sps * north + cps * east
@@ -126,7 +151,7 @@ def earth_to_body(north: Scalar, east: Scalar, down: Scalar, psi: Scalar, theta:
 
 
 def flight_path(velocity: GroundVelocity) -> tuple[Scalar, Scalar]:
-    """Exact flight-path angle and track [rad] of a velocity.
+    """Exact flight-path angle and track [rad] of ``velocity`` [m/s].
 
     Returns (γ, χ) with γ = atan2(Ḣ, √(ẋ_e² + ẏ_e²)) and χ = atan2(ẏ_e, ẋ_e) (0 = north,
     positive towards east).  For the ground velocity this is the ground-referenced flight path.
@@ -136,7 +161,8 @@ def flight_path(velocity: GroundVelocity) -> tuple[Scalar, Scalar]:
 
 
 def wind_axis_bank(alpha: Scalar, beta: Scalar, theta: Scalar, phi: Scalar) -> Scalar:
-    """Bank angle μ [rad] of the air-relative velocity (wind) axes, exact.
+    """Bank angle μ [rad] of the air-relative velocity (wind) axes, exact, from ``alpha``, ``beta``,
+    ``theta`` and ``phi`` [rad].
 
     The wind axes follow from the body axes by −α about y and then β about z; μ is their roll
     angle in Z-Y-X order.  FDC's output Φ = φ·cos(θ − α₀) approximates it.

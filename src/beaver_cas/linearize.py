@@ -97,6 +97,15 @@ def jacobians(
 
     The fast path for loops (≈30 µs): no `control.StateSpace` is built. Safe to call from
     several threads at once.
+
+    Parameters
+    ----------
+    point : TrimPoint or (x, u)
+        Operating point (x, u of shape (12,); SI units, radians, n [RPM], p_z ["Hg]).
+    model : BeaverModel, optional
+        The bundled Beaver by default.
+    xfix : FIXSTATE spec, optional
+        States to hold (rows of A and B become zero), as in `xfix_vector`.
     """
     model = resolve_model(model)
     x, u = operating_point(point, model)
@@ -251,9 +260,10 @@ def save_linear(sys: control.StateSpace, path: str | Path, point: TrimPoint | No
     Raises
     ------
     ParameterTypeError
-        ``sys`` is not a `control.StateSpace` or ``point`` not a `TrimPoint`.
+        ``sys`` is not a `control.StateSpace`, ``point`` not a `TrimPoint` or ``path`` not a str or
+        ``os.PathLike``.
     ParameterError
-        A matrix of ``sys`` holds NaN or inf.
+        A matrix of ``sys`` holds NaN or inf, or ``path`` is empty.
     OSError
         The folder is missing or not writable; the message names ``path``.
     """

@@ -408,8 +408,9 @@ class BeaverModel:
         return xdot, ca.vertcat(*(o.expression(parts) for o in _OUTPUT_REGISTRY))
 
     def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
-        """What ``build()`` makes for ``key``, built once per model (threads asking at once wait) and kept
-        with the model: the trim problems, Jacobians and simulators that other modules build from it."""
+        """What ``build`` (called without arguments) makes for ``key``, built once per model (threads asking
+        at once wait) and kept with the model: the trim problems, Jacobians and simulators that other
+        modules build from it."""
         with self._cache_lock:
             if key not in self._cache:
                 self._cache[key] = build()
@@ -421,7 +422,8 @@ class BeaverModel:
 
     @classmethod
     def signal(cls, name: str) -> SignalInfo:
-        """Unit and description of a state, input, output or navigation signal (`beaver_cas.nav.NAV_SIGNALS`) by name.
+        """Unit and description of the state, input, output or navigation signal (`beaver_cas.nav.NAV_SIGNALS`)
+        named ``name``.
 
         Raises `ParameterError` (a ``ValueError``) for an unknown name.
         """
@@ -480,7 +482,7 @@ class BeaverModel:
     def evaluate(
         self, x: np.ndarray, u: np.ndarray, xfix: str | Iterable[str] | np.ndarray | None = None
     ) -> dict[str, np.ndarray | float]:
-        """Evaluate the model at one point (x, u of shape (12,)) or many ((N, 12)).
+        """Evaluate the model at one point (``x``, ``u`` of shape (12,); SI units, radians) or many ((N, 12)).
 
         Returns a dict with ``'xdot'`` (shape like ``x``) and every output of `output_names`
         (a float per output for one point, an (N,) array for many).  ``xfix`` selects held

@@ -32,7 +32,7 @@ import control
 import numpy as np
 import pandas as pd
 
-from .errors import ParameterError, ParameterTypeError
+from .errors import ParameterError, ParameterTypeError, UnknownNameError
 from .variables import X
 
 if TYPE_CHECKING:
@@ -102,8 +102,9 @@ class Mode:
 class Modes(list[Mode]):
     """The modes of a system, with a printable table (`to_frame`, ``str``) and `plot`.
 
-    Indexed by position or by mode name: ``modes(sys)["short period"]`` (the first mode of that
-    name; a `KeyError` lists the names present).
+    Indexed by position or by mode name as a mapping is: ``modes(sys)["short period"]`` is the first
+    mode of that name, and an absent name is an `UnknownNameError` (a ``KeyError`` and a
+    `ParameterError`) listing the names present.
     """
 
     @overload
@@ -117,7 +118,8 @@ class Modes(list[Mode]):
             for mode in self:
                 if mode.name == key:
                     return mode
-            raise KeyError(f"no mode named {key!r}; modes: {', '.join(dict.fromkeys(m.name for m in self))}")
+            names = tuple(dict.fromkeys(m.name for m in self))
+            raise UnknownNameError("name", key, f"no mode named {key!r}; modes: {', '.join(names)}", names)
         return super().__getitem__(key)
 
     def to_frame(self) -> pd.DataFrame:
@@ -141,7 +143,8 @@ class Modes(list[Mode]):
             return self.to_frame().to_string(index=False)
 
     def plot(self, ax: Axes | None = None, slow: bool = False) -> Axes:
-        """Plot the poles in the complex plane, labelled by mode; returns the matplotlib Axes.
+        """Plot the poles in the complex plane, labelled by mode, on ``ax`` (a new figure's by default);
+        returns the matplotlib Axes.
 
         ``slow=True`` zooms on the slow modes (phugoid, spiral, altitude, heading, position):
         the axes span 1.5 times the largest |Re λ| and |Im λ| among the modes slower than 0.5 rad/s.

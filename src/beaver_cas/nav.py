@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Literal
 import casadi as ca
 import numpy as np
 
-from ._checks import require_finite, require_range
+from ._checks import require_finite, require_range, require_seed
 from ._ops import saturate, wrap
 from ._types import Scalar
 from .errors import ParameterError, ParameterTypeError
@@ -134,13 +134,15 @@ class ILSErrors:
             object.__setattr__(self, name, require_range(f"ILSErrors.{name}", getattr(self, name), -100.0, 100.0, "%"))
 
     def localiser(self, ils: ILS) -> tuple[float, float]:
-        """(Δi_loc [µA], K_S,loc [-]): offset of the threshold displacement, sensitivity factor."""
+        """(Δi_loc [µA], K_S,loc [-]) for the localiser of ``ils``: offset of the threshold displacement,
+        sensitivity factor."""
         offset_m, k_loc, _, _ = self._TABLE[self.category]
         delta = ils.S_loc * math.atan(offset_m / ils.loc_distance) * self.misalignment_percent / 100.0
         return delta, 1.0 + k_loc * self.sensitivity_percent / 100.0
 
     def glideslope(self, ils: ILS) -> tuple[float, float]:
-        """(Δi_gs [µA], K_S,gs [-]): offset from a misaligned glide-path angle, sensitivity factor."""
+        """(Δi_gs [µA], K_S,gs [-]) for the glideslope of ``ils``: offset from a misaligned glide-path angle,
+        sensitivity factor."""
         _, _, frac, k_gs = self._TABLE[self.category]
         delta = ils.S_gs * frac * ils.gamma_gs * self.misalignment_percent / 100.0
         return delta, 1.0 + k_gs * self.sensitivity_percent / 100.0
@@ -229,7 +231,7 @@ class ILS:
     def signals(
         self, xe: Scalar, ye: Scalar, H: Scalar, noise: tuple[Scalar, Scalar] | None = None
     ) -> dict[str, Scalar]:
-        """ILS signals at position (x_e, y_e, H) [m].
+        """ILS signals at position (``xe``, ``ye``, ``H``) [m]: north, east, altitude.
 
         Numbers (Python or numpy scalars, finite) give Python floats; CasADi values (SX, MX, DM)
         give CasADi expressions of them. ``noise`` are the receiver's noise currents (localiser,
@@ -296,7 +298,7 @@ class ILS:
         return out if given is None else {k: float(v) for k, v in out.items()}
 
     def expressions(self, x: ca.SX | np.ndarray, noise: tuple[Scalar, Scalar] | None = None) -> dict[str, Scalar]:
-        """The signals at the aircraft state x (12), with the receiver's ``noise`` currents if given
+        """The signals at the aircraft state ``x`` (12), with the receiver's ``noise`` currents if given
         (see `signals`): expressions of a CasADi x, floats for numbers."""
         xe, ye, H = (x[X.index(name)] for name in ("xe", "ye", "H"))
         return self.signals(xe, ye, H, noise=noise)
@@ -345,7 +347,7 @@ class VOR:
         return 1000.0 * (-2.3570e-6 * h**2 + 5.7087e-2 * h + 80.8612)
 
     def signals(self, xe: Scalar, ye: Scalar, H: Scalar, psi: Scalar) -> dict[str, Scalar]:
-        """VOR signals at position (x_e, y_e, H) [m] with heading ψ [rad].
+        """VOR signals at position (``xe``, ``ye``, ``H``) [m] (north, east, altitude) with heading ``psi`` [rad].
 
         Numbers (Python or numpy scalars, finite) give Python floats; CasADi values (SX, MX, DM)
         give CasADi expressions of them.
@@ -373,7 +375,7 @@ class VOR:
         return out if given is None else {k: float(v) for k, v in out.items()}
 
     def expressions(self, x: ca.SX | np.ndarray) -> dict[str, Scalar]:
-        """The signals at the aircraft state x (12): expressions of a CasADi x, floats for numbers."""
+        """The signals at the aircraft state ``x`` (12): expressions of a CasADi x, floats for numbers."""
         return self.signals(*(x[X.index(name)] for name in ("xe", "ye", "H", "psi")))
 
 
@@ -391,6 +393,17 @@ def ils_noise_filters(
     the output standard deviation is σ [µA] at approach speed ``V`` [m/s], scale length L [m].
     ``'nasa'`` (NASA CR-2022, LOCNOISE2/GSNOISE2): 5(s + 1.5)/((s + 0.35)(s + 10)) and
     3.9875/(s + 0.25), without parameters.
+
+    Parameters
+    ----------
+    kind : ``'agard'`` or ``'nasa'``. V : approach speed [m/s] (AGARD only).
+    loc_sigma, gs_sigma : standard deviation σ of the localiser and glideslope noise [µA] (AGARD only).
+    loc_L, gs_L : their scale lengths L [m] (AGARD only).
+
+    Returns
+    -------
+    dict
+        The ``'loc'`` and ``'gs'`` filters (python-control transfer functions).
     """
     import control
 
@@ -423,14 +436,25 @@ def ils_noise(
     through the filters (`ils_noise_filters`, AGARD by default) by their exact zero-order-hold
     discretisation; a run-in of 20 time constants is discarded, so the sequence is stationary
     from t = 0. Returns ``t`` [s] and the ``loc`` and ``gs`` noise at the sample times.
+
+    Parameters
+    ----------
+    t_final : the last time [s], > 0. sample_time : the hold period Ts [s], > 0.
+    seed : the random seed (an int >= 0), or None for fresh noise.
+    filters : the ``'loc'`` and ``'gs'`` filters (as `ils_noise_filters` returns them); AGARD's by default.
     """
     from scipy.signal import cont2discrete, lfilter
 
     for name, value in (("t_final", t_final), ("sample_time", sample_time)):
         if not (math.isfinite(value) and value > 0):
             raise ParameterError(name, value, f"t_final = {t_final!r} and sample_time = {sample_time!r} must be > 0")
-    filters = filters or ils_noise_filters()
-    rng = np.random.default_rng(seed)
+    filters = ils_noise_filters() if filters is None else filters
+    valid = "None or a mapping of the filters 'loc' and 'gs'"
+    if not isinstance(filters, Mapping):
+        raise ParameterTypeError("filters", filters, f"filters = {filters!r} must be {valid}")
+    if not {"loc", "gs"} <= set(filters):
+        raise ParameterError("filters", filters, f"filters = {filters!r} must be {valid}")
+    rng = np.random.default_rng(require_seed(seed))
     n = int(math.floor(t_final / sample_time)) + 1
     out: dict[str, np.ndarray] = {"t": np.arange(n) * sample_time}
     for name in ("loc", "gs"):
@@ -449,7 +473,12 @@ standard deviation), as an ILS in service; AGARD R-632's 15 µA on both is a sev
 
 
 def ils_noise_model(value: bool | str) -> str | None:
-    """The ILS noise model an ``ils_noise`` argument asks for: None, ``'nasa'`` or ``'agard'``."""
+    """The ILS noise model an ``ils_noise`` argument asks for: None, ``'nasa'`` or ``'agard'``.
+
+    Parameters
+    ----------
+    value : False (none), True (NASA), ``'nasa'`` or ``'agard'``; anything else is a `ParameterError`.
+    """
     if value is False:
         return None
     if value is True:
@@ -463,7 +492,8 @@ Navaid = ILS | VOR
 
 
 def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
-    """Normalise a nav argument to a tuple, refusing non-navaids and repeated signal names."""
+    """Normalise a ``nav`` argument (None, an `ILS` or `VOR`, or a sequence of them) to a tuple, refusing
+    non-navaids and repeated signal names."""
     if nav is not None and not isinstance(nav, (ILS, VOR, Sequence)) or isinstance(nav, (str, bytes)):
         raise ParameterTypeError("nav", nav, f"nav = {nav!r} is not an ILS or VOR, or a sequence of them")
     items = () if nav is None else ((nav,) if isinstance(nav, (ILS, VOR)) else tuple(nav))
@@ -481,7 +511,13 @@ def navaids(nav: Navaid | Sequence[Navaid] | None) -> tuple[Navaid, ...]:
 
 @functools.lru_cache(maxsize=32)
 def nav_function(items: tuple[Navaid, ...]) -> tuple[ca.Function, tuple[str, ...]]:
-    """Function x (12) → (signals, their exact Jacobian), and the names; built once per set of navaids."""
+    """Function x (12) → (signals, their exact Jacobian), and the names; built once per set of navaids.
+
+    Parameters
+    ----------
+    items : tuple of ILS and VOR
+        The navaids, as `navaids` returns them.
+    """
     x = ca.SX.sym("x", N_X)
     exprs: dict[str, Scalar] = {}
     for item in items:

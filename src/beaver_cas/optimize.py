@@ -393,7 +393,8 @@ class TrajectoryProblem:
 
     # -- stating the problem ------------------------------------------------------------------------
     def final(self, **targets: float | tuple[float, float]) -> TrajectoryProblem:
-        """Terminal conditions: ``name=value`` or ``name=(lo, hi)`` for states, outputs or free controls.
+        """Terminal conditions, ``**targets``: ``name=value`` or ``name=(lo, hi)`` for states, outputs or free
+        controls, in the signal's unit (SI, radians).
 
         An output (and a free control) at the end is taken with the last interval's control.
         Returns the problem, for chaining.
@@ -414,7 +415,8 @@ class TrajectoryProblem:
         return self
 
     def bound(self, name: str, lo: float, hi: float) -> TrajectoryProblem:
-        """Bound a state, output or free control over the whole path: lo ≤ name ≤ hi (±inf for one side).
+        """Bound the state, output or free control ``name`` over the whole path: ``lo`` ≤ name ≤ ``hi``, in
+        the signal's unit (±inf for one side).
 
         States are bounded at every grid and collocation point, outputs at every grid time on both
         sides of a control jump. A bound on V, α or β replaces the default validity range; a bound
@@ -1123,6 +1125,11 @@ def glide_path_capture(
     the start's heading and airspeed: the trim of that descent. ``gamma`` within ±30° (±π/6),
     ``t_final`` within `T_RANGE`; ``n_intervals``, ``method``, ``wind``, ``model`` as for
     `TrajectoryProblem`.
+
+    Parameters
+    ----------
+    point : TrimPoint
+        The start: a trimmed flight condition.
     """
     point = _trim_point("point", point)
     gamma = require_range("gamma", gamma, -math.pi / 6, math.pi / 6, "rad")

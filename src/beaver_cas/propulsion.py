@@ -25,12 +25,20 @@ def engine_power(n: Scalar, pz: Scalar, rho: Scalar, k: Mapping[str, float]) -> 
 
 
 def total_pressure_rise(P: Scalar, rho: Scalar, V: Scalar, c: Mapping[str, float]) -> Scalar:
-    """dpt = Δp_t/(½ρV²) = C1 + C2·P/(½ρV³) [-] for power ``P`` [kW] (C2 absorbs kW → W)."""
+    """dpt = Δp_t/(½ρV²) = C1 + C2·P/(½ρV³) [-] for power ``P`` [kW] (C2 absorbs kW → W).
+
+    Parameters
+    ----------
+    P : engine power [kW]. rho : air density ρ [kg/m³]. V : airspeed [m/s].
+    c : the propulsion coefficient table (`Aircraft.prop`: C1, C2).
+    """
     return c["C1"] + c["C2"] * P / (0.5 * rho * V**3)
 
 
 def prop_coefficients(alpha: Scalar, dpt: Scalar, c: Mapping[str, float]) -> Coefficients:
-    """Engine force and moment coefficients for angle of attack ``alpha`` [rad] and ``dpt``."""
+    """Engine force and moment coefficients for angle of attack ``alpha`` [rad] and ``dpt`` [-], the total
+    pressure rise across the propeller (`total_pressure_rise`), with the coefficient table ``c``
+    (`Aircraft.prop`)."""
     return Coefficients(
         CX=c["CXdpt"] * dpt + c["CXadpt2"] * alpha * dpt**2,
         CY=0.0,

@@ -158,7 +158,7 @@ class SimResult(TimeResponse):
     def plot(
         self, path: str | None = None, inputs: Sequence[str] = ("de", "da", "dr", "pz"), signals: Sequence[str] = ()
     ) -> Figure:
-        """FDC RESULTS-style panels (V, α, β, p, q, r, ψ, θ, φ, H, the inputs, then ``signals``).
+        """FDC RESULTS-style panels (V, α, β, p, q, r, ψ, θ, φ, H, the ``inputs``, then ``signals``).
 
         Angles in degrees. Saves a PNG when ``path`` is given; returns the matplotlib Figure.
         """
@@ -174,6 +174,13 @@ class Derived:
     """Everything of a run beyond t and x, each group evaluated in mapped calls on first use.
 
     ``sim`` is the run's simulator (`beaver_cas.engine.Simulator`): its loop and its ``evaluate``.
+
+    Parameters
+    ----------
+    z : the loop's continuous state at the output times (nz, N). d_prev : its discrete state there, before
+    the update at that instant (nd, N). W : the slot inputs w at the output times (nw, N). p : the run's
+    parameters (np,). integration : how the run was integrated. requested : whether the run ended at one of
+    its ``stop_when`` conditions.
     """
 
     def __init__(
@@ -199,10 +206,13 @@ class Derived:
             return self._values[key]
 
     def named(self, key: str, names: Sequence[str]) -> dict[str, np.ndarray]:
+        """The rows of the group ``key`` (`value`) by ``names``, one name per row in order."""
         values = self.value(key)
         return {name: values[i] for i, name in enumerate(names)}
 
     def saturation(self, t: np.ndarray) -> dict[str, float]:
+        """Time [s] each control spent beyond the aircraft's limits and each block's saturation acted, over the
+        output times ``t`` [s] (`SimResult.saturation`)."""
         model = self.loop.model
         cmd = self.value("cmd")
         h = np.diff(t)

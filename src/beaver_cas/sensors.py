@@ -24,13 +24,27 @@ def _out(signal: str, output: str | None) -> str:
 
 
 def delay(signal: str, delay: float, output: str | None = None, sample_time: float = 0.01) -> Controller:
-    """The signal delayed by ``delay`` [s], exact on the sample grid (`beaver_cas.blocks.transport_delay`)."""
+    """The signal delayed by ``delay`` [s], exact on the sample grid (`beaver_cas.blocks.transport_delay`).
+
+    Parameters
+    ----------
+    signal : the label read (a state, model output or nav signal: its deviation from the operating point).
+    delay : the delay [s], >= 0. output : the measured label; ``<signal>_meas`` by default.
+    sample_time : the period of the delay line [s], > 0.
+    """
     out = _out(signal, output)
     return transport_delay(f"{out}_delay", signal, out, delay, sample_time)
 
 
 def quantizer(signal: str, step: float, output: str | None = None) -> Controller:
-    """Round the signal to multiples of ``step`` (in the signal's unit); linearised as a pass-through."""
+    """Round the signal to multiples of ``step`` (in the signal's unit); linearised as a pass-through.
+
+    Parameters
+    ----------
+    signal : the label read (a state, model output or nav signal: its deviation from the operating point).
+    step : the quantum, in the signal's unit, >= `MIN_QUANTIZER_STEP`. output : the measured label;
+    ``<signal>_meas`` by default.
+    """
     step = require_finite("step", step, positive=True)
     if step < MIN_QUANTIZER_STEP:
         raise ParameterError(
@@ -50,6 +64,12 @@ def moving_average(signal: str, samples: int, sample_time: float, output: str | 
     """Mean of the last ``samples`` samples taken every ``sample_time`` [s], held between samples.
 
     Linearised as a Padé delay of half the window, (samples − 1)·sample_time/2.
+
+    Parameters
+    ----------
+    signal : the label read (a state, model output or nav signal: its deviation from the operating point).
+    samples : the window, an int >= 2. sample_time : the sample period [s], > 0.
+    output : the measured label; ``<signal>_meas`` by default.
     """
     samples = require_int("samples", samples, 2)
     sample_time = require_finite("sample_time", sample_time, positive=True)
@@ -75,6 +95,12 @@ def noise(signal: str, sigma: float, sample_time: float = 0.01, output: str | No
     """The signal plus seeded white noise of standard deviation ``sigma`` (its unit), held over ``sample_time`` [s].
 
     The run's seed fixes the noise; linearisation ignores it.
+
+    Parameters
+    ----------
+    signal : the label read (a state, model output or nav signal: its deviation from the operating point).
+    sigma : the standard deviation, in the signal's unit, >= 0. sample_time : the hold period [s], > 0.
+    output : the measured label; ``<signal>_meas`` by default.
     """
     sigma = require_finite("sigma", sigma)
     if sigma < 0.0:

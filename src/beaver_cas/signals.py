@@ -23,7 +23,13 @@ from .variables import INPUTS
 
 @dataclasses.dataclass(frozen=True)
 class Piece:
-    """A signal between two breakpoints: c0 + c1·t + Σ a sin(ω t + φ) over ``sines`` (a, ω, φ)."""
+    """A signal between two breakpoints: c0 + c1·t + Σ a sin(ω t + φ) over ``sines`` (a, ω, φ).
+
+    Attributes
+    ----------
+    c0 : value at t = 0 of the linear part, in the unit of the input. c1 : its slope [unit/s].
+    sines : (a, ω, φ) of each sine term: amplitude [unit], angular frequency [rad/s], phase [rad].
+    """
 
     c0: float = 0.0
     c1: float = 0.0
@@ -66,7 +72,13 @@ class Signal:
 
 @dataclasses.dataclass(frozen=True)
 class Sum(Signal):
-    """The sum of signals."""
+    """The sum of signals.
+
+    Attributes
+    ----------
+    terms : tuple of Signal
+        The signals added.
+    """
 
     terms: tuple[Signal, ...]
 
@@ -82,7 +94,13 @@ class Sum(Signal):
 
 @dataclasses.dataclass(frozen=True)
 class Piecewise(Signal):
-    """Piecewise-linear signal: from ``starts[k]`` on, value = c0[k] + c1[k]·t; 0 before ``starts[0]``."""
+    """Piecewise-linear signal: from ``starts[k]`` on, value = c0[k] + c1[k]·t; 0 before ``starts[0]``.
+
+    Attributes
+    ----------
+    starts : increasing start times of the pieces [s] (the first may be -inf).
+    c0, c1 : value at t = 0 [unit] and slope [unit/s] of each piece's line, in the unit of the input.
+    """
 
     starts: tuple[float, ...]
     c0: tuple[float, ...]
@@ -125,14 +143,19 @@ def _levels(times: Sequence[float], levels: Sequence[float]) -> Piecewise:
 
 
 def step(amplitude: float, start: float = 0.0) -> Signal:
-    """``amplitude`` from ``start`` [s] on."""
+    """``amplitude`` (in the unit of the input) from ``start`` [s] on."""
     require_finite("amplitude", amplitude)
     require_finite("start", start)
     return _levels([start], [amplitude])
 
 
 def pulse(amplitude: float, start: float, duration: float) -> Signal:
-    """``amplitude`` on [start, start + duration) [s], 0 elsewhere."""
+    """``amplitude`` on [start, start + duration) [s], 0 elsewhere.
+
+    Parameters
+    ----------
+    amplitude : in the unit of the input. start : when the pulse begins [s]. duration : its length [s], > 0.
+    """
     require_finite("amplitude", amplitude)
     require_finite("start", start)
     require_finite("duration", duration, positive=True)
@@ -140,7 +163,13 @@ def pulse(amplitude: float, start: float, duration: float) -> Signal:
 
 
 def doublet(amplitude: float, start: float, duration: float) -> Signal:
-    """+amplitude for the first half of [start, start + duration), −amplitude for the second."""
+    """+amplitude for the first half of [start, start + duration), −amplitude for the second.
+
+    Parameters
+    ----------
+    amplitude : in the unit of the input. start : when the doublet begins [s].
+    duration : its length, both halves [s], > 0.
+    """
     require_finite("amplitude", amplitude)
     require_finite("start", start)
     require_finite("duration", duration, positive=True)
@@ -151,6 +180,11 @@ def multistep(amplitudes: Sequence[float], start: float, step_duration: float) -
     """Consecutive steps of ``step_duration`` [s] with the given levels, then 0.
 
     The 3-2-1-1 input is ``multistep([a, a, a, -a, -a, a, -a], start, dt)``.
+
+    Parameters
+    ----------
+    amplitudes : the levels, in the unit of the input (at least one). start : when the first step begins [s].
+    step_duration : the length of each step [s], > 0.
     """
     levels = [require_finite(f"amplitudes[{i}]", a) for i, a in enumerate(amplitudes)]
     if not levels:
@@ -171,7 +205,12 @@ def ramp(amplitude: float, start: float, duration: float) -> Signal:
 
 
 def sine(amplitude: float, frequency_hz: float, start: float = 0.0) -> Signal:
-    """``amplitude`` · sin(2π f (t − start)) from ``start`` [s] on."""
+    """``amplitude`` · sin(2π f (t − start)) from ``start`` [s] on.
+
+    Parameters
+    ----------
+    amplitude : in the unit of the input. frequency_hz : f [Hz], > 0. start : when the sine begins [s].
+    """
     return Sine(amplitude, frequency_hz, start)
 
 
@@ -214,6 +253,16 @@ def parse(text: str) -> tuple[str, Signal]:
     ``ramp:A:start:duration``, ``sine:A:frequency_hz:start``, ``3211:A:start:step_duration``.
     The amplitude of an angle input (`ANGLE_INPUTS`) needs its unit, ``2deg`` or ``0.035rad``;
     that of any other input or name is a bare number in its unit (RPM, "Hg, m/s, ...).
+
+    Parameters
+    ----------
+    text : str
+        The signal as typed, e.g. ``'de=doublet:2deg:1:2'``; times and durations in seconds.
+
+    Returns
+    -------
+    str, Signal
+        The name of the input it drives and the signal.
     """
     match = re.fullmatch(r"\s*(\w+)\s*=\s*(\w+)\s*:(.*)", text)
     if not match:

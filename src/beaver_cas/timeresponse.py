@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from .errors import UnknownNameError
 from .variables import DISPLAY_DEGREES, DISPLAY_DEGREES_PER_S
 
 if TYPE_CHECKING:
@@ -47,14 +48,16 @@ class TimeResponse:
         raise NotImplementedError
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A signal by name, (N,)."""
+        """A signal by name, (N,); an absent name is an `UnknownNameError` (a ``KeyError``) listing the signals."""
         values = self._signal(name)
         if values is None:
-            raise KeyError(f"{name!r} is not {self._what}")
+            names = tuple(self.units())
+            raise UnknownNameError("name", name, f"{name!r} is not {self._what}; signals: {', '.join(names)}", names)
         return values
 
     def to_frame(self, units: bool = True) -> pd.DataFrame:
-        """Every signal as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'``), units in ``attrs``."""
+        """Every signal as a DataFrame indexed by time; columns ``'V [m/s]'`` (or ``'V'`` when ``units`` is
+        False), units in ``attrs``."""
         import pandas as pd
 
         unit = self.units()
@@ -104,7 +107,8 @@ def panels(
 
     Parameters
     ----------
-    t : times [s]. names : signals, one panel each. value, unit : a signal's values and unit by name.
+    t : times [s]. names : signals, one panel each.
+    value : a signal's values (N,) by name. unit : a signal's unit by name.
     path : saves a PNG there when given. steps : signals drawn as steps (piecewise-constant controls).
     markers : mark every point (a coarse grid). title : above the panels, in red when ``alarm``.
 

@@ -419,8 +419,16 @@ def trim_many(
     solved as by `trim`, starting from the solution of the nearest preceding condition of the
     same kind (continuation) and, if that fails, once more from the default guess. An element
     that is not a flight condition, or whose settings are outside the aircraft's limits, is a
-    failed row too. A progress bar is shown for sweeps of 50 or more
-    conditions unless ``progress`` is False.
+    failed row too.
+
+    Parameters
+    ----------
+    conditions : iterable of Condition
+        The flight conditions (SI units, radians).
+    model : BeaverModel, optional
+        The model; the bundled Beaver by default.
+    progress : bool, optional
+        Whether to show a progress bar; by default one is shown for sweeps of 50 or more conditions.
 
     Returns
     -------
@@ -513,6 +521,8 @@ def min_power_speed(
     H : altitude [m]. n : engine speed [RPM]. df : flaps [rad].
     V_range : (low, high) airspeeds to search [m/s]; the aircraft's validity range (35–55 m/s
         for the Beaver) by default. Outside it the result warns with `ValidityWarning`.
+    model : BeaverModel, optional
+        The model; the bundled Beaver by default.
 
     If the optimum lies on the edge of ``V_range``, ``active_bounds`` of the result says so
     (e.g. ``'V >= 35'``): the true optimum is beyond it.
@@ -536,6 +546,8 @@ def best_climb(
     H : altitude [m]. pz : manifold pressure ["Hg]. n : engine speed [RPM]. df : flaps [rad].
     objective : ``'rate'`` (maximum Ḣ, Vy) or ``'angle'`` (maximum γ, Vx).
     V_range : airspeeds to search [m/s], as for `min_power_speed`.
+    model : BeaverModel, optional
+        The model; the bundled Beaver by default.
     """
     if objective not in ("rate", "angle"):
         raise ParameterError("objective", objective, f"objective = {objective!r} must be 'rate' or 'angle'")

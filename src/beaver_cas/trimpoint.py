@@ -65,12 +65,13 @@ VALUE_NAMES = X.names + U.names[U.slice("controls")]
 
 
 def trim_residual(xdot: np.ndarray) -> float:
-    """max |ẋ₁…₆| of a state derivative (12,), the number a trim brings below `RESIDUAL_TOL`."""
+    """max |ẋ₁…₆| of the state derivative ``xdot`` (12,), the number a trim brings below `RESIDUAL_TOL`."""
     return float(np.max(np.abs(xdot[TRIM_EQUATIONS])))
 
 
 def trim_bounds(aircraft: Aircraft) -> dict[str, tuple[float, float]]:
-    """Bounds of every trim unknown by name: V, α, β, φ, γ [rad] and the inputs (aircraft limits)."""
+    """Bounds of every trim unknown by name: V [m/s], α, β, φ, γ [rad] and the inputs (the limits of
+    ``aircraft``)."""
     return {
         "V": (aircraft.V_min, aircraft.V_max),
         "alpha": ALPHA_RANGE,
@@ -82,7 +83,8 @@ def trim_bounds(aircraft: Aircraft) -> dict[str, tuple[float, float]]:
 
 
 def shown_bound(name: str, bound: float) -> str:
-    """A bound as printed in messages: degrees for angles, else the number in its SI unit."""
+    """The bound ``bound`` of the trim unknown ``name`` as printed in messages: degrees for angles, else the
+    number in its unit (V [m/s], p_z ["Hg], n [RPM])."""
     return f"{bound:g}" if name in ("V", "pz", "n") else f"{math.degrees(bound):g} deg"
 
 
@@ -168,6 +170,8 @@ class TrimPoint:
 
         Raises
         ------
+        ParameterTypeError, ParameterError
+            ``path`` is not a str or ``os.PathLike``, or it is empty.
         OSError
             The folder is missing or not writable; the message names ``path``.
         """

@@ -13,7 +13,7 @@ from typing import Any, SupportsIndex, overload
 import casadi as ca
 import numpy as np
 
-from .errors import ParameterError, ParameterTypeError
+from .errors import ParameterError, ParameterTypeError, UnknownNameError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,7 +41,13 @@ class Signals(tuple[SignalInfo, ...]):
     ``STATES.index('phi')`` is 8, ``'phi' in STATES`` is True and ``STATES['phi']`` is the
     `SignalInfo` of φ; position, slices, iteration and comparison are a tuple's (a slice is again
     a `Signals`). ``names`` are the names in order. An unknown name raises a `ParameterError`
-    (a ``ValueError``) listing the valid ones.
+    (a ``ValueError``, as ``tuple.index`` does) listing the valid ones; ``STATES['x']`` raises its
+    `UnknownNameError`, which is also a ``KeyError``, as a mapping's lookup does.
+
+    Parameters
+    ----------
+    infos : iterable of SignalInfo
+        The signals, each name once.
     """
 
     def __new__(cls, infos: Iterable[SignalInfo] = ()) -> Signals:
@@ -69,7 +75,8 @@ class Signals(tuple[SignalInfo, ...]):
         return {name: i for i, name in enumerate(self.names)}
 
     def index(self, value: str | SignalInfo, start: SupportsIndex = 0, stop: SupportsIndex = sys.maxsize) -> int:
-        """Position of a signal given by name (or as its `SignalInfo`); `ParameterError` if absent."""
+        """Position of the signal ``value``, given by name (or as its `SignalInfo`), between ``start`` and
+        ``stop`` (as ``tuple.index``); `ParameterError` if absent."""
         if isinstance(value, str):
             position = self._positions.get(value)
             if position is not None and operator.index(start) <= position < operator.index(stop):
@@ -90,7 +97,10 @@ class Signals(tuple[SignalInfo, ...]):
 
     def __getitem__(self, key: SupportsIndex | str | slice) -> SignalInfo | Signals:
         if isinstance(key, str):
-            return super().__getitem__(self.index(key))
+            if key not in self._positions:
+                message = f"name: unknown signal {key!r}; valid: {', '.join(self.names)}"
+                raise UnknownNameError("name", key, message, self.names)
+            return super().__getitem__(self._positions[key])
         if isinstance(key, slice):
             return Signals(super().__getitem__(key))
         return super().__getitem__(key)
@@ -171,7 +181,7 @@ class Layout:
         return names.index(name)
 
     def slice(self, part: str) -> slice:
-        """The positions of a named part, e.g. ``U.slice('wind')``; a `ParameterError` if unknown."""
+        """The positions of the named part ``part``, e.g. ``U.slice('wind')``; a `ParameterError` if unknown."""
         if part not in self.parts:
             raise ParameterError("part", part, f"part: unknown part {part!r}; valid: {', '.join(self.parts)}")
         first, last = self.parts[part]

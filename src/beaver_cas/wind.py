@@ -60,6 +60,11 @@ class ConstantWind(Wind):
     """Uniform steady wind of ``speed`` [m/s] from ``from_deg`` [deg, 0 = north, 90 = east].
 
     Wind from 270° blows towards the east. `from_components` takes north/east/down instead.
+
+    Parameters
+    ----------
+    speed : horizontal wind speed [m/s], >= 0. from_deg : direction it blows from [deg].
+    down : vertical component of the air mass's velocity, positive down [m/s].
     """
 
     speed: float = 0.0
@@ -79,7 +84,7 @@ class ConstantWind(Wind):
 
     @classmethod
     def from_components(cls, north: float, east: float, down: float = 0.0) -> ConstantWind:
-        """Wind whose air mass moves with velocity (north, east, down) [m/s]."""
+        """Wind whose air mass moves with velocity (``north``, ``east``, ``down``) [m/s]."""
         north = require_finite("ConstantWind.north", north)
         east = require_finite("ConstantWind.east", east)
         down = require_finite("ConstantWind.down", down)
@@ -201,7 +206,8 @@ class Gust(Wind):
         return self.direction in ("u", "v", "w")
 
     def velocity(self, t: Scalar, V_ref: Scalar) -> tuple[Scalar, Scalar, Scalar]:
-        """Gust velocity [m/s] along the body axes (``body_axes``) or north, east, down."""
+        """Gust velocity [m/s] along the body axes (``body_axes``) or north, east, down, at time ``t`` [s]
+        for the aircraft's airspeed ``V_ref`` [m/s] (the gust's shape is in distance flown)."""
         x = ca.fmin(ca.fmax(V_ref * (t - self.start), 0.0), self.length)
         v = 0.5 * self.amplitude * (1.0 - ca.cos(math.pi * x / self.length))
         unit = _AXES[self.direction] if isinstance(self.direction, str) else self.direction
@@ -268,7 +274,8 @@ class Dryden:
         """MIL-F-8785C low-altitude model at height ``h`` [m] (10 to 300 m) for wind ``W20`` [m/s] at 20 ft.
 
         L_w = h, L_u = L_v = h/(0.177 + 0.000823 h)^1.2 (h in ft), σ_w = 0.1 W20,
-        σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4.
+        σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4; ``sample_time`` [s] is the hold period of the
+        white noise, as in `Dryden`.
         """
         h = require_finite("Dryden.h", h)
         W20 = require_finite("Dryden.W20", W20)
@@ -307,7 +314,8 @@ class Dryden:
         return xt_dot, vel, ca.jtimes(vel, xt, xt_dot)
 
     def noise(self, n: int, seed: int | np.random.Generator | None) -> np.ndarray:
-        """``n`` held white-noise samples (n, 3) of variance 1/Ts (unit two-sided PSD)."""
+        """``n`` held white-noise samples (n, 3) of variance 1/Ts (unit two-sided PSD), from ``seed`` (an int,
+        a numpy Generator, or None for fresh noise)."""
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         return rng.standard_normal((n, 3)) / math.sqrt(self.sample_time)
 

@@ -162,15 +162,6 @@ def _check_worker_timeout(worker_timeout: Any) -> float | None:
     return None if worker_timeout is None else require_range("worker_timeout", worker_timeout, 0.0, math.inf, "s")
 
 
-def _check_chunk(chunk: Any) -> int:
-    """``chunk`` (items per chunk) as a Python int >= 1."""
-    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)):
-        raise ParameterTypeError("chunk", chunk, f"chunk = {chunk!r} must be an int >= 1")
-    if chunk < 1:
-        raise ParameterError("chunk", chunk, f"chunk = {chunk!r} must be an int >= 1")
-    return int(chunk)
-
-
 def _check_progress(progress: Any) -> Progress_:
     """``progress`` as True, False, None or a callable (a numpy bool as a bool)."""
     if progress is None or callable(progress):

@@ -17,8 +17,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .._build import atomic_writer, one_line
-from ..errors import BatchFileError, ParameterTypeError
+from .._build import atomic_writer
+from .._files import checked_path
+from ..errors import BatchFileError, one_line
 from .records import _REFUSED, STATUSES
 
 _PARQUET_KEY = b"beaver_cas.batch"
@@ -36,11 +37,8 @@ Contents = tuple[
 the presence of each run's samples (runs, T), units, groups of signal names, and the run table."""
 
 
-def _check_path(path: Any) -> str | os.PathLike[str]:
-    """``path`` if a non-empty str or os.PathLike, else a `ParameterTypeError`."""
-    if isinstance(path, (str, os.PathLike)) and os.fspath(path):
-        return path
-    raise ParameterTypeError("path", path, f"path = {path!r} must be a file name (a non-empty str or os.PathLike)")
+_PATH = "a file name (a non-empty str or os.PathLike)"
+"""What the batch file's path must be, as its refusal says (`beaver_cas._files.checked_path`)."""
 
 
 def write(path: str | Path, contents: Contents) -> None:
@@ -68,7 +66,7 @@ def write(path: str | Path, contents: Contents) -> None:
     schema = pa.schema(fields, metadata={_PARQUET_KEY: json.dumps(meta).encode()})
     per_run = max(1, t.size * 8 * len(fields))
     block = max(1, _ROW_GROUP_BYTES // per_run)
-    with atomic_writer(_check_path(path), "batch file") as sink, pq.ParquetWriter(sink, schema) as writer:
+    with atomic_writer(checked_path(path, _PATH), "batch file") as sink, pq.ParquetWriter(sink, schema) as writer:
         for first in range(0, len(table), block):
             run, index = np.nonzero(present[first : first + block])
             columns = {"run": (run + first).astype(np.int64), "t": t[index]}
@@ -81,7 +79,7 @@ def read(path: str | Path) -> Contents:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    shown = os.fspath(_check_path(path))
+    shown = os.fspath(checked_path(path, _PATH))
     try:
         mode = os.stat(shown).st_mode
     except OSError as exc:

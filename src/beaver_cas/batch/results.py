@@ -13,7 +13,7 @@ import re
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import pandas as pd
@@ -70,9 +70,7 @@ class BatchRun(TimeResponse):
     _groups: dict[str, tuple[str, ...]] = dataclasses.field(repr=False)
     _units: dict[str, str] = dataclasses.field(repr=False)
 
-    @property
-    def _what(self) -> str:  # type: ignore[override]
-        return f"a kept signal of this batch; kept: {', '.join(self._values)}"
+    _what: ClassVar[str] = "a kept signal of this batch"
 
     def units(self) -> dict[str, str]:
         """Unit of every kept signal ('' where none is declared)."""
@@ -136,6 +134,17 @@ class BatchResult:
         an approach batch, the columns of `beaver_cas.approach.ApproachResult.metrics`.
     units : dict[str, str]
         Unit of every kept signal.
+
+    Parameters
+    ----------
+    t, runs, units : as the attributes.
+    data : dict[str, numpy.ndarray]
+        Every kept signal, (runs, T), NaN where a run has no sample.
+    present : numpy.ndarray
+        Whether run k has a sample at time j, bool (runs, T).
+    groups : dict[str, tuple[str, ...]]
+        The names of the signals by group (``'x'``, ``'u'``, ``'y'``, ``'nav'``, ``'signals'``,
+        ``'states'``), for a `BatchRun`'s ``y``, ``nav``, ``signals`` and ``states``.
     """
 
     def __init__(
@@ -224,7 +233,7 @@ class BatchResult:
 
     @classmethod
     def load(cls, path: str | Path) -> BatchResult:
-        """Read a file written by `to_parquet`.
+        """Read the batch file ``path``, written by `to_parquet`.
 
         Raises
         ------
@@ -238,8 +247,9 @@ class BatchResult:
 
     # -- statistics ---------------------------------------------------------------------------------
     def quantiles(self, q: float | Sequence[float], signals: str | Sequence[str] | None = None) -> xr.Dataset:
-        """Quantiles over the runs at every time: dims (quantile, time), one variable per signal,
-        and ``count``, the runs with a sample at each time (all kept signals by default)."""
+        """Quantiles ``q`` (each in [0, 1]) over the runs at every time: dims (quantile, time), one variable
+        per signal of ``signals`` (a name or names; all kept signals by default), and ``count``, the runs
+        with a sample at each time."""
         import xarray as xr
 
         qs = np.atleast_1d(np.asarray(q, dtype=object))
@@ -273,7 +283,9 @@ class BatchResult:
         return Envelope(signal, self.units.get(signal, ""), band, self.t, v[1], v[0], v[2], qs["count"].to_numpy())
 
     def at(self, **level: float) -> pd.DataFrame:
-        """Every run where a signal first reaches a level, e.g. ``batch.at(H=60.0)``.
+        """Every run where a signal first reaches a level, e.g. ``batch.at(H=60.0)``: ``**level`` is one
+        keyword, the signal's name, with the level in the signal's unit (another number of keywords is
+        a `ParameterTypeError`).
 
         The crossing is interpolated linearly between the two samples around it; the row holds its
         time ``t`` [s] and every kept signal there, ``crossed`` False (and NaN) for a run that

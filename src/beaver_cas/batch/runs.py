@@ -30,13 +30,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from .._build import one_line
-from .._checks import require_finite, require_seed
+from .._checks import require_finite, require_int, require_seed
 from ..aircraft import Aircraft
 from ..approach import ILS_FLAGS, ils_approach
 from ..conditions import Condition
 from ..engine import Plan, RunOptions
-from ..errors import ParameterError, ParameterTypeError, TrimError
+from ..errors import ParameterError, ParameterTypeError, TrimError, one_line
 from ..model import BeaverModel, default_model
 from ..nav import ILS, ils_noise_model
 from ..results import SimResult
@@ -47,7 +46,6 @@ from ..wind import Dryden
 from .dispatch import (
     WORKER_TIMEOUT,
     Progress_,
-    _check_chunk,
     _check_client,
     _check_progress,
     _check_worker_timeout,
@@ -286,7 +284,7 @@ def simulate_batch(
         A value of a type that is not accepted (a bool or str where a number is meant).
     """
     client = _check_client(client)
-    chunk = _check_chunk(chunk)
+    chunk = require_int("chunk", chunk, 1)
     progress = _check_progress(progress)
     worker_timeout = _check_worker_timeout(worker_timeout)
     signals = _signal_names(signals)
@@ -516,7 +514,7 @@ def approach_batch(
         ``yf_60``, ``d_gs_60`` [m].
     """
     client = _check_client(client)
-    chunk = _check_chunk(chunk)
+    chunk = require_int("chunk", chunk, 1)
     progress = _check_progress(progress)
     worker_timeout = _check_worker_timeout(worker_timeout)
     seed_list = _seed_list(seeds, "seeds")
@@ -584,7 +582,8 @@ def trim_sweep(
     more from the default guess); the chunks run here (``client=None``) or on the workers of
     ``client``, and the frames are concatenated in the order of ``conditions`` (index 0 .. n-1). An
     element that is not a flight condition, or whose settings are outside the aircraft's limits, is
-    a failed row too. ``progress`` and ``worker_timeout`` as for `simulate_batch`.
+    a failed row too. ``progress`` and ``worker_timeout`` as for `simulate_batch`; ``model`` (the bundled
+    Beaver by default) is the model trimmed, sent to the workers as its aircraft data.
 
     Returns
     -------
@@ -598,7 +597,7 @@ def trim_sweep(
         other numbers are NaN.
     """
     client = _check_client(client)
-    chunk = _check_chunk(chunk)
+    chunk = require_int("chunk", chunk, 1)
     progress = _check_progress(progress)
     worker_timeout = _check_worker_timeout(worker_timeout)
     if isinstance(conditions, (str, bytes, Mapping, Condition)) or not isinstance(conditions, Iterable):

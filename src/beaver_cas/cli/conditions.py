@@ -34,7 +34,8 @@ class ConditionOption(click.Option):
 
     ``kind`` is the condition class whose own field it is (None for a common field of `Condition`),
     ``field`` the field's name, ``needs`` the Python names of the options of which one must be given
-    for it to act. An option whose name ends in ``-deg`` takes degrees.
+    for it to act. An option whose name ends in ``-deg`` takes degrees. ``param_decls`` (the option's
+    names, e.g. ``['--V']``) and ``**attrs`` go to ``click.Option``, which refuses an unknown keyword.
     """
 
     def __init__(

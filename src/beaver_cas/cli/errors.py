@@ -26,6 +26,7 @@ from ..errors import (
     ParameterTypeError,
     TrimError,
     TrimFileError,
+    one_line,
 )
 from .conditions import ConditionOption, condition_text
 
@@ -49,11 +50,6 @@ _USER_ERRORS = (
 _NEEDS = (("seed", ("turbulence", "ils_noise")),)
 """(option, the options of which at least one must be given, or it would be ignored); those of the
 flight-condition fields are `ConditionOption.needs`."""
-
-
-def one_line(exc: BaseException) -> str:
-    """The message of ``exc`` on one line (its type name if it has none)."""
-    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def _shown(value: object) -> str:
