@@ -54,6 +54,8 @@ SIGNALS = ("u", "y", "nav", "labels", "cmd", "exo", "active")
 and the blocks' saturation indicators (`Loop.saturation_names`)."""
 MAX_STATES = 20_000
 """Most states (continuous and discrete) of one loop."""
+GROUND_TOLERANCE = 1e-9
+"""Round-off below H = 0 [m] that a run starting on the ground (a trim at H = 0) may show without stopping."""
 WIND_LABELS = ("uw", "vw", "ww", "uw_dot", "vw_dot", "ww_dot")
 """Model inputs that no block may write: a wind needs its rate, which only the environment derives."""
 ILS_NOISE_SAMPLE_TIME = 0.1
@@ -121,13 +123,15 @@ def _flag(rate: float) -> str:
     return f"flag:{rate!r}"
 
 
-def _outside_domain(u: ca.SX, names: Sequence[str]) -> ca.SX:
-    """How many of the model inputs ``u`` lie outside `beaver_cas.model.DOMAIN` (NaN never counts)."""
+def _outside_domain(values: ca.SX, names: Sequence[str]) -> ca.SX:
+    """How many of ``values`` (states or model inputs, by ``names``) lie outside `beaver_cas.model.DOMAIN`
+    (NaN never counts; H may lie `GROUND_TOLERANCE` below the ground)."""
     count = ca.SX(0.0)
     for i, name in enumerate(names):
         r = DOMAIN[name]
-        below = u[i] <= r.lo if r.open_lo else u[i] < r.lo
-        above = u[i] >= r.hi if r.open_hi else u[i] > r.hi
+        lo = r.lo - GROUND_TOLERANCE if name == "H" else r.lo
+        below = values[i] <= lo if r.open_lo else values[i] < lo
+        above = values[i] >= r.hi if r.open_hi else values[i] > r.hi
         count += ca.logic_or(below, above)
     return count
 
@@ -455,7 +459,7 @@ class Loop:
             "cmd": cmd,
             "exo": ca.vertcat(*exo.values()) if exo else ca.SX(0, 1),
             "active": ca.vertcat(*active) if active else ca.SX(0, 1),
-            "outside": _outside_domain(u_in, m.input_names),
+            "outside": _outside_domain(x, m.state_names) + _outside_domain(u_in, m.input_names),
             "stop": self._stop_condition(x, y_model, nav, L),
         }
         keys = list(exprs)
@@ -489,8 +493,9 @@ class Loop:
             ["z", "d", "t", "w", "p"],
             ["monitor"],
         )
-        """At the slot's start: how many model inputs lie outside `beaver_cas.model.DOMAIN` (the winds, and
-        the controls with ``limits=False``) and how many stop conditions hold; part of every trajectory column."""
+        """At the slot's start: how many aircraft states and model inputs lie outside `beaver_cas.model.DOMAIN`
+        (the winds, and the controls with ``limits=False``) and how many stop conditions hold; part of every
+        trajectory column."""
         self._flow_expressions = (z, d, t, w, p, flow["zdot"])
         inst = self._network(z, d, t, w, p, instant=True)
         d_new = ca.substitute(inst["d_new"], t, self.slot_start(w))

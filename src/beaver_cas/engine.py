@@ -41,7 +41,7 @@ from ._build import find_compiler, load_external
 from ._checks import _real, require_bool, require_finite, require_range
 from ._fastcall import FastFunction
 from .blocks import Controller, as_controllers
-from .closedloop import Loop, LoopConfig, noise_filters
+from .closedloop import GROUND_TOLERANCE, Loop, LoopConfig, noise_filters
 from .environment import Environment
 from .errors import ParameterError, ParameterTypeError
 from .model import BeaverModel, domain_violation, xfix_vector
@@ -60,8 +60,6 @@ POINTS_PER_CALL = 1000
 """Grid points per call when a result's inputs and outputs are evaluated."""
 MIN_T_FINAL = 1e-6
 """Shortest run [s]."""
-GROUND_TOLERANCE = 1e-9
-"""Round-off below H = 0 [m] that a run starting on the ground (a trim at H = 0) may show without stopping."""
 INTEGRATORS = ("rk4", "cvodes")
 """Integration methods of `simulate`."""
 RK4_ACCURACY = 1.0
@@ -689,61 +687,75 @@ def _run(plan: Plan, runs: Sequence[int]) -> list[SimResult]:
     integration = plan.integration()
     results = []
     for k, r in enumerate(runs):
-        # the trajectory column at grid points 0 … valid (point j follows slot j − 1)
-        cols = np.hstack([plan.zd0[r][:, None], traj[:, k * width : k * width + valid[k]]])
-        end, why, requested = _checked_end(plan, r, cols, stopped[k])
-        keep = np.flatnonzero(plan.out[:end])
-        z, d_prev, _ = loop.split(cols[:, keep])
+        block = traj[:, k * width : k * width + valid[k]]  # the trajectory column after each slot
+        end, why, requested = _checked_end(plan, r, block, stopped[k])
+        keep = np.flatnonzero(plan.out[:end])  # output points; point j follows slot j - 1
+        cols = np.empty((loop.n_traj, keep.size))
+        later = keep > 0
+        cols[:, later] = block[:, keep[later] - 1]
+        cols[:, ~later] = plan.zd0[r][:, None]
+        z, d_prev, _ = loop.split(cols)
         derived = Derived(plan.sim, z, d_prev, plan.W[r][:, keep], plan.p[r], integration, requested)
         results.append(SimResult(plan.T[keep], z[:N_X].T.copy(), why, derived))
     return results
 
 
-def _checked_end(plan: Plan, run: int, cols: np.ndarray, failed: str | None) -> tuple[int, str | None, bool]:
-    """How many grid points of a run hold (the first ``end`` of ``cols``), why it stopped, if it did, and
-    whether that was a stop condition the user asked for (``stop_when``).
+def _checked_end(plan: Plan, run: int, block: np.ndarray, failed: str | None) -> tuple[int, str | None, bool]:
+    """How many grid points of a run hold, why it stopped, if it did, and whether that was a stop condition the
+    user asked for (``stop_when``); ``block`` holds the trajectory column after each slot (point j + 1 is column j).
 
     A run stops at the first of: a stop condition that holds (the point included), a state that
-    becomes non-finite (the block signal that did it named), a model input outside
-    `beaver_cas.model.DOMAIN` (a wind, or a control command with ``limits=False``), an aircraft
-    state outside it, the integrator's failure (``failed``).
+    becomes non-finite (the block signal that did it named), an aircraft state or a model input
+    outside `beaver_cas.model.DOMAIN` (a wind, or a control command with ``limits=False``) — both
+    found by the loop's monitor in the graph —, the integrator's failure (``failed``).
     """
     loop = plan.sim.loop
     T = plan.T
-    n = cols.shape[1]
+    n = block.shape[1] + 1
+
+    def column(j: int) -> np.ndarray:
+        return plan.zd0[run] if j == 0 else block[:, j - 1]
+
     stops: list[tuple[int, str, bool]] = []
     if failed is not None:
         stops.append((n, failed, False))
-    finite = np.isfinite(cols[: loop.nz + loop.nd]).all(axis=0)
-    if not finite.all():
-        bad = int(np.argmin(finite))
-        stops.append((bad, _non_finite(plan, run, cols[:, bad - 1], bad - 1), False))
-    monitor = loop.split(cols)[2]
-    requested = np.flatnonzero(monitor[1, 1:] > 0.0)
+    states = block[: loop.nz + loop.nd]
+    if not math.isfinite(float(np.sum(states))):  # one pass; the column only when something is not finite
+        bad = int(np.argmin(np.isfinite(states).all(axis=0))) + 1
+        stops.append((bad, _non_finite(plan, run, column(bad - 1), bad - 1), False))
+    monitor = loop.split(block)[2]  # column j: the slot that starts at point j
+    requested = np.flatnonzero(monitor[1] > 0.0)
     if requested.size:
         j = int(requested[0])
-        stops.append((j + 1, _stop_reason(plan, run, cols[:, j], j), True))
-    outside = np.flatnonzero(monitor[0, 1:] > 0.0)
-    if outside.size:
-        j = int(outside[0])
-        u = _signals_at(plan, run, cols[:, j], j, "u")
-        hit = domain_violation(u[None, :], INPUTS)
-        reason = hit[1] if hit is not None else "a model input is outside the model's domain"
-        suffix = (
-            " (limits=False)"
-            if not loop.cfg.limits and hit is not None and hit[1].split()[0] in U.names[U.slice("controls")]
-            else ""
-        )
-        stops.append((max(j, 1), f"{reason} at t = {T[j]:.4g} s{suffix}", False))
-    x = cols[:N_X, : min(s[0] for s in stops) if stops else n].T.copy()
-    h = X.index("H")
-    x[:, h] = np.where((x[:, h] < 0.0) & (x[:, h] >= -GROUND_TOLERANCE), 0.0, x[:, h])
-    cut = domain_violation(x)
-    if cut is not None:
-        stops.append((cut[0], f"{cut[1]} at t = {T[cut[0]]:.4g} s", False))
+        stops.append((j + 1, _stop_reason(plan, run, column(j), j), True))
+    outside = np.flatnonzero(monitor[0] > 0.0)
+    last = column(n - 1)[:N_X]
+    if outside.size or domain_violation(_grounded(last)[None, :]) is not None:
+        j = int(outside[0]) if outside.size else n - 1
+        hit = domain_violation(_grounded(column(j)[:N_X])[None, :])
+        if hit is not None:
+            stops.append((j, f"{hit[1]} at t = {T[j]:.4g} s", False))
+        else:
+            u = _signals_at(plan, run, column(j), j, "u")
+            hit = domain_violation(u[None, :], INPUTS)
+            reason = hit[1] if hit is not None else "a model input is outside the model's domain"
+            controls = U.names[U.slice("controls")]
+            suffix = (
+                " (limits=False)" if not loop.cfg.limits and hit is not None and hit[1].split()[0] in controls else ""
+            )
+            stops.append((max(j, 1), f"{reason} at t = {T[j]:.4g} s{suffix}", False))
     if not stops:
         return n, None, False
     return min(stops, key=lambda s: s[0])
+
+
+def _grounded(x: np.ndarray) -> np.ndarray:
+    """The state x with H's round-off below the ground (`GROUND_TOLERANCE`) read as the ground."""
+    h = X.index("H")
+    if -GROUND_TOLERANCE <= x[h] < 0.0:
+        x = x.copy()
+        x[h] = 0.0
+    return x
 
 
 def _stop_reason(plan: Plan, run: int, col: np.ndarray, j: int) -> str:
