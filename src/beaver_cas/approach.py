@@ -22,12 +22,12 @@ from ._checks import require_finite, require_range
 from .autopilot import Autopilot
 from .conditions import WingsLevel
 from .errors import ParameterError, ParameterTypeError
-from .model import BeaverModel
+from .model import BeaverModel, resolve_model
 from .nav import ILS, VOR
 from .results import SimResult
 from .timeresponse import TimeResponse
 from .trim import trim
-from .trimpoint import TrimPoint, resolve_model
+from .trimpoint import TrimPoint
 from .variables import X
 from .wind import Dryden
 

@@ -36,10 +36,10 @@ from ._types import Scalar
 from .atmosphere import G0
 from .blocks import Controller
 from .errors import ParameterError, ParameterTypeError
-from .model import BeaverModel
+from .model import BeaverModel, resolve_model
 from .nav import I_MAX, ILS, VOR
 from .signals import Signal
-from .trimpoint import TrimPoint, operating_point, resolve_model
+from .trimpoint import TrimPoint, operating_point
 
 if TYPE_CHECKING:
     from .results import SimResult

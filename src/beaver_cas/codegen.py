@@ -39,8 +39,8 @@ from ._rk4 import rk4_step
 from .aircraft import Aircraft
 from .conditions import WingsLevel
 from .errors import AircraftMismatchError, ParameterError, ParameterTypeError, TrimFileError
-from .model import BeaverModel
-from .trimpoint import TrimPoint, operating_point, resolve_model
+from .model import BeaverModel, resolve_model
+from .trimpoint import TrimPoint, operating_point
 from .variables import N_U, N_X, U, X
 
 __all__ = [

@@ -27,9 +27,9 @@ from .blocks import as_controllers
 from .closedloop import linear_loop
 from .environment import Environment
 from .errors import LinearModelFileError, ParameterError, ParameterTypeError
-from .model import BeaverModel, xfix_vector
+from .model import BeaverModel, resolve_model, xfix_vector
 from .nav import Navaid, nav_function, navaids
-from .trimpoint import TrimPoint, operating_point, resolve_model
+from .trimpoint import TrimPoint, operating_point
 from .variables import N_U, N_X
 from .wind import Wind
 

@@ -29,6 +29,7 @@ import numpy.typing as npt
 
 from . import aerodynamics, atmosphere, eom, forces, kinematics, propulsion
 from ._checks import Interval, names_in
+from ._files import brief
 from ._types import Scalar
 from .aircraft import Aircraft
 from .errors import ModelInputError, ParameterError, ParameterTypeError, ValidityWarning
@@ -635,3 +636,19 @@ def _valid(name: str, infos: Signals) -> str:
 def default_model() -> BeaverModel:
     """The model of the bundled Beaver, built once per process and shared."""
     return BeaverModel()
+
+
+def resolve_model(model: BeaverModel | None) -> BeaverModel:
+    """``model``, or the bundled Beaver for None; a `ParameterTypeError` naming ``model`` for anything else.
+
+    Parameters
+    ----------
+    model : BeaverModel or None
+        The model a function was given.
+    """
+    if model is None:
+        return default_model()
+    if not isinstance(model, BeaverModel):
+        valid = "a BeaverModel (or None for the bundled Beaver)"
+        raise ParameterTypeError("model", model, f"model = {brief(model)} must be {valid}, got {type(model).__name__}")
+    return model

@@ -47,13 +47,12 @@ from ._rk4 import rk4_step
 from .atmosphere import G0, H_MAX
 from .environment import Environment
 from .errors import OptimizationError, ParameterError, ParameterTypeError
-from .model import BeaverModel
+from .model import BeaverModel, resolve_model
 from .results import SimResult
 from .signals import Piecewise
 from .simulate import simulate
 from .timeresponse import MOTION, TimeResponse
 from .trim import TrimPoint, operating_point
-from .trimpoint import resolve_model
 from .variables import N_U, N_X, U, X
 from .wind import BoundaryLayerWind, ConstantWind, Wind
 

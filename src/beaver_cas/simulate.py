@@ -19,11 +19,11 @@ import numpy as np
 from ._checks import require_seed
 from .engine import INTEGRATORS, Plan, RunOptions
 from .errors import SimulationStoppedWarning
-from .model import BeaverModel
+from .model import BeaverModel, resolve_model
 from .nav import Navaid
 from .results import Integration, SimResult
 from .signals import Signal
-from .trimpoint import TrimPoint, resolve_model
+from .trimpoint import TrimPoint
 from .wind import Dryden, Wind
 
 __all__ = ["INTEGRATORS", "Integration", "SimResult", "simulate"]

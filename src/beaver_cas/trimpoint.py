@@ -26,7 +26,7 @@ from ._files import brief, decode_text, parse_json, read_regular_file
 from .aircraft import Aircraft
 from .conditions import CONDITION_TYPES, GAMMA_MAX, Condition
 from .errors import AircraftMismatchError, ModelInputError, ParameterError, ParameterTypeError, TrimFileError
-from .model import BeaverModel, default_model
+from .model import BeaverModel, resolve_model
 from .variables import N_U, N_X, U, X
 
 SCHEMA = "beaver_cas.trim"
@@ -86,16 +86,6 @@ def shown_bound(name: str, bound: float) -> str:
     """The bound ``bound`` of the trim unknown ``name`` as printed in messages: degrees for angles, else the
     number in its unit (V [m/s], p_z ["Hg], n [RPM])."""
     return f"{bound:g}" if name in ("V", "pz", "n") else f"{math.degrees(bound):g} deg"
-
-
-def resolve_model(model: BeaverModel | None) -> BeaverModel:
-    """``model``, or the bundled Beaver for None; a `ParameterTypeError` naming ``model`` for anything else."""
-    if model is None:
-        return default_model()
-    if not isinstance(model, BeaverModel):
-        valid = "a BeaverModel (or None for the bundled Beaver)"
-        raise ParameterTypeError("model", model, f"model = {brief(model)} must be {valid}, got {type(model).__name__}")
-    return model
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -36,12 +36,11 @@ from ..approach import ILS_FLAGS, ils_approach
 from ..conditions import Condition
 from ..engine import Plan, RunOptions
 from ..errors import ParameterError, ParameterTypeError, TrimError, one_line
-from ..model import BeaverModel, default_model
+from ..model import BeaverModel, default_model, resolve_model
 from ..nav import ILS, ils_noise_model
 from ..results import SimResult
 from ..trim import TrimPoint, trim_many
 from ..trim import trim as _trim_point
-from ..trimpoint import resolve_model
 from ..wind import Dryden
 from .dispatch import (
     WORKER_TIMEOUT,
