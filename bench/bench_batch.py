@@ -45,6 +45,7 @@ import numpy as np
 
 import beaver_cas as bc
 from beaver_cas import batch
+from beaver_cas.batch import store as batch_store
 
 sys.path.insert(0, str(Path(__file__).parent))
 from timing import median_time
@@ -269,15 +270,19 @@ def store(runs: int, signals: str, check: int | None) -> None:
         assert len(opened) == runs and list(opened.runs["seed"]) == list(range(runs))
         assert (opened.runs["status"] == "ok").all()
         point = bc.trim(bc.WingsLevel(V=45.0, H=1828.8))
-        seeds = range(runs) if check is None else np.linspace(0, runs - 1, check).astype(int)
-        names = list(opened.units)
-        for seed in seeds:
-            run, single = (
-                opened[int(seed)],
-                bc.simulate(point, T_FINAL, turbulence=bc.Dryden(sigma=1.0), seed=int(seed)),
-            )
-            assert all(np.array_equal(run[n], single[n]) for n in names), seed
-        print(f"  every run present once; {len(seeds)} runs checked equal bit for bit to their single simulate")
+        wanted = set(range(runs) if check is None else np.linspace(0, runs - 1, check).astype(int).tolist())
+        names = list(batch_store._layout(path)["signals"])
+        step = batch.RUNS_PER_TASK
+        for start in range(0, runs, step):  # a chunk of runs read at once, each against its single simulate
+            seeds = [s for s in range(start, min(start + step, runs)) if s in wanted]
+            if not seeds:
+                continue
+            values, samples = batch_store.read_runs(path, slice(start, start + step))
+            for seed in seeds:
+                single = bc.simulate(point, T_FINAL, turbulence=bc.Dryden(sigma=1.0), seed=seed)
+                row, n = values[seed - start], int(samples[seed - start])
+                assert n == single.t.size and all(np.array_equal(row[i, :n], single[m]) for i, m in enumerate(names))
+        print(f"  every run present once; {len(wanted)} runs checked equal bit for bit to their single simulate")
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 

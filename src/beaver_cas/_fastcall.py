@@ -11,6 +11,7 @@ threads: the cost is one thread-local look-up per call (about 0.1 µs).
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
@@ -61,3 +62,18 @@ class FastFunction:
             bufs.buffer.set_res(i, arr.data)  # type: ignore[call-arg]  # the size comes from the buffer (see _Buffers)
         bufs.evaluate()
         return [r.T for r in results]
+
+    def into(self, outs: Sequence[np.ndarray], *args: np.ndarray) -> None:
+        """Evaluate on ``args`` with the results written straight into ``outs``: C-contiguous float arrays of the
+        results' sizes, each laid out as the transpose of its result (CasADi is column-major), e.g. (n, size) for a
+        (size, n) result. A wrong array is a bug of the package: a ``RuntimeError``."""
+        bufs: _Buffers | None = getattr(self._local, "buffers", None)
+        if bufs is None:
+            bufs = self._local.buffers = _Buffers(self.function)
+        for buf, value in zip(bufs.args, args, strict=True):
+            buf[:] = np.ravel(value, order="F")
+        for i, (arr, shape) in enumerate(zip(outs, bufs.shapes, strict=True)):
+            if arr.dtype != np.float64 or not arr.flags.c_contiguous or arr.size != shape[0] * shape[1]:
+                raise RuntimeError(f"result {i} of {self.function.name()} needs a C-contiguous float array of {shape}")
+            bufs.buffer.set_res(i, arr.data)  # type: ignore[call-arg]
+        bufs.evaluate()

@@ -539,6 +539,7 @@ class Loop:
         outs = [ca.substitute(flow[k], t, self.slot_start(w)) for k in SIGNALS]
         at = ca.Function("at", [z, d, w, p], outs)
         values = at.call([z, self.instant(z, d, w, p), w, p])
+        values = ca.cse(values)
         self.signals = ca.Function("signals", [z, d, w, p], values, ["z", "d_prev", "w", "p"], list(SIGNALS))
         self.signal = {
             k: ca.Function(f"signal_{k}", [z, d, w, p], [v], ["z", "d_prev", "w", "p"], [k])
@@ -562,22 +563,27 @@ class Loop:
         """The length of the slot [s] in ``w`` (a column of `slot_inputs`)."""
         return w[self.w_parts.slice("h")][0]
 
-    def rk4_slot(self, substeps: int = 1) -> ca.Function:
+    def rk4_slot(self, substeps: int = 1, signals: bool = False) -> ca.Function:
         """``slot(zd, w, p) -> zd⁺``: the instant update at the slot's start, then ``substeps`` RK4 steps over h.
 
         zd is a trajectory column (`Loop.split`): its monitor rows are ignored on input and set to
-        `Loop.monitor` at the slot's start on output.
+        `Loop.monitor` at the slot's start on output. With ``signals``, a second output: every group of
+        `Loop.signals` at the slot's start, stacked in the order of `SIGNALS` (the groups share the first
+        RK4 stage's evaluation of the model). Common subexpressions are evaluated once (``casadi.cse``).
         """
         if substeps != 1:
-            return self._rk4_substeps(substeps)
+            return self._rk4_substeps(substeps, signals)
         zd, w, p = ca.SX.sym("zd", self.n_traj), ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np)
         z, d, _ = self.split(zd)
         t0, h = self.slot_start(w), self.slot_length(w)
         d1 = self.instant(z, d, w, p)
         z_next = rk4_step(lambda zs, s: self.flow(zs, d1, t0 + s, w, p), z, h)
-        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))])
+        outs: list[Any] = [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))]
+        if signals:
+            outs.append(ca.vertcat(*self.signals(z, d, w, p)))
+        return ca.Function("slot", [zd, w, p], ca.cse(outs))
 
-    def _rk4_substeps(self, substeps: int) -> ca.Function:
+    def _rk4_substeps(self, substeps: int, signals: bool) -> ca.Function:
         """`rk4_slot` of several substeps: one SX Function of a substep, called ``substeps`` times in an MX graph."""
         zs, ds, ts, ws, ps = (
             ca.SX.sym(n, k) for n, k in (("z", self.nz), ("d", self.nd), ("t0", 1), ("w", self.nw), ("p", self.np))
@@ -585,7 +591,7 @@ class Loop:
         step = ca.Function(
             "substep",
             [zs, ds, ts, ws, ps],
-            [rk4_step(lambda zz, s: self.flow(zz, ds, ts + s, ws, ps), zs, self.slot_length(ws) / substeps)],
+            [ca.cse(rk4_step(lambda zz, s: self.flow(zz, ds, ts + s, ws, ps), zs, self.slot_length(ws) / substeps))],
         )
         zd, w, p = ca.MX.sym("zd", self.n_traj), ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np)
         z, d, _ = self.split(zd)
@@ -594,7 +600,10 @@ class Loop:
         z_next = z
         for k in range(substeps):
             z_next = step(z_next, d1, t0 + k * h / substeps, w, p)
-        return ca.Function("slot", [zd, w, p], [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))])
+        outs: list[Any] = [ca.vertcat(z_next, d1, self.monitor(z, d1, t0, w, p))]
+        if signals:
+            outs.append(ca.vertcat(*self.signals(z, d, w, p)))
+        return ca.Function("slot", [zd, w, p], outs)
 
     def cvodes_slot(self, rtol: float, atol: float, stiff: bool = False) -> ca.Function:
         """``slot(zd, w, p) -> zd⁺`` with CVODES over the slot (one fresh start per slot).

@@ -58,6 +58,8 @@ SLOTS_PER_CALL = 100
 """Slots per compiled call of the RK4 method (the horizon is a sequence of such chunks)."""
 POINTS_PER_CALL = 1000
 """Grid points per call when a result's inputs and outputs are evaluated."""
+TAIL_POINTS = 50
+"""Grid points per call for the last points of a result (fewer than `POINTS_PER_CALL`)."""
 MIN_T_FINAL = 1e-6
 """Shortest run [s]."""
 INTEGRATORS = ("rk4", "cvodes")
@@ -122,35 +124,41 @@ class Simulator:
                 self._modes[key] = found
         return found
 
-    def chunk(self, substeps: int) -> ca.Function:
-        """SLOTS_PER_CALL RK4 slots of ``substeps`` steps each, as generated C when ``compiled``."""
+    def chunk(self, substeps: int, signals: bool = False) -> ca.Function:
+        """SLOTS_PER_CALL RK4 slots of ``substeps`` steps each, as generated C when ``compiled``; with ``signals``,
+        also every group of the loop's signals at each slot's start (`beaver_cas.closedloop.Loop.rk4_slot`)."""
 
         def build() -> ca.Function:
-            fn = _broadcast(self.loop.rk4_slot(substeps).mapaccum("chunk", SLOTS_PER_CALL), "chunk", SLOTS_PER_CALL)
+            slot = self.loop.rk4_slot(substeps, signals)
+            fn = _broadcast(slot.mapaccum("chunk", SLOTS_PER_CALL), "chunk", SLOTS_PER_CALL)
             if not self.compiled:
                 return fn
             return load_external(["chunk"], [fn], "beaver_loop")[0]["chunk"]
 
-        return self._cached(("chunk", substeps), build)
+        return self._cached(("chunk", substeps, signals), build)
 
-    def runner(self, plan: Plan, n_slots: int, runs: int) -> FastFunction:
-        """(zd0 (n_traj, runs), W (nw, slots·runs), P (np, runs)) → the trajectory column after every slot.
+    def runner(self, plan: Plan, n_slots: int, runs: int, signals: bool = False) -> FastFunction:
+        """(zd0 (n_traj, runs), W (nw, slots·runs), P (np, runs)) → the trajectory column after every slot (and,
+        with ``signals``, the stacked signal groups at every slot's start; RK4 only).
 
-        The Function for ``n_slots`` slots of ``runs`` runs side by side, by the method and step of ``plan``.
+        The Function for ``n_slots`` slots of ``runs`` runs side by side, by the method and step of ``plan``, on
+        `map_threads` threads.
         """
         method, step, rtol, atol = plan.options.method, plan.step, plan.options.rtol, plan.options.atol
+        threads = map_threads()
 
         def build() -> FastFunction:
             if method == "rk4":
-                steps, count = self.chunk(step.substeps), math.ceil(n_slots / SLOTS_PER_CALL)
+                steps, count = self.chunk(step.substeps, signals), math.ceil(n_slots / SLOTS_PER_CALL)
             else:
                 key = ("cvodes", rtol, atol, step.stiff)
                 steps = self._cached(key, lambda: self.loop.cvodes_slot(rtol, atol, step.stiff))
                 count = n_slots
             run = _broadcast(steps.mapaccum("run", count), "run", count) if count > 1 else steps
-            return FastFunction(run.map(runs, "thread", 2) if runs > 1 else run)
+            return FastFunction(run.map(runs, "thread", threads) if runs > 1 else run)
 
-        return self._cached(("run", method, n_slots, runs, rtol, atol, step.substeps, step.stiff), build)
+        key = ("run", method, n_slots, runs, rtol, atol, step.substeps, step.stiff, signals, threads)
+        return self._cached(key, build)
 
     def evaluate_one(self, key: str, z: np.ndarray, d_prev: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
         """One group ``key`` of the loop's signals (`beaver_cas.closedloop.SIGNALS`) at one grid point: its
@@ -159,38 +167,72 @@ class Simulator:
         fn = self._cached(("signal one", key), lambda: FastFunction(self.loop.signal[key]))
         return fn(z, d_prev, w, p)[0].ravel()
 
-    def signal_function(self) -> FastFunction:
+    def signal_functions(self) -> tuple[FastFunction, FastFunction]:
         """Every group of the loop's signals (`beaver_cas.closedloop.SIGNALS`, one output each) over
-        `POINTS_PER_CALL` grid points, the run's parameters given once: generated C when ``compiled`` (built once
-        per configuration and cached on disk by the hash of its source, as the integration), CasADi's VM
-        otherwise. The groups share their subexpressions (the model is evaluated once per point)."""
+        `POINTS_PER_CALL` and over `TAIL_POINTS` grid points, the run's parameters given once: generated C when
+        ``compiled`` (one library, built once per configuration and cached on disk by the hash of its source, as
+        the integration), CasADi's VM otherwise. The groups share their subexpressions (the model is evaluated
+        once per point)."""
 
-        def build() -> FastFunction:
-            fn = _broadcast(self.loop.signals.map(POINTS_PER_CALL), "signals", POINTS_PER_CALL)
+        def build() -> tuple[FastFunction, FastFunction]:
+            names = ("signals", "signals_tail")
+            fns = [
+                _broadcast(self.loop.signals.map(n), name, n) for n, name in zip((POINTS_PER_CALL, TAIL_POINTS), names)
+            ]
             if self.compiled:
-                fn = load_external(["signals"], [fn], "beaver_signals")[0]["signals"]
-            return FastFunction(fn)
+                loaded = load_external(names, fns, "beaver_signals")[0]
+                fns = [loaded[name] for name in names]
+            return FastFunction(fns[0]), FastFunction(fns[1])
 
         return self._cached(("signals",), build)
 
+    def signal_sizes(self) -> list[int]:
+        """Rows of each group of `beaver_cas.closedloop.SIGNALS`."""
+        return [self.loop.signals.size1_out(i) for i in range(len(SIGNALS))]
+
     def evaluate(self, z: np.ndarray, d_prev: np.ndarray, W: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]:
         """Every group of the loop's signals at n grid points, by group name ((size, n) each), in calls of
-        `POINTS_PER_CALL` points: ``z`` (nz, n), ``d_prev`` (nd, n) and ``W`` (nw, n) as for `evaluate_one`, the
-        run's parameters ``p``."""
-        fn = self.signal_function()
-        n = z.shape[1]
-        sizes = [self.loop.signals.size1_out(i) for i in range(len(SIGNALS))]
-        out = {key: np.empty((size, n)) for key, size in zip(SIGNALS, sizes)}
-        for start in range(0, n, POINTS_PER_CALL):
-            stop = min(start + POINTS_PER_CALL, n)
-            idx = (
-                slice(start, stop)
-                if stop - start == POINTS_PER_CALL
-                else np.minimum(np.arange(start, start + POINTS_PER_CALL), n - 1)
-            )
-            for key, value in zip(SIGNALS, fn(z[:, idx], d_prev[:, idx], W[:, idx], p)):
-                out[key][:, start:stop] = value[:, : stop - start]
-        return out
+        `POINTS_PER_CALL` points and the rest in calls of `TAIL_POINTS`: ``z`` (nz, n), ``d_prev`` (nd, n) and
+        ``W`` (nw, n) as for `evaluate_one`, the run's parameters ``p``. The results are written where they are
+        returned (column-major arrays: a signal's row is strided)."""
+        n, sizes = z.shape[1], self.signal_sizes()
+        flat = np.empty(n * sum(sizes))  # one allocation: numpy asks for huge pages (fewer faults) from 4 MiB
+        ends = np.cumsum([0, *sizes]) * n
+        outs = [flat[a:b].reshape(n, size) for a, b, size in zip(ends[:-1], ends[1:], sizes)]
+        full, tail = self.signal_functions()
+        start = 0
+        while start < n:
+            fn, block = (full, POINTS_PER_CALL) if n - start >= POINTS_PER_CALL else (tail, TAIL_POINTS)
+            stop = min(start + block, n)
+            if stop - start == block:
+                fn.into([o[start:stop] for o in outs], z[:, start:stop], d_prev[:, start:stop], W[:, start:stop], p)
+            else:  # the last points, padded with the last one
+                idx = np.minimum(np.arange(start, start + block), n - 1)
+                for o, value in zip(outs, fn(z[:, idx], d_prev[:, idx], W[:, idx], p)):
+                    o[start:stop] = value[:, : stop - start].T
+            start = stop
+        return {key: o.T for key, o in zip(SIGNALS, outs)}
+
+
+FUSED_SHARE = 0.5
+"""Least share of a run's grid points that are output times for its signals to be computed with the integration
+(`Plan.run` with ``signals``); with fewer, evaluating them at the output times afterwards costs less."""
+MAP_THREADS = 2
+"""Threads of the compiled map that integrates runs side by side in a process of its own."""
+
+
+def map_threads() -> int:
+    """Threads the compiled map of runs uses here: 1 in a task of a Dask worker (the worker's threads are its
+    parallelism, so that n single-threaded workers use n cores), else `MAP_THREADS`."""
+    if "distributed" in sys.modules:
+        from distributed import get_worker
+
+        try:
+            get_worker()
+        except ValueError:
+            return MAP_THREADS
+        return 1
+    return MAP_THREADS
 
 
 def _broadcast(fn: ca.Function, name: str, count: int) -> ca.Function:
@@ -421,9 +463,13 @@ class Plan:
         substeps = st.substeps if self.options.method == "rk4" else 1
         return Integration(self.options.method, h / substeps, substeps, st.fastest, st.fastest_in, st.stiff)
 
-    def run(self, runs: Sequence[int]) -> list[SimResult]:
-        """Integrate ``runs`` (indices into the plan) side by side and cut each where it stops (`_checked_end`)."""
-        return _run(self, runs)
+    def run(self, runs: Sequence[int], signals: bool = False) -> list[SimResult]:
+        """Integrate ``runs`` (indices into the plan) side by side and cut each where it stops (`_checked_end`).
+
+        ``signals``: every signal of the runs is computed as they are integrated (the outputs of the same compiled
+        RK4 chunks, sharing the first stage's evaluation of the model) when at least `FUSED_SHARE` of the grid
+        points are output times; else, and for CVODES, on first use."""
+        return _run(self, runs, signals)
 
 
 def _require_resolvable(period: float, t_final: float, owner: str) -> None:
@@ -677,23 +723,25 @@ def _choose_step(
     return _Step(substeps, need > 1.0, rate, where)
 
 
-def _run(plan: Plan, runs: Sequence[int]) -> list[SimResult]:
+def _run(plan: Plan, runs: Sequence[int], signals: bool = False) -> list[SimResult]:
     """`Plan.run`."""
     loop = plan.sim.loop
     n_slots = plan.T.size - 1
-    if plan.options.method == "rk4":
-        width = math.ceil(n_slots / SLOTS_PER_CALL) * SLOTS_PER_CALL
+    fused = bool(signals and plan.options.method == "rk4" and np.count_nonzero(plan.out) >= FUSED_SHARE * plan.T.size)
+    if plan.options.method == "rk4":  # fused: a slot more, whose start is the end point (its signals)
+        width = math.ceil((n_slots + int(fused)) / SLOTS_PER_CALL) * SLOTS_PER_CALL
         pad = lambda W: np.hstack([W[:, :n_slots], np.repeat(W[:, -1:], width - n_slots, axis=1)])  # noqa: E731
     else:
         width = n_slots
         pad = lambda W: W[:, :n_slots]  # noqa: E731
-    fn = plan.sim.runner(plan, n_slots, len(runs))
+    fn = plan.sim.runner(plan, n_slots + int(fused), len(runs), fused)
     W = np.hstack([pad(plan.W[r]) for r in runs])
     valid = [n_slots] * len(runs)
     stopped: list[str | None] = [None] * len(runs)
+    at_starts: list[np.ndarray] = []
     try:
         with _captured_stderr() if plan.options.method == "cvodes" else contextlib.nullcontext():
-            (traj,) = fn(plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
+            traj, *at_starts = fn(plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
     except RuntimeError:  # CVODES failed: keep what integrates, run by run and slot by slot
         if plan.options.method != "cvodes":
             raise
@@ -712,9 +760,21 @@ def _run(plan: Plan, runs: Sequence[int]) -> list[SimResult]:
         cols[:, later] = block[:, keep[later] - 1]
         cols[:, ~later] = plan.zd0[r][:, None]
         z, d_prev, _ = loop.split(cols)
-        derived = Derived(plan.sim, z, d_prev, plan.W[r][:, keep], plan.p[r], integration, requested)
+        values = _groups(plan.sim, at_starts[0], k * width + keep) if fused else None
+        derived = Derived(plan.sim, z, d_prev, plan.W[r][:, keep], plan.p[r], integration, requested, values)
         results.append(SimResult(plan.T[keep], z[:N_X].T.copy(), why, derived))
     return results
+
+
+def _groups(sim: Simulator, stacked: np.ndarray, columns: np.ndarray) -> dict[str, np.ndarray]:
+    """The signal groups (`beaver_cas.closedloop.SIGNALS`) of a run from the fused integration's ``stacked`` rows
+    (every group at every slot's start, column j the grid point j): its ``columns`` (a view when consecutive)."""
+    if columns.size and columns[-1] - columns[0] == columns.size - 1:
+        picked = stacked[:, columns[0] : columns[-1] + 1]
+    else:
+        picked = stacked[:, columns]
+    bounds = np.cumsum([0, *sim.signal_sizes()])
+    return {key: picked[a:b] for key, a, b in zip(SIGNALS, bounds[:-1], bounds[1:])}
 
 
 def _checked_end(plan: Plan, run: int, block: np.ndarray, failed: str | None) -> tuple[int, str | None, bool]:

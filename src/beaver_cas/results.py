@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
+import weakref
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -166,7 +167,7 @@ class Derived:
     z : the loop's continuous state at the output times (nz, N). d_prev : its discrete state there, before
     the update at that instant (nd, N). W : the slot inputs w at the output times (nw, N). p : the run's
     parameters (np,). integration : how the run was integrated. requested : whether the run ended at one of
-    its ``stop_when`` conditions.
+    its ``stop_when`` conditions. values : every group, already computed with the run (else evaluated on first use).
     """
 
     def __init__(
@@ -178,10 +179,11 @@ class Derived:
         p: np.ndarray,
         integration: Integration,
         requested: bool = False,
+        values: dict[str, np.ndarray] | None = None,
     ) -> None:
         self.sim, self.loop, self.integration, self.requested = sim, sim.loop, integration, requested
         self.z, self.d_prev, self._args = z, d_prev, (z, d_prev, W, p)
-        self._values: dict[str, np.ndarray] = {}
+        self._values: dict[str, np.ndarray] = values or {}
         self._named: dict[str, dict[str, np.ndarray]] = {}
         self._lock = threading.Lock()
 
@@ -233,6 +235,10 @@ class Derived:
         return out
 
 
+_UNITS: weakref.WeakKeyDictionary[Any, dict[str, str]] = weakref.WeakKeyDictionary()
+"""`loop_units` of each loop, made on first use."""
+
+
 def loop_units(loop: Any) -> dict[str, str]:
     """The unit of every signal of a run, by name, in the order of `SimResult.to_frame` ('' where a block did not
     declare one).
@@ -242,6 +248,14 @@ def loop_units(loop: Any) -> dict[str, str]:
     loop : beaver_cas.closedloop.Loop
         The run's loop; nothing is evaluated.
     """
+    found = _UNITS.get(loop)
+    if found is None:
+        found = _UNITS[loop] = _units_of(loop)
+    return dict(found)
+
+
+def _units_of(loop: Any) -> dict[str, str]:
+    """`loop_units`, made anew."""
     model = loop.model
     out = {n: model.signal(n).unit for n in (*model.state_names, *model.input_names, *model.output_names)}
     for item in loop.cfg.navs:

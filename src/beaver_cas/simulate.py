@@ -105,7 +105,8 @@ def simulate(
     Returns
     -------
     SimResult
-        Truncated, with ``stopped`` set, where the run left the model's domain
+        Its states; every other signal is evaluated on first use (all of them at once, generated C over
+        the run). Truncated, with ``stopped`` set, where the run left the model's domain
         (`beaver_cas.model.DOMAIN`: the ground, |α|, |β| or |θ| ≥ 90°, a wind beyond 100 m/s, ...),
         where a state became non-finite (the block signal that did it named), where the
         integrator failed (each with a `beaver_cas.errors.SimulationStoppedWarning`), or at a

@@ -61,8 +61,16 @@ class TimeResponse:
         import pandas as pd
 
         unit = self.units()
-        data = {(f"{n} [{u}]" if units and u else n): self[n] for n, u in unit.items()}
-        frame = pd.DataFrame(data, index=pd.Index(self.t, name="t [s]" if units else "t"))
+        columns = [f"{n} [{u}]" if units and u else n for n, u in unit.items()]
+        values = [self[n] for n in unit]
+        index = pd.Index(self.t, name="t [s]" if units else "t")
+        if all(v.dtype == np.float64 for v in values):  # one block, each column copied once
+            block = np.empty((len(values), self.t.size))
+            for row, v in zip(block, values):
+                row[:] = v
+            frame = pd.DataFrame(block.T, index=index, columns=columns, copy=False)
+        else:
+            frame = pd.DataFrame(dict(zip(columns, values)), index=index)
         frame.attrs["units"] = unit
         return frame
 

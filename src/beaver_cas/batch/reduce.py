@@ -129,6 +129,16 @@ Reductions = dict[str, Callable[[Any], Any]]
 """Checked reductions: column name -> reduction."""
 
 
+def reads(reductions: Reductions) -> set[str] | None:
+    """The signals ``reductions`` read (the time ``'t'`` left out), None when one is a callable of the user's."""
+    names: set[str] = set()
+    for fn in reductions.values():
+        if not isinstance(fn, (At, Max, Min, Peak, RMS, When)):
+            return None
+        names.update(n for n in (fn.signal, getattr(fn, "of", "t")) if n != "t")
+    return names
+
+
 def check(reduce: Any) -> Reductions | None:
     """``reduce`` (None, or a mapping of column name -> reduction) checked: names are non-empty str, reductions
     callable; a `ParameterTypeError` naming ``reduce`` otherwise."""

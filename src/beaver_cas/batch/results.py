@@ -509,7 +509,9 @@ def _assemble(records: list[_Record], chunks: list[_Chunk], labels: list[dict[st
     where = [np.searchsorted(t, rec.t - tol) for rec in records]
     for k, index in enumerate(where):
         present[k, index] = True
-    data = {name: np.empty((len(records), t.size)) for name in units}  # pages taken as rows are written
+    # one block (numpy asks the kernel for huge pages for it, so its first writes do not fault page by page)
+    block = np.empty((len(units), len(records), t.size))
+    data = {name: block[i] for i, name in enumerate(units)}
     for k, rec in enumerate(records):
         index = where[k]
         prefix = index.size == 0 or (index[0] == 0 and index[-1] == index.size - 1)  # the first times: a slice

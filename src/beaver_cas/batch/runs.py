@@ -55,7 +55,7 @@ from .dispatch import (
 )
 from .memory import _kept, _MemoryGuard
 from .records import _FAILED, _OK, _REFUSED, _STOPPED, _Chunk, _Record
-from .reduce import Reductions, apply
+from .reduce import Reductions, apply, reads
 from .reduce import check as check_reductions
 from .results import BatchResult, _assemble, _sequence
 from .store import StoreSpec, digest, prepare, write_chunk, write_rows
@@ -141,7 +141,7 @@ def _simulate_chunk(job: _Job, runs: Sequence[int], store: bool = False) -> _Chu
             return _Chunk([refused] * len(runs), {}, {})
     seeds = [job.run(k)[3] for k in runs]
     plan = Plan.build(model, point, job.t_final, [job.inputs[i]] * len(runs), seeds, job.options)
-    results = plan.run(range(len(runs)))
+    results = plan.run(range(len(runs)), signals=_reads_signals(job))
     loop = plan.sim.loop
     if not store:
         units, groups = _names(results[0], job.signals)
@@ -162,6 +162,18 @@ def _simulate_chunk(job: _Job, runs: Sequence[int], store: bool = False) -> _Chu
         end = float(res.t[-1]) if not names and res.t.size else None
         records.append(_Record(res.t if names else np.zeros(0), keep, status, reason, metrics, end))
     return _Chunk(records, units, groups)
+
+
+def _reads_signals(job: _Job) -> bool:
+    """Whether the runs of ``job`` are read beyond their states (kept signals or reductions): their signals are then
+    computed with the integration (`beaver_cas.engine.Plan.run`)."""
+    states = set(BeaverModel.state_names)
+    if job.signals is None or not set(job.signals) <= states:
+        return True
+    if job.reduce is None:
+        return False
+    read = reads(job.reduce)
+    return read is None or not read <= states
 
 
 def _names(res: SimResult, signals: tuple[str, ...] | None) -> tuple[dict[str, str], dict[str, tuple[str, ...]]]:
@@ -275,9 +287,9 @@ def simulate_batch(
         points given as Conditions or (x, u), since a TrimPoint belongs to one aircraft.
     signals : list of str, optional
         The signals to keep (states, inputs, outputs, nav signals, labels, block states); every
-        one by default. Keeping only states skips evaluating the outputs (about twice the cost of
-        the integration). Memory: runs × output times × signals × 8 bytes, times `MEMORY_OVERHEAD`
-        at the peak.
+        one by default. Keeping only states skips the outputs (else computed with the
+        integration, in the same compiled calls). Memory: runs × output times × signals × 8
+        bytes, times `MEMORY_OVERHEAD` at the peak.
     client : dask.distributed.Client, optional
         Run the chunks as tasks on this cluster; in this process when None.
     chunk : int
