@@ -215,6 +215,7 @@ def store_child(path: str, runs: int, workers: int, signals: str, kill_at: int, 
 
     def progress(done: int, total: int) -> None:
         if kill_at and done >= kill_at:
+            print(json.dumps({"killed_at": done, "client_mb": _peak_mb()}), flush=True)
             os._exit(3)
 
     with (
@@ -242,7 +243,7 @@ def store_child(path: str, runs: int, workers: int, signals: str, kill_at: int, 
 def _child(*args: object) -> dict:
     out = subprocess.run([sys.executable, __file__, "_store_child", *map(str, args)], capture_output=True, text=True)
     if out.returncode == 3:
-        return {"killed": True}
+        return {"killed": True, **json.loads(out.stdout.strip().splitlines()[-1])}
     if out.returncode != 0:
         raise RuntimeError(out.stderr[-3000:])
     return json.loads(out.stdout.strip().splitlines()[-1])

@@ -115,7 +115,7 @@ def test_a_batch_beyond_the_memory_limit_is_refused_with_its_estimate_and_the_st
     cruise: bc.TrimPoint,
 ) -> None:
     runs, times, signals = 6, int(T_FINAL / 0.1) + 1, 2
-    need = 1.5 * runs * times * (8 * signals + 1)  # MEMORY_OVERHEAD × runs × times × (8 bytes × signals + 1)
+    need = batch.MEMORY_OVERHEAD * runs * times * (8 * signals + 1)  # × runs × times × (8 bytes × signals + 1)
     with pytest.raises(bc.ParameterError, match=f"needs about {need / 1e3:.3g} kB") as info:
         batch.simulate_batch(cruise, T_FINAL, **KW, signals=["V", "H"], max_memory=need / 2)
     assert "store='runs.zarr'" in str(info.value)

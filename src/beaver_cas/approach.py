@@ -315,7 +315,7 @@ def ils_approaches(
         As for `ils_approach` [deg, -, -, -, -, s, -].
     """
     plan, ils = approach_plan(seeds, intercept_heading_deg, turbulence, ils_noise, ils, point, t_final, model)
-    runs = plan.run(range(len(plan.W)), signals=True)
+    runs = plan.run(range(len(plan.W)), signals=True, own=True)
     for run in runs:
         if run.stopped is not None and not run.stopped_on_request:
             warnings.warn(

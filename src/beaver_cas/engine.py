@@ -463,13 +463,15 @@ class Plan:
         substeps = st.substeps if self.options.method == "rk4" else 1
         return Integration(self.options.method, h / substeps, substeps, st.fastest, st.fastest_in, st.stiff)
 
-    def run(self, runs: Sequence[int], signals: bool = False) -> list[SimResult]:
+    def run(self, runs: Sequence[int], signals: bool = False, own: bool = False) -> list[SimResult]:
         """Integrate ``runs`` (indices into the plan) side by side and cut each where it stops (`_checked_end`).
 
         ``signals``: every signal of the runs is computed as they are integrated (the outputs of the same compiled
         RK4 chunks, sharing the first stage's evaluation of the model) when at least `FUSED_SHARE` of the grid
-        points are output times; else, and for CVODES, on first use."""
-        return _run(self, runs, signals)
+        points are output times; else, and for CVODES, on first use. Such signals are views of one buffer of all
+        the runs of the call (for a caller that copies them out, as a batch does) unless ``own``: each run's in
+        arrays of its own, so that a run kept alone does not keep the others'."""
+        return _run(self, runs, signals, own)
 
 
 def _require_resolvable(period: float, t_final: float, owner: str) -> None:
@@ -723,7 +725,7 @@ def _choose_step(
     return _Step(substeps, need > 1.0, rate, where)
 
 
-def _run(plan: Plan, runs: Sequence[int], signals: bool = False) -> list[SimResult]:
+def _run(plan: Plan, runs: Sequence[int], signals: bool = False, own: bool = False) -> list[SimResult]:
     """`Plan.run`."""
     loop = plan.sim.loop
     n_slots = plan.T.size - 1
@@ -760,16 +762,17 @@ def _run(plan: Plan, runs: Sequence[int], signals: bool = False) -> list[SimResu
         cols[:, later] = block[:, keep[later] - 1]
         cols[:, ~later] = plan.zd0[r][:, None]
         z, d_prev, _ = loop.split(cols)
-        values = _groups(plan.sim, at_starts[0], k * width + keep) if fused else None
+        values = _groups(plan.sim, at_starts[0], k * width + keep, own) if fused else None
         derived = Derived(plan.sim, z, d_prev, plan.W[r][:, keep], plan.p[r], integration, requested, values)
         results.append(SimResult(plan.T[keep], z[:N_X].T.copy(), why, derived))
     return results
 
 
-def _groups(sim: Simulator, stacked: np.ndarray, columns: np.ndarray) -> dict[str, np.ndarray]:
+def _groups(sim: Simulator, stacked: np.ndarray, columns: np.ndarray, own: bool) -> dict[str, np.ndarray]:
     """The signal groups (`beaver_cas.closedloop.SIGNALS`) of a run from the fused integration's ``stacked`` rows
-    (every group at every slot's start, column j the grid point j): its ``columns`` (a view when consecutive)."""
-    if columns.size and columns[-1] - columns[0] == columns.size - 1:
+    (every group at every slot's start, column j the grid point j): its ``columns`` (a view when consecutive, unless
+    ``own``)."""
+    if columns.size and columns[-1] - columns[0] == columns.size - 1 and not own:
         picked = stacked[:, columns[0] : columns[-1] + 1]
     else:
         picked = stacked[:, columns]

@@ -124,7 +124,7 @@ class SimResult(TimeResponse):
     @property
     def states(self) -> dict[str, np.ndarray]:
         d = self._derived
-        continuous = {n: d.z[N_X + i] for i, n in enumerate(d.loop.state_names()[N_X:])}
+        continuous = {n: d.z[N_X + i].copy() for i, n in enumerate(d.loop.state_names()[N_X:])}  # not the whole z
         d_prev = d.d_prev
         return {**continuous, **{n: d_prev[i] for n, i in d.loop.discrete_state_index().items()}}
 

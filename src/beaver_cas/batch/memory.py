@@ -23,12 +23,12 @@ if TYPE_CHECKING:
 
 MEMORY_FRACTION = 0.5
 """Share of the memory available when a batch starts that its estimated peak may take by default (`memory_limit`)."""
-MEMORY_OVERHEAD = 1.5
+MEMORY_OVERHEAD = 3.0
 """Growth of the peak memory of a batch over the arrays it keeps (runs × output times × (8 bytes ×
-kept signals + 1)). ``python bench/bench_batch.py memory`` measures it: 60 s turbulent runs at the
-defaults grow the peak RSS by 1.15–1.3 × the kept arrays per run, by 1.5 × in all at 100 runs and
-1.2 × at 300 (one chunk's whole runs are alive at once: about 130 MB at the defaults, whatever the
-run count)."""
+kept signals + 1)). Measured (``python bench/bench_batch.py memory`` and the audit of issue 20) for
+turbulent runs at the defaults, every signal kept: 3.0 × at 48 runs of 20 s, 2.3 × at 100 runs of
+60 s, 1.7 × at 300 (every chunk's signals, computed with the integration, stay alive until the batch
+is assembled into one block; the block itself, and one chunk's working memory)."""
 _MAPPED_BYTES = 2**20
 """Size from which a chunk's kept signals get a memory map of their own (`_kept`)."""
 

@@ -67,7 +67,7 @@ def approach_command(
     events.add_column("event")
     for t, name in res.events:
         events.add_row(f"{t:.2f}", name)
-    events.add_row(f"{res.t[-1]:.2f}", f"end: {res.stopped or 'the end of the run'}")
+    events.add_row(f"{res.t[-1]:.2f}", escape(f"end: {res.stopped or 'the end of the run'}"))
     console.print(events)
     if math.isnan(metrics["t_60"]):
         console.print(f"did not come down to {GATE_HEIGHT:g} m above the threshold")

@@ -136,6 +136,7 @@ def batch_command(
     store is resumed when the same batch is run again.
     """
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     if scheduler is not None and workers is not None:
@@ -178,7 +179,7 @@ def batch_command(
     for col in ("status", "cause", "runs"):
         table.add_column(col, justify="right" if col == "runs" else "left")
     for row in result.summary().itertuples(index=False):
-        table.add_row(row.status, row.cause, str(row.runs))
+        table.add_row(row.status, escape(row.cause), str(row.runs))
     console.print(table)
     if reductions is not None:
         console.print(result.runs[list(reductions)].describe().T.to_string())
