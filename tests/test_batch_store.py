@@ -111,6 +111,19 @@ def test_a_store_of_another_batch_is_refused_naming_what_differs(
         batch.simulate_batch(cruise, T_FINAL, store=stored.store, **KW, signals=["V"])
 
 
+def test_a_store_of_edited_code_is_refused(
+    cruise: bc.TrimPoint, stored: batch.BatchResult, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The same version number, other sources (an edited install): its runs could differ, so no resume into it."""
+    from beaver_cas.batch import runs as batch_runs
+
+    version = batch_runs.code_version()
+    assert version.startswith("beaver_cas ") and "casadi" in version
+    monkeypatch.setattr(batch_runs, "code_version", lambda: version.replace("(", "(edited "))
+    with pytest.raises(bc.ParameterError, match="its code differ"):
+        batch.simulate_batch(cruise, T_FINAL, store=stored.store, **KW)
+
+
 def test_a_batch_beyond_the_memory_limit_is_refused_with_its_estimate_and_the_store_advice(
     cruise: bc.TrimPoint,
 ) -> None:

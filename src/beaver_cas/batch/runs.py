@@ -21,12 +21,15 @@ A trim sweep (`trim_sweep`) solves flight conditions in chunks (`beaver_cas.trim
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import json
 import math
 import os
 import threading
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -498,13 +501,21 @@ def _kept_layout(loop: Any, signals: tuple[str, ...] | None) -> tuple[dict[str, 
 
 
 def _definition(**parts: Any) -> dict[str, str]:
-    """A batch's definition for its store: a digest per part, and the code version."""
+    """A batch's definition for its store: a digest per part, and the code version (`code_version`)."""
+    return {**{name: digest(value) for name, value in parts.items()}, "code": code_version()}
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """The versions of beaver_cas and CasADi and a digest of the package's Python sources (an edited install, even
+    of the same version, makes other runs)."""
     from importlib.metadata import version
 
-    return {
-        **{name: digest(value) for name, value in parts.items()},
-        "code": f"beaver_cas {version('beaver_cas')} casadi {version('casadi')}",
-    }
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for file in sorted(root.rglob("*.py")):
+        h.update(file.relative_to(root).as_posix().encode() + b"\0" + file.read_bytes())
+    return f"beaver_cas {version('beaver_cas')} ({h.hexdigest()[:12]}) casadi {version('casadi')}"
 
 
 def _simulation_store(job: _Job, store: Any, chunk: int, labels: list[dict[str, Any]]) -> tuple[StoreSpec, list[int]]:
