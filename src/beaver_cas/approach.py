@@ -303,6 +303,8 @@ def ils_approaches(
     point: TrimPoint | None = None,
     t_final: float | None = None,
     model: BeaverModel | None = None,
+    *,
+    own: bool = True,
 ) -> list[ApproachResult]:
     """`ils_approach` for every one of ``seeds``, flown side by side through one plan of runs (the compiled
     horizon maps them on two threads); approach k equals ``ils_approach(..., seed=seeds[k])`` bit for bit.
@@ -313,9 +315,12 @@ def ils_approaches(
         The random seeds (ints >= 0), one approach each.
     intercept_heading_deg, turbulence, ils_noise, ils, point, t_final, model
         As for `ils_approach` [deg, -, -, -, -, s, -].
+    own : bool
+        Each approach's signals in arrays of its own (an approach kept alone keeps only its own); False: views
+        of one buffer of all the approaches, for a caller that copies them out (a batch).
     """
     plan, ils = approach_plan(seeds, intercept_heading_deg, turbulence, ils_noise, ils, point, t_final, model)
-    runs = plan.run(range(len(plan.W)), signals=True, own=True)
+    runs = plan.run(range(len(plan.W)), signals=True, own=own)
     for run in runs:
         if run.stopped is not None and not run.stopped_on_request:
             warnings.warn(

@@ -762,7 +762,7 @@ def _run(plan: Plan, runs: Sequence[int], signals: bool = False, own: bool = Fal
         cols[:, later] = block[:, keep[later] - 1]
         cols[:, ~later] = plan.zd0[r][:, None]
         z, d_prev, _ = loop.split(cols)
-        values = _groups(plan.sim, at_starts[0], k * width + keep, own) if fused else None
+        values = _groups(plan.sim, at_starts[0], k * width + keep, own and len(runs) > 1) if fused else None
         derived = Derived(plan.sim, z, d_prev, plan.W[r][:, keep], plan.p[r], integration, requested, values)
         results.append(SimResult(plan.T[keep], z[:N_X].T.copy(), why, derived))
     return results

@@ -591,7 +591,7 @@ def _approach_chunk(job: _ApproachJob, seeds: Sequence[int]) -> _Chunk:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SimulationStoppedWarning)  # a stopped run is a row with its reason
-            approaches = ils_approaches(seeds=list(seeds), **job.options)
+            approaches = ils_approaches(seeds=list(seeds), **job.options, own=False)  # copied out below
     except TrimError as exc:
         empty = {
             "completed": False,
