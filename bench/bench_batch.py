@@ -168,11 +168,20 @@ def outputs(runs: int) -> None:
     )
     kw = {"seeds": range(runs), "turbulence": turb, "progress": False}
     bc.simulate_batch(point, T_FINAL, **kw)
-    t_states = median_time(lambda: bc.simulate_batch(point, T_FINAL, signals=states, **kw), REPEAT)
-    t_all = median_time(lambda: bc.simulate_batch(point, T_FINAL, **kw), REPEAT)
+    bc.simulate_batch(point, T_FINAL, signals=states, **kw)
+    pairs = [  # interleaved, so that a slow minute of this shared machine slows both
+        (
+            median_time(lambda: bc.simulate_batch(point, T_FINAL, signals=states, **kw), 1),
+            median_time(lambda: bc.simulate_batch(point, T_FINAL, **kw), 1),
+        )
+        for _ in range(2 * REPEAT + 1)
+    ]
+    t_states, t_all = (float(np.median([p[i] for p in pairs])) for i in (0, 1))
+    ratios = sorted(s / a for s, a in pairs)
     print(
         f"simulate_batch of {runs} runs at its defaults: states only {runs / t_states:.1f} runs/s, every signal "
-        f"{runs / t_all:.1f} runs/s: {t_states / t_all:.2f}× (target >= 0.7×)"
+        f"{runs / t_all:.1f} runs/s (medians of {len(pairs)} interleaved pairs): {t_states / t_all:.2f}× "
+        f"(target >= 0.7×; pairs {ratios[0]:.2f}–{ratios[-1]:.2f}×)"
     )
     n = max(2, runs // 8)
     bc.approach_batch(range(n), turbulence=turb, progress=False)

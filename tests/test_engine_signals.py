@@ -136,3 +136,27 @@ def test_a_dask_task_maps_runs_on_one_thread() -> None:
     ):
         assert client.submit(engine.map_threads).result() == 1
     assert engine.map_threads() == engine.MAP_THREADS
+
+
+@pytest.mark.filterwarnings("ignore::beaver_cas.errors.SimulationStoppedWarning")  # the single runs that land
+def test_a_batch_assembled_in_place_equals_its_single_runs() -> None:
+    """Every signal at dt = max_step (written by the integration into the batch's block): a complete run, one that
+    hits the ground (NaN after its last sample) and a point that cannot be trimmed (NaN throughout)."""
+    deg = math.pi / 180.0
+    points = [bc.WingsLevel(V=45.0, H=30.0), bc.WingsLevel(V=45.0, H=3.0), bc.WingsLevel(V=45.0, H=1000.0, gamma=0.5)]
+    nose_down = {"de": sig.step(5.0 * deg, 0.0)}
+    b = bc.simulate_batch(None, 3.0, points=points, inputs=[nose_down], seeds=[7, 8], turbulence=TURB, progress=False)
+    job_values = b.values("nz")  # a view of the block the integration wrote (qdyn: another column of it)
+    assert np.may_share_memory(job_values, b.values("qdyn")) and not np.may_share_memory(job_values, b.values("V"))
+    assert list(b.runs["status"]) == ["ok", "ok", "stopped", "stopped", "trim refused", "trim refused"]
+    for k, (point, seed) in enumerate([(p, s) for p in points[:2] for s in (7, 8)]):
+        single = bc.simulate(bc.trim(point), 3.0, nose_down, turbulence=TURB, seed=seed)
+        run, n = b[k], single.t.size
+        assert np.array_equal(run.t, single.t) and run.stopped == single.stopped
+        for name in single.units():
+            assert np.array_equal(run[name], single[name], equal_nan=True), (k, name)
+            assert np.all(np.isnan(b.values(name)[k, n:])), (k, name)
+    assert all(np.all(np.isnan(b.values(name)[4:])) for name in b.units)
+    coarse = bc.simulate_batch(bc.trim(points[0]), 1.0, seeds=[1], dt=0.1, turbulence=TURB, progress=False)
+    assert coarse.values("nz").strides[1] == 8  # a tenth of the grid points are outputs: copied, not in place
+    assert job_values.strides[1] > 8

@@ -463,15 +463,25 @@ class Plan:
         substeps = st.substeps if self.options.method == "rk4" else 1
         return Integration(self.options.method, h / substeps, substeps, st.fastest, st.fastest_in, st.stiff)
 
-    def run(self, runs: Sequence[int], signals: bool = False, own: bool = False) -> list[SimResult]:
+    def run(
+        self, runs: Sequence[int], signals: bool = False, own: bool = False, into: np.ndarray | None = None
+    ) -> list[SimResult]:
         """Integrate ``runs`` (indices into the plan) side by side and cut each where it stops (`_checked_end`).
 
         ``signals``: every signal of the runs is computed as they are integrated (the outputs of the same compiled
         RK4 chunks, sharing the first stage's evaluation of the model) when at least `FUSED_SHARE` of the grid
         points are output times; else, and for CVODES, on first use. Such signals are views of one buffer of all
         the runs of the call (for a caller that copies them out, as a batch does) unless ``own``: each run's in
-        arrays of its own, so that a run kept alone does not keep the others'."""
-        return _run(self, runs, signals, own)
+        arrays of its own, so that a run kept alone does not keep the others'. ``into``: where the signals are
+        written (runs, `signal_width`, Σ `Simulator.signal_sizes`), C-contiguous, for a caller that assembles runs
+        in place; the runs' signals are then views of it (a ``RuntimeError`` if they are not computed with the
+        integration)."""
+        return _run(self, runs, signals, own, into)
+
+    def signal_width(self) -> int:
+        """Columns per run of the signals computed with the integration: the slots and the end point, padded to
+        whole chunks."""
+        return math.ceil(self.T.size / SLOTS_PER_CALL) * SLOTS_PER_CALL
 
 
 def _require_resolvable(period: float, t_final: float, owner: str) -> None:
@@ -725,11 +735,16 @@ def _choose_step(
     return _Step(substeps, need > 1.0, rate, where)
 
 
-def _run(plan: Plan, runs: Sequence[int], signals: bool = False, own: bool = False) -> list[SimResult]:
+def _run(
+    plan: Plan, runs: Sequence[int], signals: bool = False, own: bool = False, into: np.ndarray | None = None
+) -> list[SimResult]:
     """`Plan.run`."""
     loop = plan.sim.loop
     n_slots = plan.T.size - 1
     fused = bool(signals and plan.options.method == "rk4" and np.count_nonzero(plan.out) >= FUSED_SHARE * plan.T.size)
+    shape = (len(runs), plan.signal_width(), sum(plan.sim.signal_sizes()))
+    if into is not None and (not fused or into.shape != shape or not into.flags.c_contiguous):
+        raise RuntimeError(f"into: {into.shape} for runs whose signals are {'' if fused else 'not '}fused, {shape}")
     if plan.options.method == "rk4":  # fused: a slot more, whose start is the end point (its signals)
         width = math.ceil((n_slots + int(fused)) / SLOTS_PER_CALL) * SLOTS_PER_CALL
         pad = lambda W: np.hstack([W[:, :n_slots], np.repeat(W[:, -1:], width - n_slots, axis=1)])  # noqa: E731
@@ -743,7 +758,13 @@ def _run(plan: Plan, runs: Sequence[int], signals: bool = False, own: bool = Fal
     at_starts: list[np.ndarray] = []
     try:
         with _captured_stderr() if plan.options.method == "cvodes" else contextlib.nullcontext():
-            traj, *at_starts = fn(plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
+            args = (plan.zd0[list(runs)].T, W, plan.p[list(runs)].T)
+            if into is None:
+                traj, *at_starts = fn(*args)
+            else:  # straight into the caller's block: (runs, width, signals) is the result's column-major layout
+                columns = np.empty((width * len(runs), loop.n_traj))
+                fn.into([columns, into.reshape(width * len(runs), shape[2])], *args)
+                traj, at_starts = columns.T, [into.reshape(width * len(runs), shape[2]).T]
     except RuntimeError:  # CVODES failed: keep what integrates, run by run and slot by slot
         if plan.options.method != "cvodes":
             raise

@@ -267,6 +267,34 @@ def _units_of(loop: Any) -> dict[str, str]:
     return out
 
 
+def signal_rows(loop: Any) -> dict[str, int]:
+    """The row of every signal of a run in the loop's stacked signal groups (`beaver_cas.closedloop.SIGNALS` in
+    order, as the integration computes them), by name, where `SimResult` reads the name from them (an aircraft
+    state or a block state is not there; a name in two groups is read as `Derived.lookup` reads it).
+
+    Parameters
+    ----------
+    loop : beaver_cas.closedloop.Loop
+        The run's loop; nothing is evaluated.
+    """
+    from .closedloop import SIGNALS
+
+    sizes = [loop.signals.size1_out(i) for i in range(len(SIGNALS))]
+    start = dict(zip(SIGNALS, np.cumsum([0, *sizes]).tolist()))
+    model = loop.model
+    names = {
+        "labels": loop.labels,
+        "exo": loop.cfg.channels,
+        "nav": loop.nav_names,
+        "y": model.output_names,
+        "u": model.input_names,
+    }
+    rows: dict[str, int] = {}
+    for key in ("labels", "exo", "nav", "y", "u"):  # Derived.lookup's order: a later group wins a name
+        rows.update({name: start[key] + i for i, name in enumerate(names[key])})
+    return {name: row for name, row in rows.items() if name not in model.state_names}
+
+
 def loop_groups(loop: Any) -> dict[str, tuple[str, ...]]:
     """The names of a run's signals by group (``'x'``, ``'u'``, ``'y'``, ``'nav'``, ``'signals'``, ``'states'``).
 

@@ -26,9 +26,10 @@ MEMORY_FRACTION = 0.5
 MEMORY_OVERHEAD = 3.0
 """Growth of the peak memory of a batch over the arrays it keeps (runs × output times × (8 bytes ×
 kept signals + 1)). Measured (``python bench/bench_batch.py memory`` and the audit of issue 20) for
-turbulent runs at the defaults, every signal kept: 3.0 × at 48 runs of 20 s, 2.3 × at 100 runs of
-60 s, 1.7 × at 300 (every chunk's signals, computed with the integration, stay alive until the batch
-is assembled into one block; the block itself, and one chunk's working memory)."""
+turbulent runs, every signal kept: written in place by the integration (dt = max_step, one input
+set: the default) 2.1 × at 48 runs of 20 s, 1.8 × at 100 runs of 60 s, 1.5 × at 300; copied as they
+are assembled (other batches) up to 3.0 × at 48 runs, 2.3 × at 100 and 1.7 × at 300 (every chunk's
+signals stay alive until the batch is assembled)."""
 _MAPPED_BYTES = 2**20
 """Size from which a chunk's kept signals get a memory map of their own (`_kept`)."""
 

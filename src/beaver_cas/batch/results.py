@@ -491,12 +491,19 @@ class Envelope:
         return fig
 
 
-def _assemble(records: list[_Record], chunks: list[_Chunk], labels: list[dict[str, Any]]) -> BatchResult:
+def _assemble(
+    records: list[_Record],
+    chunks: list[_Chunk],
+    labels: list[dict[str, Any]],
+    place: tuple[np.ndarray, dict[str, int]] | None = None,
+) -> BatchResult:
     """The records on one time axis (the union of the runs' output times), with their labels and outcomes.
 
     The signal arrays are taken out of the records (their ``values`` are left empty) run by run
     as they are copied, a chunk's block of memory freed with its last run (`memory._kept`), so the peak
-    holds the kept arrays about once.
+    holds the kept arrays about once. ``place``: the block (runs, columns, rows) into which the integration
+    wrote every run's signals at the output times, and the row of each name there (`runs._InPlace`): those
+    signals are views of it (NaN after a run's last sample), not copies.
     """
     units: dict[str, str] = {}
     groups: dict[str, tuple[str, ...]] = {}
@@ -509,9 +516,16 @@ def _assemble(records: list[_Record], chunks: list[_Chunk], labels: list[dict[st
     where = [np.searchsorted(t, rec.t - tol) for rec in records]
     for k, index in enumerate(where):
         present[k, index] = True
+    rows = {} if place is None else {name: row for name, row in place[1].items() if name in units}
+    if place is not None:
+        for k, index in enumerate(where):
+            if index.size and index[-1] != index.size - 1:
+                raise RuntimeError(f"run {k}'s output times are not the first of the batch's: it cannot be in place")
+            place[0][k, index.size :] = np.nan
+    copied = [name for name in units if name not in rows]
     # one block (numpy asks the kernel for huge pages for it, so its first writes do not fault page by page)
-    block = np.empty((len(units), len(records), t.size))
-    data = {name: block[i] for i, name in enumerate(units)}
+    block = np.empty((len(copied), len(records), t.size))
+    data = {name: block[i] for i, name in enumerate(copied)}
     for k, rec in enumerate(records):
         index = where[k]
         prefix = index.size == 0 or (index[0] == 0 and index[-1] == index.size - 1)  # the first times: a slice
@@ -525,7 +539,11 @@ def _assemble(records: list[_Record], chunks: list[_Chunk], labels: list[dict[st
             else:
                 column[k] = np.nan
                 column[k, index] = values
-    rows = [
+        rec.values.clear()
+    if place is not None:
+        data.update({name: place[0][:, : t.size, row] for name, row in rows.items()})
+        data = {name: data[name] for name in units}
+    table = [
         {
             **label,
             "status": rec.status,
@@ -535,7 +553,7 @@ def _assemble(records: list[_Record], chunks: list[_Chunk], labels: list[dict[st
         }
         for label, rec in zip(labels, records)
     ]
-    runs = pd.DataFrame(rows, index=pd.RangeIndex(len(records), name="run"))
+    runs = pd.DataFrame(table, index=pd.RangeIndex(len(records), name="run"))
     return BatchResult(t, data, present, units, groups, runs)
 
 

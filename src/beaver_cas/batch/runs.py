@@ -43,7 +43,7 @@ from ..engine import Plan, RunOptions
 from ..errors import ParameterError, ParameterTypeError, SimulationStoppedWarning, TrimError, one_line
 from ..model import BeaverModel, default_model, resolve_model
 from ..nav import ILS, ils_noise_model
-from ..results import SimResult, loop_groups, loop_units
+from ..results import SimResult, loop_groups, loop_units, signal_rows
 from ..trim import TrimPoint, trim_many
 from ..trim import trim as _trim_point
 from ..wind import Dryden
@@ -126,9 +126,10 @@ def _model_of(aircraft: Aircraft) -> BeaverModel:
         return _MODELS[key]
 
 
-def _simulate_chunk(job: _Job, runs: Sequence[int], store: bool = False) -> _Chunk:
+def _simulate_chunk(job: _Job, runs: Sequence[int], store: bool = False, into: np.ndarray | None = None) -> _Chunk:
     """Compute ``runs`` (all of one aircraft, point and input set) of ``job``; ``store``: for a batch store (the
-    store's signals, those a run lacks left out).
+    store's signals, those a run lacks left out); ``into``: the runs' rows of the batch's block of signals
+    (`_InPlace`), written by the integration itself.
 
     Kept signals are copied into one block of memory of their own (`memory._kept`) so that the runs themselves
     can be freed, unless they go into a store or every signal is kept in this process (the runs' own arrays
@@ -144,7 +145,7 @@ def _simulate_chunk(job: _Job, runs: Sequence[int], store: bool = False) -> _Chu
             return _Chunk([refused] * len(runs), {}, {})
     seeds = [job.run(k)[3] for k in runs]
     plan = Plan.build(model, point, job.t_final, [job.inputs[i]] * len(runs), seeds, job.options)
-    results = plan.run(range(len(runs)), signals=_reads_signals(job))
+    results = plan.run(range(len(runs)), signals=_reads_signals(job), into=into)
     loop = plan.sim.loop
     if not store:
         units, groups = _names(results[0], job.signals)
@@ -440,10 +441,11 @@ def simulate_batch(
     )
     if client is not None:
         _dry_plan(job)
+    place = _InPlace.of(job) if client is None else None
     groups = _chunks(range(job.size), chunk, key=lambda k: job.run(k)[:3])  # runs of one configuration
     results = _execute(
         _simulate_chunk,
-        [(remote, runs) for runs in groups],
+        [(remote, runs, False, None if place is None else place.block[runs[0] : runs[-1] + 1]) for runs in groups],
         [len(r) for r in groups],
         client,
         progress,
@@ -451,7 +453,30 @@ def simulate_batch(
         guard,
         worker_timeout,
     )
-    return _assemble([r for c in results for r in c.records], results, _labels(job, axes))
+    records = [r for c in results for r in c.records]
+    return _assemble(records, results, _labels(job, axes), None if place is None else (place.block, place.rows))
+
+
+@dataclasses.dataclass(frozen=True)
+class _InPlace:
+    """The block into which the integration of an in-process batch writes every run's signals (runs × the
+    plan's `signal_width` × the stacked signal groups; huge pages), and the row of each signal name in it: the
+    batch is then assembled without copying them (`results._assemble`)."""
+
+    block: np.ndarray
+    rows: dict[str, int]
+
+    @classmethod
+    def of(cls, job: _Job) -> _InPlace | None:
+        """For a batch of every signal on one input grid whose every grid point is an output time (else None: the
+        runs are copied as they are assembled)."""
+        if job.signals is not None or len(job.inputs) != 1 or job.options.method != "rk4":
+            return None
+        plan = _dry_plan(job, job.options)
+        if plan is None or not plan.out.all():
+            return None
+        shape = (job.size, plan.signal_width(), sum(plan.sim.signal_sizes()))
+        return cls(np.empty(shape), signal_rows(plan.sim.loop))
 
 
 def _check_point(name: str, point: Any) -> Any:
@@ -463,9 +488,10 @@ def _check_point(name: str, point: Any) -> Any:
     )
 
 
-def _dry_plan(job: _Job) -> Plan | None:
-    """Check the simulation options in this process before sending the job out (no compiled code is built): the
-    plan of every input set at the first point that trims (None if none does)."""
+def _dry_plan(job: _Job, options: RunOptions | None = None) -> Plan | None:
+    """Check the simulation options in this process before sending the job out (no compiled code is built, unless
+    ``options`` are given: those of the plan instead of the job's without compiled code): the plan of every input
+    set at the first point that trims (None if none does)."""
     model = job.model(0)
     for pt in job.points:
         if isinstance(pt, Condition):
@@ -479,7 +505,7 @@ def _dry_plan(job: _Job) -> Plan | None:
             job.t_final,
             list(job.inputs),
             [None] * len(job.inputs),
-            dataclasses.replace(job.options, compiled=False),
+            dataclasses.replace(job.options, compiled=False) if options is None else options,
         )
     return None
 
