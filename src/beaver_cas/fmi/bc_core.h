@@ -315,10 +315,12 @@ static int bc_directional(bc_core *c, const unsigned int unknown[], size_t n_unk
     return 0;
 }
 
-static bc_state *bc_copy_state(const bc_state *from) {
-    bc_state *s = (bc_state *)malloc(sizeof(bc_state));
-    if (s != NULL) memcpy(s, from, sizeof(bc_state));
-    return s;
+/* The FMU's state into *slot: over the state already there, else into a new one; 1 if out of memory. */
+static int bc_save_state(const bc_core *c, void **slot) {
+    if (*slot == NULL) *slot = malloc(sizeof(bc_state));
+    if (*slot == NULL) return 1;
+    memcpy(*slot, &c->s, sizeof(bc_state));
+    return 0;
 }
 
 /* 0 if s can be a state of this FMU (its mode one of the four, its time and states finite), else 1, logged. */

@@ -143,12 +143,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    if (*FMUstate != NULL) {
-        memcpy(*FMUstate, &CORE(c)->s, sizeof(bc_state));
-        return fmi2OK;
-    }
-    *FMUstate = bc_copy_state(&CORE(c)->s);
-    return *FMUstate != NULL ? fmi2OK : fmi2Error;
+    return STATUS(bc_save_state(CORE(c), FMUstate));
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {

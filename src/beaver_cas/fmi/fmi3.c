@@ -130,12 +130,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    if (*FMUState != NULL) {
-        memcpy(*FMUState, &CORE(instance)->s, sizeof(bc_state));
-        return fmi3OK;
-    }
-    *FMUState = bc_copy_state(&CORE(instance)->s);
-    return *FMUState != NULL ? fmi3OK : fmi3Error;
+    return STATUS(bc_save_state(CORE(instance), FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
