@@ -181,32 +181,13 @@ def _reads_signals(job: _Job) -> bool:
 
 
 def _names(res: SimResult, signals: tuple[str, ...] | None) -> tuple[dict[str, str], dict[str, tuple[str, ...]]]:
-    """Units and groups of the signals kept from the runs like ``res``; only states need no evaluation."""
+    """Units and groups of the signals kept from the runs like ``res`` (`_kept_layout` of its loop; states only: the
+    states' group alone); nothing is evaluated."""
     model = default_model()
     states = tuple(model.state_names)
     if signals is not None and set(signals) <= set(states):
         return {n: model.signal(n).unit for n in signals}, {"x": states}
-    units = res.units()
-    groups = {
-        "x": states,
-        "u": tuple(model.input_names),
-        "y": tuple(model.output_names),
-        "nav": tuple(res.nav),
-        "signals": tuple(res.signals),
-        "states": tuple(res.states),
-    }
-    if signals is None:
-        return units, groups
-    unknown = [n for n in signals if n not in units]
-    if unknown:
-        raise ParameterError(
-            "signals",
-            list(signals),
-            f"signals: {', '.join(map(repr, unknown))} "
-            f"{'is' if len(unknown) == 1 else 'are'} not a signal of these runs; valid: "
-            f"{', '.join(units)}",
-        )
-    return {n: units[n] for n in signals}, groups
+    return _kept_layout(res._derived.loop, signals)
 
 
 def _signal_names(signals: Sequence[str] | None) -> tuple[str, ...] | None:
