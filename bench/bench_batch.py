@@ -94,8 +94,6 @@ def throughput(runs: int, trims: int) -> None:
 
 def memory_child(runs: int) -> None:
     """One batch at the defaults in this (fresh) process; prints its sizes and peak RSS as JSON."""
-    import resource
-
     import psutil
 
     point = bc.trim(bc.WingsLevel(V=45.0, H=1828.8))
@@ -103,7 +101,7 @@ def memory_child(runs: int) -> None:
     bc.simulate_batch(point, T_FINAL, seeds=[0], turbulence=turb, progress=False)  # build or load the compiled loop
     base = psutil.Process().memory_info().rss
     result = bc.simulate_batch(point, T_FINAL, seeds=range(runs), turbulence=turb, progress=False)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    peak = _peak_mb() * 2**20
     times, signals = result.t.size, len(result.units)
     kept = runs * times * (8 * signals + 1)
     print(
@@ -195,9 +193,10 @@ def outputs(runs: int) -> None:
 
 # -- issue 20: stores on a local cluster --------------------------------------------------------------
 def _peak_mb() -> float:
-    import resource
-
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    """This process's own peak RSS [MB] (VmHWM; ``ru_maxrss`` would also hold the peak of the process that forked
+    it, e.g. a large client for its Dask workers)."""
+    with open("/proc/self/status") as status:
+        return next(int(line.split()[1]) for line in status if line.startswith("VmHWM:")) / 1024.0
 
 
 def _warm() -> None:

@@ -112,7 +112,7 @@ def test_a_kept_approach_holds_only_its_own_signals() -> None:
 
 _CHILD = textwrap.dedent(
     """
-    import json, resource, sys, warnings
+    import json, sys, warnings
     import psutil
     import beaver_cas as bc
     from beaver_cas import batch
@@ -121,19 +121,21 @@ _CHILD = textwrap.dedent(
     bc.simulate_batch(point, 20.0, seeds=[0], turbulence=turb, progress=False)
     base = psutil.Process().memory_info().rss
     result = bc.simulate_batch(point, 20.0, seeds=range(48), turbulence=turb, progress=False)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    # this process's own peak (VmHWM): ru_maxrss would also hold the peak of the process that forked it
+    peak = next(int(ln.split()[1]) * 1024 for ln in open("/proc/self/status") if ln.startswith("VmHWM:"))
     kept = 48 * result.t.size * (8 * len(result.units) + 1)
     print(json.dumps({"growth": peak - base, "estimate": batch.MEMORY_OVERHEAD * kept}))
     """
 )
 
 
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="the peak RSS is read from /proc (Linux)")
 def test_the_memory_estimate_of_a_batch_bounds_its_peak() -> None:
     """48 turbulent 20 s runs at the defaults in a fresh process (the bench's `memory_child`, smaller): the growth
     of the peak RSS over the RSS before the batch is at most the estimate the guard refuses batches by."""
     out = subprocess.run([sys.executable, "-c", _CHILD], capture_output=True, text=True, check=True, timeout=300)
     measured = json.loads(out.stdout.strip().splitlines()[-1])
-    assert measured["growth"] <= measured["estimate"]  # now about 236 MB against 117 MB
+    assert measured["growth"] <= measured["estimate"]  # 236 MB against 117 MB before the fix
 
 
 def test_fused_share_boundary_is_the_documented_one(cruise: bc.TrimPoint) -> None:

@@ -29,7 +29,8 @@ kept signals + 1)). Measured (``python bench/bench_batch.py memory`` and the aud
 turbulent runs, every signal kept: written in place by the integration (dt = max_step, one input
 set: the default) 2.1 × at 48 runs of 20 s, 1.8 × at 100 runs of 60 s, 1.5 × at 300; copied as they
 are assembled (other batches) up to 3.0 × at 48 runs, 2.3 × at 100 and 1.7 × at 300 (every chunk's
-signals stay alive until the batch is assembled)."""
+signals stay alive until the batch is assembled). Not covered: about 0.3 GB of working memory that does
+not grow with the runs (the compiled maps' buffers; 4.4 × the kept arrays of 20 runs of 60 s)."""
 _MAPPED_BYTES = 2**20
 """Size from which a chunk's kept signals get a memory map of their own (`_kept`)."""
 
