@@ -207,14 +207,12 @@ class Derived:
         return dict(found)
 
     def lookup(self, run: SimResult) -> dict[str, np.ndarray]:
-        """Every signal of ``run`` but its states by name (inputs, outputs, nav signals, labels, block states; an
-        earlier group wins a name), built once."""
+        """Every signal of ``run`` but its states by name (inputs, outputs, nav signals, labels, block states; a
+        name in two groups as `group_rows` reads it, a block state's only where no group has it), built once."""
         with self._lock:
             found = self._named.get("*")
         if found is None:
-            u = self.value("u")
-            inputs = {n: u[i] for i, n in enumerate(self.loop.model.input_names)}
-            found = {**run.states, **run.signals, **run.nav, **run.y, **inputs}
+            found = {**run.states, **{n: self.value(key)[i] for n, (key, i) in group_rows(self.loop).items()}}
             with self._lock:
                 self._named["*"] = found
         return found
@@ -267,10 +265,38 @@ def _units_of(loop: Any) -> dict[str, str]:
     return out
 
 
+_ROWS: weakref.WeakKeyDictionary[Any, dict[str, tuple[str, int]]] = weakref.WeakKeyDictionary()
+"""`group_rows` of each loop, made on first use."""
+
+
+def group_rows(loop: Any) -> dict[str, tuple[str, int]]:
+    """Where a run reads each of its signals but the states: the group of `beaver_cas.closedloop.SIGNALS` and the
+    row in it, by name; a name in two groups is read from the later of labels, input signals, nav signals, model
+    outputs, model inputs (an aircraft state is read from the states, never from a group).
+
+    Parameters
+    ----------
+    loop : beaver_cas.closedloop.Loop
+        The run's loop; nothing is evaluated.
+    """
+    found = _ROWS.get(loop)
+    if found is None:
+        model = loop.model
+        names = {
+            "labels": loop.labels,
+            "exo": loop.cfg.channels,
+            "nav": loop.nav_names,
+            "y": model.output_names,
+            "u": model.input_names,
+        }
+        rows = {name: (key, i) for key, group in names.items() for i, name in enumerate(group)}  # later groups win
+        found = _ROWS[loop] = {name: row for name, row in rows.items() if name not in model.state_names}
+    return found
+
+
 def signal_rows(loop: Any) -> dict[str, int]:
-    """The row of every signal of a run in the loop's stacked signal groups (`beaver_cas.closedloop.SIGNALS` in
-    order, as the integration computes them), by name, where `SimResult` reads the name from them (an aircraft
-    state or a block state is not there; a name in two groups is read as `Derived.lookup` reads it).
+    """The row of every signal of `group_rows` in the loop's stacked signal groups (`beaver_cas.closedloop.SIGNALS`
+    in order, as the integration computes them), by name.
 
     Parameters
     ----------
@@ -281,18 +307,7 @@ def signal_rows(loop: Any) -> dict[str, int]:
 
     sizes = [loop.signals.size1_out(i) for i in range(len(SIGNALS))]
     start = dict(zip(SIGNALS, np.cumsum([0, *sizes]).tolist()))
-    model = loop.model
-    names = {
-        "labels": loop.labels,
-        "exo": loop.cfg.channels,
-        "nav": loop.nav_names,
-        "y": model.output_names,
-        "u": model.input_names,
-    }
-    rows: dict[str, int] = {}
-    for key in ("labels", "exo", "nav", "y", "u"):  # Derived.lookup's order: a later group wins a name
-        rows.update({name: start[key] + i for i, name in enumerate(names[key])})
-    return {name: row for name, row in rows.items() if name not in model.state_names}
+    return {name: start[key] + i for name, (key, i) in group_rows(loop).items()}
 
 
 def loop_groups(loop: Any) -> dict[str, tuple[str, ...]]:
